@@ -1,0 +1,418 @@
+//! Branch and bound over boxes: proves a predicate on every part of a set, or finds a
+//! counterexample, or runs out of budget.
+//!
+//! A [`Judge`] looks at one box and either closes it (the predicate is proved on box ∩ set),
+//! drops it (proved disjoint from the set), returns a rigorously checked counterexample, or
+//! asks for a split. The engine runs the search level by level (breadth first); each level is
+//! judged in parallel (rayon) and its results are consumed in box order, so the tree, the
+//! leaves and the first counterexample are the same whatever the thread count. The
+//! `--max-boxes` budget is applied in that order too, so it is deterministic; only a
+//! wall-clock timeout depends on the machine.
+//!
+//! The search records a binary tree whose leaves partition the root box exactly (splits at
+//! binary64 midpoints, shared boundaries), which is what a certificate stores and the
+//! checker re-derives.
+
+use crate::region::Box2;
+use rayon::prelude::*;
+use serde::{Deserialize, Serialize};
+use std::time::Instant;
+
+/// How a leaf was closed.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Method {
+    /// Natural interval extension over the (contracted) box.
+    Interval,
+    /// Mean-value (centred) form around the box centre.
+    MeanValue,
+    /// Proved disjoint from the set.
+    Outside,
+    /// Not closed (budget or minimum width reached).
+    Open,
+}
+
+/// A point where a condition provably fails, with the enclosure that shows it.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Counterexample {
+    pub state: [f64; 2],
+    /// Enclosure of the violated quantity at the state (lies on the wrong side).
+    pub value: [f64; 2],
+    /// The parameter corner where it fails, in words (e.g. `kappa = 0.4, L = 0.3`).
+    pub at: String,
+    /// For the ROA condition: the angle φ of the outer-circle point r_out·(cos φ, sin φ)
+    /// whose V is at most the V at `state`.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub circle_angle: Option<f64>,
+}
+
+/// What a judge says about one box.
+#[derive(Clone, Debug)]
+pub enum Judgement {
+    Closed {
+        by: Method,
+        bound: f64,
+    },
+    Outside,
+    Counterexample(Counterexample),
+    /// Not decided; split along `dim` (0 = d, 1 = θ).
+    Split {
+        dim: usize,
+    },
+}
+
+/// A box-level decision procedure for one condition.
+pub trait Judge: Sync {
+    type Ws: Send;
+    /// Per-thread scratch space.
+    fn workspace(&self) -> Self::Ws;
+    fn judge(&self, b: &Box2, ws: &mut Self::Ws) -> Judgement;
+}
+
+/// Limits of a search.
+#[derive(Clone, Copy, Debug, Serialize, Deserialize)]
+pub struct Budget {
+    /// Boxes judged at most.
+    pub max_boxes: usize,
+    /// Boxes narrower than this in the dimension to split are left open.
+    pub min_width: f64,
+    /// Wall-clock deadline.
+    #[serde(skip)]
+    pub deadline: Option<Instant>,
+}
+
+impl Default for Budget {
+    fn default() -> Self {
+        Budget {
+            max_boxes: 20_000_000,
+            min_width: 1e-6,
+            deadline: None,
+        }
+    }
+}
+
+/// Why a search stopped before deciding everything.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Stop {
+    MaxBoxes,
+    Timeout,
+    MinWidth,
+}
+
+/// A node of the search tree.
+#[derive(Clone, Copy, Debug)]
+pub enum Node {
+    /// Children at `left` and `left + 1`.
+    Split {
+        dim: u8,
+        left: u32,
+    },
+    Leaf {
+        by: Method,
+        bound: f64,
+    },
+}
+
+/// The search tree; node 0 is the root.
+#[derive(Clone, Debug)]
+pub struct Tree {
+    pub boxes: Vec<Box2>,
+    pub nodes: Vec<Node>,
+}
+
+/// A leaf in pre-order.
+#[derive(Clone, Copy, Debug)]
+pub struct LeafRef {
+    pub b: Box2,
+    pub by: Method,
+    pub bound: f64,
+}
+
+impl Tree {
+    /// The split directions in pre-order: `d` or `t` for a split, `.` for a leaf.
+    pub fn splits(&self) -> String {
+        let mut s = String::new();
+        self.preorder(|node, _| {
+            s.push(match node {
+                Node::Split { dim: 0, .. } => 'd',
+                Node::Split { .. } => 't',
+                Node::Leaf { .. } => '.',
+            })
+        });
+        s
+    }
+
+    /// The leaves in pre-order.
+    pub fn leaves(&self) -> Vec<LeafRef> {
+        let mut v = Vec::new();
+        self.preorder(|node, b| {
+            if let Node::Leaf { by, bound } = *node {
+                v.push(LeafRef { b, by, bound });
+            }
+        });
+        v
+    }
+
+    fn preorder(&self, mut f: impl FnMut(&Node, Box2)) {
+        let mut stack = vec![0usize];
+        while let Some(i) = stack.pop() {
+            let node = &self.nodes[i];
+            f(node, self.boxes[i]);
+            if let Node::Split { left, .. } = *node {
+                stack.push(left as usize + 1);
+                stack.push(left as usize);
+            }
+        }
+    }
+}
+
+/// The result of a search.
+#[derive(Clone, Debug)]
+pub struct Search {
+    pub tree: Tree,
+    pub counterexample: Option<Counterexample>,
+    /// Boxes judged.
+    pub boxes: usize,
+    /// Why some boxes were left open, if any were.
+    pub stopped: Option<Stop>,
+    pub seconds: f64,
+}
+
+impl Search {
+    pub fn open_boxes(&self) -> Vec<Box2> {
+        self.tree
+            .leaves()
+            .into_iter()
+            .filter(|l| l.by == Method::Open)
+            .map(|l| l.b)
+            .collect()
+    }
+    /// The largest (`max = true`) or smallest bound over the closed leaves.
+    pub fn extreme_bound(&self, max: bool) -> Option<f64> {
+        let closed = self
+            .tree
+            .leaves()
+            .into_iter()
+            .filter(|l| matches!(l.by, Method::Interval | Method::MeanValue));
+        let bounds = closed.map(|l| l.bound);
+        if max {
+            bounds.reduce(f64::max)
+        } else {
+            bounds.reduce(f64::min)
+        }
+    }
+}
+
+/// Observes a running search (progress display).
+pub trait Progress: Sync {
+    /// A new search starts (`what` names it).
+    fn begin(&self, _what: &str) {}
+    /// A level of the current search starts.
+    fn level(&self, judged: usize, frontier: usize);
+}
+
+/// No progress display.
+pub struct Silent;
+
+impl Progress for Silent {
+    fn level(&self, _: usize, _: usize) {}
+}
+
+/// Runs the search from `root` under `budget`.
+pub fn search<J: Judge>(judge: &J, root: Box2, budget: &Budget, progress: &dyn Progress) -> Search {
+    let start = Instant::now();
+    let mut tree = Tree {
+        boxes: vec![root],
+        nodes: vec![Node::Leaf {
+            by: Method::Open,
+            bound: f64::NAN,
+        }],
+    };
+    let mut frontier: Vec<u32> = vec![0];
+    let mut boxes = 0usize;
+    let mut stopped = None;
+    let mut cex = None;
+    while !frontier.is_empty() {
+        progress.level(boxes, frontier.len());
+        let timed_out = budget.deadline.is_some_and(|d| Instant::now() >= d);
+        let room = budget.max_boxes.saturating_sub(boxes);
+        if timed_out || room == 0 {
+            stopped = Some(if timed_out {
+                Stop::Timeout
+            } else {
+                Stop::MaxBoxes
+            });
+            break; // the frontier stays open
+        }
+        let take = frontier.len().min(room);
+        if take < frontier.len() {
+            stopped = Some(Stop::MaxBoxes);
+        }
+        let deadline = budget.deadline;
+        let verdicts: Vec<Option<Judgement>> = frontier[..take]
+            .par_iter()
+            .map_init(
+                || judge.workspace(),
+                |ws, &i| {
+                    if deadline.is_some_and(|d| Instant::now() >= d) {
+                        None
+                    } else {
+                        Some(judge.judge(&tree.boxes[i as usize], ws))
+                    }
+                },
+            )
+            .collect();
+        boxes += take;
+        let mut next = Vec::new();
+        for (&i, v) in frontier[..take].iter().zip(verdicts) {
+            let i = i as usize;
+            let node = match v {
+                None => {
+                    stopped = Some(Stop::Timeout);
+                    Node::Leaf {
+                        by: Method::Open,
+                        bound: f64::NAN,
+                    }
+                }
+                Some(Judgement::Closed { by, bound }) => Node::Leaf { by, bound },
+                Some(Judgement::Outside) => Node::Leaf {
+                    by: Method::Outside,
+                    bound: f64::NAN,
+                },
+                Some(Judgement::Counterexample(c)) => {
+                    if cex.is_none() {
+                        cex = Some(c);
+                    }
+                    Node::Leaf {
+                        by: Method::Open,
+                        bound: f64::NAN,
+                    }
+                }
+                Some(Judgement::Split { dim }) => {
+                    let b = tree.boxes[i];
+                    // Split the asked dimension, or the other one if it is too narrow.
+                    let ok = |k: usize| b.width(k) >= budget.min_width && b.splittable(k);
+                    let dim = if ok(dim) {
+                        Some(dim)
+                    } else if ok(1 - dim) {
+                        Some(1 - dim)
+                    } else {
+                        None
+                    };
+                    match dim {
+                        Some(dim) if cex.is_none() => {
+                            let (l, r) = b.split(dim);
+                            let left = tree.boxes.len() as u32;
+                            tree.boxes.push(l);
+                            tree.boxes.push(r);
+                            tree.nodes.push(Node::Leaf {
+                                by: Method::Open,
+                                bound: f64::NAN,
+                            });
+                            tree.nodes.push(Node::Leaf {
+                                by: Method::Open,
+                                bound: f64::NAN,
+                            });
+                            next.push(left);
+                            next.push(left + 1);
+                            Node::Split {
+                                dim: dim as u8,
+                                left,
+                            }
+                        }
+                        Some(_) => Node::Leaf {
+                            by: Method::Open,
+                            bound: f64::NAN,
+                        },
+                        None => {
+                            stopped.get_or_insert(Stop::MinWidth);
+                            Node::Leaf {
+                                by: Method::Open,
+                                bound: f64::NAN,
+                            }
+                        }
+                    }
+                }
+            };
+            tree.nodes[i] = node;
+        }
+        if cex.is_some() {
+            break;
+        }
+        frontier = next;
+    }
+    if cex.is_some() {
+        stopped = None;
+    }
+    Search {
+        tree,
+        counterexample: cex,
+        boxes,
+        stopped,
+        seconds: start.elapsed().as_secs_f64(),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Closes boxes that lie in x > 0.3 or x < 0.25, splits the rest.
+    struct Strip;
+    impl Judge for Strip {
+        type Ws = ();
+        fn workspace(&self) {}
+        fn judge(&self, b: &Box2, _: &mut ()) -> Judgement {
+            if b.d.lo > 0.3 {
+                Judgement::Closed {
+                    by: Method::Interval,
+                    bound: -b.d.lo,
+                }
+            } else if b.d.hi < 0.25 {
+                Judgement::Outside
+            } else {
+                Judgement::Split { dim: 0 }
+            }
+        }
+    }
+
+    #[test]
+    fn leaves_partition_the_root_and_are_deterministic() {
+        let root = Box2::square(1.0);
+        let budget = Budget {
+            min_width: 1e-3,
+            ..Budget::default()
+        };
+        let s = search(&Strip, root, &budget, &Silent);
+        let leaves = s.tree.leaves();
+        let area: f64 = leaves.iter().map(|l| l.b.width(0) * l.b.width(1)).sum();
+        assert!((area - 4.0).abs() < 1e-12);
+        assert_eq!(s.stopped, Some(Stop::MinWidth));
+        assert!(leaves.iter().any(|l| l.by == Method::Open));
+        let s2 = rayon::ThreadPoolBuilder::new()
+            .num_threads(1)
+            .build()
+            .unwrap()
+            .install(|| search(&Strip, root, &budget, &Silent));
+        assert_eq!(s.tree.splits(), s2.tree.splits());
+        assert_eq!(s.tree.splits().matches('.').count(), leaves.len());
+    }
+
+    #[test]
+    fn max_boxes_leaves_the_rest_open() {
+        let s = search(
+            &Strip,
+            Box2::square(1.0),
+            &Budget {
+                max_boxes: 5,
+                ..Budget::default()
+            },
+            &Silent,
+        );
+        assert_eq!(s.boxes, 5);
+        assert_eq!(s.stopped, Some(Stop::MaxBoxes));
+        assert!(!s.open_boxes().is_empty());
+    }
+}

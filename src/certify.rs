@@ -1,0 +1,474 @@
+//! `clfcert certify`: proves each asked condition, or refutes it, or says it is open.
+//!
+//! Per condition: a float search proposes the point closest to failure; interval
+//! arithmetic checks it (a counterexample ends the condition as refuted; otherwise it is
+//! the attained side of the margin). Then branch and bound covers the set. The certified
+//! side of the margin is the worst bound over the closed leaves.
+
+use crate::activation::Order;
+use crate::arith::{F64, iv};
+use crate::bnb::{self, Budget, Counterexample, Progress, Search, Stop};
+use crate::conditions::controller::{ControllerJudge, max_steering, worst_point};
+use crate::conditions::decrease::DecreaseJudge;
+use crate::conditions::level::{LevelJudge, Side};
+use crate::conditions::{ConditionKind, Setup, Ws, jet};
+use crate::dynamics::{Frenet, decrease_tilde, lie_tilde};
+use crate::network::Workspace;
+use crate::region::{Shape, circle_point};
+use crate::sampling;
+use crate::verdict::Verdict;
+use std::time::Instant;
+
+/// What to prove and with which budget.
+#[derive(Clone, Debug)]
+pub struct Options {
+    pub conditions: Vec<ConditionKind>,
+    pub budget: Budget,
+    /// Grid resolution of the float search (n×n candidates).
+    pub samples: usize,
+}
+
+impl Options {
+    pub fn new(conditions: Vec<ConditionKind>) -> Options {
+        Options {
+            conditions,
+            budget: Budget::default(),
+            samples: 48,
+        }
+    }
+}
+
+/// The proof of one condition, as far as it went.
+#[derive(Clone, Debug)]
+pub enum Evidence {
+    /// A cover of the set by closed and dropped leaves.
+    Cover(Search),
+    /// V < τ on the inner disc and V > τ on the outer circle, with their covers;
+    /// `outer_angle` locates the circle point of the margin's attained side.
+    Levels {
+        tau: f64,
+        outer_angle: f64,
+        disc: Search,
+        circle: Search,
+    },
+    /// max_A |k·x| ≤ `upper` ≤ u_max.
+    Bound { upper: f64 },
+    /// Nothing to show (refuted by a point, or not attempted).
+    None,
+}
+
+/// The result for one condition.
+#[derive(Clone, Debug)]
+pub struct ConditionResult {
+    pub kind: ConditionKind,
+    pub verdict: Verdict,
+    /// Enclosure [lo, hi] of the condition's extreme value (`ConditionKind::margin_meaning`).
+    pub margin: Option<[f64; 2]>,
+    /// The point attaining the attained side of the margin.
+    pub witness: Option<[f64; 2]>,
+    pub counterexample: Option<Counterexample>,
+    pub evidence: Evidence,
+    pub boxes: usize,
+    pub seconds: f64,
+    pub stopped: Option<Stop>,
+    pub note: Option<String>,
+}
+
+impl ConditionResult {
+    fn new(kind: ConditionKind) -> Self {
+        ConditionResult {
+            kind,
+            verdict: Verdict::Inconclusive,
+            margin: None,
+            witness: None,
+            counterexample: None,
+            evidence: Evidence::None,
+            boxes: 0,
+            seconds: 0.0,
+            stopped: None,
+            note: None,
+        }
+    }
+
+    /// The boxes left open.
+    pub fn open_boxes(&self) -> Vec<crate::region::Box2> {
+        match &self.evidence {
+            Evidence::Cover(s) => s.open_boxes(),
+            Evidence::Levels { disc, circle, .. } => {
+                let mut v = disc.open_boxes();
+                v.extend(circle.open_boxes());
+                v
+            }
+            _ => vec![],
+        }
+    }
+}
+
+/// The result of a run.
+#[derive(Clone, Debug)]
+pub struct Outcome {
+    pub conditions: Vec<ConditionResult>,
+    pub verdict: Verdict,
+    /// V(0) enclosed.
+    pub v0: [f64; 2],
+    pub seconds: f64,
+}
+
+impl Outcome {
+    pub fn get(&self, k: ConditionKind) -> Option<&ConditionResult> {
+        self.conditions.iter().find(|c| c.kind == k)
+    }
+
+    /// The verdict the guarantees of `analyze`, `mission` and the monitor rest on:
+    /// decrease on A and β_in < β* (MATH.md). `None` unless both were asked.
+    pub fn invariance(&self) -> Option<Verdict> {
+        let d = self.get(ConditionKind::Decrease)?;
+        let r = self.get(ConditionKind::Roa)?;
+        Some(Verdict::worst([d.verdict, r.verdict]))
+    }
+
+    pub fn boxes(&self) -> usize {
+        self.conditions.iter().map(|c| c.boxes).sum()
+    }
+}
+
+fn finish(mut r: ConditionResult, search: Search) -> ConditionResult {
+    r.boxes += search.boxes;
+    r.seconds += search.seconds;
+    if let Some(c) = &search.counterexample {
+        r.counterexample = Some(c.clone());
+        r.verdict = Verdict::Refuted;
+    } else if search.stopped.is_none() {
+        r.verdict = Verdict::Certified;
+    } else {
+        r.stopped = search.stopped;
+    }
+    r.evidence = Evidence::Cover(search);
+    r
+}
+
+/// Proves the asked conditions.
+pub fn certify(setup: &Setup, opts: &Options, progress: &dyn Progress) -> Outcome {
+    let start = Instant::now();
+    let mut ws = Ws::new(&setup.net);
+    let v0 = jet(
+        &setup.net,
+        [iv(0.0, 0.0), iv(0.0, 0.0)],
+        Order::Value,
+        &mut ws,
+    )
+    .v;
+    let mut results: Vec<ConditionResult> = Vec::new();
+    for &kind in &opts.conditions {
+        progress.begin(kind.name());
+        let t = Instant::now();
+        let mut r = match kind {
+            ConditionKind::Decrease => decrease(setup, opts, progress),
+            ConditionKind::Positivity => positivity(setup, opts, progress),
+            ConditionKind::Roa => roa(setup, opts, progress),
+            ConditionKind::ControllerBound => controller_bound(setup),
+            ConditionKind::ControllerDecrease => {
+                let bound_ok = results
+                    .iter()
+                    .find(|c| c.kind == ConditionKind::ControllerBound)
+                    .map_or_else(|| controller_bound(setup).verdict, |c| c.verdict);
+                controller_decrease(setup, opts, progress, bound_ok)
+            }
+        };
+        r.seconds = t.elapsed().as_secs_f64();
+        results.push(r);
+    }
+    let verdict = Verdict::worst(results.iter().map(|r| r.verdict));
+    Outcome {
+        conditions: results,
+        verdict,
+        v0: [v0.inf(), v0.sup()],
+        seconds: start.elapsed().as_secs_f64(),
+    }
+}
+
+/// The float value of D̃ at the worst curvature (for the search of the worst point).
+fn decrease_f64<'a>(setup: &'a Setup, kappas: &[f64]) -> impl Fn([f64; 2]) -> f64 + Sync + 'a {
+    let auth = setup.tan_max.inf() / setup.params.wheelbase.hi;
+    let kappas = kappas.to_vec();
+    move |p| {
+        let mut ws = Workspace::new(&setup.net, 0.0);
+        let j = setup.net.eval(&mut F64, p, Order::Gradient, &mut ws);
+        let fx = Frenet::new(&mut F64, &p[0], &p[1]);
+        kappas
+            .iter()
+            .map(|&k| decrease_tilde(&mut F64, &j.g, &fx, k, &auth))
+            .fold(f64::NEG_INFINITY, f64::max)
+    }
+}
+
+fn decrease(setup: &Setup, opts: &Options, progress: &dyn Progress) -> ConditionResult {
+    let mut r = ConditionResult::new(ConditionKind::Decrease);
+    let judge = DecreaseJudge::new(setup);
+    let mut ws = Ws::new(&setup.net);
+    if setup.params.r_in == 0.0 {
+        if let Some(c) = judge.counterexample_at([0.0, 0.0], &mut ws) {
+            r.counterexample = Some(c);
+            r.verdict = Verdict::Refuted;
+            return r;
+        }
+        r.note = Some(
+            "r_in = 0: a C1 V attains its minimum over the closed disc; at an interior minimum grad V = 0 and D = 0, \
+             so D < 0 on the whole disc is possible only if the minimum lies on the outer circle, where no region of \
+             attraction exists. Not searched; use r_in > 0."
+                .into(),
+        );
+        return r;
+    }
+    let f = decrease_f64(setup, &judge.kappas);
+    let (p, _) = sampling::maximize(&setup.region, opts.samples, &f);
+    if let Some(c) = judge.counterexample_at(p, &mut ws) {
+        r.counterexample = Some(c);
+        r.verdict = Verdict::Refuted;
+        return r;
+    }
+    let attained = judge
+        .kappas
+        .iter()
+        .map(|&k| judge.at_point(p, k, &mut ws).inf())
+        .fold(f64::NEG_INFINITY, f64::max);
+    let root = setup.region.root();
+    let search = bnb::search(&judge, root, &opts.budget, progress);
+    let certified = search.extreme_bound(true);
+    r = finish(r, search);
+    if r.verdict == Verdict::Certified {
+        if let Some(hi) = certified {
+            r.margin = Some([
+                setup.scale_by_speed(attained.min(hi), false),
+                setup.scale_by_speed(hi, true),
+            ]);
+            r.witness = Some(p);
+        }
+    }
+    r
+}
+
+fn positivity(setup: &Setup, opts: &Options, progress: &dyn Progress) -> ConditionResult {
+    let mut r = ConditionResult::new(ConditionKind::Positivity);
+    let judge = LevelJudge {
+        setup,
+        shape: setup.region,
+        side: Side::Above,
+        level: 0.0,
+        refute: true,
+    };
+    let mut ws = Ws::new(&setup.net);
+    let (p, _) = sampling::maximize(&setup.region, opts.samples, &|p| -setup.net.value_f64(p));
+    let vp = judge.value_at(p, &mut ws);
+    if setup.region.contains_point(p) && vp.sup() <= 0.0 {
+        r.counterexample = Some(Counterexample {
+            state: p,
+            value: [vp.inf(), vp.sup()],
+            at: String::new(),
+            circle_angle: None,
+        });
+        r.verdict = Verdict::Refuted;
+        return r;
+    }
+    let search = bnb::search(&judge, setup.region.root(), &opts.budget, progress);
+    let certified = search.extreme_bound(false);
+    r = finish(r, search);
+    if r.verdict == Verdict::Certified {
+        if let Some(lo) = certified {
+            r.margin = Some([lo, vp.sup().max(lo)]);
+            r.witness = Some(p);
+        }
+    }
+    r
+}
+
+fn roa(setup: &Setup, opts: &Options, progress: &dyn Progress) -> ConditionResult {
+    let mut r = ConditionResult::new(ConditionKind::Roa);
+    let p = &setup.params;
+    let (disc, circle) = (Shape::Disc { r: p.r_in }, Shape::Circle { r: p.r_out });
+    let mut ws = Ws::new(&setup.net);
+    let net = &setup.net;
+    // Float estimates: the largest V on the disc, the smallest on the circle (by angle).
+    let (pin, vin) = sampling::maximize(&disc, opts.samples, &|x| net.value_f64(x));
+    let n_phi = 16 * opts.samples;
+    let (mut phi_best, mut vout) = (0.0, f64::INFINITY);
+    for i in 0..n_phi {
+        let phi =
+            -std::f64::consts::PI + 2.0 * std::f64::consts::PI * (i as f64 + 0.5) / n_phi as f64;
+        let v = net.value_f64([p.r_out * phi.cos(), p.r_out * phi.sin()]);
+        if v < vout {
+            (phi_best, vout) = (phi, v);
+        }
+    }
+    let mut step = std::f64::consts::PI / n_phi as f64;
+    for _ in 0..50 {
+        for s in [-step, step] {
+            let v = net.value_f64([
+                p.r_out * (phi_best + s).cos(),
+                p.r_out * (phi_best + s).sin(),
+            ]);
+            if v < vout {
+                (phi_best, vout) = (phi_best + s, v);
+            }
+        }
+        step *= 0.6;
+    }
+    let lj = |shape, side, level| LevelJudge {
+        setup,
+        shape,
+        side,
+        level,
+        refute: false,
+    };
+    let v_in = lj(disc, Side::Below, 0.0).value_at(pin, &mut ws);
+    let out_box = circle_point(p.r_out, phi_best).expect("|phi| <= pi");
+    let v_out = lj(circle, Side::Above, 0.0).value_over(&out_box, &mut ws);
+    let in_ok = disc.contains_point(pin);
+    if in_ok && v_in.inf() >= v_out.sup() {
+        r.verdict = Verdict::Refuted;
+        r.counterexample = Some(Counterexample {
+            state: pin,
+            value: [v_in.inf(), v_in.sup()],
+            at: format!(
+                "V here >= V(r_out cos {phi_best}, r_out sin {phi_best}) on the outer circle, enclosed in [{}, {}]: \
+                 beta_in >= beta*, no region of attraction",
+                v_out.inf(),
+                v_out.sup()
+            ),
+            circle_angle: Some(phi_best),
+        });
+        return r;
+    }
+    let tau = 0.5 * (vin.max(v_in.inf()) + vout.min(v_out.sup()));
+    let s_disc = bnb::search(
+        &lj(disc, Side::Below, tau),
+        disc.root(),
+        &opts.budget,
+        progress,
+    );
+    let s_circle = bnb::search(
+        &lj(circle, Side::Above, tau),
+        circle.root(),
+        &opts.budget,
+        progress,
+    );
+    r.boxes = s_disc.boxes + s_circle.boxes;
+    let done = s_disc.stopped.is_none() && s_circle.stopped.is_none();
+    if done {
+        r.verdict = Verdict::Certified;
+        let b_in = s_disc.extreme_bound(true).unwrap_or(tau);
+        let b_out = s_circle.extreme_bound(false).unwrap_or(tau);
+        let lo = (iv(b_out, b_out) - iv(b_in, b_in)).inf();
+        let hi = (v_out - v_in).sup();
+        r.margin = Some([lo, hi.max(lo)]);
+        r.witness = Some(pin);
+    } else {
+        r.stopped = s_disc.stopped.or(s_circle.stopped);
+        r.note = Some(format!("could not separate the levels at tau = {tau}"));
+    }
+    r.evidence = Evidence::Levels {
+        tau,
+        outer_angle: phi_best,
+        disc: s_disc,
+        circle: s_circle,
+    };
+    r
+}
+
+fn controller_bound(setup: &Setup) -> ConditionResult {
+    let mut r = ConditionResult::new(ConditionKind::ControllerBound);
+    let Some(k) = setup.controller else {
+        r.note = Some(
+            "no linear controller given (--controller k1,k2 or a controller entry in the model)"
+                .into(),
+        );
+        return r;
+    };
+    let m = max_steering(&k, setup.params.r_out);
+    let u = iv(setup.params.max_steer, setup.params.max_steer);
+    let gap = u - m;
+    if m.sup() <= setup.params.max_steer {
+        r.verdict = Verdict::Certified;
+        r.margin = Some([gap.inf(), gap.sup()]);
+        r.evidence = Evidence::Bound { upper: m.sup() };
+    } else {
+        let p = worst_point(&k, setup.params.r_out);
+        let ux = (iv(k.k[0], k.k[0]) * iv(p[0], p[0]) + iv(k.k[1], k.k[1]) * iv(p[1], p[1])).abs();
+        if setup.region.contains_point(p) && ux.inf() > setup.params.max_steer {
+            r.verdict = Verdict::Refuted;
+            r.counterexample = Some(Counterexample {
+                state: p,
+                value: [ux.inf(), ux.sup()],
+                at: format!("|k.x| exceeds max_steer = {}", setup.params.max_steer),
+                circle_angle: None,
+            });
+        } else {
+            r.note = Some(format!(
+                "max |k.x| = r_out |k| in [{}, {}] touches max_steer",
+                m.inf(),
+                m.sup()
+            ));
+        }
+    }
+    r
+}
+
+fn controller_decrease(
+    setup: &Setup,
+    opts: &Options,
+    progress: &dyn Progress,
+    bound: Verdict,
+) -> ConditionResult {
+    let mut r = ConditionResult::new(ConditionKind::ControllerDecrease);
+    let Some(k) = setup.controller else {
+        r.note = Some(
+            "no linear controller given (--controller k1,k2 or a controller entry in the model)"
+                .into(),
+        );
+        return r;
+    };
+    if bound != Verdict::Certified {
+        r.note = Some("not attempted: the law is not proved to stay within the steering limits (controller_bound)".into());
+        return r;
+    }
+    let judge = ControllerJudge {
+        setup,
+        k,
+        shape: setup.region,
+    };
+    let mut ws = Ws::new(&setup.net);
+    let kappas = setup.kappas.clone();
+    let f = |p: [f64; 2]| {
+        let mut w = Workspace::new(&setup.net, 0.0);
+        let j = setup.net.eval(&mut F64, p, Order::Gradient, &mut w);
+        let fx = Frenet::new(&mut F64, &p[0], &p[1]);
+        let tu = (k.k[0] * p[0] + k.k[1] * p[1]).tan();
+        let mut worst = f64::NEG_INFINITY;
+        for &kap in &kappas {
+            for l in setup.params.wheelbase.endpoints() {
+                worst = worst.max(lie_tilde(&mut F64, &j.g, &fx, kap, &tu, &(1.0 / l)));
+            }
+        }
+        worst
+    };
+    let (p, _) = sampling::maximize(&setup.region, opts.samples, &f);
+    if let Some(c) = judge.counterexample_at(p, &mut ws) {
+        r.counterexample = Some(c);
+        r.verdict = Verdict::Refuted;
+        return r;
+    }
+    let search = bnb::search(&judge, setup.region.root(), &opts.budget, progress);
+    let certified = search.extreme_bound(true);
+    r = finish(r, search);
+    if r.verdict == Verdict::Certified {
+        if let Some(hi) = certified {
+            let att = judge.at_point(p, &mut ws).min(hi);
+            r.margin = Some([
+                setup.scale_by_speed(att, false),
+                setup.scale_by_speed(hi, true),
+            ]);
+            r.witness = Some(p);
+        }
+    }
+    r
+}

@@ -1,0 +1,90 @@
+//! `clfcert audit CERT --model M --vehicle V`: exit 0 when every claim re-verifies, 1 when
+//! the certificate is invalid (the reasons are printed), 65 on unreadable input.
+
+use super::inputs::{self, Inputs};
+use super::tables::interval;
+use clap::Args as ClapArgs;
+use clfcert::certificate::Certificate;
+use clfcert::checker::audit;
+use clfcert::verdict::exit;
+use std::path::PathBuf;
+
+#[derive(ClapArgs)]
+pub struct Args {
+    /// The certificate (JSON) to check.
+    pub certificate: PathBuf,
+    /// The model file the certificate claims to be about.
+    #[arg(long, value_name = "FILE")]
+    pub model: PathBuf,
+    #[command(flatten)]
+    pub inputs: Inputs,
+    /// Print the audit report as JSON.
+    #[arg(long)]
+    pub json: bool,
+}
+
+pub fn run(a: Args) -> anyhow::Result<i32> {
+    let cert = Certificate::load(&a.certificate)?;
+    let model = inputs::model(&a.model)?;
+    let params = inputs::params(&a.inputs)?;
+    let controller = inputs::controller(&model, &a.inputs.overrides)?;
+    let pool = rayon::ThreadPoolBuilder::new().build()?;
+    let report = pool.install(|| audit(&cert, &model, &params, controller));
+    if a.json {
+        println!("{}", serde_json::to_string_pretty(&report)?);
+    } else {
+        println!(
+            "clfcert audit {} (model {}, {})",
+            a.certificate.display(),
+            a.model.display(),
+            cert.model.network
+        );
+        for c in &cert.conditions {
+            let ca = report.conditions.iter().find(|x| x.name == c.name);
+            let status = match ca {
+                Some(x) if x.ok => "re-verified",
+                Some(_) => "INVALID",
+                None => "not checked",
+            };
+            let leaves = ca
+                .map(|x| format!("{} leaves, {} open", x.leaves, x.open))
+                .unwrap_or_default();
+            println!(
+                "  {:20} claimed {:12} margin {:32} {status} ({leaves})",
+                c.name.name(),
+                c.verdict.as_str(),
+                interval(c.margin)
+            );
+        }
+        for p in report
+            .problems
+            .iter()
+            .chain(report.conditions.iter().flat_map(|c| c.problems.iter()))
+            .take(50)
+        {
+            println!("  problem: {p}");
+        }
+        let n = report.problems.len()
+            + report
+                .conditions
+                .iter()
+                .map(|c| c.problems.len())
+                .sum::<usize>();
+        if n > 50 {
+            println!("  ... and {} more problems", n - 50);
+        }
+        if report.valid {
+            println!(
+                "valid: the certificate's claims (verdict {}) re-verify ({} leaves, {:.3} s)",
+                report.verdict, report.leaves_checked, report.seconds
+            );
+        } else {
+            println!("INVALID: {n} problem(s)");
+        }
+    }
+    Ok(if report.valid {
+        exit::OK
+    } else {
+        exit::REFUTED
+    })
+}

@@ -1,0 +1,101 @@
+//! JUnit XML for CI systems: one test case per condition (certified passes, refuted is a
+//! failure, inconclusive an error).
+
+use clfcert::report::CertifyReport;
+use clfcert::verdict::Verdict;
+use std::fmt::Write;
+
+fn esc(s: &str) -> String {
+    s.replace('&', "&amp;")
+        .replace('<', "&lt;")
+        .replace('>', "&gt;")
+        .replace('"', "&quot;")
+        .replace('\'', "&apos;")
+}
+
+pub fn render(r: &CertifyReport) -> String {
+    let failures = r
+        .conditions
+        .iter()
+        .filter(|c| c.verdict == Verdict::Refuted)
+        .count();
+    let errors = r
+        .conditions
+        .iter()
+        .filter(|c| c.verdict == Verdict::Inconclusive)
+        .count();
+    let n = r.conditions.len();
+    let suite = esc(&format!("clfcert certify {}", r.model));
+    let class = esc(&format!(
+        "clfcert.certify.{}",
+        std::path::Path::new(&r.model)
+            .file_stem()
+            .map(|s| s.to_string_lossy().into_owned())
+            .unwrap_or_default()
+    ));
+    let mut x = String::from("<?xml version=\"1.0\" encoding=\"UTF-8\"?>\n");
+    let _ = writeln!(
+        x,
+        "<testsuites name=\"clfcert\" tests=\"{n}\" failures=\"{failures}\" errors=\"{errors}\" time=\"{:.6}\">",
+        r.seconds
+    );
+    let _ = writeln!(
+        x,
+        "  <testsuite name=\"{suite}\" tests=\"{n}\" failures=\"{failures}\" errors=\"{errors}\" skipped=\"0\" time=\"{:.6}\">",
+        r.seconds
+    );
+    for c in &r.conditions {
+        let _ = writeln!(
+            x,
+            "    <testcase classname=\"{class}\" name=\"{}\" time=\"{:.6}\">",
+            c.name.name(),
+            c.seconds
+        );
+        let margin = c
+            .margin
+            .map(|m| format!("margin [{}, {}] ({})", m[0], m[1], c.margin_meaning))
+            .unwrap_or_default();
+        match c.verdict {
+            Verdict::Certified => {}
+            Verdict::Refuted => {
+                let detail = c
+                    .counterexample
+                    .as_ref()
+                    .map(|x| {
+                        format!(
+                            "counterexample at {:?}: value in [{}, {}] {}",
+                            x.state, x.value[0], x.value[1], x.at
+                        )
+                    })
+                    .unwrap_or_default();
+                let _ = writeln!(
+                    x,
+                    "      <failure type=\"refuted\" message=\"{}: refuted\">{}</failure>",
+                    c.name.name(),
+                    esc(&detail)
+                );
+            }
+            Verdict::Inconclusive => {
+                let detail = format!(
+                    "{} open boxes; {}",
+                    c.unresolved_count,
+                    c.note.clone().unwrap_or_default()
+                );
+                let _ = writeln!(
+                    x,
+                    "      <error type=\"inconclusive\" message=\"{}: inconclusive\">{}</error>",
+                    c.name.name(),
+                    esc(&detail)
+                );
+            }
+        }
+        let _ = writeln!(
+            x,
+            "      <system-out>{}</system-out>",
+            esc(&format!("{}; {margin}", c.statement))
+        );
+        let _ = writeln!(x, "    </testcase>");
+    }
+    x.push_str("  </testsuite>\n</testsuites>\n");
+    x
+}

@@ -1,0 +1,67 @@
+//! Argument parsing and dispatch. Library errors become exit codes here (and only here).
+
+mod audit;
+mod certify;
+mod inputs;
+mod junit;
+mod progress;
+mod tables;
+
+use clap::{Parser, Subcommand};
+use clfcert::error::Error;
+use clfcert::verdict::exit;
+
+/// Formal certification and audit of neural control Lyapunov functions for path following.
+///
+/// Exit status: 0 certified (audit: valid), 1 refuted (audit: invalid), 2 inconclusive,
+/// 64 usage error, 65 bad input data, 70 internal error.
+#[derive(Parser)]
+#[command(name = "clfcert", version, about, long_about = None, propagate_version = true)]
+struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Subcommand)]
+enum Command {
+    /// Prove the CLF conditions of a model on the Lyapunov region, or refute them.
+    Certify(certify::Args),
+    /// Re-check a certificate against a model and a vehicle file, without searching.
+    Audit(audit::Args),
+}
+
+/// Runs the command line; returns the exit code.
+pub fn main() -> i32 {
+    let cli = match Cli::try_parse() {
+        Ok(c) => c,
+        Err(e) => {
+            let code = match e.kind() {
+                clap::error::ErrorKind::DisplayHelp | clap::error::ErrorKind::DisplayVersion => {
+                    exit::OK
+                }
+                _ => exit::USAGE,
+            };
+            let _ = e.print();
+            return code;
+        }
+    };
+    let run = std::panic::catch_unwind(|| match cli.command {
+        Command::Certify(a) => certify::run(a),
+        Command::Audit(a) => audit::run(a),
+    });
+    match run {
+        Ok(Ok(code)) => code,
+        Ok(Err(e)) => {
+            eprintln!("clfcert: error: {e:#}");
+            match e.downcast_ref::<Error>() {
+                Some(Error::Input(_)) => exit::DATA,
+                Some(Error::Usage(_)) => exit::USAGE,
+                _ => exit::INTERNAL,
+            }
+        }
+        Err(_) => {
+            eprintln!("clfcert: internal error (a bug: please report it with the command line)");
+            exit::INTERNAL
+        }
+    }
+}

@@ -1,0 +1,59 @@
+//! A progress display on stderr (indicatif) for proofs that take longer than a second; only
+//! when stderr is a terminal and `-q` is not given.
+
+use clfcert::bnb::Progress;
+use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
+use std::io::IsTerminal;
+use std::sync::Mutex;
+use std::time::{Duration, Instant};
+
+pub struct Bar {
+    bar: Option<ProgressBar>,
+    start: Instant,
+    shown: Mutex<bool>,
+    what: Mutex<String>,
+}
+
+impl Bar {
+    pub fn new(quiet: bool) -> Bar {
+        let bar = (!quiet && std::io::stderr().is_terminal()).then(|| {
+            let b = ProgressBar::with_draw_target(None, ProgressDrawTarget::hidden());
+            b.set_style(
+                ProgressStyle::with_template("{spinner} {elapsed} {msg}").expect("template"),
+            );
+            b
+        });
+        Bar {
+            bar,
+            start: Instant::now(),
+            shown: Mutex::new(false),
+            what: Mutex::new(String::new()),
+        }
+    }
+
+    pub fn finish(&self) {
+        if let Some(b) = &self.bar {
+            b.finish_and_clear();
+        }
+    }
+}
+
+impl Progress for Bar {
+    fn begin(&self, what: &str) {
+        *self.what.lock().expect("lock") = what.to_string();
+    }
+
+    fn level(&self, judged: usize, frontier: usize) {
+        let Some(b) = &self.bar else { return };
+        let mut shown = self.shown.lock().expect("lock");
+        if !*shown && self.start.elapsed() > Duration::from_secs(1) {
+            b.set_draw_target(ProgressDrawTarget::stderr());
+            b.enable_steady_tick(Duration::from_millis(120));
+            *shown = true;
+        }
+        let what = self.what.lock().expect("lock").clone();
+        b.set_message(format!(
+            "{what}: {judged} boxes judged, {frontier} in the next level"
+        ));
+    }
+}

@@ -1,0 +1,108 @@
+//! Human-readable reports (tabled).
+
+use clfcert::report::CertifyReport;
+use clfcert::verdict::Verdict;
+use tabled::settings::Style;
+use tabled::{Table, Tabled};
+
+/// A number in a short fixed form.
+pub fn num(x: f64) -> String {
+    if x == 0.0 || (1e-3..1e4).contains(&x.abs()) {
+        format!("{x:.6}")
+    } else {
+        format!("{x:.3e}")
+    }
+}
+
+pub fn interval(m: Option<[f64; 2]>) -> String {
+    m.map(|[a, b]| format!("[{}, {}]", num(a), num(b)))
+        .unwrap_or_else(|| "-".into())
+}
+
+#[derive(Tabled)]
+struct Row {
+    condition: String,
+    verdict: String,
+    #[tabled(rename = "margin [lo, hi]")]
+    margin: String,
+    boxes: usize,
+    time: String,
+    note: String,
+}
+
+pub fn certify(r: &CertifyReport) -> String {
+    let rows: Vec<Row> = r
+        .conditions
+        .iter()
+        .map(|c| Row {
+            condition: c.name.name().into(),
+            verdict: c.verdict.to_string(),
+            margin: interval(c.margin),
+            boxes: c.boxes,
+            time: format!("{:.3} s", c.seconds),
+            note: match (c.verdict, &c.counterexample, &c.note) {
+                (_, Some(x), _) => format!(
+                    "fails at (d, theta) = ({}, {})",
+                    num(x.state[0]),
+                    num(x.state[1])
+                ),
+                (Verdict::Inconclusive, _, n) => format!(
+                    "{} open boxes{}",
+                    c.unresolved_count,
+                    n.as_ref().map(|n| format!("; {n}")).unwrap_or_default()
+                ),
+                (_, _, Some(n)) => n.clone(),
+                _ => c.margin_meaning.clone(),
+            },
+        })
+        .collect();
+    let p = &r.parameters;
+    let mut s = format!(
+        "clfcert certify {} ({}, sha256 {}…)\n",
+        r.model,
+        r.network,
+        &r.model_sha256[..12]
+    );
+    s += &format!(
+        "vehicle: v = {} m/s, L = {} m, u_max = {} rad ({:.3} deg); A: {} <= |x| <= {}; kappa = {} 1/m\n",
+        p.speed,
+        p.wheelbase,
+        p.max_steer,
+        p.max_steer.to_degrees(),
+        p.r_in,
+        p.r_out,
+        p.curvature
+    );
+    if let Some(k) = r.controller {
+        s += &format!("controller: u = {} d_e + {} theta_e\n", k.k[0], k.k[1]);
+    }
+    s += &Table::new(rows).with(Style::rounded()).to_string();
+    s += "\n";
+    if let Some(x) = &r.counterexample {
+        s += &format!(
+            "counterexample ({}): (d, theta) = ({:e}, {:e}), value in [{:e}, {:e}] {}\n",
+            x.condition.name(),
+            x.state[0],
+            x.state[1],
+            x.value[0],
+            x.value[1],
+            x.at
+        );
+    }
+    s += &format!("V(0) in {}\n", interval(Some(r.v0)));
+    if let Some(v) = r.invariance {
+        s += &format!(
+            "invariance (decrease on A and beta_in < beta*; what analyze/mission/monitor rely on): {v}\n"
+        );
+    }
+    if let Some(c) = &r.certificate {
+        s += &format!("certificate written to {c}\n");
+    }
+    s += &format!(
+        "verdict: {} ({} boxes, {:.3} s)\n",
+        r.verdict.as_str().to_uppercase(),
+        r.boxes,
+        r.seconds
+    );
+    s
+}

@@ -1,0 +1,207 @@
+//! The paper's form of the decrease condition: a fixed linear law u = k·x (unsaturated).
+//!
+//! - bound: |k·x| ≤ u_max on A. The maximum of |k·x| over A is r_out·‖k‖ (attained on
+//!   the outer circle in the direction of k), so this is one rigorous inequality.
+//! - decrease: (∇V·f)(x, k·x)/v = V_d sin θ + V_θ (tan(k·x)/L − κ cos θ/(1 − dκ)) < 0 on A,
+//!   for every L in its range (1/L enters as an interval) and both curvature endpoints.
+//!   It relies on the bound (proved first): on A, k·x ∈ [−u_max, u_max].
+
+use super::{Setup, Ws, ivx, jet, pad, sin_cos};
+use crate::activation::Order;
+use crate::arith::{Inari, iv};
+use crate::bnb::{Counterexample, Judge, Judgement, Method};
+use crate::dynamics::{Frenet, curvature_term, lie_tilde};
+use crate::elementary::tan_interval;
+use crate::model::LinearController;
+use crate::region::{Box2, Overlap, Shape};
+use inari::Interval;
+
+/// Enclosure of max over A of |k·x| = r_out ‖k‖.
+pub fn max_steering(k: &LinearController, r_out: f64) -> Interval {
+    let (a, b) = (iv(k.k[0], k.k[0]), iv(k.k[1], k.k[1]));
+    (a.sqr() + b.sqr()).sqrt() * iv(r_out, r_out)
+}
+
+/// A point of A (just inside the outer circle, along k) where |k·x| is largest, for a
+/// counterexample to the bound.
+pub fn worst_point(k: &LinearController, r_out: f64) -> [f64; 2] {
+    let n = (k.k[0] * k.k[0] + k.k[1] * k.k[1]).sqrt();
+    let s = r_out * (1.0 - 1e-12) / n;
+    [k.k[0] * s, k.k[1] * s]
+}
+
+pub struct ControllerJudge<'a> {
+    pub setup: &'a Setup,
+    pub k: LinearController,
+    pub shape: Shape,
+}
+
+impl ControllerJudge<'_> {
+    /// u = k·x over the box, clipped to [−u_max, u_max] (sound given the bound condition).
+    fn tan_u(&self, x: &[Interval; 2]) -> (Interval, Interval) {
+        let u = iv(self.k.k[0], self.k.k[0]) * x[0] + iv(self.k.k[1], self.k.k[1]) * x[1];
+        let m = self.setup.params.max_steer;
+        let u = u.intersection(iv(-m, m));
+        let u = if u.is_empty() { iv(-m, m) } else { u };
+        let (lo, hi) = tan_interval(u.inf(), u.sup());
+        (u, iv(lo, hi))
+    }
+
+    fn lie(&self, x: [Interval; 2], g: &[Interval; 2], kappa: f64) -> Interval {
+        let (sin_t, cos_t) = sin_cos(x[1]);
+        let (_, t) = self.tan_u(&x);
+        lie_tilde(
+            &mut Inari,
+            g,
+            &Frenet {
+                d: x[0],
+                sin_t,
+                cos_t,
+            },
+            kappa,
+            &t,
+            &self.setup.inv_l,
+        )
+    }
+
+    /// The largest lower bound of (∇V·f)/v at `p` over the curvature and wheelbase corners:
+    /// the attained side of the margin.
+    pub fn at_point(&self, p: [f64; 2], ws: &mut Ws) -> f64 {
+        let x = [iv(p[0], p[0]), iv(p[1], p[1])];
+        let j = jet(&self.setup.net, x, Order::Gradient, ws);
+        let (sin_t, cos_t) = sin_cos(x[1]);
+        let fx = Frenet {
+            d: x[0],
+            sin_t,
+            cos_t,
+        };
+        let (_, t) = self.tan_u(&x);
+        let mut best = f64::NEG_INFINITY;
+        for &k in &self.setup.kappas {
+            for l in self.setup.params.wheelbase.endpoints() {
+                let inv = iv(1.0, 1.0) / iv(l, l);
+                best = best.max(lie_tilde(&mut Inari, &j.g, &fx, k, &t, &inv).inf());
+            }
+        }
+        best
+    }
+
+    pub fn counterexample_at(&self, p: [f64; 2], ws: &mut Ws) -> Option<Counterexample> {
+        if !self.shape.contains_point(p) {
+            return None;
+        }
+        let x = [iv(p[0], p[0]), iv(p[1], p[1])];
+        let j = jet(&self.setup.net, x, Order::Gradient, ws);
+        for &k in &self.setup.kappas {
+            // The condition must hold for every L in its range: failing at one refutes it.
+            for l in self.setup.params.wheelbase.endpoints() {
+                let (sin_t, cos_t) = sin_cos(x[1]);
+                let (_, t) = self.tan_u(&x);
+                let inv = iv(1.0, 1.0) / iv(l, l);
+                let d = lie_tilde(
+                    &mut Inari,
+                    &j.g,
+                    &Frenet {
+                        d: x[0],
+                        sin_t,
+                        cos_t,
+                    },
+                    k,
+                    &t,
+                    &inv,
+                );
+                if d.inf() >= 0.0 {
+                    let vd = iv(self.setup.params.speed.lo, self.setup.params.speed.hi) * d;
+                    return Some(Counterexample {
+                        state: p,
+                        value: [vd.inf(), vd.sup()],
+                        at: format!("kappa = {k}, L = {l}, u = k.x"),
+                        circle_angle: None,
+                    });
+                }
+            }
+        }
+        None
+    }
+}
+
+impl Judge for ControllerJudge<'_> {
+    type Ws = Ws;
+    fn workspace(&self) -> Ws {
+        Ws::new(&self.setup.net)
+    }
+
+    fn judge(&self, b: &Box2, ws: &mut Ws) -> Judgement {
+        let e = match self.shape.overlap(b) {
+            Overlap::Disjoint => return Judgement::Outside,
+            Overlap::Meets(e) => e,
+        };
+        let s = self.setup;
+        let x = ivx(&e);
+        let j1 = jet(&s.net, x, Order::Gradient, ws);
+        let nat: Vec<f64> = s
+            .kappas
+            .iter()
+            .map(|&k| self.lie(x, &j1.g, k).sup())
+            .collect();
+        if nat.iter().all(|&d| d < 0.0) {
+            let worst = nat.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+            return Judgement::Closed {
+                by: Method::Interval,
+                bound: pad(worst, true, 0.0),
+            };
+        }
+        // Mean-value form (docs/soundness.md): ∂h/∂x from the Hessian of V and sec² u.
+        let j2 = jet(&s.net, x, Order::Hessian, ws);
+        let cp = e.center();
+        let c = [iv(cp[0], cp[0]), iv(cp[1], cp[1])];
+        let jc = jet(&s.net, c, Order::Gradient, ws);
+        let (st, ct) = sin_cos(x[1]);
+        let (_, tau) = self.tan_u(&x);
+        let sec2 = iv(1.0, 1.0) + tau.sqr();
+        let m = s.inv_l;
+        let [vd, vt] = j2.g;
+        let [hdd, hdt, htt] = j2.h;
+        let (k1, k2) = (iv(self.k.k[0], self.k.k[0]), iv(self.k.k[1], self.k.k[1]));
+        let ed = [x[0] - c[0], x[1] - c[1]];
+        let mut worst = f64::NEG_INFINITY;
+        let mut open = false;
+        let mut w = [0.0f64; 2];
+        for (i, &kappa) in s.kappas.iter().enumerate() {
+            let phi = curvature_term(&mut Inari, &x[0], &ct, kappa);
+            let kk = iv(kappa, kappa);
+            let den = iv(1.0, 1.0) - x[0] * kk;
+            let (phi_d, phi_t) = if kappa == 0.0 {
+                (iv(0.0, 0.0), iv(0.0, 0.0))
+            } else {
+                (kk.sqr() * ct / den.sqr(), -(kk * st) / den)
+            };
+            let rate = tau * m - phi;
+            let hd = hdd * st + hdt * rate + vt * (sec2 * k1 * m - phi_d);
+            let ht = hdt * st + vd * ct + htt * rate + vt * (sec2 * k2 * m - phi_t);
+            let hc = self.lie(c, &jc.g, kappa);
+            let bound = (hc + hd * ed[0] + ht * ed[1]).sup().min(nat[i]);
+            if bound < 0.0 {
+                worst = worst.max(bound);
+            } else {
+                open = true;
+                w = [w[0].max((hd * ed[0]).mag()), w[1].max((ht * ed[1]).mag())];
+            }
+        }
+        if !open {
+            return Judgement::Closed {
+                by: Method::MeanValue,
+                bound: pad(worst, true, 0.0),
+            };
+        }
+        if let Some(cex) = self.counterexample_at(cp, ws) {
+            return Judgement::Counterexample(cex);
+        }
+        let dim = if w[0].is_finite() && w[1].is_finite() && w != [0.0, 0.0] {
+            if w[1] > w[0] { 1 } else { 0 }
+        } else {
+            e.widest()
+        };
+        Judgement::Split { dim }
+    }
+}

@@ -1,0 +1,224 @@
+//! The decrease condition D̃(x, κ) < 0 on a set, for every curvature endpoint, at the
+//! largest wheelbase (worst case) with the authority T/L enclosed.
+//!
+//! Two enclosures of sup D̃ over a box E, the better one kept (both are upper bounds):
+//! 1. natural: D̃ evaluated with the interval gradient of V over E;
+//! 2. mean-value: D̃(E) ⊆ D̃(c) + ∇D̃(E)·(E − c) around the centre c, with ∇D̃ from the
+//!    interval Hessian of V (docs/soundness.md, "Mean-value form of D"). |V_θ| is smooth
+//!    where V_θ has one sign on E; otherwise sup D̃ ≤ sup g − (T/L)·inf |V_θ| with
+//!    g = V_d sin θ − V_θ φ and inf |V_θ| ≥ |V_θ(c)| − |∇V_θ(E)·(E − c)|.
+
+use super::{Setup, Ws, ivx, jet, pad, sin_cos};
+use crate::activation::Order;
+use crate::arith::{Inari, iv};
+use crate::bnb::{Counterexample, Judge, Judgement, Method};
+use crate::dynamics::{Frenet, curvature_term, decrease_tilde};
+use crate::network::Jet;
+use crate::region::{Box2, Overlap, Shape};
+use inari::Interval;
+
+/// Judges D̃ < 0 on `shape` (normally the region A).
+pub struct DecreaseJudge<'a> {
+    pub setup: &'a Setup,
+    pub shape: Shape,
+    /// Curvatures to check (endpoints of the curvature interval).
+    pub kappas: Vec<f64>,
+}
+
+impl<'a> DecreaseJudge<'a> {
+    pub fn new(setup: &'a Setup) -> Self {
+        DecreaseJudge {
+            setup,
+            shape: setup.region,
+            kappas: setup.kappas.clone(),
+        }
+    }
+}
+
+/// φ = κ cos θ/(1 − dκ) and its partial derivatives over a box.
+struct Phi {
+    v: Interval,
+    dd: Interval,
+    dt: Interval,
+}
+
+fn phi(d: Interval, st: Interval, ct: Interval, kappa: f64) -> Phi {
+    let zero = iv(0.0, 0.0);
+    if kappa == 0.0 {
+        return Phi {
+            v: zero,
+            dd: zero,
+            dt: zero,
+        };
+    }
+    let k = iv(kappa, kappa);
+    let den = iv(1.0, 1.0) - d * k;
+    Phi {
+        v: k * ct / den,
+        dd: k.sqr() * ct / den.sqr(),
+        dt: -(k * st) / den,
+    }
+}
+
+/// The mean-value upper bound of D̃ over `x` (box) around `c` (point), given the order-2
+/// jet over the box and the order-1 jet at the centre. Also returns the per-dimension
+/// contributions |∂D̃|·|E − c|, which guide the split.
+pub fn mean_value_sup(
+    setup: &Setup,
+    x: [Interval; 2],
+    c: [Interval; 2],
+    jb: &Jet<Interval>,
+    jc: &Jet<Interval>,
+    kappa: f64,
+) -> (f64, [f64; 2]) {
+    let (st, ct) = sin_cos(x[1]);
+    let (sc, cc) = sin_cos(c[1]);
+    let e = [x[0] - c[0], x[1] - c[1]];
+    let [vd, vt] = jb.g;
+    let [hdd, hdt, htt] = jb.h;
+    let p = phi(x[0], st, ct, kappa);
+    let phi_c = curvature_term(&mut Inari, &c[0], &cc, kappa);
+    let auth = setup.authority;
+    // ∂g/∂d and ∂g/∂θ for g = V_d sin θ − V_θ φ (without the |V_θ| term).
+    let gd = hdd * st - hdt * p.v - vt * p.dd;
+    let gt = hdt * st + vd * ct - htt * p.v - vt * p.dt;
+    let sign = if vt.inf() > 0.0 {
+        1.0
+    } else if vt.sup() < 0.0 {
+        -1.0
+    } else {
+        0.0
+    };
+    if sign != 0.0 {
+        // h = g − s·(T/L)·V_θ is smooth on the box.
+        let s = iv(sign, sign) * auth;
+        let hd = gd - hdt * s;
+        let ht = gt - htt * s;
+        let hc = jc.g[0] * sc - jc.g[1] * (phi_c + s);
+        let bound = hc + hd * e[0] + ht * e[1];
+        (bound.sup(), [(hd * e[0]).mag(), (ht * e[1]).mag()])
+    } else {
+        let gc = jc.g[0] * sc - jc.g[1] * phi_c;
+        let g_sup = (gc + gd * e[0] + gt * e[1]).sup();
+        let delta = hdt * e[0] + htt * e[1]; // V_θ(x) − V_θ(c)
+        let abs_min = (iv(jc.g[1].mig(), jc.g[1].mig()) - iv(delta.mag(), delta.mag()))
+            .inf()
+            .max(0.0);
+        let bound = iv(g_sup, g_sup) - auth * iv(abs_min, abs_min);
+        (
+            bound.sup(),
+            [
+                (gd * e[0]).mag() + (hdt * e[0]).mag(),
+                (gt * e[1]).mag() + (htt * e[1]).mag(),
+            ],
+        )
+    }
+}
+
+impl DecreaseJudge<'_> {
+    /// D̃ enclosure at a point for curvature κ.
+    pub fn at_point(&self, p: [f64; 2], kappa: f64, ws: &mut Ws) -> Interval {
+        let x = [iv(p[0], p[0]), iv(p[1], p[1])];
+        let (sin_t, cos_t) = sin_cos(x[1]);
+        let j = jet(&self.setup.net, x, Order::Gradient, ws);
+        let fx = Frenet {
+            d: x[0],
+            sin_t,
+            cos_t,
+        };
+        decrease_tilde(&mut Inari, &j.g, &fx, kappa, &self.setup.authority)
+    }
+
+    /// A counterexample at `p` if D̃(p, κ) ≥ 0 is proved for some κ and p ∈ set is proved.
+    pub fn counterexample_at(&self, p: [f64; 2], ws: &mut Ws) -> Option<Counterexample> {
+        if !self.shape.contains_point(p) {
+            return None;
+        }
+        for &k in &self.kappas {
+            let d = self.at_point(p, k, ws);
+            if d.inf() >= 0.0 {
+                let vd = iv(self.setup.params.speed.lo, self.setup.params.speed.hi) * d;
+                return Some(Counterexample {
+                    state: p,
+                    value: [vd.inf(), vd.sup()],
+                    at: format!(
+                        "kappa = {k}, L = {} (largest wheelbase)",
+                        self.setup.params.wheelbase.hi
+                    ),
+                    circle_angle: None,
+                });
+            }
+        }
+        None
+    }
+}
+
+impl Judge for DecreaseJudge<'_> {
+    type Ws = Ws;
+    fn workspace(&self) -> Ws {
+        Ws::new(&self.setup.net)
+    }
+
+    fn judge(&self, b: &Box2, ws: &mut Ws) -> Judgement {
+        let e = match self.shape.overlap(b) {
+            Overlap::Disjoint => return Judgement::Outside,
+            Overlap::Meets(e) => e,
+        };
+        let s = self.setup;
+        let x = ivx(&e);
+        let (sin_t, cos_t) = sin_cos(x[1]);
+        let fx = Frenet {
+            d: x[0],
+            sin_t,
+            cos_t,
+        };
+        let j1 = jet(&s.net, x, Order::Gradient, ws);
+        let mut worst = f64::NEG_INFINITY;
+        let mut pending = Vec::new();
+        for &k in &self.kappas {
+            let d = decrease_tilde(&mut Inari, &j1.g, &fx, k, &s.authority).sup();
+            if d < 0.0 {
+                worst = worst.max(d);
+            } else {
+                pending.push((k, d));
+            }
+        }
+        if pending.is_empty() {
+            return Judgement::Closed {
+                by: Method::Interval,
+                bound: pad(worst, true, 0.0),
+            };
+        }
+        let j2 = jet(&s.net, x, Order::Hessian, ws);
+        let cp = e.center();
+        let c = [iv(cp[0], cp[0]), iv(cp[1], cp[1])];
+        let jc = jet(&s.net, c, Order::Gradient, ws);
+        let mut open = false;
+        let mut contrib = [0.0f64; 2];
+        for (k, nat) in pending {
+            let (m, w) = mean_value_sup(s, x, c, &j2, &jc, k);
+            let bound = nat.min(m);
+            if bound < 0.0 {
+                worst = worst.max(bound);
+            } else {
+                open = true;
+                contrib = [contrib[0].max(w[0]), contrib[1].max(w[1])];
+            }
+        }
+        if !open {
+            return Judgement::Closed {
+                by: Method::MeanValue,
+                bound: pad(worst, true, 0.0),
+            };
+        }
+        if let Some(cex) = self.counterexample_at(cp, ws) {
+            return Judgement::Counterexample(cex);
+        }
+        let dim = if contrib[0].is_finite() && contrib[1].is_finite() && contrib != [0.0, 0.0] {
+            if contrib[1] > contrib[0] { 1 } else { 0 }
+        } else {
+            e.widest()
+        };
+        Judgement::Split { dim }
+    }
+}

@@ -1,0 +1,19 @@
+//! clfcert: formal certification and audit of neural control Lyapunov functions (CLFs) for
+//! path following. See `README.md`, `docs/` and `../shared/MATH.md` for what is proved.
+pub mod activation;
+pub mod arith;
+pub mod bnb;
+pub mod certificate;
+pub mod certify;
+pub mod checker;
+pub mod conditions;
+pub mod dynamics;
+pub mod elementary;
+pub mod error;
+pub mod model;
+pub mod network;
+pub mod region;
+pub mod report;
+pub mod sampling;
+pub mod vehicle;
+pub mod verdict;

@@ -1,0 +1,170 @@
+//! Float-only search for extreme points: where a condition is closest to failing. Sampling
+//! never decides a verdict; it only proposes points that interval arithmetic then checks
+//! (a counterexample, or the attained side of a margin).
+
+use crate::region::Shape;
+
+/// Points of an n×n grid over the shape's root square that lie in the shape (by a float
+/// test; candidates only). For a circle: n·4 points on the circle.
+pub fn candidates(shape: &Shape, n: usize) -> Vec<[f64; 2]> {
+    match *shape {
+        Shape::Circle { r } => (0..4 * n)
+            .map(|i| {
+                let phi = -std::f64::consts::PI
+                    + 2.0 * std::f64::consts::PI * (i as f64 + 0.5) / (4 * n) as f64;
+                [r * phi.cos(), r * phi.sin()]
+            })
+            .collect(),
+        _ => {
+            let root = shape.root();
+            let (lo, inner, outer) = match *shape {
+                Shape::Annulus { r_in, r_out } => (root.d.lo, r_in, r_out),
+                Shape::Disc { r } => (root.d.lo, 0.0, r),
+                Shape::Circle { .. } => unreachable!(),
+            };
+            let w = root.width(0);
+            let mut v = Vec::with_capacity(n * n);
+            for i in 0..n {
+                for k in 0..n {
+                    let p = [
+                        lo + w * (i as f64 + 0.5) / n as f64,
+                        lo + w * (k as f64 + 0.5) / n as f64,
+                    ];
+                    let r = (p[0] * p[0] + p[1] * p[1]).sqrt();
+                    if r >= inner && r <= outer {
+                        v.push(p);
+                    }
+                }
+            }
+            // Extremes often lie on the boundary circles: sample them too.
+            for r in [inner, outer] {
+                if r > 0.0 {
+                    for i in 0..4 * n {
+                        let phi = 2.0 * std::f64::consts::PI * (i as f64 + 0.25) / (4 * n) as f64;
+                        v.push(project(shape, [r * phi.cos(), r * phi.sin()]));
+                    }
+                }
+            }
+            if v.is_empty() {
+                v.push([inner.max(0.0), 0.0]);
+            }
+            v
+        }
+    }
+}
+
+/// Projects a point onto the shape (float; for keeping local search inside it).
+pub fn project(shape: &Shape, p: [f64; 2]) -> [f64; 2] {
+    let r = (p[0] * p[0] + p[1] * p[1]).sqrt();
+    let (lo, hi) = match *shape {
+        Shape::Annulus { r_in, r_out } => (r_in, r_out),
+        Shape::Disc { r } => (0.0, r),
+        Shape::Circle { r } => (r, r),
+    };
+    if r == 0.0 {
+        return if lo > 0.0 { [lo, 0.0] } else { p };
+    }
+    let t = r.clamp(lo, hi) / r;
+    [p[0] * t, p[1] * t]
+}
+
+/// Moves a point radially, by a relative 1e-9 or less, until [`Shape::contains_point`]
+/// proves it inside the shape (boundary points from the projection usually are not).
+pub fn settle(shape: &Shape, p: [f64; 2]) -> [f64; 2] {
+    if shape.contains_point(p) {
+        return p;
+    }
+    let r = (p[0] * p[0] + p[1] * p[1]).sqrt();
+    let (lo, hi) = match *shape {
+        Shape::Annulus { r_in, r_out } => (r_in, r_out),
+        Shape::Disc { r } => (0.0, r),
+        Shape::Circle { .. } => return p,
+    };
+    if r == 0.0 {
+        return p;
+    }
+    for eps in [1e-12, 1e-10, 1e-9, 1e-7] {
+        let target = r.clamp(lo * (1.0 + eps), hi * (1.0 - eps));
+        let q = [p[0] * target / r, p[1] * target / r];
+        if shape.contains_point(q) {
+            return q;
+        }
+    }
+    p
+}
+
+/// Pattern search from `p0` (float), staying in the shape.
+fn refine(
+    shape: &Shape,
+    f: &(dyn Fn([f64; 2]) -> f64 + Sync),
+    p0: [f64; 2],
+    v0: f64,
+    step0: f64,
+) -> ([f64; 2], f64) {
+    let (mut best, mut val, mut step) = (p0, v0, step0);
+    for _ in 0..120 {
+        let mut moved = false;
+        for dir in [
+            [1.0, 0.0],
+            [-1.0, 0.0],
+            [0.0, 1.0],
+            [0.0, -1.0],
+            [0.7, 0.7],
+            [-0.7, 0.7],
+            [0.7, -0.7],
+            [-0.7, -0.7],
+        ] {
+            let q = project(shape, [best[0] + step * dir[0], best[1] + step * dir[1]]);
+            let fq = f(q);
+            if fq > val {
+                best = q;
+                val = fq;
+                moved = true;
+            }
+        }
+        if !moved {
+            step *= 0.5;
+        }
+    }
+    (best, val)
+}
+
+/// The point maximizing `f` (float): the 8 best candidates of an n×n grid and of the
+/// boundary circles, at least four grid steps apart, as starting points, each refined by a pattern search, the best
+/// kept; finally [`settle`]d into the shape. Returns the point and its float value.
+pub fn maximize(shape: &Shape, n: usize, f: &(dyn Fn([f64; 2]) -> f64 + Sync)) -> ([f64; 2], f64) {
+    use rayon::prelude::*;
+    let pts = candidates(shape, n);
+    let mut vals: Vec<([f64; 2], f64)> = pts
+        .par_iter()
+        .map(|&p| (p, f(p)))
+        .filter(|(_, v)| !v.is_nan())
+        .collect();
+    if vals.is_empty() {
+        return (pts[0], f(pts[0]));
+    }
+    vals.sort_by(|a, b| b.1.total_cmp(&a.1));
+    let step = shape.root().width(0) / n as f64;
+    // Starting points: the best candidates, at least two grid steps apart.
+    let mut starts: Vec<([f64; 2], f64)> = Vec::new();
+    for &(p, v) in &vals {
+        if starts.len() == 8 {
+            break;
+        }
+        if starts
+            .iter()
+            .all(|(q, _)| (p[0] - q[0]).hypot(p[1] - q[1]) > 4.0 * step)
+        {
+            starts.push((p, v));
+        }
+    }
+    let (best, _) = starts
+        .par_iter()
+        .map(|&(p, v)| refine(shape, f, p, v, step))
+        .reduce(
+            || (starts[0].0, f64::NEG_INFINITY),
+            |a, b| if b.1 > a.1 { b } else { a },
+        );
+    let best = settle(shape, best);
+    (best, f(best))
+}

@@ -1,0 +1,364 @@
+//! The vehicle file: speed, wheelbase, steering limit, the Lyapunov region and the path
+//! curvature (MATH.md, "Model"). Exactly these keys (`docs/formats.md`):
+//!
+//! ```toml
+//! [vehicle]
+//! speed = 0.5                        # m/s, number or [lo, hi], > 0
+//! wheelbase = 0.3                    # m, number or [lo, hi], > 0
+//! max_steer = 0.7853981633974483     # rad, 0 < max_steer < pi/2
+//! [region]
+//! r_in = 0.2                         # 0 <= r_in < r_out
+//! r_out = 0.8
+//! [path]
+//! curvature = 0.0                    # 1/m, number or [lo, hi]; |curvature| * r_out < 1
+//! ```
+//! Every number is the exact binary64 value written; intervals are closed.
+
+use crate::error::InputError;
+use crate::model::sha256_hex;
+use serde::{Deserialize, Serialize};
+use std::path::Path;
+use toml::Spanned;
+
+/// A closed interval of a parameter, lo ≤ hi (a number is the interval [x, x]).
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Range {
+    pub lo: f64,
+    pub hi: f64,
+}
+
+impl Range {
+    pub fn point(x: f64) -> Range {
+        Range { lo: x, hi: x }
+    }
+    pub fn is_point(&self) -> bool {
+        self.lo == self.hi
+    }
+    /// The distinct endpoints (one for a point).
+    pub fn endpoints(&self) -> Vec<f64> {
+        if self.is_point() {
+            vec![self.lo]
+        } else {
+            vec![self.lo, self.hi]
+        }
+    }
+    pub fn mag(&self) -> f64 {
+        self.lo.abs().max(self.hi.abs())
+    }
+}
+
+impl std::fmt::Display for Range {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        if self.is_point() {
+            write!(f, "{}", self.lo)
+        } else {
+            write!(f, "[{}, {}]", self.lo, self.hi)
+        }
+    }
+}
+
+/// The parameters a proof is made for. Construct through [`Params::validated`] (or
+/// [`load_vehicle`]) so the invariants below hold.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Params {
+    /// v, m/s, lo > 0.
+    pub speed: Range,
+    /// L, m, lo > 0.
+    pub wheelbase: Range,
+    /// u_max, rad, 0 < u_max < π/2.
+    pub max_steer: f64,
+    /// Inner radius of the Lyapunov region, 0 ≤ r_in < r_out.
+    pub r_in: f64,
+    pub r_out: f64,
+    /// κ, 1/m, with max |κ| · r_out < 1.
+    pub curvature: Range,
+}
+
+/// A number or a `[lo, hi]` pair in the TOML file.
+#[derive(Deserialize, Clone, Copy, Debug)]
+#[serde(untagged)]
+enum NumOrRange {
+    Num(f64),
+    Range([f64; 2]),
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct FileVehicle {
+    speed: Spanned<NumOrRange>,
+    wheelbase: Spanned<NumOrRange>,
+    max_steer: Spanned<f64>,
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct FileRegion {
+    r_in: Spanned<f64>,
+    r_out: Spanned<f64>,
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct FilePath {
+    curvature: Spanned<NumOrRange>,
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct FileParams {
+    vehicle: FileVehicle,
+    region: FileRegion,
+    path: FilePath,
+}
+
+/// A parameter problem: which field and why (the caller attaches the file or flag).
+#[derive(Debug, Clone, PartialEq)]
+pub struct ParamError {
+    pub field: &'static str,
+    pub problem: String,
+}
+
+fn perr(field: &'static str, problem: impl Into<String>) -> ParamError {
+    ParamError {
+        field,
+        problem: problem.into(),
+    }
+}
+
+fn range_of(v: NumOrRange, field: &'static str) -> Result<Range, ParamError> {
+    let r = match v {
+        NumOrRange::Num(x) => Range::point(x),
+        NumOrRange::Range([lo, hi]) => Range { lo, hi },
+    };
+    if !r.lo.is_finite() || !r.hi.is_finite() {
+        return Err(perr(field, format!("must be finite, got {r}")));
+    }
+    if r.lo > r.hi {
+        return Err(perr(
+            field,
+            format!("interval [{}, {}] has lo > hi", r.lo, r.hi),
+        ));
+    }
+    Ok(r)
+}
+
+impl Params {
+    /// Checks the invariants of [`Params`] and names the first field that breaks one.
+    pub fn validated(self) -> Result<Params, ParamError> {
+        let finite = |x: f64, f: &'static str| {
+            if x.is_finite() {
+                Ok(())
+            } else {
+                Err(perr(f, format!("must be finite, got {x}")))
+            }
+        };
+        for (r, f) in [
+            (self.speed, "vehicle.speed"),
+            (self.wheelbase, "vehicle.wheelbase"),
+            (self.curvature, "path.curvature"),
+        ] {
+            range_of(NumOrRange::Range([r.lo, r.hi]), f)?;
+        }
+        finite(self.max_steer, "vehicle.max_steer")?;
+        finite(self.r_in, "region.r_in")?;
+        finite(self.r_out, "region.r_out")?;
+        if self.speed.lo <= 0.0 {
+            return Err(perr(
+                "vehicle.speed",
+                format!("must be > 0 m/s, got {}", self.speed),
+            ));
+        }
+        if self.wheelbase.lo <= 0.0 {
+            return Err(perr(
+                "vehicle.wheelbase",
+                format!("must be > 0 m, got {}", self.wheelbase),
+            ));
+        }
+        // The binary64 number 1.5707963267948966 lies below π/2, so `<=` it is `< π/2`.
+        if !(self.max_steer > 0.0 && self.max_steer <= crate::elementary::PI_2_LO) {
+            return Err(perr(
+                "vehicle.max_steer",
+                format!(
+                    "must satisfy 0 < max_steer < pi/2 rad, got {}",
+                    self.max_steer
+                ),
+            ));
+        }
+        if self.r_in < 0.0 {
+            return Err(perr(
+                "region.r_in",
+                format!("must be >= 0, got {}", self.r_in),
+            ));
+        }
+        if self.r_out <= self.r_in {
+            return Err(perr(
+                "region.r_out",
+                format!("must be > r_in = {}, got {}", self.r_in, self.r_out),
+            ));
+        }
+        // |κ|·|d| < 1 on the whole region (the model is valid only there): rounded up.
+        let kd = (self.curvature.mag() * self.r_out).next_up();
+        if kd >= 1.0 {
+            return Err(perr(
+                "path.curvature",
+                format!(
+                    "|curvature| * r_out must be < 1 (the error model breaks down at the curvature centre), got {kd}"
+                ),
+            ));
+        }
+        Ok(self)
+    }
+
+    /// The canonical text of the parameters (stable key order, shortest round-trip numbers).
+    pub fn canonical_json(&self) -> String {
+        serde_json::to_string(self).expect("finite parameters serialize")
+    }
+
+    /// SHA-256 of [`Params::canonical_json`]: what certificates bind to.
+    pub fn sha256(&self) -> String {
+        sha256_hex(self.canonical_json().as_bytes())
+    }
+}
+
+/// Parses a vehicle file's text; `path` names it in messages.
+pub fn parse_vehicle(path: &Path, text: &str) -> Result<Params, InputError> {
+    let f: FileParams = toml::from_str(text).map_err(|e| {
+        let at = e
+            .span()
+            .map(|s| format!("line {}", crate::error::line_of(text, s.start)));
+        InputError::new(path, at, e.message().trim().to_string())
+    })?;
+    let line = |s: std::ops::Range<usize>| crate::error::line_of(text, s.start);
+    let spans = [
+        ("vehicle.speed", line(f.vehicle.speed.span())),
+        ("vehicle.wheelbase", line(f.vehicle.wheelbase.span())),
+        ("vehicle.max_steer", line(f.vehicle.max_steer.span())),
+        ("region.r_in", line(f.region.r_in.span())),
+        ("region.r_out", line(f.region.r_out.span())),
+        ("path.curvature", line(f.path.curvature.span())),
+    ];
+    let wrap = |e: ParamError| {
+        let l = spans.iter().find(|(n, _)| *n == e.field).map(|(_, l)| *l);
+        let at = match l {
+            Some(l) => format!("line {l}: {}", e.field),
+            None => e.field.to_string(),
+        };
+        InputError::at(path, at, e.problem)
+    };
+    let p = Params {
+        speed: range_of(*f.vehicle.speed.get_ref(), "vehicle.speed").map_err(wrap)?,
+        wheelbase: range_of(*f.vehicle.wheelbase.get_ref(), "vehicle.wheelbase").map_err(wrap)?,
+        max_steer: *f.vehicle.max_steer.get_ref(),
+        r_in: *f.region.r_in.get_ref(),
+        r_out: *f.region.r_out.get_ref(),
+        curvature: range_of(*f.path.curvature.get_ref(), "path.curvature").map_err(wrap)?,
+    };
+    p.validated().map_err(wrap)
+}
+
+/// Reads and validates a vehicle file.
+pub fn load_vehicle(path: &Path) -> Result<Params, InputError> {
+    let text = std::fs::read_to_string(path)
+        .map_err(|e| InputError::whole(path, format!("cannot read: {e}")))?;
+    parse_vehicle(path, &text)
+}
+
+/// Parses a command-line value `x` or `lo,hi` into a range.
+pub fn parse_range_arg(s: &str) -> Result<Range, String> {
+    let parts: Vec<&str> = s.split(',').map(str::trim).collect();
+    let num = |t: &str| {
+        t.parse::<f64>()
+            .map_err(|_| format!("{t:?} is not a number"))
+    };
+    match parts.as_slice() {
+        [x] => Ok(Range::point(num(x)?)),
+        [lo, hi] => Ok(Range {
+            lo: num(lo)?,
+            hi: num(hi)?,
+        }),
+        _ => Err(format!("{s:?}: expected a number or lo,hi")),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    const PAPER: &str = "[vehicle]\nspeed = 0.5\nwheelbase = 0.3\nmax_steer = 0.7853981633974483\n\
+                         [region]\nr_in = 0.2\nr_out = 0.8\n[path]\ncurvature = 0.0\n";
+
+    fn err(text: &str) -> String {
+        parse_vehicle(Path::new("v.toml"), text)
+            .unwrap_err()
+            .to_string()
+    }
+
+    #[test]
+    fn reads_the_paper_car() {
+        let p = parse_vehicle(Path::new("v.toml"), PAPER).unwrap();
+        assert_eq!(p.speed, Range::point(0.5));
+        assert_eq!(p.curvature, Range::point(0.0));
+        let with_ranges = PAPER
+            .replace("speed = 0.5", "speed = [0.4, 0.6]")
+            .replace("curvature = 0.0", "curvature = [-0.4, 0.4]");
+        let q = parse_vehicle(Path::new("v.toml"), &with_ranges).unwrap();
+        assert_eq!(q.speed, Range { lo: 0.4, hi: 0.6 });
+        assert_ne!(p.sha256(), q.sha256());
+    }
+
+    #[test]
+    fn bad_values_name_the_field_and_line() {
+        let cases = [
+            (
+                PAPER.replace("speed = 0.5", "speed = -1.0"),
+                "line 2: vehicle.speed",
+            ),
+            (
+                PAPER.replace("speed = 0.5", "speed = [0.6, 0.4]"),
+                "lo > hi",
+            ),
+            (
+                PAPER.replace("wheelbase = 0.3", "wheelbase = 0"),
+                "vehicle.wheelbase",
+            ),
+            (
+                PAPER.replace("max_steer = 0.7853981633974483", "max_steer = 1.6"),
+                "vehicle.max_steer",
+            ),
+            (PAPER.replace("r_in = 0.2", "r_in = 0.9"), "region.r_out"),
+            (PAPER.replace("r_in = 0.2", "r_in = -0.1"), "region.r_in"),
+            (
+                PAPER.replace("curvature = 0.0", "curvature = 1.25"),
+                "path.curvature",
+            ),
+            (
+                PAPER.replace("curvature = 0.0", "curvature = nan"),
+                "path.curvature",
+            ),
+            (PAPER.replace("speed = 0.5", "speed = inf"), "finite"),
+            (PAPER.replace("speed = 0.5", "sped = 0.5"), "sped"),
+            (PAPER.replace("[path]\ncurvature = 0.0\n", ""), "path"),
+            (PAPER.replace("r_out = 0.8", "r_out = \"0.8\""), "line 7"),
+        ];
+        for (text, want) in cases {
+            let m = err(&text);
+            assert!(
+                m.starts_with("v.toml: ") && m.contains(want),
+                "want {want:?} in {m}"
+            );
+        }
+    }
+
+    #[test]
+    fn range_arguments() {
+        assert_eq!(parse_range_arg("0.5").unwrap(), Range::point(0.5));
+        assert_eq!(
+            parse_range_arg("-0.4, 0.4").unwrap(),
+            Range { lo: -0.4, hi: 0.4 }
+        );
+        assert!(parse_range_arg("a").is_err());
+        assert!(parse_range_arg("1,2,3").is_err());
+    }
+}
