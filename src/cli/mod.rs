@@ -8,7 +8,7 @@ mod progress;
 mod tables;
 
 use clap::{Parser, Subcommand};
-use clfcert::error::Error;
+use clfcert::error::{Error, InputError};
 use clfcert::verdict::exit;
 
 /// Formal certification and audit of neural control Lyapunov functions for path following.
@@ -53,6 +53,9 @@ pub fn main() -> i32 {
         Ok(Ok(code)) => code,
         Ok(Err(e)) => {
             eprintln!("clfcert: error: {e:#}");
+            if e.downcast_ref::<InputError>().is_some() {
+                return exit::DATA;
+            }
             match e.downcast_ref::<Error>() {
                 Some(Error::Input(_)) => exit::DATA,
                 Some(Error::Usage(_)) => exit::USAGE,

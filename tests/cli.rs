@@ -1,0 +1,357 @@
+//! The `clfcert` binary: exit codes, the JSON output deserialized into its typed structs,
+//! JUnit, certificates and audit, and bad input (ripgrep's habits).
+mod common;
+
+use clfcert::checker::AuditReport;
+use clfcert::conditions::ConditionKind;
+use clfcert::model::sha256_hex;
+use clfcert::report::CertifyReport;
+use clfcert::verdict::Verdict;
+use common::path;
+use std::process::{Command, Output};
+
+const M6: &str = "certificates/paper_car_2x6.json";
+const CAR: &str = "certificates/paper_car.toml";
+
+fn clfcert(args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_clfcert"))
+        .args(args)
+        .current_dir(common::root())
+        .output()
+        .unwrap()
+}
+
+fn code(o: &Output) -> i32 {
+    o.status.code().unwrap()
+}
+
+fn stderr(o: &Output) -> String {
+    String::from_utf8_lossy(&o.stderr).into_owned()
+}
+
+fn json(o: &Output) -> CertifyReport {
+    serde_json::from_slice(&o.stdout)
+        .unwrap_or_else(|e| panic!("{e}: {}", String::from_utf8_lossy(&o.stdout)))
+}
+
+#[test]
+fn certified_model_exits_0_with_typed_json() {
+    let o = clfcert(&["certify", M6, "--vehicle", CAR, "--json"]);
+    assert_eq!(code(&o), 0, "{}", stderr(&o));
+    let r = json(&o);
+    assert_eq!(r.verdict, Verdict::Certified);
+    assert_eq!(r.invariance, Some(Verdict::Certified));
+    let names: Vec<ConditionKind> = r.conditions.iter().map(|c| c.name).collect();
+    use ConditionKind::*;
+    assert_eq!(
+        names,
+        vec![
+            Decrease,
+            Positivity,
+            Roa,
+            ControllerBound,
+            ControllerDecrease
+        ]
+    );
+    assert!(
+        r.conditions
+            .iter()
+            .all(|c| c.verdict == Verdict::Certified && c.margin.is_some())
+    );
+    let d = &r.conditions[0];
+    let [lo, hi] = d.margin.unwrap();
+    assert!(lo <= hi && hi < 0.0);
+    assert!(r.counterexample.is_none());
+    assert_eq!(
+        r.model_sha256,
+        sha256_hex(&std::fs::read(path(M6)).unwrap())
+    );
+    assert!(r.v0[0] <= r.v0[1] && r.boxes > 0 && r.seconds > 0.0);
+    assert_eq!(r.parameters.r_out, 0.8);
+    // The raw JSON has the documented top-level keys.
+    let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    for k in [
+        "verdict",
+        "conditions",
+        "counterexample",
+        "V0",
+        "boxes",
+        "seconds",
+        "model_sha256",
+        "parameters",
+    ] {
+        assert!(v.get(k).is_some(), "missing key {k}");
+    }
+}
+
+#[test]
+fn refuted_model_exits_1_with_a_counterexample() {
+    let o = clfcert(&[
+        "certify",
+        "certificates/paper_car_2x6.onnx",
+        "--vehicle",
+        CAR,
+        "--max-steer",
+        "0.3",
+        "--json",
+    ]);
+    assert_eq!(code(&o), 1);
+    let r = json(&o);
+    assert_eq!(r.verdict, Verdict::Refuted);
+    let c = r.counterexample.unwrap();
+    assert_eq!(c.condition, ConditionKind::Decrease);
+    assert!(c.value[0] >= 0.0, "the enclosure lies on the wrong side");
+    assert_eq!(r.parameters.max_steer, 0.3);
+}
+
+#[test]
+fn budget_exhaustion_exits_2_and_lists_open_boxes() {
+    let o = clfcert(&[
+        "certify",
+        M6,
+        "--vehicle",
+        CAR,
+        "--json",
+        "--max-boxes",
+        "20",
+        "--conditions",
+        "decrease",
+    ]);
+    assert_eq!(code(&o), 2);
+    let r = json(&o);
+    let d = &r.conditions[0];
+    assert_eq!(d.verdict, Verdict::Inconclusive);
+    assert_eq!(d.stopped, Some(clfcert::bnb::Stop::MaxBoxes));
+    assert!(d.unresolved_count > 0 && !d.unresolved.is_empty());
+    assert!(
+        d.margin.is_none(),
+        "no margin is claimed for an open condition"
+    );
+}
+
+#[test]
+fn human_report_and_junit() {
+    let dir = tempfile::tempdir().unwrap();
+    let junit = dir.path().join("r.xml");
+    let o = clfcert(&[
+        "certify",
+        M6,
+        "--vehicle",
+        CAR,
+        "--max-steer",
+        "0.3",
+        "--junit",
+        junit.to_str().unwrap(),
+    ]);
+    assert_eq!(code(&o), 1);
+    let out = String::from_utf8_lossy(&o.stdout);
+    assert!(
+        out.contains("verdict: REFUTED") && out.contains("counterexample (decrease)"),
+        "{out}"
+    );
+    let x = std::fs::read_to_string(&junit).unwrap();
+    assert!(x.starts_with("<?xml"));
+    assert_eq!(x.matches("<testcase ").count(), 5);
+    assert!(x.contains("<failure type=\"refuted\""));
+    assert!(x.contains("name=\"positivity\""));
+}
+
+#[test]
+fn certificate_round_trip_through_audit() {
+    let dir = tempfile::tempdir().unwrap();
+    let cert = dir.path().join("c.json");
+    let c = cert.to_str().unwrap();
+    assert_eq!(
+        code(&clfcert(&[
+            "certify",
+            M6,
+            "--vehicle",
+            CAR,
+            "-q",
+            "--certificate",
+            c
+        ])),
+        0
+    );
+    let o = clfcert(&["audit", c, "--model", M6, "--vehicle", CAR, "--json"]);
+    assert_eq!(code(&o), 0, "{}", String::from_utf8_lossy(&o.stdout));
+    let a: AuditReport = serde_json::from_slice(&o.stdout).unwrap();
+    assert!(a.valid && a.leaves_checked > 0);
+    // Another vehicle, another model, a tampered certificate: invalid (exit 1), with reasons.
+    let o = clfcert(&[
+        "audit",
+        c,
+        "--model",
+        M6,
+        "--vehicle",
+        CAR,
+        "--wheelbase",
+        "0.31",
+    ]);
+    assert_eq!(code(&o), 1);
+    assert!(String::from_utf8_lossy(&o.stdout).contains("parameters"));
+    let o = clfcert(&[
+        "audit",
+        c,
+        "--model",
+        "certificates/paper_car_2x16x16.json",
+        "--vehicle",
+        CAR,
+    ]);
+    assert_eq!(code(&o), 1);
+    assert!(String::from_utf8_lossy(&o.stdout).contains("SHA-256"));
+    let text = std::fs::read_to_string(&cert).unwrap();
+    let bad = text.replacen("\"by\":\"mean_value\"", "\"by\":\"outside\"", 1);
+    std::fs::write(&cert, bad).unwrap();
+    let o = clfcert(&["audit", c, "--model", M6, "--vehicle", CAR]);
+    assert_eq!(code(&o), 1);
+    assert!(String::from_utf8_lossy(&o.stdout).contains("not proved disjoint"));
+    std::fs::write(&cert, "{not json").unwrap();
+    assert_eq!(
+        code(&clfcert(&["audit", c, "--model", M6, "--vehicle", CAR])),
+        65
+    );
+}
+
+#[test]
+fn usage_errors_exit_64() {
+    assert_eq!(code(&clfcert(&["certify"])), 64);
+    assert_eq!(
+        code(&clfcert(&["certify", M6, "--vehicle", CAR, "--bogus"])),
+        64
+    );
+    assert_eq!(
+        code(&clfcert(&[
+            "certify",
+            M6,
+            "--vehicle",
+            CAR,
+            "--conditions",
+            "speed"
+        ])),
+        64
+    );
+    assert_eq!(
+        code(&clfcert(&[
+            "certify",
+            M6,
+            "--vehicle",
+            CAR,
+            "--min-width",
+            "0"
+        ])),
+        64
+    );
+    assert_eq!(code(&clfcert(&["frobnicate"])), 64);
+    assert_eq!(code(&clfcert(&["--help"])), 0);
+    assert_eq!(code(&clfcert(&["--version"])), 0);
+}
+
+#[test]
+fn bad_input_exits_65_naming_file_and_field_and_writes_nothing() {
+    let dir = tempfile::tempdir().unwrap();
+    let cert = dir.path().join("never.json");
+    let c = cert.to_str().unwrap();
+    let v = dir.path().join("v.toml");
+    let text = std::fs::read_to_string(path(CAR))
+        .unwrap()
+        .replace("speed = 0.5", "speed = -0.5");
+    std::fs::write(&v, text).unwrap();
+    let o = clfcert(&[
+        "certify",
+        M6,
+        "--vehicle",
+        v.to_str().unwrap(),
+        "--certificate",
+        c,
+    ]);
+    assert_eq!(code(&o), 65);
+    let e = stderr(&o);
+    assert!(
+        e.contains("v.toml") && e.contains("vehicle.speed") && e.contains("> 0"),
+        "{e}"
+    );
+    assert!(!cert.exists());
+    let o = clfcert(&["certify", "no/such/model.onnx", "--vehicle", CAR]);
+    assert_eq!(code(&o), 65);
+    assert!(stderr(&o).contains("no/such/model.onnx"));
+    let o = clfcert(&["certify", "tests/data/onnx/bad_conv.onnx", "--vehicle", CAR]);
+    assert_eq!(code(&o), 65);
+    assert!(stderr(&o).contains("\"Conv\""));
+    let o = clfcert(&["certify", M6, "--vehicle", CAR, "--curvature", "2"]);
+    assert_eq!(code(&o), 65);
+    assert!(stderr(&o).contains("--curvature"), "{}", stderr(&o));
+    let o = clfcert(&["certify", M6, "--vehicle", CAR, "--controller", "1,x"]);
+    assert_eq!(code(&o), 65);
+    // An unwritable certificate path is an internal error (70), and nothing is left behind.
+    let o = clfcert(&[
+        "certify",
+        M6,
+        "--vehicle",
+        CAR,
+        "--certificate",
+        "/nonexistent/dir/c.json",
+    ]);
+    assert_eq!(code(&o), 70);
+}
+
+#[test]
+fn overrides_and_controller_flags() {
+    let o = clfcert(&["certify", M6, "--vehicle", CAR, "--json", "--no-controller"]);
+    let r = json(&o);
+    assert_eq!(r.conditions.len(), 3);
+    assert!(r.controller.is_none());
+    let o = clfcert(&[
+        "certify",
+        M6,
+        "--vehicle",
+        CAR,
+        "--json",
+        "--controller",
+        "-0.4,-0.8",
+        "--speed",
+        "0.4,0.6",
+    ]);
+    let r = json(&o);
+    assert_eq!(r.controller.unwrap().k, [-0.4, -0.8]);
+    assert_eq!(r.parameters.speed.lo, 0.4);
+    assert_eq!(r.verdict, Verdict::Certified, "speed only scales D");
+}
+
+/// Regression: the same leaves whatever the thread count (determinism of the search).
+#[test]
+fn certificates_do_not_depend_on_the_thread_count() {
+    let dir = tempfile::tempdir().unwrap();
+    let a = dir.path().join("a.json");
+    let b = dir.path().join("b.json");
+    let m = "certificates/paper_car_2x16x16.json";
+    assert_eq!(
+        code(&clfcert(&[
+            "certify",
+            m,
+            "--vehicle",
+            CAR,
+            "-q",
+            "--threads",
+            "1",
+            "--certificate",
+            a.to_str().unwrap()
+        ])),
+        0
+    );
+    assert_eq!(
+        code(&clfcert(&[
+            "certify",
+            m,
+            "--vehicle",
+            CAR,
+            "-q",
+            "--threads",
+            "3",
+            "--certificate",
+            b.to_str().unwrap()
+        ])),
+        0
+    );
+    assert_eq!(std::fs::read(&a).unwrap(), std::fs::read(&b).unwrap());
+}

@@ -1,0 +1,179 @@
+//! Helpers shared by the integration tests.
+#![allow(dead_code)]
+
+use clfcert::activation::Activation;
+use clfcert::bnb::{Budget, Silent};
+use clfcert::certify::{Options, Outcome, certify};
+use clfcert::conditions::{ConditionKind, Setup};
+use clfcert::model::{LinearController, Model, load_model};
+use clfcert::network::{Layer, Network};
+use clfcert::vehicle::{Params, Range};
+use std::path::{Path, PathBuf};
+
+pub fn root() -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+}
+
+pub fn shipped(name: &str) -> Model {
+    load_model(&root().join("certificates").join(name)).unwrap()
+}
+
+pub fn paper() -> Params {
+    Params {
+        speed: Range::point(0.5),
+        wheelbase: Range::point(0.3),
+        max_steer: std::f64::consts::FRAC_PI_4,
+        r_in: 0.2,
+        r_out: 0.8,
+        curvature: Range::point(0.0),
+    }
+    .validated()
+    .unwrap()
+}
+
+pub fn layer(inputs: usize, weight: Vec<f64>, bias: Vec<f64>, activation: Activation) -> Layer {
+    Layer {
+        inputs,
+        outputs: bias.len(),
+        weight,
+        bias,
+        activation,
+    }
+}
+
+/// V(d, θ) = a d + b θ + c (one identity layer).
+pub fn affine(a: f64, b: f64, c: f64) -> Network {
+    Network::new(vec![layer(2, vec![a, b], vec![c], Activation::Identity)]).unwrap()
+}
+
+pub fn budget() -> Budget {
+    Budget {
+        max_boxes: 200_000,
+        min_width: 1e-5,
+        deadline: None,
+    }
+}
+
+pub fn run(
+    net: &Network,
+    params: &Params,
+    k: Option<LinearController>,
+    conds: &[ConditionKind],
+) -> Outcome {
+    let setup = Setup::new(net.clone(), params.clone(), k);
+    let opts = Options {
+        budget: budget(),
+        ..Options::new(conds.to_vec())
+    };
+    certify(&setup, &opts, &Silent)
+}
+
+pub fn verdict_of(o: &Outcome, k: ConditionKind) -> clfcert::verdict::Verdict {
+    o.get(k).unwrap().verdict
+}
+
+pub fn path(p: &str) -> PathBuf {
+    root().join(Path::new(p))
+}
+
+/// A deterministic random stream (splitmix64).
+pub struct Rng(pub u64);
+
+impl Rng {
+    pub fn next_u64(&mut self) -> u64 {
+        self.0 = self.0.wrapping_add(0x9E3779B97F4A7C15);
+        let mut z = self.0;
+        z = (z ^ (z >> 30)).wrapping_mul(0xBF58476D1CE4E5B9);
+        z = (z ^ (z >> 27)).wrapping_mul(0x94D049BB133111EB);
+        z ^ (z >> 31)
+    }
+    /// Uniform in [0, 1).
+    pub fn uniform(&mut self) -> f64 {
+        (self.next_u64() >> 11) as f64 / (1u64 << 53) as f64
+    }
+    /// Standard normal (Box–Muller).
+    pub fn normal(&mut self) -> f64 {
+        let (u, v) = (self.uniform().max(1e-300), self.uniform());
+        (-2.0 * u.ln()).sqrt() * (2.0 * std::f64::consts::PI * v).cos()
+    }
+}
+
+/// V and ∇V at a point in MPFR at 256 bits: an evaluation independent of the prover's and
+/// far more precise, to re-check counterexamples.
+pub mod mp {
+    use clfcert::activation::Activation;
+    use clfcert::network::Network;
+    use rug::Float;
+
+    pub const PREC: u32 = 256;
+
+    pub fn f(x: f64) -> Float {
+        Float::with_val(PREC, x)
+    }
+
+    pub fn value_grad(net: &Network, x: [f64; 2]) -> (Float, [Float; 2]) {
+        let mut v = vec![f(x[0]), f(x[1])];
+        let mut g = vec![[f(1.0), f(0.0)], [f(0.0), f(1.0)]];
+        for l in net.layers() {
+            let mut nv = Vec::new();
+            let mut ng = Vec::new();
+            for j in 0..l.outputs {
+                let w = l.row(j);
+                let mut z = f(l.bias[j]);
+                let mut zg = [f(0.0), f(0.0)];
+                for i in 0..l.inputs {
+                    z += f(w[i]) * &v[i];
+                    for k in 0..2 {
+                        zg[k] += f(w[i]) * &g[i][k];
+                    }
+                }
+                let (a, d) = match l.activation {
+                    Activation::Identity => (z.clone(), f(1.0)),
+                    Activation::Tanh => {
+                        let t = z.clone().tanh();
+                        let d = f(1.0) - t.clone() * &t;
+                        (t, d)
+                    }
+                    Activation::Relu => {
+                        if z > 0 {
+                            (z.clone(), f(1.0))
+                        } else {
+                            (f(0.0), f(0.0))
+                        }
+                    }
+                    Activation::LeakyRelu { alpha } => {
+                        if z > 0 {
+                            (z.clone(), f(1.0))
+                        } else {
+                            (z.clone() * f(alpha), f(alpha))
+                        }
+                    }
+                    Activation::Sigmoid => {
+                        let s = f(1.0) / ((-z.clone()).exp() + 1u32);
+                        let d = s.clone() * (f(1.0) - s.clone());
+                        (s, d)
+                    }
+                    Activation::Softplus => {
+                        let sp = (z.clone().exp() + 1u32).ln();
+                        let s = f(1.0) / ((-z.clone()).exp() + 1u32);
+                        (sp, s)
+                    }
+                };
+                ng.push([d.clone() * &zg[0], d * &zg[1]]);
+                nv.push(a);
+            }
+            v = nv;
+            g = ng;
+        }
+        (v[0].clone(), g[0].clone())
+    }
+
+    /// D̃ = V_d sin θ − V_θ κ cos θ/(1 − dκ) − tan(u_max)/L·|V_θ| at a point.
+    pub fn decrease_tilde(net: &Network, x: [f64; 2], kappa: f64, max_steer: f64, l: f64) -> Float {
+        let (_, g) = value_grad(net, x);
+        let t = f(x[1]);
+        let phi = f(kappa) * t.clone().cos() / (f(1.0) - f(x[0]) * f(kappa));
+        let auth = f(max_steer).tan() / f(l);
+        g[0].clone() * t.sin() - g[1].clone() * phi - auth * g[1].clone().abs()
+    }
+}
