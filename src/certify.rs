@@ -188,12 +188,14 @@ pub fn certify(setup: &Setup, opts: &Options, progress: &dyn Progress) -> Outcom
 }
 
 /// The float value of D̃ at the worst curvature (for the search of the worst point).
-fn decrease_f64<'a>(setup: &'a Setup, kappas: &[f64]) -> impl Fn([f64; 2]) -> f64 + Sync + 'a {
+fn decrease_f64<'a>(
+    setup: &'a Setup,
+    kappas: &[f64],
+) -> impl Fn(&mut Workspace<f64>, [f64; 2]) -> f64 + Sync + 'a {
     let auth = setup.tan_max.inf() / setup.params.wheelbase.hi;
     let kappas = kappas.to_vec();
-    move |p| {
-        let mut ws = Workspace::new(&setup.net, 0.0);
-        let j = setup.net.eval(&mut F64, p, Order::Gradient, &mut ws);
+    move |ws, p| {
+        let j = setup.net.eval(&mut F64, p, Order::Gradient, ws);
         let fx = Frenet::new(&mut F64, &p[0], &p[1]);
         kappas
             .iter()
@@ -221,7 +223,7 @@ fn decrease(setup: &Setup, opts: &Options, progress: &dyn Progress) -> Condition
         return r;
     }
     let f = decrease_f64(setup, &judge.kappas);
-    let (p, _) = sampling::maximize(&setup.region, opts.samples, &f);
+    let (p, _) = sampling::maximize(&setup.region, opts.samples, &setup.net, &f);
     if let Some(c) = judge.counterexample_at(p, &mut ws) {
         r.counterexample = Some(c);
         r.verdict = Verdict::Refuted;
@@ -258,7 +260,11 @@ fn positivity(setup: &Setup, opts: &Options, progress: &dyn Progress) -> Conditi
         refute: true,
     };
     let mut ws = Ws::new(&setup.net);
-    let (p, _) = sampling::maximize(&setup.region, opts.samples, &|p| -setup.net.value_f64(p));
+    let value =
+        |ws: &mut Workspace<f64>, p: [f64; 2]| setup.net.eval(&mut F64, p, Order::Value, ws).v;
+    let (p, _) = sampling::maximize(&setup.region, opts.samples, &setup.net, &|ws, p| {
+        -value(ws, p)
+    });
     let vp = judge.value_at(p, &mut ws);
     if setup.region.contains_point(p) && vp.sup() <= 0.0 {
         r.counterexample = Some(Counterexample {
@@ -289,7 +295,9 @@ fn roa(setup: &Setup, opts: &Options, progress: &dyn Progress) -> ConditionResul
     let mut ws = Ws::new(&setup.net);
     let net = &setup.net;
     // Float estimates: the largest V on the disc, the smallest on the circle (by angle).
-    let (pin, vin) = sampling::maximize(&disc, opts.samples, &|x| net.value_f64(x));
+    let (pin, vin) = sampling::maximize(&disc, opts.samples, net, &|ws, x| {
+        net.eval(&mut F64, x, Order::Value, ws).v
+    });
     let n_phi = 16 * opts.samples;
     let (mut phi_best, mut vout) = (0.0, f64::INFINITY);
     for i in 0..n_phi {
@@ -438,9 +446,8 @@ fn controller_decrease(
     };
     let mut ws = Ws::new(&setup.net);
     let kappas = setup.kappas.clone();
-    let f = |p: [f64; 2]| {
-        let mut w = Workspace::new(&setup.net, 0.0);
-        let j = setup.net.eval(&mut F64, p, Order::Gradient, &mut w);
+    let f = |w: &mut Workspace<f64>, p: [f64; 2]| {
+        let j = setup.net.eval(&mut F64, p, Order::Gradient, w);
         let fx = Frenet::new(&mut F64, &p[0], &p[1]);
         let tu = (k.k[0] * p[0] + k.k[1] * p[1]).tan();
         let mut worst = f64::NEG_INFINITY;
@@ -451,7 +458,7 @@ fn controller_decrease(
         }
         worst
     };
-    let (p, _) = sampling::maximize(&setup.region, opts.samples, &f);
+    let (p, _) = sampling::maximize(&setup.region, opts.samples, &setup.net, &f);
     if let Some(c) = judge.counterexample_at(p, &mut ws) {
         r.counterexample = Some(c);
         r.verdict = Verdict::Refuted;

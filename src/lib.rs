@@ -17,3 +17,15 @@ pub mod report;
 pub mod sampling;
 pub mod vehicle;
 pub mod verdict;
+
+/// The soundness argument and the file formats, as written in `docs/`.
+pub mod docs {
+    #[doc = include_str!("../docs/soundness.md")]
+    pub mod soundness {}
+    #[doc = include_str!("../docs/formats.md")]
+    pub mod formats {}
+    #[doc = include_str!("../docs/certificate.md")]
+    pub mod certificate {}
+    #[doc = include_str!("../docs/dependencies.md")]
+    pub mod dependencies {}
+}

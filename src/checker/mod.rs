@@ -4,7 +4,7 @@
 //!
 //! What it shares: the model and vehicle parsers (the input both read), inari (the trusted
 //! interval library) and the certificate's serde types. What it does not share: network
-//! evaluation ([`eval`], MPFR elementary functions instead of the prover's tables), the
+//! evaluation (`eval`, MPFR elementary functions instead of the prover's tables), the
 //! region geometry, the condition formulas and the mean-value forms, all re-implemented
 //! here in a few hundred lines meant to be read.
 //!

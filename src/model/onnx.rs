@@ -605,14 +605,14 @@ pub(super) fn parse(bytes: &[u8]) -> Result<Vec<Layer>, ModelError> {
     Ok(r.layers)
 }
 
-/// How [`write`] lays out the graph.
+/// How [`write()`] lays out the graph.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Precision {
     F32,
     F64,
 }
 
-/// Options of [`write`].
+/// Options of [`write()`].
 #[derive(Clone, Copy, Debug)]
 pub struct WriteOptions {
     pub precision: Precision,

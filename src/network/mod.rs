@@ -5,9 +5,9 @@
 //! numbers and V is the real-number function they define; model files in float32 convert
 //! exactly.
 //!
-//! Evaluation ([`Network::eval`]) is written once, generic over an [`Algebra`], and
+//! Evaluation ([`Network::eval`]) is written once, generic over an [`Algebra`](crate::arith::Algebra), and
 //! computes the value, the gradient and the Hessian in forward mode up to a requested
-//! [`Order`]; the caller supplies a [`Workspace`] so that evaluation never allocates.
+//! [`Order`](crate::activation::Order); the caller supplies a [`Workspace`] so that evaluation never allocates.
 
 mod eval;
 
