@@ -220,3 +220,30 @@ proptest! {
         let _ = parse_model(Path::new("x.onnx"), &onnx_bytes[..cut % onnx_bytes.len()]);
     }
 }
+
+const VEHICLE: &str = "[vehicle]\nspeed = [0.4, 0.6]\nwheelbase = 0.3\nmax_steer = 0.7853981633974483\n\
+                       [region]\nr_in = 0.2\nr_out = 0.8\n[path]\ncurvature = [-0.5, 0.5]\n";
+
+proptest! {
+    #![proptest_config(ProptestConfig::with_cases(400))]
+    #[test]
+    fn vehicle_and_certificate_parsers_never_panic(bytes in proptest::collection::vec(any::<u8>(), 0..300),
+                                                   pos in 0..VEHICLE.len(), byte in any::<u8>()) {
+        let text = String::from_utf8_lossy(&bytes).into_owned();
+        let _ = clfcert::vehicle::parse_vehicle(Path::new("v.toml"), &text);
+        let _ = clfcert::certificate::Certificate::parse(Path::new("c.json"), &text);
+        let mut b = VEHICLE.as_bytes().to_vec();
+        b[pos] = byte;
+        let _ = clfcert::vehicle::parse_vehicle(Path::new("v.toml"), &String::from_utf8_lossy(&b));
+        let _ = clfcert::vehicle::parse_vehicle(Path::new("v.toml"), &VEHICLE[..pos]);
+        let text = std::fs::read_to_string(cert("paper_car_2x6.cert.json")).unwrap();
+        let mut c = text.as_bytes().to_vec();
+        let p = (pos * 97) % c.len();
+        c[p] = byte;
+        if let Ok(c) = clfcert::certificate::Certificate::parse(Path::new("c.json"), &String::from_utf8_lossy(&c)) {
+            // A certificate that parses but was edited: the checker must not panic on it.
+            let m = load_model(&cert("paper_car_2x6.json")).unwrap();
+            let _ = clfcert::checker::audit(&c, &m, &c.parameters.clone(), m.controller);
+        }
+    }
+}
