@@ -26,6 +26,8 @@ pub enum Method {
     Interval,
     /// Mean-value (centred) form around the box centre.
     MeanValue,
+    /// An SMT query (z3) proved that box ∩ set holds no violation; the queries are kept.
+    Smt,
     /// Proved disjoint from the set.
     Outside,
     /// Not closed (budget or minimum width reached).
@@ -120,11 +122,30 @@ pub enum Node {
 pub struct Tree {
     pub boxes: Vec<Box2>,
     pub nodes: Vec<Node>,
+    /// The SMT-LIB queries of the leaves closed by [`Method::Smt`], by node index.
+    pub smt: std::collections::BTreeMap<u32, Vec<String>>,
+}
+
+/// How to replace an open leaf (the result of resolving it further, e.g. with z3).
+#[derive(Clone, Debug)]
+pub enum Graft {
+    Leaf {
+        by: Method,
+        bound: f64,
+        smt: Vec<String>,
+    },
+    Split {
+        dim: usize,
+        lo: Box<Graft>,
+        hi: Box<Graft>,
+    },
 }
 
 /// A leaf in pre-order.
 #[derive(Clone, Copy, Debug)]
 pub struct LeafRef {
+    /// The node index.
+    pub node: u32,
     pub b: Box2,
     pub by: Method,
     pub bound: f64,
@@ -134,7 +155,7 @@ impl Tree {
     /// The split directions in pre-order: `d` or `t` for a split, `.` for a leaf.
     pub fn splits(&self) -> String {
         let mut s = String::new();
-        self.preorder(|node, _| {
+        self.preorder(|_, node, _| {
             s.push(match node {
                 Node::Split { dim: 0, .. } => 'd',
                 Node::Split { .. } => 't',
@@ -147,19 +168,54 @@ impl Tree {
     /// The leaves in pre-order.
     pub fn leaves(&self) -> Vec<LeafRef> {
         let mut v = Vec::new();
-        self.preorder(|node, b| {
+        self.preorder(|i, node, b| {
             if let Node::Leaf { by, bound } = *node {
-                v.push(LeafRef { b, by, bound });
+                v.push(LeafRef {
+                    node: i as u32,
+                    b,
+                    by,
+                    bound,
+                });
             }
         });
         v
     }
 
-    fn preorder(&self, mut f: impl FnMut(&Node, Box2)) {
+    /// Replaces the leaf `i` by `g` (its box is split as `g` says).
+    pub fn graft(&mut self, i: usize, g: Graft) {
+        match g {
+            Graft::Leaf { by, bound, smt } => {
+                self.nodes[i] = Node::Leaf { by, bound };
+                if !smt.is_empty() {
+                    self.smt.insert(i as u32, smt);
+                }
+            }
+            Graft::Split { dim, lo, hi } => {
+                let (l, r) = self.boxes[i].split(dim);
+                let left = self.boxes.len();
+                self.boxes.push(l);
+                self.boxes.push(r);
+                let open = Node::Leaf {
+                    by: Method::Open,
+                    bound: f64::NAN,
+                };
+                self.nodes.push(open);
+                self.nodes.push(open);
+                self.nodes[i] = Node::Split {
+                    dim: dim as u8,
+                    left: left as u32,
+                };
+                self.graft(left, *lo);
+                self.graft(left + 1, *hi);
+            }
+        }
+    }
+
+    fn preorder(&self, mut f: impl FnMut(usize, &Node, Box2)) {
         let mut stack = vec![0usize];
         while let Some(i) = stack.pop() {
             let node = &self.nodes[i];
-            f(node, self.boxes[i]);
+            f(i, node, self.boxes[i]);
             if let Node::Split { left, .. } = *node {
                 stack.push(left as usize + 1);
                 stack.push(left as usize);
@@ -229,6 +285,7 @@ pub fn search<J: Judge>(judge: &J, root: Box2, budget: &Budget, progress: &dyn P
             by: Method::Open,
             bound: f64::NAN,
         }],
+        smt: Default::default(),
     };
     let mut frontier: Vec<u32> = vec![0];
     let mut boxes = 0usize;

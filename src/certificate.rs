@@ -43,6 +43,10 @@ pub struct Leaf {
     /// The bound proved on the leaf (the condition's quantity; see docs/certificate.md).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub bound: Option<f64>,
+    /// For `by: "smt"`: the SMT-LIB 2 queries (one per curvature endpoint for decrease), each
+    /// of which z3 answered `unsat`.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub smt: Vec<String>,
 }
 
 /// A cover of a set by the leaves of a binary split tree.
@@ -64,7 +68,9 @@ impl Cover {
             .map(|l| Leaf {
                 b: l.b,
                 by: l.by,
-                bound: matches!(l.by, Method::Interval | Method::MeanValue).then_some(l.bound),
+                bound: matches!(l.by, Method::Interval | Method::MeanValue | Method::Smt)
+                    .then_some(l.bound),
+                smt: s.tree.smt.get(&l.node).cloned().unwrap_or_default(),
             })
             .collect();
         Cover {

@@ -15,6 +15,7 @@ use crate::conditions::{ConditionKind, Setup, Ws, jet};
 use crate::dynamics::{Frenet, decrease_tilde, lie_tilde};
 use crate::network::Workspace;
 use crate::region::{Shape, circle_point};
+use crate::residual::{Z3Options, Z3Stats, resolve_open};
 use crate::sampling;
 use crate::verdict::Verdict;
 use std::time::Instant;
@@ -26,6 +27,8 @@ pub struct Options {
     pub budget: Budget,
     /// Grid resolution of the float search (n×n candidates).
     pub samples: usize,
+    /// z3 on the leaves left open at the minimum width (`None`: intervals only).
+    pub z3: Option<Z3Options>,
 }
 
 impl Options {
@@ -34,6 +37,7 @@ impl Options {
             conditions,
             budget: Budget::default(),
             samples: 48,
+            z3: Some(Z3Options::default()),
         }
     }
 }
@@ -72,6 +76,8 @@ pub struct ConditionResult {
     pub seconds: f64,
     pub stopped: Option<Stop>,
     pub note: Option<String>,
+    /// What z3 did on the residual boxes.
+    pub z3: Z3Stats,
 }
 
 impl ConditionResult {
@@ -87,6 +93,7 @@ impl ConditionResult {
             seconds: 0.0,
             stopped: None,
             note: None,
+            z3: Z3Stats::default(),
         }
     }
 
@@ -235,7 +242,10 @@ fn decrease(setup: &Setup, opts: &Options, progress: &dyn Progress) -> Condition
         .map(|&k| judge.at_point(p, k, &mut ws).inf())
         .fold(f64::NEG_INFINITY, f64::max);
     let root = setup.region.root();
-    let search = bnb::search(&judge, root, &opts.budget, progress);
+    let mut search = bnb::search(&judge, root, &opts.budget, progress);
+    if let Some(z) = &opts.z3 {
+        r.z3 = resolve_open(&judge, &mut search, z);
+    }
     let certified = search.extreme_bound(true);
     r = finish(r, search);
     if r.verdict == Verdict::Certified {
@@ -276,7 +286,10 @@ fn positivity(setup: &Setup, opts: &Options, progress: &dyn Progress) -> Conditi
         r.verdict = Verdict::Refuted;
         return r;
     }
-    let search = bnb::search(&judge, setup.region.root(), &opts.budget, progress);
+    let mut search = bnb::search(&judge, setup.region.root(), &opts.budget, progress);
+    if let Some(z) = &opts.z3 {
+        r.z3 = resolve_open(&judge, &mut search, z);
+    }
     let certified = search.extreme_bound(false);
     r = finish(r, search);
     if r.verdict == Verdict::Certified {
@@ -348,18 +361,13 @@ fn roa(setup: &Setup, opts: &Options, progress: &dyn Progress) -> ConditionResul
         return r;
     }
     let tau = 0.5 * (vin.max(v_in.inf()) + vout.min(v_out.sup()));
-    let s_disc = bnb::search(
-        &lj(disc, Side::Below, tau),
-        disc.root(),
-        &opts.budget,
-        progress,
-    );
-    let s_circle = bnb::search(
-        &lj(circle, Side::Above, tau),
-        circle.root(),
-        &opts.budget,
-        progress,
-    );
+    let (j_disc, j_circle) = (lj(disc, Side::Below, tau), lj(circle, Side::Above, tau));
+    let mut s_disc = bnb::search(&j_disc, disc.root(), &opts.budget, progress);
+    let mut s_circle = bnb::search(&j_circle, circle.root(), &opts.budget, progress);
+    if let Some(z) = &opts.z3 {
+        r.z3 = resolve_open(&j_disc, &mut s_disc, z);
+        r.z3.add(&resolve_open(&j_circle, &mut s_circle, z));
+    }
     r.boxes = s_disc.boxes + s_circle.boxes;
     let done = s_disc.stopped.is_none() && s_circle.stopped.is_none();
     if done {

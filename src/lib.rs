@@ -14,6 +14,7 @@ pub mod model;
 pub mod network;
 pub mod region;
 pub mod report;
+pub mod residual;
 pub mod sampling;
 pub mod vehicle;
 pub mod verdict;
@@ -29,3 +30,4 @@ pub mod docs {
     #[doc = include_str!("../docs/dependencies.md")]
     pub mod dependencies {}
 }
+pub mod smt;

@@ -19,6 +19,7 @@ use crate::certify::{ConditionResult, Evidence, Outcome};
 use crate::conditions::ConditionKind;
 use crate::model::LinearController;
 use crate::region::Box2;
+use crate::residual::Z3Stats;
 use crate::vehicle::Params;
 use crate::verdict::Verdict;
 use serde::{Deserialize, Serialize};
@@ -57,6 +58,8 @@ pub struct ConditionReport {
     pub unresolved: Vec<Box2>,
     pub counterexample: Option<Counterexample>,
     pub note: Option<String>,
+    /// What z3 did on the boxes intervals left open at the minimum width.
+    pub z3: Z3Stats,
 }
 
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -120,6 +123,7 @@ impl ConditionReport {
             unresolved: open.into_iter().take(MAX_LISTED_BOXES).collect(),
             counterexample: r.counterexample.clone(),
             note: r.note.clone(),
+            z3: r.z3,
         }
     }
 }

@@ -88,7 +88,7 @@ fn annulus_min_v(net: &Network) -> f64 {
 #[test]
 fn every_edit_is_caught_or_honestly_verified() {
     let (m, setup, cert) = certificate_for("paper_car_2x6.json");
-    assert!(audit(&cert, &m, &setup.params, setup.controller).valid);
+    assert!(audit(&cert, &m, &setup.params, setup.controller, None).valid);
     let base = serde_json::to_value(&cert).unwrap();
     let mut paths = Vec::new();
     numbers(&base, String::new(), &mut paths);
@@ -111,7 +111,7 @@ fn every_edit_is_caught_or_honestly_verified() {
                 continue;
             }
         };
-        if !audit(&edited, &m, &setup.params, setup.controller).valid {
+        if !audit(&edited, &m, &setup.params, setup.controller, None).valid {
             caught += 1;
             continue;
         }
@@ -160,11 +160,11 @@ fn every_edit_is_caught_or_honestly_verified() {
         let i = cover.splits.find('d').unwrap();
         cover.splits.replace_range(i..i + 1, "t");
         c.conditions[0].proof = clfcert::certificate::Proof::Cover { cover };
-        assert!(!audit(&c, &m, &setup.params, setup.controller).valid);
+        assert!(!audit(&c, &m, &setup.params, setup.controller, None).valid);
     }
     let mut c = cert.clone();
     c.verdict = clfcert::verdict::Verdict::Inconclusive;
-    assert!(!audit(&c, &m, &setup.params, setup.controller).valid);
+    assert!(!audit(&c, &m, &setup.params, setup.controller, None).valid);
 }
 
 #[test]
@@ -175,11 +175,11 @@ fn edited_model_or_vehicle_files_are_caught() {
     let i = text.find("2.498809576034546").unwrap();
     let edited = format!("{}2.498809576034547{}", &text[..i], &text[i + 17..]);
     let m2 = parse_model(Path::new("m.json"), edited.as_bytes()).unwrap();
-    let r = audit(&cert, &m2, &setup.params, setup.controller);
+    let r = audit(&cert, &m2, &setup.params, setup.controller, None);
     assert!(!r.valid && r.problems[0].contains("SHA-256"));
     // Whitespace only: the same network, but the certificate binds to the file's bytes.
     let m3 = parse_model(Path::new("m.json"), format!("{text}\n").as_bytes()).unwrap();
-    assert!(!audit(&cert, &m3, &setup.params, setup.controller).valid);
+    assert!(!audit(&cert, &m3, &setup.params, setup.controller, None).valid);
     let vtext = std::fs::read_to_string(path("certificates/paper_car.toml")).unwrap();
     for (from, to) in [
         ("speed = 0.5", "speed = 0.51"),
@@ -187,10 +187,10 @@ fn edited_model_or_vehicle_files_are_caught() {
         ("curvature = 0.0", "curvature = 0.01"),
     ] {
         let p = parse_vehicle(Path::new("v.toml"), &vtext.replace(from, to)).unwrap();
-        assert!(!audit(&cert, &m, &p, setup.controller).valid, "{to}");
+        assert!(!audit(&cert, &m, &p, setup.controller, None).valid, "{to}");
     }
     assert!(
-        !audit(&cert, &m, &setup.params, None).valid,
+        !audit(&cert, &m, &setup.params, None, None).valid,
         "controller dropped"
     );
 }
@@ -223,7 +223,7 @@ proptest! {
         let o = certify(&setup, &opts, &clfcert::bnb::Silent);
         let text = Certificate::new(&m, &setup, &o).to_json();
         let back = Certificate::parse(Path::new("c.json"), &text).unwrap();
-        let r = audit(&back, &m, &setup.params, None);
+        let r = audit(&back, &m, &setup.params, None, None);
         prop_assert!(r.valid, "{:?} {:?}", r.problems, r.conditions.iter().flat_map(|c| c.problems.clone()).collect::<Vec<_>>());
     }
 }

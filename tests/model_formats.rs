@@ -243,7 +243,7 @@ proptest! {
         if let Ok(c) = clfcert::certificate::Certificate::parse(Path::new("c.json"), &String::from_utf8_lossy(&c)) {
             // A certificate that parses but was edited: the checker must not panic on it.
             let m = load_model(&cert("paper_car_2x6.json")).unwrap();
-            let _ = clfcert::checker::audit(&c, &m, &c.parameters.clone(), m.controller);
+            let _ = clfcert::checker::audit(&c, &m, &c.parameters.clone(), m.controller, None);
         }
     }
 }

@@ -14,7 +14,7 @@ fn shipped_certificates_audit() {
     for stem in ["paper_car_2x6", "paper_car_2x16x16", "paper_car_2x64x64"] {
         let cert = Certificate::load(&path(&format!("certificates/{stem}.cert.json"))).unwrap();
         let m = shipped(&format!("{stem}.json"));
-        let r = audit(&cert, &m, &car, m.controller);
+        let r = audit(&cert, &m, &car, m.controller, None);
         assert!(
             r.valid,
             "{stem}: {:?} {:?}",

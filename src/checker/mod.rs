@@ -42,6 +42,8 @@ pub struct ConditionAudit {
     pub ok: bool,
     pub leaves: usize,
     pub open: usize,
+    /// Leaves closed by z3 that were not re-checked (audit without `--with-z3`).
+    pub smt_unchecked: usize,
     pub problems: Vec<String>,
 }
 
@@ -56,6 +58,9 @@ pub struct AuditReport {
     /// Problems not tied to one condition (hashes, verdict, V(0)).
     pub problems: Vec<String>,
     pub leaves_checked: usize,
+    /// Leaves closed by z3 that were not re-checked (audit without `--with-z3`); the
+    /// certificate is then neither valid nor invalid as far as this audit can tell.
+    pub smt_unchecked: usize,
     pub seconds: f64,
 }
 
@@ -196,6 +201,30 @@ struct Checker<'a> {
     net: &'a Network,
     p: &'a Params,
     c: Consts,
+    /// With `--with-z3`: the setup the SMT encoder needs, and the per-query time-out. The
+    /// encoder is the prover's (the one piece of code the checker shares for z3 leaves): it
+    /// regenerates each leaf's query, which must equal the stored text, and z3 must answer
+    /// `unsat` again.
+    z3: Option<(crate::conditions::Setup, u32)>,
+}
+
+/// What checking one leaf found.
+enum LeafCheck {
+    Ok,
+    Problem(String),
+    /// Closed by z3, not re-checked (no `--with-z3`).
+    Unchecked,
+}
+
+impl Set {
+    fn shape(self) -> crate::region::Shape {
+        use crate::region::Shape;
+        match self {
+            Set::Annulus(r_in, r_out) => Shape::Annulus { r_in, r_out },
+            Set::Disc(r) => Shape::Disc { r },
+            Set::Circle(r) => Shape::Circle { r },
+        }
+    }
 }
 
 impl Checker<'_> {
@@ -338,14 +367,69 @@ impl Checker<'_> {
         }
     }
 
-    /// Checks a cover; returns (leaves, open leaves, extreme bound, problems).
+    /// Checks a leaf closed by z3: its bound is the claim's level, and (with z3) its stored
+    /// queries are the regenerated ones and are `unsat` again.
+    fn smt_leaf(&self, set: Set, leaf: &Leaf, claim: Claim) -> LeafCheck {
+        use crate::smt::encode::{Claim as Q, query};
+        let (level, claims): (f64, Vec<Q>) = match claim {
+            Claim::Decrease => (
+                0.0,
+                self.c
+                    .kappas
+                    .iter()
+                    .map(|&kappa| Q::Decrease { kappa })
+                    .collect(),
+            ),
+            Claim::Above(l) => (l, vec![Q::Above(l)]),
+            Claim::Below(l) => (l, vec![Q::Below(l)]),
+            Claim::Closed(_) => {
+                return LeafCheck::Problem("z3 leaves are not supported for the closed loop".into());
+            }
+        };
+        if leaf.bound != Some(level) {
+            return LeafCheck::Problem(format!(
+                "a z3 leaf's bound must be the level {level}, not {:?}",
+                leaf.bound
+            ));
+        }
+        if leaf.smt.len() != claims.len() {
+            return LeafCheck::Problem(format!(
+                "{} queries stored, {} expected",
+                leaf.smt.len(),
+                claims.len()
+            ));
+        }
+        let Some((setup, timeout)) = &self.z3 else {
+            return LeafCheck::Unchecked;
+        };
+        for (q, stored) in claims.iter().zip(&leaf.smt) {
+            match query(setup, set.shape(), &leaf.b, *q) {
+                None => return LeafCheck::Problem("no query can be made for this leaf".into()),
+                Some(text) if &text != stored => {
+                    return LeafCheck::Problem(
+                        "the stored query is not the one the leaf's claim gives".into(),
+                    );
+                }
+                Some(text) => match crate::smt::solve(&text, *timeout) {
+                    crate::smt::Answer::Unsat => {}
+                    other => {
+                        return LeafCheck::Problem(format!("z3 now answers {other:?}, not unsat"));
+                    }
+                },
+            }
+        }
+        LeafCheck::Ok
+    }
+
+    /// Checks a cover; returns (leaves, open leaves, z3 leaves not re-checked, extreme bound,
+    /// problems).
     fn cover(
         &self,
         what: &str,
         set: Set,
         cover: &Cover,
         claim: Claim,
-    ) -> (usize, usize, Option<f64>, Vec<String>) {
+    ) -> (usize, usize, usize, Option<f64>, Vec<String>) {
         let mut problems = Vec::new();
         let (_, outer) = set.radii();
         let r = &cover.root;
@@ -353,25 +437,31 @@ impl Checker<'_> {
             problems.push(format!(
                 "{what}: root {r:?} does not contain the square [-{outer}, {outer}]^2"
             ));
-            return (0, 0, None, problems);
+            return (0, 0, 0, None, problems);
         }
         if let Err(e) = rebuild(cover) {
             problems.push(format!("{what}: {e}"));
-            return (0, 0, None, problems);
+            return (0, 0, 0, None, problems);
         }
-        let results: Vec<Option<String>> = cover
+        let of = |o: Option<String>| o.map_or(LeafCheck::Ok, LeafCheck::Problem);
+        let results: Vec<LeafCheck> = cover
             .leaves
             .par_iter()
             .map(|leaf| match leaf.by {
                 Method::Outside => {
-                    meets(set, &leaf.b).map(|_| "not proved disjoint from the set".to_string())
+                    of(meets(set, &leaf.b).map(|_| "not proved disjoint from the set".to_string()))
                 }
-                Method::Open => None,
-                Method::Interval | Method::MeanValue => self.leaf(set, leaf, claim),
+                Method::Open => LeafCheck::Ok,
+                Method::Interval | Method::MeanValue => of(self.leaf(set, leaf, claim)),
+                Method::Smt => self.smt_leaf(set, leaf, claim),
             })
             .collect();
+        let unchecked = results
+            .iter()
+            .filter(|r| matches!(r, LeafCheck::Unchecked))
+            .count();
         for (i, res) in results.into_iter().enumerate() {
-            if let Some(msg) = res {
+            if let LeafCheck::Problem(msg) = res {
                 let b = &cover.leaves[i].b;
                 problems.push(format!(
                     "{what}: leaf {i} (d in [{}, {}], theta in [{}, {}]): {msg}",
@@ -383,14 +473,14 @@ impl Checker<'_> {
         let closed = cover
             .leaves
             .iter()
-            .filter(|l| matches!(l.by, Method::Interval | Method::MeanValue));
+            .filter(|l| matches!(l.by, Method::Interval | Method::MeanValue | Method::Smt));
         let extreme = match claim {
             Claim::Decrease | Claim::Closed(_) | Claim::Below(_) => {
                 closed.filter_map(|l| l.bound).reduce(f64::max)
             }
             Claim::Above(_) => closed.filter_map(|l| l.bound).reduce(f64::min),
         };
-        (cover.leaves.len(), open, extreme, problems)
+        (cover.leaves.len(), open, unchecked, extreme, problems)
     }
 
     /// max over the curvature endpoints of a lower bound of D̃ at a point.
@@ -507,6 +597,7 @@ fn condition(
         ok: true,
         leaves: 0,
         open: 0,
+        smt_unchecked: 0,
         problems: vec![],
     };
     let annulus = Set::Annulus(ch.p.r_in, ch.p.r_out);
@@ -538,9 +629,10 @@ fn condition(
                     }
                 },
             };
-            let (n, open, extreme, p) = ch.cover(name, annulus, cover, claim);
+            let (n, open, unchecked, extreme, p) = ch.cover(name, annulus, cover, claim);
             a.leaves = n;
             a.open = open;
+            a.smt_unchecked = unchecked;
             a.problems.extend(p);
             if certified && open > 0 {
                 a.problems
@@ -559,13 +651,13 @@ fn condition(
             },
             ConditionKind::Roa,
         ) => {
-            let (n1, o1, b_in, p1) = ch.cover(
+            let (n1, o1, u1, b_in, p1) = ch.cover(
                 "roa (inner disc)",
                 Set::Disc(ch.p.r_in),
                 disc,
                 Claim::Below(*tau),
             );
-            let (n2, o2, b_out, p2) = ch.cover(
+            let (n2, o2, u2, b_out, p2) = ch.cover(
                 "roa (outer circle)",
                 Set::Circle(ch.p.r_out),
                 circle,
@@ -573,6 +665,7 @@ fn condition(
             );
             a.leaves = n1 + n2;
             a.open = o1 + o2;
+            a.smt_unchecked = u1 + u2;
             a.problems.extend(p1);
             a.problems.extend(p2);
             if certified && a.open > 0 {
@@ -637,7 +730,7 @@ fn condition(
             "{name}: the proof's kind does not fit the condition"
         )),
     }
-    a.ok = a.problems.is_empty();
+    a.ok = a.problems.is_empty() && a.smt_unchecked == 0;
     a
 }
 
@@ -749,11 +842,15 @@ fn check_counterexample(
 
 /// Re-verifies `cert` against the model file (its bytes were hashed into `model.sha256`),
 /// the parameters and the controller the caller supplies.
+///
+/// `z3`: re-run the queries of the leaves closed by z3, with this time-out per query (ms);
+/// without it those leaves are counted in `smt_unchecked` and the report is not valid.
 pub fn audit(
     cert: &Certificate,
     model: &Model,
     params: &Params,
     controller: Option<LinearController>,
+    z3: Option<u32>,
 ) -> AuditReport {
     let start = std::time::Instant::now();
     let mut problems = Vec::new();
@@ -798,6 +895,16 @@ pub fn audit(
             net: &model.network,
             p: params,
             c: Consts::new(params),
+            z3: z3.map(|t| {
+                (
+                    crate::conditions::Setup::new(
+                        model.network.clone(),
+                        params.clone(),
+                        controller,
+                    ),
+                    t,
+                )
+            }),
         };
         let v0 = ch.value([ZERO, ZERO], false);
         if !(cert.v0[0] <= v0.inf() && v0.sup() <= cert.v0[1]) {
@@ -817,6 +924,7 @@ pub fn audit(
     }
     let valid = problems.is_empty() && conditions.iter().all(|c: &ConditionAudit| c.ok);
     AuditReport {
+        smt_unchecked: conditions.iter().map(|c| c.smt_unchecked).sum(),
         valid,
         verdict: cert.verdict,
         leaves_checked: conditions.iter().map(|c| c.leaves).sum(),

@@ -21,6 +21,13 @@ pub struct Args {
     /// Print the audit report as JSON.
     #[arg(long)]
     pub json: bool,
+    /// Re-run the z3 queries of the leaves closed by z3 (without it they are reported as not
+    /// re-checked, and the audit exits 2).
+    #[arg(long)]
+    pub with_z3: bool,
+    /// z3 time-out per query, in milliseconds.
+    #[arg(long, default_value_t = 20_000)]
+    pub z3_timeout: u32,
 }
 
 pub fn run(a: Args) -> anyhow::Result<i32> {
@@ -29,7 +36,8 @@ pub fn run(a: Args) -> anyhow::Result<i32> {
     let params = inputs::params(&a.inputs)?;
     let controller = inputs::controller(&model, &a.inputs.overrides)?;
     let pool = rayon::ThreadPoolBuilder::new().build()?;
-    let report = pool.install(|| audit(&cert, &model, &params, controller));
+    let z3 = a.with_z3.then_some(a.z3_timeout);
+    let report = pool.install(|| audit(&cert, &model, &params, controller, z3));
     if a.json {
         println!("{}", serde_json::to_string_pretty(&report)?);
     } else {
@@ -72,6 +80,12 @@ pub fn run(a: Args) -> anyhow::Result<i32> {
                 .sum::<usize>();
         if n > 50 {
             println!("  ... and {} more problems", n - 50);
+        }
+        if report.smt_unchecked > 0 {
+            println!(
+                "  {} leaves closed by z3 were not re-checked (run audit --with-z3)",
+                report.smt_unchecked
+            );
         }
         if report.valid {
             println!(

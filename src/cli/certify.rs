@@ -9,6 +9,7 @@ use clfcert::certify::{Options, certify};
 use clfcert::conditions::{ConditionKind, Setup};
 use clfcert::error::Error;
 use clfcert::report::{BudgetReport, CertifyReport, RunInfo};
+use clfcert::residual::Z3Options;
 use std::path::PathBuf;
 use std::time::{Duration, Instant};
 
@@ -41,6 +42,15 @@ pub struct Args {
     /// Leave boxes narrower than this open instead of splitting them.
     #[arg(long, default_value_t = 1e-6)]
     pub min_width: f64,
+    /// Intervals only: do not send the boxes left open at the minimum width to z3.
+    #[arg(long)]
+    pub no_z3: bool,
+    /// z3 time-out per query, in milliseconds.
+    #[arg(long, default_value_t = 5_000)]
+    pub z3_timeout: u32,
+    /// Extra split levels below the minimum width when z3 finds an unconfirmed candidate.
+    #[arg(long, default_value_t = 3)]
+    pub z3_depth: u32,
     /// Worker threads [default: one per core].
     #[arg(long)]
     pub threads: Option<usize>,
@@ -96,8 +106,13 @@ pub fn run(a: Args) -> anyhow::Result<i32> {
             .map(|t| Instant::now() + Duration::from_secs_f64(t)),
     };
     let setup = Setup::new(model.network.clone(), params.clone(), controller);
+    let z3 = (!a.no_z3).then_some(Z3Options {
+        timeout_ms: a.z3_timeout,
+        depth: a.z3_depth,
+    });
     let opts = Options {
         budget,
+        z3,
         ..Options::new(conditions)
     };
     let bar = Bar::new(a.quiet || a.json);

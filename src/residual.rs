@@ -1,0 +1,253 @@
+//! The residual pass: leaves that interval arithmetic left open at the minimum width go to
+//! z3 ([`crate::smt`]).
+//!
+//! For each open leaf and each claim (both curvature endpoints for decrease): `unsat` closes
+//! it (`by: "smt"`, the query text kept for the certificate); `sat` gives a candidate point
+//! that is re-checked with interval arithmetic — a real counterexample refutes the condition,
+//! otherwise the leaf is split (up to `depth` more levels, the relaxations being tighter on
+//! smaller boxes) and the halves are queried; `unknown` or a time-out leaves it open. Leaves
+//! are resolved in parallel and grafted back in leaf order, so the result is deterministic
+//! given z3's answers.
+
+use crate::bnb::{Counterexample, Graft, Method, Search, Stop};
+use crate::conditions::decrease::DecreaseJudge;
+use crate::conditions::level::{LevelJudge, Side};
+use crate::conditions::{Setup, Ws};
+use crate::region::{Box2, Shape};
+use crate::smt::encode::{Claim, query};
+use crate::smt::{Answer, solve};
+use rayon::prelude::*;
+use serde::{Deserialize, Serialize};
+use std::time::Instant;
+
+/// How z3 is used.
+#[derive(Clone, Copy, Debug, Serialize, Deserialize)]
+pub struct Z3Options {
+    /// Time-out per query, ms.
+    pub timeout_ms: u32,
+    /// Extra split levels below the minimum width after an unconfirmed `sat`.
+    pub depth: u32,
+}
+
+impl Default for Z3Options {
+    fn default() -> Self {
+        Z3Options {
+            timeout_ms: 5_000,
+            depth: 3,
+        }
+    }
+}
+
+/// What z3 did in one pass.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct Z3Stats {
+    pub queries: usize,
+    pub unsat: usize,
+    /// `sat` with a candidate the interval check confirmed (a counterexample).
+    pub sat_confirmed: usize,
+    /// `sat` with a candidate the interval check did not confirm (relaxation gap).
+    pub sat_unconfirmed: usize,
+    pub unknown: usize,
+    /// Leaves closed by z3.
+    pub closed: usize,
+    pub seconds: f64,
+}
+
+impl Z3Stats {
+    pub fn add(&mut self, o: &Z3Stats) {
+        self.queries += o.queries;
+        self.unsat += o.unsat;
+        self.sat_confirmed += o.sat_confirmed;
+        self.sat_unconfirmed += o.sat_unconfirmed;
+        self.unknown += o.unknown;
+        self.closed += o.closed;
+        self.seconds += o.seconds;
+    }
+}
+
+/// A condition as z3 sees it.
+pub trait Residual: Sync {
+    fn setup(&self) -> &Setup;
+    fn shape(&self) -> Shape;
+    /// The claims to prove on every box.
+    fn claims(&self) -> Vec<Claim>;
+    /// The bound recorded for a leaf closed by z3 (the strict level of the claim).
+    fn level(&self) -> f64;
+    /// A rigorously checked counterexample at `p`, if it is one.
+    fn check_point(&self, p: [f64; 2], ws: &mut Ws) -> Option<Counterexample>;
+}
+
+impl Residual for DecreaseJudge<'_> {
+    fn setup(&self) -> &Setup {
+        self.setup
+    }
+    fn shape(&self) -> Shape {
+        self.shape
+    }
+    fn claims(&self) -> Vec<Claim> {
+        self.kappas
+            .iter()
+            .map(|&kappa| Claim::Decrease { kappa })
+            .collect()
+    }
+    fn level(&self) -> f64 {
+        0.0
+    }
+    fn check_point(&self, p: [f64; 2], ws: &mut Ws) -> Option<Counterexample> {
+        self.counterexample_at(p, ws)
+    }
+}
+
+impl Residual for LevelJudge<'_> {
+    fn setup(&self) -> &Setup {
+        self.setup
+    }
+    fn shape(&self) -> Shape {
+        self.shape
+    }
+    fn claims(&self) -> Vec<Claim> {
+        vec![match self.side {
+            Side::Above => Claim::Above(self.level),
+            Side::Below => Claim::Below(self.level),
+        }]
+    }
+    fn level(&self) -> f64 {
+        self.level
+    }
+    fn check_point(&self, p: [f64; 2], ws: &mut Ws) -> Option<Counterexample> {
+        if !self.refute || !self.shape.contains_point(p) {
+            return None;
+        }
+        let v = self.value_at(p, ws);
+        let wrong = match self.side {
+            Side::Above => v.sup() <= self.level,
+            Side::Below => v.inf() >= self.level,
+        };
+        wrong.then(|| Counterexample {
+            state: p,
+            value: [v.inf(), v.sup()],
+            at: String::new(),
+            circle_angle: None,
+        })
+    }
+}
+
+/// Resolves one box: a graft for its leaf, a counterexample if one was confirmed.
+fn resolve<R: Residual>(
+    r: &R,
+    b: Box2,
+    depth: u32,
+    o: &Z3Options,
+    st: &mut Z3Stats,
+    ws: &mut Ws,
+) -> (Graft, Option<Counterexample>) {
+    let open = Graft::Leaf {
+        by: Method::Open,
+        bound: f64::NAN,
+        smt: vec![],
+    };
+    let mut texts = Vec::new();
+    let mut unconfirmed = false;
+    for claim in r.claims() {
+        let Some(text) = query(r.setup(), r.shape(), &b, claim) else {
+            return (open, None);
+        };
+        st.queries += 1;
+        match solve(&text, o.timeout_ms) {
+            Answer::Unsat => {
+                st.unsat += 1;
+                texts.push(text);
+            }
+            Answer::Sat { d, t } => {
+                if d.is_finite() && t.is_finite() {
+                    if let Some(c) = r.check_point([d, t], ws) {
+                        st.sat_confirmed += 1;
+                        return (open, Some(c));
+                    }
+                }
+                st.sat_unconfirmed += 1;
+                unconfirmed = true;
+                break;
+            }
+            Answer::Unknown(_) => {
+                st.unknown += 1;
+                return (open, None);
+            }
+        }
+    }
+    if !unconfirmed {
+        st.closed += 1;
+        return (
+            Graft::Leaf {
+                by: Method::Smt,
+                bound: r.level(),
+                smt: texts,
+            },
+            None,
+        );
+    }
+    let dim = b.widest();
+    if depth >= o.depth || !b.splittable(dim) {
+        return (open, None);
+    }
+    let (lo, hi) = b.split(dim);
+    let (gl, cl) = resolve(r, lo, depth + 1, o, st, ws);
+    if cl.is_some() {
+        return (open, cl);
+    }
+    let (gh, ch) = resolve(r, hi, depth + 1, o, st, ws);
+    if ch.is_some() {
+        return (open, ch);
+    }
+    (
+        Graft::Split {
+            dim,
+            lo: Box::new(gl),
+            hi: Box::new(gh),
+        },
+        None,
+    )
+}
+
+/// Sends the open leaves of `search` to z3 (only when the search stopped at the minimum
+/// width: leaves left by a budget stay open) and grafts the results back.
+pub fn resolve_open<R: Residual>(r: &R, search: &mut Search, o: &Z3Options) -> Z3Stats {
+    let start = Instant::now();
+    if search.stopped != Some(Stop::MinWidth) || search.counterexample.is_some() {
+        return Z3Stats::default();
+    }
+    let open: Vec<(u32, Box2)> = search
+        .tree
+        .leaves()
+        .into_iter()
+        .filter(|l| l.by == Method::Open)
+        .map(|l| (l.node, l.b))
+        .collect();
+    let results: Vec<(u32, Graft, Option<Counterexample>, Z3Stats)> = open
+        .par_iter()
+        .map_init(
+            || Ws::new(&r.setup().net),
+            |ws, &(node, b)| {
+                let mut st = Z3Stats::default();
+                let (g, c) = resolve(r, b, 0, o, &mut st, ws);
+                (node, g, c, st)
+            },
+        )
+        .collect();
+    let mut stats = Z3Stats::default();
+    for (node, g, c, st) in results {
+        stats.add(&st);
+        if c.is_some() && search.counterexample.is_none() {
+            search.counterexample = c;
+        }
+        search.tree.graft(node as usize, g);
+    }
+    let still_open = search.tree.leaves().iter().any(|l| l.by == Method::Open);
+    search.stopped = if search.counterexample.is_some() || !still_open {
+        None
+    } else {
+        Some(Stop::MinWidth)
+    };
+    stats.seconds = start.elapsed().as_secs_f64();
+    stats
+}

@@ -1,0 +1,169 @@
+//! z3 in the proof: SMT-LIB 2 queries for the boxes interval arithmetic cannot close.
+//!
+//! A query asks: is there a point of box ∩ set where the condition fails? It states the set
+//! exactly (r_in² ≤ d² + θ² ≤ r_out² over the reals), every constant as the exact rational
+//! value of its binary64 number, and every transcendental function by sound polynomial
+//! enclosures ([`relax`]): `unsat` proves the condition on box ∩ set; `sat` gives a
+//! candidate that is re-checked with interval arithmetic at the point; `unknown` or a
+//! time-out leaves the box open. The query text is what a certificate stores and what
+//! `audit --with-z3` re-runs.
+//!
+//! Queries are built by running the generic network evaluation on the [`term::Smt`]
+//! algebra, whose scalars are SMT terms with interval enclosures, so the encoding of V and
+//! ∇V is the same code as every other evaluation.
+
+pub mod encode;
+pub mod relax;
+pub mod term;
+
+use std::fmt::Write;
+
+/// An SMT-LIB 2 script under construction (QF_NRA: polynomial real arithmetic).
+#[derive(Clone, Debug, Default)]
+pub struct Query {
+    decls: String,
+    asserts: String,
+    fresh: usize,
+}
+
+impl Query {
+    pub fn new() -> Query {
+        Query::default()
+    }
+
+    /// A new real variable named `prefix` + a counter.
+    pub fn fresh(&mut self, prefix: &str) -> String {
+        let name = format!("{prefix}{}", self.fresh);
+        self.fresh += 1;
+        let _ = writeln!(self.decls, "(declare-const {name} Real)");
+        name
+    }
+
+    /// A named real variable (the state `d`, `t`).
+    pub fn named(&mut self, name: &str) -> String {
+        let _ = writeln!(self.decls, "(declare-const {name} Real)");
+        name.to_string()
+    }
+
+    pub fn assert(&mut self, s: impl AsRef<str>) {
+        let _ = writeln!(self.asserts, "(assert {})", s.as_ref());
+    }
+
+    /// The whole script, ending with `(check-sat)`.
+    pub fn text(&self) -> String {
+        format!(
+            "(set-logic QF_NRA)\n{}{}(check-sat)\n",
+            self.decls, self.asserts
+        )
+    }
+}
+
+/// The exact rational value of a binary64 number as an SMT-LIB term.
+pub fn rat(x: f64) -> String {
+    assert!(x.is_finite(), "rat of a non-finite number");
+    if x == 0.0 {
+        return "0.0".into();
+    }
+    let (m, e) = rug::Float::with_val(53, x)
+        .to_integer_exp()
+        .expect("finite");
+    rat_of(m, e)
+}
+
+/// m·2^e as an SMT-LIB term.
+fn rat_of(m: rug::Integer, e: i32) -> String {
+    let neg = m < 0;
+    let m = m.abs();
+    let body = if e >= 0 {
+        format!("{}.0", m << (e as u32))
+    } else {
+        format!("(/ {}.0 {}.0)", m, rug::Integer::from(1) << (-e) as u32)
+    };
+    if neg { format!("(- {body})") } else { body }
+}
+
+/// The exact rational value of an MPFR number as an SMT-LIB term.
+pub fn rat_mp(x: &rug::Float) -> String {
+    if x.is_zero() {
+        return "0.0".into();
+    }
+    let (m, e) = x.to_integer_exp().expect("finite MPFR value");
+    rat_of(m, e)
+}
+
+/// What the solver said.
+#[derive(Clone, Debug, PartialEq)]
+pub enum Answer {
+    Unsat,
+    /// A model: the values of the state variables `d` and `t` (rounded to binary64).
+    Sat {
+        d: f64,
+        t: f64,
+    },
+    /// Unknown or timed out, with z3's reason.
+    Unknown(String),
+}
+
+/// Runs a query with z3 (a fresh solver on this thread's context), `timeout_ms` per query.
+pub fn solve(text: &str, timeout_ms: u32) -> Answer {
+    use z3::ast::Real;
+    let s = z3::Solver::new();
+    let mut p = z3::Params::new();
+    p.set_u32("timeout", timeout_ms);
+    s.set_params(&p);
+    s.from_string(text);
+    match s.check() {
+        z3::SatResult::Unsat => Answer::Unsat,
+        z3::SatResult::Unknown => {
+            Answer::Unknown(s.get_reason_unknown().unwrap_or_else(|| "unknown".into()))
+        }
+        z3::SatResult::Sat => {
+            let Some(model) = s.get_model() else {
+                return Answer::Unknown("no model".into());
+            };
+            let val = |name: &str| {
+                model
+                    .eval(&Real::new_const(name), true)
+                    .map_or(f64::NAN, |v| v.approx_f64())
+            };
+            Answer::Sat {
+                d: val("d"),
+                t: val("t"),
+            }
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn rationals_are_exact() {
+        assert_eq!(rat(0.5), "(/ 1.0 2.0)");
+        assert_eq!(rat(-3.0), "(- 3.0)");
+        assert_eq!(rat(0.1), "(/ 3602879701896397.0 36028797018963968.0)");
+        let mut q = Query::new();
+        let x = q.named("d");
+        q.assert(format!("(= {x} {})", rat(0.1)));
+        q.assert(format!("(not (= {x} (/ 1.0 10.0)))"));
+        // The binary64 number 0.1 is not 1/10: the query must be satisfiable.
+        assert!(matches!(solve(&q.text(), 1000), Answer::Sat { d, .. } if d == 0.1));
+    }
+
+    #[test]
+    fn solver_answers() {
+        let mut q = Query::new();
+        let d = q.named("d");
+        let t = q.named("t");
+        q.assert(format!("(> (* {d} {d}) 2.0)"));
+        q.assert(format!("(< {d} 1.0)"));
+        q.assert(format!("(= {t} 0.0)"));
+        match solve(&q.text(), 2000) {
+            Answer::Sat { d, .. } => assert!(d * d > 1.99 && d < 1.0),
+            a => panic!("{a:?}"),
+        }
+        q.assert(format!("(> {d} 0.0)"));
+        assert_eq!(solve(&q.text(), 2000), Answer::Unsat);
+    }
+}
