@@ -32,6 +32,9 @@ pub enum Method {
     Outside,
     /// Not closed (budget or minimum width reached).
     Open,
+    /// Left to another shard of a split proof (`certify --shard K/N`); only in partial
+    /// certificates, replaced by `clfcert merge`.
+    Shard,
 }
 
 /// A point where a condition provably fails, with the enclosure that shows it.
@@ -251,7 +254,7 @@ impl Search {
             .tree
             .leaves()
             .into_iter()
-            .filter(|l| matches!(l.by, Method::Interval | Method::MeanValue));
+            .filter(|l| matches!(l.by, Method::Interval | Method::MeanValue | Method::Smt));
         let bounds = closed.map(|l| l.bound);
         if max {
             bounds.reduce(f64::max)
@@ -276,9 +279,51 @@ impl Progress for Silent {
     fn level(&self, _: usize, _: usize) {}
 }
 
-/// Runs the search from `root` under `budget`.
-pub fn search<J: Judge>(judge: &J, root: Box2, budget: &Budget, progress: &dyn Progress) -> Search {
-    let start = Instant::now();
+/// One part of a proof split across machines: part `index` (1-based) of `count`.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Shard {
+    pub index: u32,
+    pub count: u32,
+    /// The initial cover: the root split `depth` times, alternating d and θ (2^depth boxes,
+    /// numbered in pre-order); box i belongs to part (i mod count) + 1.
+    pub depth: u32,
+}
+
+impl Shard {
+    /// Part `index` of `count`, with an initial cover of at least 4·count boxes (and 16).
+    pub fn new(index: u32, count: u32) -> Shard {
+        let depth = (32 - (4 * count.max(1) - 1).leading_zeros()).max(4);
+        Shard {
+            index,
+            count,
+            depth,
+        }
+    }
+
+    pub fn owns(&self, initial_box: usize) -> bool {
+        initial_box as u32 % self.count + 1 == self.index
+    }
+}
+
+/// The tree of the initial cover of a sharded proof: the root split `depth` times
+/// (alternating d, θ); returns the tree and its 2^depth leaves in pre-order.
+pub fn initial_cover(root: Box2, depth: u32) -> (Tree, Vec<u32>) {
+    let open = || Graft::Leaf {
+        by: Method::Open,
+        bound: f64::NAN,
+        smt: vec![],
+    };
+    fn build(k: u32, depth: u32, open: &dyn Fn() -> Graft) -> Graft {
+        if k == depth {
+            return open();
+        }
+        Graft::Split {
+            dim: (k % 2) as usize,
+            lo: Box::new(build(k + 1, depth, open)),
+            hi: Box::new(build(k + 1, depth, open)),
+        }
+    }
     let mut tree = Tree {
         boxes: vec![root],
         nodes: vec![Node::Leaf {
@@ -287,7 +332,54 @@ pub fn search<J: Judge>(judge: &J, root: Box2, budget: &Budget, progress: &dyn P
         }],
         smt: Default::default(),
     };
-    let mut frontier: Vec<u32> = vec![0];
+    tree.graft(0, build(0, depth, &open));
+    let leaves = tree.leaves().into_iter().map(|l| l.node).collect();
+    (tree, leaves)
+}
+
+/// Runs the search from `root` under `budget`.
+pub fn search<J: Judge>(judge: &J, root: Box2, budget: &Budget, progress: &dyn Progress) -> Search {
+    search_part(judge, root, None, budget, progress)
+}
+
+/// Runs the search from `root`, or, for a shard, from the part of the initial cover it owns
+/// (the other initial boxes become [`Method::Shard`] leaves).
+pub fn search_part<J: Judge>(
+    judge: &J,
+    root: Box2,
+    shard: Option<Shard>,
+    budget: &Budget,
+    progress: &dyn Progress,
+) -> Search {
+    let start = Instant::now();
+    let (mut tree, mut frontier) = match shard {
+        None => (
+            Tree {
+                boxes: vec![root],
+                nodes: vec![Node::Leaf {
+                    by: Method::Open,
+                    bound: f64::NAN,
+                }],
+                smt: Default::default(),
+            },
+            vec![0u32],
+        ),
+        Some(sh) => {
+            let (mut tree, initial) = initial_cover(root, sh.depth);
+            let mut mine = Vec::new();
+            for (i, node) in initial.into_iter().enumerate() {
+                if sh.owns(i) {
+                    mine.push(node);
+                } else {
+                    tree.nodes[node as usize] = Node::Leaf {
+                        by: Method::Shard,
+                        bound: f64::NAN,
+                    };
+                }
+            }
+            (tree, mine)
+        }
+    };
     let mut boxes = 0usize;
     let mut stopped = None;
     let mut cex = None;

@@ -132,6 +132,10 @@ pub struct Certificate {
     /// V(0) enclosed.
     pub v0: [f64; 2],
     pub conditions: Vec<ConditionCert>,
+    /// Present in a partial certificate (`certify --shard K/N`): which part it proves. Its
+    /// verdicts are about the part; `clfcert merge` joins the parts into a whole certificate.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub shard: Option<crate::bnb::Shard>,
 }
 
 impl Certificate {
@@ -184,6 +188,7 @@ impl Certificate {
             verdict: outcome.verdict,
             v0: outcome.v0,
             conditions,
+            shard: outcome.shard,
         }
     }
 

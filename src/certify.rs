@@ -7,7 +7,7 @@
 
 use crate::activation::Order;
 use crate::arith::{F64, iv};
-use crate::bnb::{self, Budget, Counterexample, Progress, Search, Stop};
+use crate::bnb::{self, Budget, Counterexample, Progress, Search, Shard, Stop};
 use crate::conditions::controller::{ControllerJudge, max_steering, worst_point};
 use crate::conditions::decrease::DecreaseJudge;
 use crate::conditions::level::{LevelJudge, Side};
@@ -15,7 +15,9 @@ use crate::conditions::{ConditionKind, Setup, Ws, jet};
 use crate::dynamics::{Frenet, decrease_tilde, lie_tilde};
 use crate::network::Workspace;
 use crate::region::{Shape, circle_point};
-use crate::residual::{Z3Options, Z3Stats, resolve_open};
+use crate::residual::{
+    CrossCheck, Residual, Z3Options, Z3Stats, cross_check, resolve_open, z3_engine,
+};
 use crate::sampling;
 use crate::verdict::Verdict;
 use std::time::Instant;
@@ -29,6 +31,21 @@ pub struct Options {
     pub samples: usize,
     /// z3 on the leaves left open at the minimum width (`None`: intervals only).
     pub z3: Option<Z3Options>,
+    /// Which engine covers the set.
+    pub engine: Engine,
+    /// Re-prove this many interval-closed leaves per condition with z3.
+    pub cross_check: usize,
+    /// Prove only this part of the initial cover (`--shard K/N`).
+    pub shard: Option<Shard>,
+}
+
+/// How the set is covered.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Engine {
+    /// Interval branch and bound, z3 on the residual boxes.
+    Interval,
+    /// z3 alone: one query per box of a 2^depth grid.
+    Z3 { depth: u32 },
 }
 
 impl Options {
@@ -38,6 +55,9 @@ impl Options {
             budget: Budget::default(),
             samples: 48,
             z3: Some(Z3Options::default()),
+            engine: Engine::Interval,
+            cross_check: 0,
+            shard: None,
         }
     }
 }
@@ -78,6 +98,8 @@ pub struct ConditionResult {
     pub note: Option<String>,
     /// What z3 did on the residual boxes.
     pub z3: Z3Stats,
+    /// The z3 cross-check of interval-closed leaves, if asked.
+    pub cross_check: Option<CrossCheck>,
 }
 
 impl ConditionResult {
@@ -94,6 +116,7 @@ impl ConditionResult {
             stopped: None,
             note: None,
             z3: Z3Stats::default(),
+            cross_check: None,
         }
     }
 
@@ -119,6 +142,8 @@ pub struct Outcome {
     /// V(0) enclosed.
     pub v0: [f64; 2],
     pub seconds: f64,
+    /// The part proved, for a sharded run.
+    pub shard: Option<Shard>,
 }
 
 impl Outcome {
@@ -137,6 +162,46 @@ impl Outcome {
     pub fn boxes(&self) -> usize {
         self.conditions.iter().map(|c| c.boxes).sum()
     }
+}
+
+/// Covers `root` with the chosen engine (z3 on the residual boxes, a cross-check if asked),
+/// accumulating z3's figures into `r`.
+fn cover<J: bnb::Judge + Residual>(
+    judge: &J,
+    root: crate::region::Box2,
+    opts: &Options,
+    progress: &dyn Progress,
+    r: &mut ConditionResult,
+) -> Search {
+    let z = opts.z3.unwrap_or_default();
+    let search = match opts.engine {
+        Engine::Interval => {
+            let mut s = bnb::search_part(judge, root, opts.shard, &opts.budget, progress);
+            if opts.z3.is_some() {
+                r.z3.add(&resolve_open(judge, &mut s, &z));
+            }
+            s
+        }
+        Engine::Z3 { depth } => {
+            let (s, st) = z3_engine(judge, root, depth, &z);
+            r.z3.add(&st);
+            s
+        }
+    };
+    if opts.cross_check > 0 && opts.engine == Engine::Interval {
+        let cc = cross_check(judge, &search, opts.cross_check, &z);
+        match &mut r.cross_check {
+            Some(acc) => {
+                acc.checked += cc.checked;
+                acc.agreed += cc.agreed;
+                acc.unconfirmed += cc.unconfirmed;
+                acc.unknown += cc.unknown;
+                acc.disagreements.extend(cc.disagreements);
+            }
+            None => r.cross_check = Some(cc),
+        }
+    }
+    search
 }
 
 fn finish(mut r: ConditionResult, search: Search) -> ConditionResult {
@@ -191,6 +256,7 @@ pub fn certify(setup: &Setup, opts: &Options, progress: &dyn Progress) -> Outcom
         verdict,
         v0: [v0.inf(), v0.sup()],
         seconds: start.elapsed().as_secs_f64(),
+        shard: opts.shard,
     }
 }
 
@@ -242,10 +308,7 @@ fn decrease(setup: &Setup, opts: &Options, progress: &dyn Progress) -> Condition
         .map(|&k| judge.at_point(p, k, &mut ws).inf())
         .fold(f64::NEG_INFINITY, f64::max);
     let root = setup.region.root();
-    let mut search = bnb::search(&judge, root, &opts.budget, progress);
-    if let Some(z) = &opts.z3 {
-        r.z3 = resolve_open(&judge, &mut search, z);
-    }
+    let search = cover(&judge, root, opts, progress, &mut r);
     let certified = search.extreme_bound(true);
     r = finish(r, search);
     if r.verdict == Verdict::Certified {
@@ -286,10 +349,7 @@ fn positivity(setup: &Setup, opts: &Options, progress: &dyn Progress) -> Conditi
         r.verdict = Verdict::Refuted;
         return r;
     }
-    let mut search = bnb::search(&judge, setup.region.root(), &opts.budget, progress);
-    if let Some(z) = &opts.z3 {
-        r.z3 = resolve_open(&judge, &mut search, z);
-    }
+    let search = cover(&judge, setup.region.root(), opts, progress, &mut r);
     let certified = search.extreme_bound(false);
     r = finish(r, search);
     if r.verdict == Verdict::Certified {
@@ -362,12 +422,8 @@ fn roa(setup: &Setup, opts: &Options, progress: &dyn Progress) -> ConditionResul
     }
     let tau = 0.5 * (vin.max(v_in.inf()) + vout.min(v_out.sup()));
     let (j_disc, j_circle) = (lj(disc, Side::Below, tau), lj(circle, Side::Above, tau));
-    let mut s_disc = bnb::search(&j_disc, disc.root(), &opts.budget, progress);
-    let mut s_circle = bnb::search(&j_circle, circle.root(), &opts.budget, progress);
-    if let Some(z) = &opts.z3 {
-        r.z3 = resolve_open(&j_disc, &mut s_disc, z);
-        r.z3.add(&resolve_open(&j_circle, &mut s_circle, z));
-    }
+    let s_disc = cover(&j_disc, disc.root(), opts, progress, &mut r);
+    let s_circle = cover(&j_circle, circle.root(), opts, progress, &mut r);
     r.boxes = s_disc.boxes + s_circle.boxes;
     let done = s_disc.stopped.is_none() && s_circle.stopped.is_none();
     if done {
@@ -472,7 +528,13 @@ fn controller_decrease(
         r.verdict = Verdict::Refuted;
         return r;
     }
-    let search = bnb::search(&judge, setup.region.root(), &opts.budget, progress);
+    let search = bnb::search_part(
+        &judge,
+        setup.region.root(),
+        opts.shard,
+        &opts.budget,
+        progress,
+    );
     let certified = search.extreme_bound(true);
     r = finish(r, search);
     if r.verdict == Verdict::Certified {

@@ -10,6 +10,7 @@ pub mod conditions;
 pub mod dynamics;
 pub mod elementary;
 pub mod error;
+pub mod merge;
 pub mod model;
 pub mod network;
 pub mod region;

@@ -19,7 +19,7 @@ use crate::certify::{ConditionResult, Evidence, Outcome};
 use crate::conditions::ConditionKind;
 use crate::model::LinearController;
 use crate::region::Box2;
-use crate::residual::Z3Stats;
+use crate::residual::{CrossCheck, Z3Stats};
 use crate::vehicle::Params;
 use crate::verdict::Verdict;
 use serde::{Deserialize, Serialize};
@@ -60,6 +60,8 @@ pub struct ConditionReport {
     pub note: Option<String>,
     /// What z3 did on the boxes intervals left open at the minimum width.
     pub z3: Z3Stats,
+    /// `--cross-check`: interval-closed leaves re-proved with z3.
+    pub cross_check: Option<CrossCheck>,
 }
 
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -124,6 +126,7 @@ impl ConditionReport {
             counterexample: r.counterexample.clone(),
             note: r.note.clone(),
             z3: r.z3,
+            cross_check: r.cross_check.clone(),
         }
     }
 }

@@ -212,10 +212,15 @@ fn resolve<R: Residual>(
 /// Sends the open leaves of `search` to z3 (only when the search stopped at the minimum
 /// width: leaves left by a budget stay open) and grafts the results back.
 pub fn resolve_open<R: Residual>(r: &R, search: &mut Search, o: &Z3Options) -> Z3Stats {
-    let start = Instant::now();
     if search.stopped != Some(Stop::MinWidth) || search.counterexample.is_some() {
         return Z3Stats::default();
     }
+    resolve_leaves(r, search, o)
+}
+
+/// Sends every open leaf of `search` to z3 and grafts the results back.
+pub fn resolve_leaves<R: Residual>(r: &R, search: &mut Search, o: &Z3Options) -> Z3Stats {
+    let start = Instant::now();
     let open: Vec<(u32, Box2)> = search
         .tree
         .leaves()
@@ -250,4 +255,135 @@ pub fn resolve_open<R: Residual>(r: &R, search: &mut Search, o: &Z3Options) -> Z
     };
     stats.seconds = start.elapsed().as_secs_f64();
     stats
+}
+
+/// The z3-only engine: the root split into a grid of 2^depth boxes (alternating d and θ),
+/// boxes disjoint from the set dropped, one query per remaining box (no further splits).
+pub fn z3_engine<R: Residual>(r: &R, root: Box2, depth: u32, o: &Z3Options) -> (Search, Z3Stats) {
+    use crate::bnb::{Node, Tree};
+    use crate::region::Overlap;
+    let start = Instant::now();
+    let mut tree = Tree {
+        boxes: vec![root],
+        nodes: vec![Node::Leaf {
+            by: Method::Open,
+            bound: f64::NAN,
+        }],
+        smt: Default::default(),
+    };
+    let mut level = vec![0usize];
+    for k in 0..depth {
+        let mut next = Vec::new();
+        for i in level {
+            let g = Graft::Split {
+                dim: (k % 2) as usize,
+                lo: Box::new(Graft::Leaf {
+                    by: Method::Open,
+                    bound: f64::NAN,
+                    smt: vec![],
+                }),
+                hi: Box::new(Graft::Leaf {
+                    by: Method::Open,
+                    bound: f64::NAN,
+                    smt: vec![],
+                }),
+            };
+            tree.graft(i, g);
+            if let Node::Split { left, .. } = tree.nodes[i] {
+                next.extend([left as usize, left as usize + 1]);
+            }
+        }
+        level = next;
+    }
+    for &i in &level {
+        if r.shape().overlap(&tree.boxes[i]) == Overlap::Disjoint {
+            tree.nodes[i] = Node::Leaf {
+                by: Method::Outside,
+                bound: f64::NAN,
+            };
+        }
+    }
+    let boxes = tree.boxes.len();
+    let mut search = Search {
+        tree,
+        counterexample: None,
+        boxes,
+        stopped: Some(Stop::MinWidth),
+        seconds: 0.0,
+    };
+    let o = Z3Options { depth: 0, ..*o };
+    let stats = resolve_leaves(r, &mut search, &o);
+    search.seconds = start.elapsed().as_secs_f64();
+    (search, stats)
+}
+
+/// The outcome of re-proving interval-closed leaves with z3.
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct CrossCheck {
+    pub checked: usize,
+    /// z3 answered unsat: both engines prove the leaf.
+    pub agreed: usize,
+    /// z3 answered sat with a candidate the interval check does not confirm (z3's
+    /// relaxation is looser than the interval proof on that box; no contradiction).
+    pub unconfirmed: usize,
+    pub unknown: usize,
+    /// z3 found a confirmed counterexample inside a leaf intervals closed: a bug.
+    pub disagreements: Vec<String>,
+}
+
+/// Re-proves `n` leaves closed by interval arithmetic (evenly spread in leaf order) with z3.
+pub fn cross_check<R: Residual>(r: &R, search: &Search, n: usize, o: &Z3Options) -> CrossCheck {
+    let closed: Vec<Box2> = search
+        .tree
+        .leaves()
+        .into_iter()
+        .filter(|l| matches!(l.by, Method::Interval | Method::MeanValue))
+        .map(|l| l.b)
+        .collect();
+    let n = n.min(closed.len());
+    let picks: Vec<Box2> = (0..n)
+        .map(|i| closed[i * closed.len() / n.max(1)])
+        .collect();
+    let results: Vec<(Answer, Option<Counterexample>)> = picks
+        .par_iter()
+        .map_init(
+            || Ws::new(&r.setup().net),
+            |ws, b| {
+                for claim in r.claims() {
+                    let Some(text) = query(r.setup(), r.shape(), b, claim) else {
+                        continue;
+                    };
+                    match solve(&text, o.timeout_ms) {
+                        Answer::Unsat => continue,
+                        Answer::Sat { d, t } => {
+                            let c = if d.is_finite() && t.is_finite() {
+                                r.check_point([d, t], ws)
+                            } else {
+                                None
+                            };
+                            return (Answer::Sat { d, t }, c);
+                        }
+                        a => return (a, None),
+                    }
+                }
+                (Answer::Unsat, None)
+            },
+        )
+        .collect();
+    let mut cc = CrossCheck {
+        checked: n,
+        ..Default::default()
+    };
+    for ((a, c), b) in results.into_iter().zip(&picks) {
+        match (a, c) {
+            (Answer::Unsat, _) => cc.agreed += 1,
+            (Answer::Sat { .. }, Some(c)) => cc.disagreements.push(format!(
+                "leaf d in [{}, {}], theta in [{}, {}] was closed by intervals, but z3 found the counterexample {:?} (value {:?})",
+                b.d.lo, b.d.hi, b.t.lo, b.t.hi, c.state, c.value
+            )),
+            (Answer::Sat { .. }, None) => cc.unconfirmed += 1,
+            (Answer::Unknown(_), _) => cc.unknown += 1,
+        }
+    }
+    cc
 }

@@ -206,6 +206,8 @@ struct Checker<'a> {
     /// regenerates each leaf's query, which must equal the stored text, and z3 must answer
     /// `unsat` again.
     z3: Option<(crate::conditions::Setup, u32)>,
+    /// A partial certificate (`certify --shard`): leaves of other shards are excused.
+    partial: bool,
 }
 
 /// What checking one leaf found.
@@ -383,7 +385,9 @@ impl Checker<'_> {
             Claim::Above(l) => (l, vec![Q::Above(l)]),
             Claim::Below(l) => (l, vec![Q::Below(l)]),
             Claim::Closed(_) => {
-                return LeafCheck::Problem("z3 leaves are not supported for the closed loop".into());
+                return LeafCheck::Problem(
+                    "z3 leaves are not supported for the closed loop".into(),
+                );
             }
         };
         if leaf.bound != Some(level) {
@@ -452,6 +456,10 @@ impl Checker<'_> {
                     of(meets(set, &leaf.b).map(|_| "not proved disjoint from the set".to_string()))
                 }
                 Method::Open => LeafCheck::Ok,
+                Method::Shard if self.partial => LeafCheck::Ok,
+                Method::Shard => {
+                    LeafCheck::Problem("a leaf left to another shard in a whole certificate".into())
+                }
                 Method::Interval | Method::MeanValue => of(self.leaf(set, leaf, claim)),
                 Method::Smt => self.smt_leaf(set, leaf, claim),
             })
@@ -905,6 +913,7 @@ pub fn audit(
                     t,
                 )
             }),
+            partial: cert.shard.is_some(),
         };
         let v0 = ch.value([ZERO, ZERO], false);
         if !(cert.v0[0] <= v0.inf() && v0.sup() <= cert.v0[1]) {

@@ -3,9 +3,9 @@
 use super::inputs::{self, Inputs};
 use super::{junit, progress::Bar, tables};
 use clap::Args as ClapArgs;
-use clfcert::bnb::Budget;
+use clfcert::bnb::{Budget, Shard};
 use clfcert::certificate::{Certificate, write_atomic};
-use clfcert::certify::{Options, certify};
+use clfcert::certify::{Engine, Options, certify};
 use clfcert::conditions::{ConditionKind, Setup};
 use clfcert::error::Error;
 use clfcert::report::{BudgetReport, CertifyReport, RunInfo};
@@ -51,6 +51,21 @@ pub struct Args {
     /// Extra split levels below the minimum width when z3 finds an unconfirmed candidate.
     #[arg(long, default_value_t = 3)]
     pub z3_depth: u32,
+    /// The engine: `interval` (branch and bound, z3 on residual boxes) or `z3` (z3 alone, one
+    /// query per box of a grid).
+    #[arg(long, default_value = "interval", value_parser = ["interval", "z3"])]
+    pub engine: String,
+    /// With `--engine z3`: the grid has 2^N boxes.
+    #[arg(long, default_value_t = 6)]
+    pub z3_grid: u32,
+    /// Re-prove N interval-closed leaves per condition with z3; a contradiction between the
+    /// engines is reported as an internal error (exit 70).
+    #[arg(long, value_name = "N", default_value_t = 0)]
+    pub cross_check: usize,
+    /// Prove only part K of N of the initial cover and write a partial certificate (join the
+    /// parts with `clfcert merge`).
+    #[arg(long, value_name = "K/N")]
+    pub shard: Option<String>,
     /// Worker threads [default: one per core].
     #[arg(long)]
     pub threads: Option<usize>,
@@ -110,9 +125,48 @@ pub fn run(a: Args) -> anyhow::Result<i32> {
         timeout_ms: a.z3_timeout,
         depth: a.z3_depth,
     });
+    if a.engine == "z3" && a.no_z3 {
+        return Err(usage("--engine z3 and --no-z3 contradict each other"));
+    }
+    if a.z3_grid > 16 {
+        return Err(usage("--z3-grid is at most 16 (65536 boxes)"));
+    }
+    let engine = if a.engine == "z3" {
+        Engine::Z3 { depth: a.z3_grid }
+    } else {
+        Engine::Interval
+    };
+    if a.cross_check > 0 && (a.no_z3 || engine != Engine::Interval) {
+        return Err(usage("--cross-check needs the interval engine and z3"));
+    }
+    let shard = match &a.shard {
+        None => None,
+        Some(s) => {
+            let parse = || -> Option<(u32, u32)> {
+                let (k, n) = s.split_once('/')?;
+                Some((k.trim().parse().ok()?, n.trim().parse().ok()?))
+            };
+            match parse() {
+                Some((k, n)) if n >= 1 && (1..=n).contains(&k) && n <= 4096 => {
+                    Some(Shard::new(k, n))
+                }
+                _ => {
+                    return Err(usage(format!(
+                        "--shard {s:?}: expected K/N with 1 <= K <= N <= 4096"
+                    )));
+                }
+            }
+        }
+    };
+    if shard.is_some() && engine != Engine::Interval {
+        return Err(usage("--shard needs the interval engine"));
+    }
     let opts = Options {
         budget,
         z3,
+        engine,
+        cross_check: a.cross_check,
+        shard,
         ..Options::new(conditions)
     };
     let bar = Bar::new(a.quiet || a.json);
@@ -151,6 +205,22 @@ pub fn run(a: Args) -> anyhow::Result<i32> {
         println!("{}", serde_json::to_string_pretty(&report)?);
     } else {
         print!("{}", tables::certify(&report));
+    }
+    let disagreements: Vec<&String> = outcome
+        .conditions
+        .iter()
+        .filter_map(|c| c.cross_check.as_ref())
+        .flat_map(|c| &c.disagreements)
+        .collect();
+    if !disagreements.is_empty() {
+        for d in &disagreements {
+            eprintln!("clfcert: engines disagree: {d}");
+        }
+        return Err(Error::Internal(format!(
+            "{} cross-check disagreement(s) between intervals and z3",
+            disagreements.len()
+        ))
+        .into());
     }
     Ok(outcome.verdict.exit_code())
 }

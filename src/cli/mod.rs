@@ -4,6 +4,7 @@ mod audit;
 mod certify;
 mod inputs;
 mod junit;
+mod merge;
 mod progress;
 mod tables;
 
@@ -28,6 +29,8 @@ enum Command {
     Certify(certify::Args),
     /// Re-check a certificate against a model and a vehicle file, without searching.
     Audit(audit::Args),
+    /// Join the partial certificates of a proof split with `certify --shard K/N`.
+    Merge(merge::Args),
 }
 
 /// Runs the command line; returns the exit code.
@@ -48,6 +51,7 @@ pub fn main() -> i32 {
     let run = std::panic::catch_unwind(|| match cli.command {
         Command::Certify(a) => certify::run(a),
         Command::Audit(a) => audit::run(a),
+        Command::Merge(a) => merge::run(a),
     });
     match run {
         Ok(Ok(code)) => code,

@@ -95,6 +95,31 @@ pub fn certify(r: &CertifyReport) -> String {
             "invariance (decrease on A and beta_in < beta*; what analyze/mission/monitor rely on): {v}\n"
         );
     }
+    for c in &r.conditions {
+        if c.z3.queries > 0 {
+            s += &format!(
+                "z3 ({}): {} queries on residual boxes, {} closed, {} counterexamples, {} unconfirmed, {} unknown ({:.3} s)\n",
+                c.name.name(),
+                c.z3.queries,
+                c.z3.closed,
+                c.z3.sat_confirmed,
+                c.z3.sat_unconfirmed,
+                c.z3.unknown,
+                c.z3.seconds
+            );
+        }
+        if let Some(x) = &c.cross_check {
+            s += &format!(
+                "cross-check ({}): {} interval leaves re-proved by z3: {} agree, {} z3 could not prove, {} unknown, {} DISAGREE\n",
+                c.name.name(),
+                x.checked,
+                x.agreed,
+                x.unconfirmed,
+                x.unknown,
+                x.disagreements.len()
+            );
+        }
+    }
     if let Some(c) = &r.certificate {
         s += &format!("certificate written to {c}\n");
     }

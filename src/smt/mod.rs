@@ -73,7 +73,11 @@ pub fn rat(x: f64) -> String {
 /// m·2^e as an SMT-LIB term.
 fn rat_of(m: rug::Integer, e: i32) -> String {
     let neg = m < 0;
-    let m = m.abs();
+    let mut m = m.abs();
+    // Reduce: m odd (shorter text, same value).
+    let tz = m.find_one(0).unwrap_or(0);
+    m >>= tz;
+    let e = e + tz as i32;
     let body = if e >= 0 {
         format!("{}.0", m << (e as u32))
     } else {

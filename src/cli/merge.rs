@@ -1,0 +1,32 @@
+//! `clfcert merge PART… --output FILE`: joins the partial certificates of a sharded proof.
+
+use clap::Args as ClapArgs;
+use clfcert::certificate::{Certificate, write_atomic};
+use clfcert::merge::merge;
+use std::path::PathBuf;
+
+#[derive(ClapArgs)]
+pub struct Args {
+    /// The partial certificates (`certify --shard K/N --certificate PART`), all N of them.
+    #[arg(required = true)]
+    pub parts: Vec<PathBuf>,
+    /// Where to write the whole certificate.
+    #[arg(long, short, value_name = "FILE")]
+    pub output: PathBuf,
+}
+
+pub fn run(a: Args) -> anyhow::Result<i32> {
+    let mut parts = Vec::new();
+    for p in &a.parts {
+        parts.push((p.clone(), Certificate::load(p)?));
+    }
+    let whole = merge(&parts)?;
+    write_atomic(&a.output, whole.to_json().as_bytes())?;
+    println!(
+        "merged {} parts into {} (verdict {}); check it with clfcert audit",
+        parts.len(),
+        a.output.display(),
+        whole.verdict
+    );
+    Ok(0)
+}
