@@ -43,25 +43,56 @@ fn main() {
     let car = load_vehicle(&root.join("certificates/paper_car.toml")).unwrap();
     let conds = vec![Decrease, Positivity];
     println!("## Shipped models (decrease, positivity)\n");
-    println!("| model | verdict | leaves: intervals / z3 | time, intervals only | time, with z3 | z3 engine (2^6 grid): closed / queries | time per z3 query |");
+    println!(
+        "| model | verdict | leaves: intervals / z3 | time, intervals only | time, with z3 | z3 engine (2^6 grid): closed / queries | time per z3 query |"
+    );
     println!("|---|---|---|---|---|---|---|");
-    for (name, file) in [("2-6-1", "paper_car_2x6.json"), ("2-16-16-1", "paper_car_2x16x16.json"), ("2-64-64-1", "paper_car_2x64x64.json")] {
+    for (name, file) in [
+        ("2-6-1", "paper_car_2x6.json"),
+        ("2-16-16-1", "paper_car_2x16x16.json"),
+        ("2-64-64-1", "paper_car_2x64x64.json"),
+    ] {
         let m = load_model(&root.join("certificates").join(file)).unwrap();
         let s = Setup::new(m.network.clone(), car.clone(), None);
-        let (a, ta) = run(&s, &Options { z3: None, ..Options::new(conds.clone()) });
+        let (a, ta) = run(
+            &s,
+            &Options {
+                z3: None,
+                ..Options::new(conds.clone())
+            },
+        );
         let (b, tb) = run(&s, &Options::new(conds.clone()));
         let (li, lz) = leaves(&b);
         let engine = if name == "2-64-64-1" {
             "(not run: one query on a small box takes ≈ 16 s, a 1.1 MB script)".to_string()
         } else {
-            let (z, _) = run(&s, &Options { engine: Engine::Z3 { depth: 6 }, ..Options::new(conds.clone()) });
+            let (z, _) = run(
+                &s,
+                &Options {
+                    engine: Engine::Z3 { depth: 6 },
+                    ..Options::new(conds.clone())
+                },
+            );
             let q: usize = z.conditions.iter().map(|c| c.z3.queries).sum();
             let closed: usize = z.conditions.iter().map(|c| c.z3.closed).sum();
             let secs: f64 = z.conditions.iter().map(|c| c.z3.seconds).sum();
-            format!("{closed} / {q} | {:.0} ms", 1e3 * secs / q.max(1) as f64 * 2.0)
+            format!(
+                "{closed} / {q} | {:.0} ms",
+                1e3 * secs / q.max(1) as f64 * 2.0
+            )
         };
-        let engine = if engine.contains('|') { engine } else { format!("{engine} | –") };
-        println!("| {name} | {} / {} | {li} / {lz} | {:.1} ms | {:.1} ms | {engine} |", a.verdict, b.verdict, ta * 1e3, tb * 1e3);
+        let engine = if engine.contains('|') {
+            engine
+        } else {
+            format!("{engine} | –")
+        };
+        println!(
+            "| {name} | {} / {} | {li} / {lz} | {:.1} ms | {:.1} ms | {engine} |",
+            a.verdict,
+            b.verdict,
+            ta * 1e3,
+            tb * 1e3
+        );
     }
     println!("\n(time per query: wall time of the parallel z3 pass × 2 cores / queries)\n");
     println!("## Thin margin: 2-6-1 with r_in = r* + gap, r* = 0.0187456940 (decrease)\n");
@@ -73,9 +104,29 @@ fn main() {
         let mut p = car.clone();
         p.r_in = r_star + gap;
         let s = Setup::new(m.network.clone(), p, None);
-        let (a, ta) = run(&s, &Options { z3: None, ..Options::new(vec![Decrease]) });
-        let (b, tb) = run(&s, &Options { z3: Some(Z3Options::default()), ..Options::new(vec![Decrease]) });
+        let (a, ta) = run(
+            &s,
+            &Options {
+                z3: None,
+                ..Options::new(vec![Decrease])
+            },
+        );
+        let (b, tb) = run(
+            &s,
+            &Options {
+                z3: Some(Z3Options::default()),
+                ..Options::new(vec![Decrease])
+            },
+        );
         let z = b.conditions[0].z3;
-        println!("| {gap:.0e} | {} | {:.1} ms | {} | {} | {} | {:.1} ms |", a.verdict, ta * 1e3, b.verdict, z.queries, z.closed, tb * 1e3);
+        println!(
+            "| {gap:.0e} | {} | {:.1} ms | {} | {} | {} | {:.1} ms |",
+            a.verdict,
+            ta * 1e3,
+            b.verdict,
+            z.queries,
+            z.closed,
+            tb * 1e3
+        );
     }
 }

@@ -44,6 +44,8 @@ pub struct ConditionAudit {
     pub open: usize,
     /// Leaves closed by z3 that were not re-checked (audit without `--with-z3`).
     pub smt_unchecked: usize,
+    /// Which: `cover: leaf i (box)`.
+    pub smt_unchecked_leaves: Vec<String>,
     pub problems: Vec<String>,
 }
 
@@ -433,7 +435,7 @@ impl Checker<'_> {
         set: Set,
         cover: &Cover,
         claim: Claim,
-    ) -> (usize, usize, usize, Option<f64>, Vec<String>) {
+    ) -> (usize, usize, Vec<String>, Option<f64>, Vec<String>) {
         let mut problems = Vec::new();
         let (_, outer) = set.radii();
         let r = &cover.root;
@@ -441,11 +443,11 @@ impl Checker<'_> {
             problems.push(format!(
                 "{what}: root {r:?} does not contain the square [-{outer}, {outer}]^2"
             ));
-            return (0, 0, 0, None, problems);
+            return (0, 0, vec![], None, problems);
         }
         if let Err(e) = rebuild(cover) {
             problems.push(format!("{what}: {e}"));
-            return (0, 0, 0, None, problems);
+            return (0, 0, vec![], None, problems);
         }
         let of = |o: Option<String>| o.map_or(LeafCheck::Ok, LeafCheck::Problem);
         let results: Vec<LeafCheck> = cover
@@ -464,10 +466,18 @@ impl Checker<'_> {
                 Method::Smt => self.smt_leaf(set, leaf, claim),
             })
             .collect();
-        let unchecked = results
+        let unchecked: Vec<String> = results
             .iter()
-            .filter(|r| matches!(r, LeafCheck::Unchecked))
-            .count();
+            .enumerate()
+            .filter(|(_, r)| matches!(r, LeafCheck::Unchecked))
+            .map(|(i, _)| {
+                let b = &cover.leaves[i].b;
+                format!(
+                    "{what}: leaf {i} (d in [{}, {}], theta in [{}, {}])",
+                    b.d.lo, b.d.hi, b.t.lo, b.t.hi
+                )
+            })
+            .collect();
         for (i, res) in results.into_iter().enumerate() {
             if let LeafCheck::Problem(msg) = res {
                 let b = &cover.leaves[i].b;
@@ -606,6 +616,7 @@ fn condition(
         leaves: 0,
         open: 0,
         smt_unchecked: 0,
+        smt_unchecked_leaves: vec![],
         problems: vec![],
     };
     let annulus = Set::Annulus(ch.p.r_in, ch.p.r_out);
@@ -640,7 +651,8 @@ fn condition(
             let (n, open, unchecked, extreme, p) = ch.cover(name, annulus, cover, claim);
             a.leaves = n;
             a.open = open;
-            a.smt_unchecked = unchecked;
+            a.smt_unchecked = unchecked.len();
+            a.smt_unchecked_leaves = unchecked;
             a.problems.extend(p);
             if certified && open > 0 {
                 a.problems
@@ -673,7 +685,8 @@ fn condition(
             );
             a.leaves = n1 + n2;
             a.open = o1 + o2;
-            a.smt_unchecked = u1 + u2;
+            a.smt_unchecked = u1.len() + u2.len();
+            a.smt_unchecked_leaves = [u1, u2].concat();
             a.problems.extend(p1);
             a.problems.extend(p2);
             if certified && a.open > 0 {

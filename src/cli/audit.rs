@@ -81,6 +81,14 @@ pub fn run(a: Args) -> anyhow::Result<i32> {
         if n > 50 {
             println!("  ... and {} more problems", n - 50);
         }
+        for l in report
+            .conditions
+            .iter()
+            .flat_map(|c| &c.smt_unchecked_leaves)
+            .take(20)
+        {
+            println!("  closed by z3, not re-checked: {l}");
+        }
         if report.smt_unchecked > 0 {
             println!(
                 "  {} leaves closed by z3 were not re-checked (run audit --with-z3)",
