@@ -136,6 +136,52 @@ pub struct Certificate {
     /// verdicts are about the part; `clfcert merge` joins the parts into a whole certificate.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub shard: Option<crate::bnb::Shard>,
+    /// The certified figures of `clfcert analyze --certificate`, each with its proofs.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub figures: Vec<FigureCert>,
+}
+
+/// What one cover of a figure's proof states (docs/certificate.md, "Figures").
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(tag = "kind", rename_all = "snake_case", deny_unknown_fields)]
+pub enum FigureClaim {
+    /// D̃ < `below` on cover ∩ A (∩ {V ≤ cap}) for every κ in `kappas`, at the largest
+    /// wheelbase, with steering authority tan_steer / L_max (`None`: tan(max_steer) / L_max).
+    Decrease {
+        tan_steer: Option<f64>,
+        kappas: Vec<f64>,
+        below: f64,
+        cap: Option<f64>,
+    },
+    /// V > level on cover ∩ set.
+    Above {
+        set: crate::region::Shape,
+        level: f64,
+    },
+    /// V < level on cover ∩ set.
+    Below {
+        set: crate::region::Shape,
+        level: f64,
+    },
+}
+
+/// A claim and the cover that proves it (the cover's root may be any box).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ClaimProof {
+    pub claim: FigureClaim,
+    pub cover: Cover,
+}
+
+/// A certified figure: its enclosure, which end is proved, and the proofs of that end.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct FigureCert {
+    /// e.g. `beta_star`, `u_req.tan`, `roa.d.max`, `curvature.direct.A` (docs/certificate.md).
+    pub name: String,
+    pub value: [f64; 2],
+    pub sound: crate::analyze::Sound,
+    pub proofs: Vec<ClaimProof>,
 }
 
 impl Certificate {
@@ -189,6 +235,7 @@ impl Certificate {
             v0: outcome.v0,
             conditions,
             shard: outcome.shard,
+            figures: vec![],
         }
     }
 

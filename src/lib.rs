@@ -1,6 +1,7 @@
 //! clfcert: formal certification and audit of neural control Lyapunov functions (CLFs) for
 //! path following. See `README.md`, `docs/` and `../shared/MATH.md` for what is proved.
 pub mod activation;
+pub mod analyze;
 pub mod arith;
 pub mod bnb;
 pub mod certificate;

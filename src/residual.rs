@@ -75,6 +75,11 @@ pub trait Residual: Sync {
     fn level(&self) -> f64;
     /// A rigorously checked counterexample at `p`, if it is one.
     fn check_point(&self, p: [f64; 2], ws: &mut Ws) -> Option<Counterexample>;
+    /// Whether the SMT encoding states this judge's claim (it encodes the decrease condition
+    /// with the setup's authority, 0 as the bound and no level cap).
+    fn supported(&self) -> bool {
+        true
+    }
 }
 
 impl Residual for DecreaseJudge<'_> {
@@ -95,6 +100,9 @@ impl Residual for DecreaseJudge<'_> {
     }
     fn check_point(&self, p: [f64; 2], ws: &mut Ws) -> Option<Counterexample> {
         self.counterexample_at(p, ws)
+    }
+    fn supported(&self) -> bool {
+        self.below == 0.0 && self.cap.is_none() && self.authority == self.setup.authority
     }
 }
 
@@ -146,6 +154,9 @@ fn resolve<R: Residual>(
         bound: f64::NAN,
         smt: vec![],
     };
+    if !r.supported() {
+        return (open, None);
+    }
     let mut texts = Vec::new();
     let mut unconfirmed = false;
     for claim in r.claims() {

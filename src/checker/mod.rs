@@ -20,6 +20,7 @@
 #![allow(clippy::neg_cmp_op_on_partial_ord)]
 
 mod eval;
+mod figures;
 
 use crate::bnb::{Counterexample, Method};
 use crate::certificate::{Certificate, ConditionCert, Cover, Leaf, Proof};
@@ -60,6 +61,8 @@ pub struct AuditReport {
     /// Problems not tied to one condition (hashes, verdict, V(0)).
     pub problems: Vec<String>,
     pub leaves_checked: usize,
+    /// Figures of `analyze --certificate` checked.
+    pub figures_checked: usize,
     /// Leaves closed by z3 that were not re-checked (audit without `--with-z3`); the
     /// certificate is then neither valid nor invalid as far as this audit can tell.
     pub smt_unchecked: usize,
@@ -188,9 +191,9 @@ fn curvature(d: Interval, t: Interval, kappa: f64) -> [Interval; 3] {
 
 /// What a leaf must satisfy.
 #[derive(Clone, Copy)]
-enum Claim {
-    /// D̃ ≤ bound (< 0) for every curvature endpoint.
-    Decrease,
+enum Claim<'d> {
+    /// D̃ ≤ bound (< below) for every curvature in the spec (on {V ≤ cap} with a cap).
+    Decrease(&'d Dec),
     /// ∇V·f(x, k·x)/v ≤ bound (< 0) for every curvature endpoint and wheelbase.
     Closed(LinearController),
     /// V ≥ bound (> level).
@@ -199,10 +202,20 @@ enum Claim {
     Below(f64),
 }
 
+/// The parameters of a decrease claim: the condition's, or a figure's.
+struct Dec {
+    authority: Interval,
+    kappas: Vec<f64>,
+    below: f64,
+    cap: Option<f64>,
+}
+
 struct Checker<'a> {
     net: &'a Network,
     p: &'a Params,
     c: Consts,
+    /// The decrease condition itself: the vehicle's authority and curvatures, bound 0.
+    dec: Dec,
     /// With `--with-z3`: the setup the SMT encoder needs, and the per-query time-out. The
     /// encoder is the prover's (the one piece of code the checker shares for z3 leaves): it
     /// regenerates each leaf's query, which must equal the stored text, and z3 must answer
@@ -234,8 +247,7 @@ impl Set {
 impl Checker<'_> {
     /// sup D̃ over the box x for curvature κ: natural form, and the mean-value form when
     /// `mvf`; the smaller is returned.
-    fn decrease_sup(&self, x: [Interval; 2], kappa: f64, mvf: bool) -> f64 {
-        let a = self.c.authority;
+    fn decrease_sup(&self, x: [Interval; 2], kappa: f64, mvf: bool, a: Interval) -> f64 {
         let tb = taylor(self.net, x, if mvf { 2 } else { 1 });
         let [phi, phi_d, phi_t] = curvature(x[0], x[1], kappa);
         let (s, co) = (x[1].sin(), x[1].cos());
@@ -325,14 +337,24 @@ impl Checker<'_> {
         };
         let mvf = leaf.by == Method::MeanValue;
         match claim {
-            Claim::Decrease | Claim::Closed(_) => {
-                if !(bound < 0.0) {
-                    return Some(format!("bound {bound} is not negative"));
+            Claim::Decrease(_) | Claim::Closed(_) => {
+                let (below, kappas) = match claim {
+                    Claim::Decrease(dec) => {
+                        if dec.cap.is_some_and(|cap| self.value(x, true).inf() > cap) {
+                            return None; // outside S_cap
+                        }
+                        (dec.below, &dec.kappas)
+                    }
+                    _ => (0.0, &self.c.kappas),
+                };
+                if !(bound < below) {
+                    return Some(format!("bound {bound} is not below {below}"));
                 }
-                for &kappa in &self.c.kappas {
+                for &kappa in kappas {
                     let s = match claim {
                         Claim::Closed(k) => self.closed_sup(&k, x, kappa, mvf),
-                        _ => self.decrease_sup(x, kappa, mvf),
+                        Claim::Decrease(dec) => self.decrease_sup(x, kappa, mvf, dec.authority),
+                        _ => unreachable!(),
                     };
                     if !(s <= bound) {
                         return Some(format!(
@@ -376,7 +398,12 @@ impl Checker<'_> {
     fn smt_leaf(&self, set: Set, leaf: &Leaf, claim: Claim) -> LeafCheck {
         use crate::smt::encode::{Claim as Q, query};
         let (level, claims): (f64, Vec<Q>) = match claim {
-            Claim::Decrease => (
+            Claim::Decrease(dec) if !std::ptr::eq(dec, &self.dec) => {
+                return LeafCheck::Problem(
+                    "z3 leaves are only supported for the decrease condition itself".into(),
+                );
+            }
+            Claim::Decrease(_) => (
                 0.0,
                 self.c
                     .kappas
@@ -435,11 +462,14 @@ impl Checker<'_> {
         set: Set,
         cover: &Cover,
         claim: Claim,
+        full_root: bool,
     ) -> (usize, usize, Vec<String>, Option<f64>, Vec<String>) {
         let mut problems = Vec::new();
         let (_, outer) = set.radii();
         let r = &cover.root;
-        if !(r.d.lo <= -outer && r.d.hi >= outer && r.t.lo <= -outer && r.t.hi >= outer) {
+        if full_root
+            && !(r.d.lo <= -outer && r.d.hi >= outer && r.t.lo <= -outer && r.t.hi >= outer)
+        {
             problems.push(format!(
                 "{what}: root {r:?} does not contain the square [-{outer}, {outer}]^2"
             ));
@@ -454,9 +484,11 @@ impl Checker<'_> {
             .leaves
             .par_iter()
             .map(|leaf| match leaf.by {
-                Method::Outside => {
-                    of(meets(set, &leaf.b).map(|_| "not proved disjoint from the set".to_string()))
-                }
+                Method::Outside => of(meets(set, &leaf.b).and_then(|x| {
+                    // With a level cap, a box where V exceeds the cap is outside the set too.
+                    let capped = matches!(claim, Claim::Decrease(d) if d.cap.is_some_and(|cap| self.value(x, true).inf() > cap));
+                    (!capped).then(|| "not proved disjoint from the set".to_string())
+                })),
                 Method::Open => LeafCheck::Ok,
                 Method::Shard if self.partial => LeafCheck::Ok,
                 Method::Shard => {
@@ -493,7 +525,7 @@ impl Checker<'_> {
             .iter()
             .filter(|l| matches!(l.by, Method::Interval | Method::MeanValue | Method::Smt));
         let extreme = match claim {
-            Claim::Decrease | Claim::Closed(_) | Claim::Below(_) => {
+            Claim::Decrease(_) | Claim::Closed(_) | Claim::Below(_) => {
                 closed.filter_map(|l| l.bound).reduce(f64::max)
             }
             Claim::Above(_) => closed.filter_map(|l| l.bound).reduce(f64::min),
@@ -636,7 +668,7 @@ fn condition(
             ConditionKind::Decrease | ConditionKind::ControllerDecrease | ConditionKind::Positivity,
         ) => {
             let claim = match cc.name {
-                ConditionKind::Decrease => Claim::Decrease,
+                ConditionKind::Decrease => Claim::Decrease(&ch.dec),
                 ConditionKind::Positivity => Claim::Above(0.0),
                 _ => match controller {
                     Some(k) => Claim::Closed(k),
@@ -648,7 +680,7 @@ fn condition(
                     }
                 },
             };
-            let (n, open, unchecked, extreme, p) = ch.cover(name, annulus, cover, claim);
+            let (n, open, unchecked, extreme, p) = ch.cover(name, annulus, cover, claim, true);
             a.leaves = n;
             a.open = open;
             a.smt_unchecked = unchecked.len();
@@ -676,12 +708,14 @@ fn condition(
                 Set::Disc(ch.p.r_in),
                 disc,
                 Claim::Below(*tau),
+                true,
             );
             let (n2, o2, u2, b_out, p2) = ch.cover(
                 "roa (outer circle)",
                 Set::Circle(ch.p.r_out),
                 circle,
                 Claim::Above(*tau),
+                true,
             );
             a.leaves = n1 + n2;
             a.open = o1 + o2;
@@ -779,7 +813,7 @@ fn check_margin(
         if up { p.sup() } else { p.inf() }
     };
     let (hi_ok, lo_ok) = match claim {
-        Claim::Decrease => (
+        Claim::Decrease(_) => (
             within(scaled(ext, true), cc.margin, false),
             within(scaled(ch.decrease_at(w), false), cc.margin, true),
         ),
@@ -915,6 +949,12 @@ pub fn audit(
         let ch = Checker {
             net: &model.network,
             p: params,
+            dec: Dec {
+                authority: Consts::new(params).authority,
+                kappas: Consts::new(params).kappas,
+                below: 0.0,
+                cap: None,
+            },
             c: Consts::new(params),
             z3: z3.map(|t| {
                 (
@@ -943,10 +983,12 @@ pub fn audit(
             .iter()
             .map(|c| condition(&ch, c, controller))
             .collect();
+        problems.extend(figures::check(&ch, cert));
     }
     let valid = problems.is_empty() && conditions.iter().all(|c: &ConditionAudit| c.ok);
     AuditReport {
         smt_unchecked: conditions.iter().map(|c| c.smt_unchecked).sum(),
+        figures_checked: cert.figures.len(),
         valid,
         verdict: cert.verdict,
         leaves_checked: conditions.iter().map(|c| c.leaves).sum(),

@@ -95,6 +95,12 @@ pub fn run(a: Args) -> anyhow::Result<i32> {
                 report.smt_unchecked
             );
         }
+        if report.figures_checked > 0 {
+            println!(
+                "  {} figures of the analysis checked against their proofs",
+                report.figures_checked
+            );
+        }
         if report.valid {
             println!(
                 "valid: the certificate's claims (verdict {}) re-verify ({} leaves, {:.3} s)",

@@ -1,5 +1,6 @@
 //! Argument parsing and dispatch. Library errors become exit codes here (and only here).
 
+mod analyze;
 mod audit;
 mod certify;
 mod inputs;
@@ -29,6 +30,8 @@ enum Command {
     Certify(certify::Args),
     /// Re-check a certificate against a model and a vehicle file, without searching.
     Audit(audit::Args),
+    /// Compute the certified figures: u_req, curvature limits, level sets, invariant sets.
+    Analyze(analyze::Args),
     /// Join the partial certificates of a proof split with `certify --shard K/N`.
     Merge(merge::Args),
 }
@@ -51,6 +54,7 @@ pub fn main() -> i32 {
     let run = std::panic::catch_unwind(|| match cli.command {
         Command::Certify(a) => certify::run(a),
         Command::Audit(a) => audit::run(a),
+        Command::Analyze(a) => analyze::run(a),
         Command::Merge(a) => merge::run(a),
     });
     match run {

@@ -17,12 +17,19 @@ use crate::network::Jet;
 use crate::region::{Box2, Overlap, Shape};
 use inari::Interval;
 
-/// Judges D̃ < 0 on `shape` (normally the region A).
+/// Judges D̃ < `below` on `shape` (normally D̃ < 0 on the region A).
 pub struct DecreaseJudge<'a> {
     pub setup: &'a Setup,
     pub shape: Shape,
     /// Curvatures to check (endpoints of the curvature interval).
     pub kappas: Vec<f64>,
+    /// The steering authority T/L_max, enclosed (`analyze` varies it to find u_req).
+    pub authority: Interval,
+    /// The strict upper bound to prove (0 for the decrease condition; negative values prove
+    /// a margin, for the convergence-time bound).
+    pub below: f64,
+    /// Restrict the set to {V ≤ cap} (for S_c ∩ A): boxes with V > cap are dropped.
+    pub cap: Option<f64>,
 }
 
 impl<'a> DecreaseJudge<'a> {
@@ -31,6 +38,9 @@ impl<'a> DecreaseJudge<'a> {
             setup,
             shape: setup.region,
             kappas: setup.kappas.clone(),
+            authority: setup.authority,
+            below: 0.0,
+            cap: None,
         }
     }
 }
@@ -64,7 +74,7 @@ fn phi(d: Interval, st: Interval, ct: Interval, kappa: f64) -> Phi {
 /// jet over the box and the order-1 jet at the centre. Also returns the per-dimension
 /// contributions |∂D̃|·|E − c|, which guide the split.
 pub fn mean_value_sup(
-    setup: &Setup,
+    auth: Interval,
     x: [Interval; 2],
     c: [Interval; 2],
     jb: &Jet<Interval>,
@@ -78,7 +88,6 @@ pub fn mean_value_sup(
     let [hdd, hdt, htt] = jb.h;
     let p = phi(x[0], st, ct, kappa);
     let phi_c = curvature_term(&mut Inari, &c[0], &cc, kappa);
-    let auth = setup.authority;
     // ∂g/∂d and ∂g/∂θ for g = V_d sin θ − V_θ φ (without the |V_θ| term).
     let gd = hdd * st - hdt * p.v - vt * p.dd;
     let gt = hdt * st + vd * ct - htt * p.v - vt * p.dt;
@@ -126,17 +135,30 @@ impl DecreaseJudge<'_> {
             sin_t,
             cos_t,
         };
-        decrease_tilde(&mut Inari, &j.g, &fx, kappa, &self.setup.authority)
+        decrease_tilde(&mut Inari, &j.g, &fx, kappa, &self.authority)
     }
 
-    /// A counterexample at `p` if D̃(p, κ) ≥ 0 is proved for some κ and p ∈ set is proved.
+    /// A counterexample at `p` if D̃(p, κ) ≥ `below` is proved for some κ and p ∈ set is
+    /// proved (and V(p) ≤ cap, with a cap).
     pub fn counterexample_at(&self, p: [f64; 2], ws: &mut Ws) -> Option<Counterexample> {
         if !self.shape.contains_point(p) {
             return None;
         }
+        if let Some(cap) = self.cap {
+            let v = jet(
+                &self.setup.net,
+                [iv(p[0], p[0]), iv(p[1], p[1])],
+                Order::Value,
+                ws,
+            )
+            .v;
+            if v.sup() > cap {
+                return None;
+            }
+        }
         for &k in &self.kappas {
             let d = self.at_point(p, k, ws);
-            if d.inf() >= 0.0 {
+            if d.inf() >= self.below {
                 let vd = iv(self.setup.params.speed.lo, self.setup.params.speed.hi) * d;
                 return Some(Counterexample {
                     state: p,
@@ -173,11 +195,17 @@ impl Judge for DecreaseJudge<'_> {
             cos_t,
         };
         let j1 = jet(&s.net, x, Order::Gradient, ws);
+        if let Some(cap) = self.cap {
+            if j1.v.inf() > cap {
+                return Judgement::Outside; // the box lies outside S_cap
+            }
+        }
+        let below = self.below;
         let mut worst = f64::NEG_INFINITY;
         let mut pending = Vec::new();
         for &k in &self.kappas {
-            let d = decrease_tilde(&mut Inari, &j1.g, &fx, k, &s.authority).sup();
-            if d < 0.0 {
+            let d = decrease_tilde(&mut Inari, &j1.g, &fx, k, &self.authority).sup();
+            if d < below {
                 worst = worst.max(d);
             } else {
                 pending.push((k, d));
@@ -186,7 +214,7 @@ impl Judge for DecreaseJudge<'_> {
         if pending.is_empty() {
             return Judgement::Closed {
                 by: Method::Interval,
-                bound: pad(worst, true, 0.0),
+                bound: pad(worst, true, below),
             };
         }
         let j2 = jet(&s.net, x, Order::Hessian, ws);
@@ -196,9 +224,9 @@ impl Judge for DecreaseJudge<'_> {
         let mut open = false;
         let mut contrib = [0.0f64; 2];
         for (k, nat) in pending {
-            let (m, w) = mean_value_sup(s, x, c, &j2, &jc, k);
+            let (m, w) = mean_value_sup(self.authority, x, c, &j2, &jc, k);
             let bound = nat.min(m);
-            if bound < 0.0 {
+            if bound < below {
                 worst = worst.max(bound);
             } else {
                 open = true;
@@ -208,7 +236,7 @@ impl Judge for DecreaseJudge<'_> {
         if !open {
             return Judgement::Closed {
                 by: Method::MeanValue,
-                bound: pad(worst, true, 0.0),
+                bound: pad(worst, true, below),
             };
         }
         if let Some(cex) = self.counterexample_at(cp, ws) {

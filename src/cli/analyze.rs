@@ -1,0 +1,243 @@
+//! `clfcert analyze MODEL --vehicle V [--start d,theta] [--json] [--plot DIR]`.
+
+use super::inputs::{self, Inputs};
+use super::tables::{interval, num};
+use clap::Args as ClapArgs;
+use clfcert::analyze::{Analysis, Extent, Figure, Options, PaperUReq, analyze, plot};
+use clfcert::conditions::Setup;
+use clfcert::error::{Error, InputError};
+use clfcert::verdict::{Verdict, exit};
+use std::path::{Path, PathBuf};
+
+#[derive(ClapArgs)]
+pub struct Args {
+    /// The model: ONNX, or a JSON/TOML weight file.
+    pub model: PathBuf,
+    #[command(flatten)]
+    pub inputs: Inputs,
+    /// A start state d_e,theta_e (m, rad): its invariant set and certified deviation.
+    #[arg(long, value_name = "D,THETA", allow_hyphen_values = true)]
+    pub start: Option<String>,
+    /// The sampling period for the sampled-time steady state, in seconds.
+    #[arg(long, default_value_t = 150e-6)]
+    pub dt: f64,
+    /// Relative tolerance of the certified bisections.
+    #[arg(long, default_value_t = 1e-3)]
+    pub tol: f64,
+    /// Skip the direct curvature limits (the slowest figures).
+    #[arg(long)]
+    pub no_direct: bool,
+    /// Print one JSON object on stdout.
+    #[arg(long)]
+    pub json: bool,
+    /// Write SVG figures into DIR.
+    #[arg(long, value_name = "DIR")]
+    pub plot: Option<PathBuf>,
+    /// Write a certificate of the conditions the figures rest on, with every figure and the
+    /// proofs of its certified side (checked by `clfcert audit`).
+    #[arg(long, value_name = "FILE")]
+    pub certificate: Option<PathBuf>,
+    #[arg(long)]
+    pub threads: Option<usize>,
+}
+
+fn fig(f: &Option<Figure>) -> String {
+    f.as_ref()
+        .map(|f| {
+            format!(
+                "{} ({} side certified)",
+                interval(Some(f.value)),
+                if f.sound == clfcert::analyze::Sound::Lower {
+                    "lower"
+                } else {
+                    "upper"
+                }
+            )
+        })
+        .unwrap_or("-".into())
+}
+
+fn ext(e: &Option<Extent>) -> String {
+    e.map(|e| {
+        format!(
+            "outer {}  inner {}",
+            interval(Some(e.outer)),
+            interval(Some(e.inner))
+        )
+    })
+    .unwrap_or("-".into())
+}
+
+pub fn human(a: &Analysis) -> String {
+    let mut s = format!(
+        "clfcert analyze ({}); decrease on A: {}, beta_in < beta*: {}\n",
+        a.network, a.decrease, a.roa_condition
+    );
+    s += &format!("beta*  = min V on |x| = r_out   {}\n", fig(&a.beta_star));
+    s += &format!("beta_in = max V on |x| <= r_in  {}\n", fig(&a.beta_in));
+    s += &format!(
+        "region of attraction certified: {}\n",
+        if a.roa_certified { "yes" } else { "NO" }
+    );
+    if let Some(u) = &a.u_req.sign_aware {
+        s += &format!(
+            "u_req (sign-aware, on A): tan u_req in {}  u_req in {} rad = {} deg  tan(u_req)/L in {}  (upper side certified)\n",
+            interval(Some(u.tan.value)),
+            interval(Some(u.rad)),
+            interval(Some(u.deg)),
+            interval(Some(u.tan_over_l))
+        );
+    }
+    if let Some(u) = &a.u_req.sign_aware_roa {
+        s += &format!(
+            "u_req (sign-aware, on S_c ∩ A): tan u_req in {}  u_req in {} deg\n",
+            interval(Some(u.tan.value)),
+            interval(Some(u.deg))
+        );
+    }
+    match &a.u_req.paper {
+        PaperUReq::Unbounded { note, .. } => {
+            s += &format!("u_req (paper, Eq. 4): unbounded: {note}\n")
+        }
+        PaperUReq::Undetermined { note } => {
+            s += &format!("u_req (paper, Eq. 4): not determined ({note})\n")
+        }
+    }
+    let c = &a.curvature_limit;
+    let show = |v: &Option<[f64; 2]>| {
+        v.map(|x| format!("{} (R >= {} m)", interval(Some(x)), num(1.0 / x[0])))
+            .unwrap_or("-".into())
+    };
+    s += "curvature limits, |kappa| < limit (1/m; lower side certified):\n";
+    s += &format!(
+        "  on A (d_max = {}):  paper {}  exact {}  direct {}\n",
+        c.d_max.a.map_or("-".into(), num),
+        show(&c.paper.a),
+        show(&c.exact.a),
+        show(&c.direct.a)
+    );
+    s += &format!(
+        "  on S_c ∩ A (d_max = {}):  paper {}  exact {}  direct {}\n",
+        c.d_max.roa.map_or("-".into(), num),
+        show(&c.paper.roa),
+        show(&c.exact.roa),
+        show(&c.direct.roa)
+    );
+    if let Some(r) = &a.roa {
+        s += &format!(
+            "maximal ROA S_c, c = {}: d {}; theta {}; paving {} inside / {} boundary boxes\n",
+            num(r.c),
+            ext(&Some(r.d)),
+            ext(&Some(r.theta)),
+            r.paving.inside.len(),
+            r.paving.boundary.len()
+        );
+    }
+    if let Some(t) = a.on_path_theta {
+        s += &format!(
+            "start states on the path (d = 0) certified inside for theta in {}\n",
+            interval(Some(t))
+        );
+    }
+    if let Some(f) = &a.from_start {
+        s += &format!(
+            "from ({}, {}): V(x0) in {}, certified inside: {}; level max(c0, beta_in) in {}\n  deviation d {}\n  theta {}\n",
+            f.state[0],
+            f.state[1],
+            interval(Some(f.c0)),
+            if f.inside { "yes" } else { "NO" },
+            interval(Some(f.level)),
+            ext(&f.deviation),
+            ext(&f.theta)
+        );
+    }
+    if let Some(t) = &a.convergence_time_s {
+        s += &format!(
+            "convergence into |x| < r_in from S_c (minimising input): at most {} s\n",
+            num(t.value[1])
+        );
+    }
+    if let Some(st) = &a.steady_state_deviation {
+        s += &format!(
+            "steady-state deviation, continuous time (S_beta_in): d {}\n",
+            ext(&Some(st.continuous))
+        );
+        if let Some(sm) = &st.sampled {
+            s += &format!(
+                "steady-state deviation, sampled dt = {} s (S_beta_in+eps, eps = {}): d {}\n",
+                sm.dt,
+                num(sm.epsilon),
+                ext(&Some(sm.deviation))
+            );
+        }
+    }
+    for n in &a.notes {
+        s += &format!("note: {n}\n");
+    }
+    s += &format!("({} proofs, {:.2} s)\n", a.proofs, a.seconds);
+    s
+}
+
+pub fn run(a: Args) -> anyhow::Result<i32> {
+    let model = inputs::model(&a.model)?;
+    let params = inputs::params(&a.inputs)?;
+    let controller = inputs::controller(&model, &a.inputs.overrides)?;
+    let start = match &a.start {
+        None => None,
+        Some(s) => {
+            let v: Vec<f64> = s.split(',').filter_map(|t| t.trim().parse().ok()).collect();
+            match v.as_slice() {
+                [d, t] if d.is_finite() && t.is_finite() => Some([*d, *t]),
+                _ => {
+                    return Err(Error::Input(InputError::at(
+                        Path::new("command line"),
+                        "--start",
+                        format!("{s:?}: expected d,theta"),
+                    ))
+                    .into());
+                }
+            }
+        }
+    };
+    if !(a.tol > 0.0 && a.tol < 0.5 && a.dt > 0.0 && a.dt.is_finite()) {
+        return Err(Error::Usage("--tol must be in (0, 0.5) and --dt positive".into()).into());
+    }
+    let setup = Setup::new(model.network.clone(), params, controller);
+    let opts = Options {
+        start,
+        dt: a.dt,
+        tol: a.tol,
+        direct: !a.no_direct,
+        ..Options::default()
+    };
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(a.threads.unwrap_or(0))
+        .build()?;
+    let done = pool.install(|| analyze(&setup, &opts));
+    if let Some(path) = &a.certificate {
+        let mut cert = clfcert::certificate::Certificate::new(&model, &setup, &done.base);
+        cert.figures = done.figures.clone();
+        clfcert::certificate::write_atomic(path, cert.to_json().as_bytes())?;
+    }
+    let out = done.analysis;
+    if let Some(dir) = &a.plot {
+        let files = plot::write(dir, &out, &setup.net)?;
+        if !a.json {
+            for f in files {
+                println!("figure: {}", f.display());
+            }
+        }
+    }
+    if a.json {
+        println!("{}", serde_json::to_string_pretty(&out)?);
+    } else {
+        print!("{}", human(&out));
+    }
+    // Exit like certify on the conditions the figures rest on (decrease, beta_in < beta*).
+    let v = Verdict::worst([out.decrease, out.roa_condition]);
+    Ok(match v {
+        Verdict::Certified if out.roa_certified => exit::OK,
+        Verdict::Certified => exit::INCONCLUSIVE,
+        other => other.exit_code(),
+    })
+}
