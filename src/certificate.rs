@@ -139,6 +139,47 @@ pub struct Certificate {
     /// The certified figures of `clfcert analyze --certificate`, each with its proofs.
     #[serde(default, skip_serializing_if = "Vec::is_empty")]
     pub figures: Vec<FigureCert>,
+    /// Present in a mission certificate (`clfcert mission --certificate`): the path, start
+    /// and funnel the figures were computed for; `audit --path` re-checks it.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub mission: Option<MissionCert>,
+}
+
+/// A sampling period and the proved rise ε of V over one period from the inner disc.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Sampling {
+    pub dt: f64,
+    pub epsilon: f64,
+}
+
+/// The mission section of a certificate (docs/certificate.md, "Missions"). The runtime
+/// monitor guards the level `c_m` recorded here: the level the obstacle clearance was
+/// computed for.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct MissionCert {
+    /// The path file's name when the certificate was written (informational).
+    pub path_file: String,
+    /// SHA-256 of the path file's bytes.
+    pub path_sha256: String,
+    pub start_pose: crate::path::Pose,
+    /// Arc length of the start's foot point on the path.
+    pub start_s: f64,
+    /// Box of (d_e, θ_e) of the start (the projection widened by its error bound).
+    pub start_state: Box2,
+    /// V over the start box, enclosed.
+    pub c0: [f64; 2],
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub sampling: Option<Sampling>,
+    /// The funnel's level: S_{c_m} is invariant and holds the state for the whole mission.
+    pub c_m: f64,
+    /// Enclosure of the path's curvature (1/m).
+    pub curvature: [f64; 2],
+    pub limit: crate::mission::Limit,
+    /// The funnel's half-widths to the left and right of the path, body included (m).
+    pub left: f64,
+    pub right: f64,
 }
 
 /// What one cover of a figure's proof states (docs/certificate.md, "Figures").
@@ -236,6 +277,7 @@ impl Certificate {
             conditions,
             shard: outcome.shard,
             figures: vec![],
+            mission: None,
         }
     }
 

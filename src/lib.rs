@@ -12,8 +12,10 @@ pub mod dynamics;
 pub mod elementary;
 pub mod error;
 pub mod merge;
+pub mod mission;
 pub mod model;
 pub mod network;
+pub mod path;
 pub mod region;
 pub mod report;
 pub mod residual;
@@ -31,5 +33,11 @@ pub mod docs {
     pub mod certificate {}
     #[doc = include_str!("../docs/dependencies.md")]
     pub mod dependencies {}
+    #[doc = include_str!("../docs/analyze.md")]
+    pub mod analyze {}
+    #[doc = include_str!("../docs/mission.md")]
+    pub mod mission {}
+    #[doc = include_str!("../docs/z3.md")]
+    pub mod z3 {}
 }
 pub mod smt;

@@ -74,6 +74,19 @@ pub struct Params {
     pub r_out: f64,
     /// κ, 1/m, with max |κ| · r_out < 1.
     pub curvature: Range,
+    /// The car's body, for the mission funnel (optional; without it the car is a point).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub footprint: Option<Footprint>,
+}
+
+/// The car's body around the rear axle (the point d_e measures): width, and how far it
+/// reaches beyond the front axle and behind the rear axle. All ≥ 0, metres.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Footprint {
+    pub width: f64,
+    pub front_overhang: f64,
+    pub rear_overhang: f64,
 }
 
 /// A number or a `[lo, hi]` pair in the TOML file.
@@ -90,6 +103,12 @@ struct FileVehicle {
     speed: Spanned<NumOrRange>,
     wheelbase: Spanned<NumOrRange>,
     max_steer: Spanned<f64>,
+    #[serde(default)]
+    width: Option<Spanned<f64>>,
+    #[serde(default)]
+    front_overhang: Option<Spanned<f64>>,
+    #[serde(default)]
+    rear_overhang: Option<Spanned<f64>>,
 }
 
 #[derive(Deserialize)]
@@ -247,7 +266,41 @@ pub fn parse_vehicle(path: &Path, text: &str) -> Result<Params, InputError> {
         };
         InputError::at(path, at, e.problem)
     };
+    let fp = &f.vehicle;
+    let footprint = match (&fp.width, &fp.front_overhang, &fp.rear_overhang) {
+        (None, None, None) => None,
+        (Some(w), Some(fo), Some(ro)) => {
+            for (v, name) in [
+                (w, "vehicle.width"),
+                (fo, "vehicle.front_overhang"),
+                (ro, "vehicle.rear_overhang"),
+            ] {
+                let x = *v.get_ref();
+                if !(x.is_finite() && x >= 0.0) {
+                    let l = crate::error::line_of(text, v.span().start);
+                    return Err(InputError::at(
+                        path,
+                        format!("line {l}: {name}"),
+                        format!("must be a finite length >= 0 m, got {x}"),
+                    ));
+                }
+            }
+            Some(Footprint {
+                width: *w.get_ref(),
+                front_overhang: *fo.get_ref(),
+                rear_overhang: *ro.get_ref(),
+            })
+        }
+        _ => {
+            return Err(InputError::at(
+                path,
+                "vehicle",
+                "give all of width, front_overhang and rear_overhang, or none (the car is then a point)",
+            ));
+        }
+    };
     let p = Params {
+        footprint,
         speed: range_of(*f.vehicle.speed.get_ref(), "vehicle.speed").map_err(wrap)?,
         wheelbase: range_of(*f.vehicle.wheelbase.get_ref(), "vehicle.wheelbase").map_err(wrap)?,
         max_steer: *f.vehicle.max_steer.get_ref(),

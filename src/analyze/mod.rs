@@ -414,7 +414,7 @@ fn fill_limits(
     ];
     let direct = opts
         .direct
-        .then(|| a.direct_limit(cap, d_max, exact[0]))
+        .then(|| a.direct_limit(if on_a { "A" } else { "roa" }, cap, d_max, exact[0]))
         .flatten();
     if on_a {
         cl.gap.a = Some(gap);

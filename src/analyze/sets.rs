@@ -720,9 +720,14 @@ impl<'a> Analyzer<'a> {
     /// ε: V rises by at most ε in one sampling period `dt` from inside the inner disc, under
     /// any admissible steering: ε = dt · sup(∇V·f) over the disc grown by dt·|f|.
     pub fn epsilon(&mut self, dt: f64) -> Option<f64> {
+        self.epsilon_for(dt, self.setup.params.curvature.mag())
+    }
+
+    /// ε for paths of curvature |κ| ≤ `kmax` (a mission's path may exceed the vehicle
+    /// file's range when a curvature limit covers it).
+    pub fn epsilon_for(&mut self, dt: f64, kmax: f64) -> Option<f64> {
         let p = &self.setup.params;
         let v = p.speed.hi;
-        let kmax = p.curvature.mag();
         let grow = (iv(dt, dt) * iv(v, v)).sup();
         let rr = (iv(p.r_in, p.r_in) + iv(grow, grow)).sup();
         if kmax * rr >= 1.0 {
@@ -785,7 +790,14 @@ impl<'a> Analyzer<'a> {
     }
 
     /// The direct curvature limit: [largest k proved, smallest k not proved].
-    pub fn direct_limit(&mut self, cap: Option<f64>, d_max: f64, guess: f64) -> Option<[f64; 2]> {
+    /// `region` names the figure: `curvature.direct.{region}`.
+    pub fn direct_limit(
+        &mut self,
+        region: &str,
+        cap: Option<f64>,
+        d_max: f64,
+        guess: f64,
+    ) -> Option<[f64; 2]> {
         let kmax = (1.0 / d_max) * (1.0 - 1e-9);
         let tol = self.tol(guess.max(1e-3));
         let kap = |k: f64| if k == 0.0 { vec![0.0] } else { vec![-k, k] };
@@ -793,11 +805,7 @@ impl<'a> Analyzer<'a> {
             self.decrease_proof(None, kap(k), 0.0, cap)
         });
         let (k, search) = br.proved?;
-        let name = if cap.is_some() {
-            "curvature.direct.roa"
-        } else {
-            "curvature.direct.A"
-        };
+        let name = format!("curvature.direct.{region}");
         let claim = FigureClaim::Decrease {
             tan_steer: None,
             kappas: kap(k),
@@ -805,7 +813,7 @@ impl<'a> Analyzer<'a> {
             cap,
         };
         self.record(
-            name,
+            &name,
             [k, br.unproved],
             Sound::Lower,
             vec![proof(claim, &search)],

@@ -6,9 +6,9 @@
 //! | `beta_in` | V < b on the inner disc | value[1] ≥ b |
 //! | `beta_star` | V > b on the outer circle | value[0] ≤ b |
 //! | `u_req.tan`, `u_req.tan.roa` | D̃ < 0 with authority t/L_max, κ = 0 (on S_c ∩ A, c < β*) | value[1] ≥ t |
-//! | `curvature.direct.A`, `.roa` | D̃ < 0 for κ = ±k (on S_c ∩ A), k·d_max < 1 | value[0] ≤ k |
+//! | `curvature.direct.A`, `.roa`, `.mission` | D̃ < 0 for κ = ±k (on S_c ∩ A), k·d_max < 1 with d_max from the set's extents | value[0] ≤ k |
 //! | `curvature.paper.*`, `.exact.*` | none: Prop. 1 recomputed from the u_req figure | value[0] ≤ formula |
-//! | `{roa,start,steady,steady_sampled}.{d,theta}.{max,min}` | V > c on D_out ∩ {x ≥ b} (resp. ≤), c < β* | value[1] ≥ b (resp. value[0] ≤ b) |
+//! | `{roa,start,steady,steady_sampled,mission}.{d,theta}.{max,min}` | V > c on D_out ∩ {x ≥ b} (resp. ≤), c < β* | value[1] ≥ b (resp. value[0] ≤ b) |
 //! | `on_path.theta.max`, `.min` | V < β* on the segment {0} × [0, θ] (resp. [θ, 0]) | value[0] ≤ θ (resp. value[1] ≥ θ) |
 //! | `convergence_time_s` | V > m on A; D̃ < −δ on S_c ∩ A, c < β* | value[1] ≥ (c − m)/(v_lo δ) |
 //!
@@ -181,7 +181,7 @@ pub(super) fn check(ch: &Checker, cert: &Certificate) -> Vec<String> {
                 }
             }
             (
-                "curvature.direct.A" | "curvature.direct.roa",
+                "curvature.direct.A" | "curvature.direct.roa" | "curvature.direct.mission",
                 [
                     FigureClaim::Decrease {
                         tan_steer: None,
@@ -193,9 +193,10 @@ pub(super) fn check(ch: &Checker, cert: &Certificate) -> Vec<String> {
             ) => {
                 let k = kappas.iter().fold(0.0f64, |m, x| m.max(x.abs()));
                 let sym = kappas == &[0.0] || (kappas.len() == 2 && kappas[0] == -kappas[1]);
-                let roa = f.name.ends_with(".roa");
-                let d_max = if roa { roa_dmax(figs) } else { Some(r_out) };
-                let cap_ok = if roa {
+                let set = f.name.rsplit('.').next().unwrap_or("");
+                let on_set = set != "A";
+                let d_max = if on_set { dmax(figs, set) } else { Some(r_out) };
+                let cap_ok = if on_set {
                     cap.is_some_and(below_star)
                 } else {
                     cap.is_none()
@@ -218,7 +219,7 @@ pub(super) fn check(ch: &Checker, cert: &Certificate) -> Vec<String> {
             {
                 let roa = name.ends_with(".roa");
                 let u = fig(figs, if roa { "u_req.tan.roa" } else { "u_req.tan" });
-                let d_max = if roa { roa_dmax(figs) } else { Some(r_out) };
+                let d_max = if roa { dmax(figs, "roa") } else { Some(r_out) };
                 match (u, d_max) {
                     (Some(u), Some(dm)) => {
                         let gap = limits::gap(pt(ch.p.max_steer).tan().inf(), u.value[1]);
@@ -248,11 +249,15 @@ pub(super) fn check(ch: &Checker, cert: &Certificate) -> Vec<String> {
                         level,
                     },
                 ],
-            ) if matches!(head, "roa" | "start" | "steady" | "steady_sampled") && *r == r_out => {
+            ) if matches!(
+                head,
+                "roa" | "start" | "steady" | "steady_sampled" | "mission"
+            ) && *r == r_out =>
+            {
                 let coord = parts.next().unwrap_or("");
                 let side = parts.next().unwrap_or("");
                 let level_ok = below_star(*level)
-                    && (!matches!(head, "steady" | "steady_sampled" | "start")
+                    && (!matches!(head, "steady" | "steady_sampled" | "start" | "mission")
                         || beta_in.is_some_and(|b| *level >= b));
                 let b = root.expect("proof");
                 let (lo, hi) = if coord == "d" { (b.d, b.t) } else { (b.t, b.d) };
@@ -334,9 +339,9 @@ pub(super) fn check(ch: &Checker, cert: &Certificate) -> Vec<String> {
     problems
 }
 
-/// d_max of the ROA: the larger |d| of its certified extents.
-fn roa_dmax(figs: &[FigureCert]) -> Option<f64> {
-    let lo = fig(figs, "roa.d.min")?.value[0];
-    let hi = fig(figs, "roa.d.max")?.value[1];
+/// d_max of a set (`roa`, `mission`): the larger |d| of its certified extents.
+pub(super) fn dmax(figs: &[FigureCert], set: &str) -> Option<f64> {
+    let lo = fig(figs, &format!("{set}.d.min"))?.value[0];
+    let hi = fig(figs, &format!("{set}.d.max"))?.value[1];
     Some(lo.abs().max(hi.abs()))
 }

@@ -21,6 +21,7 @@
 
 mod eval;
 mod figures;
+mod mission;
 
 use crate::bnb::{Counterexample, Method};
 use crate::certificate::{Certificate, ConditionCert, Cover, Leaf, Proof};
@@ -66,6 +67,10 @@ pub struct AuditReport {
     /// Leaves closed by z3 that were not re-checked (audit without `--with-z3`); the
     /// certificate is then neither valid nor invalid as far as this audit can tell.
     pub smt_unchecked: usize,
+    /// A mission certificate audited without its path file (`audit --path`): the mission
+    /// section was not re-checked.
+    #[serde(default)]
+    pub mission_unchecked: bool,
     pub seconds: f64,
 }
 
@@ -907,6 +912,19 @@ pub fn audit(
     controller: Option<LinearController>,
     z3: Option<u32>,
 ) -> AuditReport {
+    audit_with_path(cert, model, params, controller, z3, None)
+}
+
+/// [`audit`], with the path file of a mission certificate (its mission section is
+/// re-checked against it; without it the report says `mission_unchecked`).
+pub fn audit_with_path(
+    cert: &Certificate,
+    model: &Model,
+    params: &Params,
+    controller: Option<LinearController>,
+    z3: Option<u32>,
+    path: Option<&crate::path::Path>,
+) -> AuditReport {
     let start = std::time::Instant::now();
     let mut problems = Vec::new();
     if cert.model.sha256 != model.sha256 {
@@ -984,10 +1002,17 @@ pub fn audit(
             .map(|c| condition(&ch, c, controller))
             .collect();
         problems.extend(figures::check(&ch, cert));
+        if let (Some(m), Some(path)) = (&cert.mission, path) {
+            problems.extend(mission::check(&ch, cert, m, path));
+        }
     }
-    let valid = problems.is_empty() && conditions.iter().all(|c: &ConditionAudit| c.ok);
+    let mission_unchecked = cert.mission.is_some() && path.is_none();
+    let valid = problems.is_empty()
+        && conditions.iter().all(|c: &ConditionAudit| c.ok)
+        && !mission_unchecked;
     AuditReport {
         smt_unchecked: conditions.iter().map(|c| c.smt_unchecked).sum(),
+        mission_unchecked,
         figures_checked: cert.figures.len(),
         valid,
         verdict: cert.verdict,

@@ -1,11 +1,13 @@
-//! `clfcert audit CERT --model M --vehicle V`: exit 0 when every claim re-verifies, 1 when
-//! the certificate is invalid (the reasons are printed), 65 on unreadable input.
+//! `clfcert audit CERT --model M --vehicle V [--path P]`: exit 0 when every claim
+//! re-verifies, 1 when the certificate is invalid (the reasons are printed), 2 when no claim
+//! failed but some could not be re-checked (z3 leaves without `--with-z3`, a mission
+//! certificate without `--path`), 65 on unreadable input.
 
 use super::inputs::{self, Inputs};
 use super::tables::interval;
 use clap::Args as ClapArgs;
 use clfcert::certificate::Certificate;
-use clfcert::checker::audit;
+use clfcert::checker::audit_with_path;
 use clfcert::verdict::exit;
 use std::path::PathBuf;
 
@@ -25,6 +27,9 @@ pub struct Args {
     /// re-checked, and the audit exits 2).
     #[arg(long)]
     pub with_z3: bool,
+    /// The path file of a mission certificate (its mission section is re-checked).
+    #[arg(long, value_name = "FILE")]
+    pub path: Option<PathBuf>,
     /// z3 time-out per query, in milliseconds.
     #[arg(long, default_value_t = 20_000)]
     pub z3_timeout: u32,
@@ -37,7 +42,14 @@ pub fn run(a: Args) -> anyhow::Result<i32> {
     let controller = inputs::controller(&model, &a.inputs.overrides)?;
     let pool = rayon::ThreadPoolBuilder::new().build()?;
     let z3 = a.with_z3.then_some(a.z3_timeout);
-    let report = pool.install(|| audit(&cert, &model, &params, controller, z3));
+    let path = a
+        .path
+        .as_deref()
+        .map(clfcert::path::files::load)
+        .transpose()?
+        .map(|l| l.path);
+    let report =
+        pool.install(|| audit_with_path(&cert, &model, &params, controller, z3, path.as_ref()));
     if a.json {
         println!("{}", serde_json::to_string_pretty(&report)?);
     } else {
@@ -101,18 +113,34 @@ pub fn run(a: Args) -> anyhow::Result<i32> {
                 report.figures_checked
             );
         }
+        if report.mission_unchecked {
+            println!("  the mission section was not re-checked (pass its path file with --path)");
+        } else if let Some(m) = &cert.mission {
+            println!(
+                "  mission section ({}): funnel level c_m = {}, half-widths left {} / right {} m, {} limit {} 1/m",
+                m.path_file, m.c_m, m.left, m.right, m.limit.kind, m.limit.value
+            );
+        }
         if report.valid {
             println!(
                 "valid: the certificate's claims (verdict {}) re-verify ({} leaves, {:.3} s)",
                 report.verdict, report.leaves_checked, report.seconds
             );
+        } else if n == 0 {
+            println!(
+                "not re-checked: no claim failed, but some could not be re-checked (see above)"
+            );
         } else {
             println!("INVALID: {n} problem(s)");
         }
     }
+    let failed =
+        !report.problems.is_empty() || report.conditions.iter().any(|c| !c.problems.is_empty());
     Ok(if report.valid {
         exit::OK
-    } else {
+    } else if failed {
         exit::REFUTED
+    } else {
+        exit::INCONCLUSIVE
     })
 }

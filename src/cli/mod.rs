@@ -6,6 +6,7 @@ mod certify;
 mod inputs;
 mod junit;
 mod merge;
+mod mission;
 mod progress;
 mod tables;
 
@@ -32,6 +33,9 @@ enum Command {
     Audit(audit::Args),
     /// Compute the certified figures: u_req, curvature limits, level sets, invariant sets.
     Analyze(analyze::Args),
+    /// Certify missions: a path and start pose against the certified sets, the funnel
+    /// against obstacles and the track.
+    Mission(mission::Args),
     /// Join the partial certificates of a proof split with `certify --shard K/N`.
     Merge(merge::Args),
 }
@@ -56,6 +60,7 @@ pub fn main() -> i32 {
         Command::Audit(a) => audit::run(a),
         Command::Analyze(a) => analyze::run(a),
         Command::Merge(a) => merge::run(a),
+        Command::Mission(a) => mission::run(a),
     });
     match run {
         Ok(Ok(code)) => code,

@@ -26,6 +26,7 @@ pub fn paper() -> Params {
         r_in: 0.2,
         r_out: 0.8,
         curvature: Range::point(0.0),
+        footprint: None,
     }
     .validated()
     .unwrap()

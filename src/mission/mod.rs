@@ -1,0 +1,702 @@
+//! `clfcert mission`: certify a proposed path and start pose before the car drives.
+//!
+//! A mission is certified when every one of these is proved (MATH.md, "Level sets" and
+//! "Curvature limit"; docs/mission.md):
+//! 1. the CLF's decrease condition on A and β_in < β* (the base certificate);
+//! 2. the start pose, projected onto the path (d_e, θ_e, widened by the projection's error),
+//!    lies in D_out with V < β*;
+//! 3. the funnel level c_m = max(V(x0), β_in) (+ ε for a sampling period) is below β*, so
+//!    S_{c_m} is invariant and its certified d-range [d_lo, d_hi] bounds the deviation;
+//! 4. the path's curvature stays strictly below a certified limit on S_{c_m} ∩ A (the direct
+//!    limit — D < 0 for every |κ| ≤ k, no feedforward needed — when it is proved; otherwise
+//!    the exact Prop. 1 bound, which assumes the curvature feedforward);
+//! 5. the funnel — the d-range widened by the car's footprint over the set's θ-range — is
+//!    well posed (narrower than the path's reach, so the nearest point is unique);
+//! 6. the funnel misses every obstacle and stays inside the track corridor, checked on
+//!    rectangles that enclose it piece by piece (`crate::path`), exactly for straight pieces.
+
+// Checks are written `!(x < bound)` on purpose: a NaN must fail them.
+#![allow(clippy::neg_cmp_op_on_partial_ord)]
+
+pub mod plot;
+
+use crate::analyze::{Analyzer, Extent, Options as AnalyzeOptions};
+use crate::arith::{Ivl, iv};
+use crate::bnb::Silent;
+use crate::certificate::{FigureCert, MissionCert, Sampling};
+use crate::certify::{Options as CertifyOptions, Outcome, certify};
+use crate::conditions::{ConditionKind, Setup, Ws, jet};
+use crate::path::geometry::{Cell, bottleneck};
+use crate::path::{Obstacle, PROJECTION_ERR, PROJECTION_RESIDUAL, Path, Piece, Pose, Projection};
+use crate::region::Box2;
+use crate::vehicle::Footprint;
+use crate::verdict::Verdict;
+use serde::{Deserialize, Serialize};
+
+/// Options of a mission check.
+#[derive(Clone, Debug)]
+pub struct Options {
+    /// The car's start pose (default: the path file's `[car]`, else the path's start).
+    pub start: Option<Pose>,
+    /// A sampling period (s): the funnel level then includes the proved ε of one step.
+    pub dt: Option<f64>,
+    pub tol: f64,
+}
+
+impl Default for Options {
+    fn default() -> Self {
+        Options {
+            start: None,
+            dt: None,
+            tol: 1e-3,
+        }
+    }
+}
+
+/// The model-level figures every mission of a model shares (computed once).
+pub struct Base {
+    pub outcome: Outcome,
+    pub beta_star: Option<f64>,
+    pub beta_in: Option<f64>,
+    pub figures: Vec<FigureCert>,
+}
+
+/// Proves decrease and the ROA condition and computes β*, β_in.
+pub fn base(setup: &Setup) -> Base {
+    let outcome = certify(
+        setup,
+        &CertifyOptions::new(vec![ConditionKind::Decrease, ConditionKind::Roa]),
+        &Silent,
+    );
+    let opts = AnalyzeOptions::default();
+    let mut a = Analyzer::new(setup, &opts);
+    let bs = a.beta_star().map(|f| f.value[0]);
+    let bi = a.beta_in().map(|f| f.value[1]);
+    Base {
+        outcome,
+        beta_star: bs,
+        beta_in: bi,
+        figures: a.records,
+    }
+}
+
+/// The curvature limit the mission relies on.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Limit {
+    /// `vehicle`: the vehicle file's curvature range covers the path (the base certificate
+    /// applies as is); `direct`: D < 0 proved for |κ| ≤ value on S_{c_m} ∩ A; `exact`: the
+    /// exact form of Prop. 1 on S_{c_m} ∩ A.
+    pub kind: String,
+    /// Strict bound: |κ| < value (1/m); for `vehicle`, the range's magnitude.
+    pub value: f64,
+    /// The controller the guarantee assumes.
+    pub controller: String,
+}
+
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Curvature {
+    /// Enclosure of the path's curvature over all of it (1/m).
+    pub path: [f64; 2],
+    pub limit: Option<Limit>,
+    pub ok: bool,
+}
+
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Funnel {
+    /// The level c_m of the invariant set guarded (upper bound).
+    pub c_m: f64,
+    /// V(x0) enclosed, β_in (upper), ε (for `dt`), β* (lower).
+    pub c0: [f64; 2],
+    pub beta_in: f64,
+    pub epsilon: Option<f64>,
+    pub beta_star: f64,
+    /// d- and θ-ranges of S_{c_m} (outer: certified).
+    pub deviation: Extent,
+    pub theta: Extent,
+    /// The car's body (None: treated as a point).
+    pub footprint: Option<Footprint>,
+    /// The funnel's certified half-widths, to the left and to the right of the path (m).
+    pub left: f64,
+    pub right: f64,
+}
+
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Reach {
+    /// 1/max|κ| (m).
+    pub min_radius: f64,
+    /// Lower bound of the closest approach of parts of the path at least π·min_radius apart.
+    pub bottleneck: f64,
+    /// min(min_radius, bottleneck / 2): the funnel's half-width must stay below it.
+    pub reach: f64,
+    pub ok: bool,
+}
+
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct ObstacleCheck {
+    pub index: usize,
+    pub obstacle: Obstacle,
+    /// Circles: a certified lower bound of the distance from the funnel (m; negative: may
+    /// overlap). Polygons: none (separation is proved by separating axes, not measured).
+    pub clearance: Option<f64>,
+    pub ok: bool,
+}
+
+/// A mission's verdict.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum MissionVerdict {
+    Certified,
+    /// Something could not be decided (the model's own conditions are open).
+    Inconclusive,
+    /// At least one requirement fails; `reasons` says which.
+    Rejected,
+}
+
+impl MissionVerdict {
+    pub fn exit_code(self) -> i32 {
+        match self {
+            MissionVerdict::Certified => 0,
+            MissionVerdict::Rejected => 1,
+            MissionVerdict::Inconclusive => 2,
+        }
+    }
+}
+
+/// A place where the mission fails.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Offence {
+    /// Arc-length range of the path piece.
+    pub s: [f64; 2],
+    pub at: [f64; 2],
+    pub what: String,
+}
+
+/// The result of one mission.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Report {
+    pub path: String,
+    pub path_file: String,
+    pub path_sha256: String,
+    pub length: f64,
+    pub closed: bool,
+    pub verdict: MissionVerdict,
+    pub reasons: Vec<String>,
+    pub warnings: Vec<String>,
+    pub start_pose: Pose,
+    pub projection: Projection,
+    /// (d_e, θ_e) of the start, enclosed.
+    pub start_state: [[f64; 2]; 2],
+    pub start_inside: bool,
+    pub funnel: Option<Funnel>,
+    pub curvature: Curvature,
+    pub reach: Option<Reach>,
+    pub obstacles: Vec<ObstacleCheck>,
+    pub corridor_ok: Option<bool>,
+    /// Open paths: the funnel is also checked along straight extensions this long behind
+    /// the start and past the end, [before, after] (m): the body reaches past the ends. The
+    /// guarantee ends when the rear axle's projection reaches the end: the car must stop or
+    /// hand over there.
+    pub end_extension: Option<[f64; 2]>,
+    pub offences: Vec<Offence>,
+    pub seconds: f64,
+}
+
+/// The lateral reach of the body beyond the rear-axle point for θ in `theta`: (left, right),
+/// for a rear-axle deviation of at most `d_max` from the path.
+///
+/// A body point sits at (a, b) in the car's frame, a ∈ [−rear, L + front] along the heading,
+/// b ∈ [−w/2, w/2] across it. Relative to the path's frame at the rear axle's foot point s
+/// it is at along L' = a cos θ − b sin θ, across X = d + a sin θ + b cos θ. The path at
+/// s + L' departs from its tangent line at s by at most κ L'²/2, and its normal turns by at
+/// most κ|L'|, so the body point lies within |X| + κ (L'²/2 + |X||L'|) of the path's
+/// normal line at s + L': that excess is the `bend` added to both sides.
+pub fn body_reach(
+    fp: &Footprint,
+    wheelbase: f64,
+    theta: Ivl,
+    kappa_max: f64,
+    d_max: f64,
+) -> (f64, f64) {
+    let (s, c) = (theta.sin(), theta.cos());
+    let front = iv(wheelbase, wheelbase) + iv(fp.front_overhang, fp.front_overhang);
+    let rear = iv(fp.rear_overhang, fp.rear_overhang);
+    let half = iv(fp.width, fp.width) * iv(0.5, 0.5);
+    let (s, c) = (iv(s.lo, s.hi), iv(c.lo, c.hi));
+    // Lateral offset of a body point (a, b): a·sin θ + b·cos θ, a ∈ [−rear, front], b ∈ [±half].
+    let left = (front * s).sup().max((-(rear * s)).sup()) + (half * c.abs()).sup();
+    let right = (-(front * s)).sup().max((rear * s).sup()) + (half * c.abs()).sup();
+    let (left, right) = (left.max(0.0), right.max(0.0));
+    // |L'| ≤ max(front, rear) + w/2 and |X| ≤ d_max + max(left, right).
+    let lp = iv(front.sup().max(rear.sup()), front.sup().max(rear.sup())) + half;
+    let x = iv(d_max, d_max) + iv(left.max(right), left.max(right));
+    let bend = (iv(kappa_max, kappa_max) * (lp.sqr() * iv(0.5, 0.5) + x * lp)).sup();
+    (
+        (iv(left, left) + iv(bend, bend)).sup(),
+        (iv(right, right) + iv(bend, bend)).sup(),
+    )
+}
+
+/// The straight extensions of an open path: `before` metres behind its start and `after`
+/// past its end, along the end tangents (the body reaches past the ends).
+fn extension(path: &Path, before: f64, after: f64) -> Vec<Piece> {
+    let first = path.segments[0].start;
+    let end = path.segments.last().expect("segments").end();
+    let ray = |p: Pose, len: f64| [p.x + len * p.heading.cos(), p.y + len * p.heading.sin()];
+    let piece = |a: [f64; 2], b: [f64; 2], h: f64, len: f64, s: [f64; 2], segment: usize| Piece {
+        a,
+        b,
+        ha: h,
+        hb: h,
+        len,
+        kappa_mag: 0.0,
+        kappa: Ivl::ZERO,
+        err: 1e-12 * (1.0 + a[0].abs() + a[1].abs() + len),
+        s,
+        segment,
+        corridor: None,
+    };
+    let total = path.length();
+    vec![
+        piece(
+            ray(first, -before),
+            first.pos(),
+            first.heading,
+            before,
+            [-before, 0.0],
+            0,
+        ),
+        piece(
+            end.pos(),
+            ray(end, after),
+            end.heading,
+            after,
+            [total, total + after],
+            path.segments.len() - 1,
+        ),
+    ]
+}
+
+/// What the funnel's geometry gives against the path: its reach, the obstacles and the
+/// corridor (also re-run by `audit` on a mission certificate).
+pub struct Clearances {
+    pub reach: Reach,
+    pub end_extension: Option<[f64; 2]>,
+    pub obstacles: Vec<ObstacleCheck>,
+    pub corridor_ok: Option<bool>,
+    pub offences: Vec<Offence>,
+    pub reasons: Vec<String>,
+}
+
+/// Checks a funnel of half-widths `left`, `right` (m, the body included) around `path`.
+pub fn clearances(
+    path: &Path,
+    pieces: &[Piece],
+    p: &crate::vehicle::Params,
+    left: f64,
+    right: f64,
+) -> Clearances {
+    let mut reasons = Vec::new();
+    let mut offences = Vec::new();
+    let kappa_max = pieces.iter().map(|q| q.kappa_mag).fold(0.0, f64::max);
+    let min_radius = if kappa_max > 0.0 {
+        (iv(1.0, 1.0) / iv(kappa_max, kappa_max)).inf()
+    } else {
+        f64::INFINITY
+    };
+    let sep = if kappa_max > 0.0 {
+        (iv(std::f64::consts::PI, std::f64::consts::PI) / iv(kappa_max, kappa_max)).inf()
+    } else {
+        f64::INFINITY
+    };
+    let bneck = if sep.is_finite() {
+        bottleneck(pieces, sep, path.length(), path.closed)
+    } else {
+        f64::INFINITY
+    };
+    let reach = min_radius.min(bneck * 0.5);
+    let wide = left.max(right);
+    let reach_ok = wide < reach;
+    if !reach_ok {
+        reasons.push(format!("the funnel (half-width {wide:.4} m) is not narrower than the path's reach {reach:.4} m: the nearest point is not unique"));
+    }
+    // Obstacles, along the path and past the ends of an open one.
+    let mut all = pieces.to_vec();
+    let mut end_extension = None;
+    if !path.closed {
+        // Past the end the body reaches L + front overhang (+ the funnel's width for the
+        // tilt); behind the start, the rear overhang (+ the width).
+        let fo = p.footprint.map_or(0.0, |f| f.front_overhang);
+        let ro = p.footprint.map_or(0.0, |f| f.rear_overhang);
+        let after = (iv(p.wheelbase.hi, p.wheelbase.hi) + iv(wide, wide) + iv(fo, fo)).sup();
+        let before = (iv(ro, ro) + iv(wide, wide)).sup();
+        end_extension = Some([before, after]);
+        all.extend(extension(path, before, after));
+    }
+    // A piece whose cell is `None` (the funnel reaches its centre of curvature) is never
+    // proved clear; the reach check has rejected the mission already.
+    let cells: Vec<Option<Cell>> = all.iter().map(|q| Cell::of(q, left, right)).collect();
+    let mut obstacles = Vec::new();
+    for (i, o) in path.obstacles.iter().enumerate() {
+        let mut clearance: Option<f64> = None;
+        let mut ok = true;
+        for (q, r) in all.iter().zip(&cells) {
+            let hit = match (o, r) {
+                (_, None) => true,
+                (Obstacle::Circle { center, radius }, Some(r)) => {
+                    let d = (iv(r.distance_lb(*center), r.distance_lb(*center))
+                        - iv(*radius, *radius))
+                    .inf();
+                    clearance = Some(clearance.map_or(d, |c: f64| c.min(d)));
+                    !(d > 0.0)
+                }
+                (Obstacle::Polygon { vertices }, Some(r)) => !r.misses_polygon(vertices),
+            };
+            if hit {
+                ok = false;
+                offences.push(Offence {
+                    s: q.s,
+                    at: q.a,
+                    what: format!("obstacle {} in the funnel", i + 1),
+                });
+            }
+        }
+        if !ok {
+            reasons.push(format!(
+                "obstacle {} is not proved outside the funnel",
+                i + 1
+            ));
+        }
+        obstacles.push(ObstacleCheck {
+            index: i + 1,
+            obstacle: o.clone(),
+            clearance,
+            ok,
+        });
+    }
+    // The corridor is given in the path's own frame (half-widths along the normal), like the
+    // funnel: with both below the reach, the funnel lies in the corridor exactly when its
+    // half-widths are below the corridor's on every piece (the least of its end widths,
+    // the widths being linear in between).
+    let mut corridor_ok = None;
+    if path.corridor.is_some() {
+        let mut ok = true;
+        for q in pieces {
+            if let Some((wr, wl)) = q.corridor {
+                if !(left < wl && right < wr) {
+                    ok = false;
+                    offences.push(Offence { s: q.s, at: q.a, what: format!("funnel [-{right:.3}, {left:.3}] m leaves the track [-{wr:.3}, {wl:.3}] m") });
+                }
+            }
+        }
+        if !ok {
+            reasons.push("the funnel leaves the track corridor".into());
+        }
+        corridor_ok = Some(ok);
+    }
+    Clearances {
+        reach: Reach {
+            min_radius,
+            bottleneck: bneck,
+            reach,
+            ok: reach_ok,
+        },
+        end_extension,
+        obstacles,
+        corridor_ok,
+        offences,
+        reasons,
+    }
+}
+
+/// The outcome of one mission check.
+pub struct Checked {
+    pub report: Report,
+    /// The figures the mission's proofs computed (the funnel's extents, the limit).
+    pub figures: Vec<FigureCert>,
+    /// The mission section of its certificate (certified missions only).
+    pub cert: Option<MissionCert>,
+}
+
+/// Checks one mission.
+pub fn check(
+    setup: &Setup,
+    base: &Base,
+    path: &Path,
+    car: Option<Pose>,
+    opts: &Options,
+) -> Checked {
+    let t0 = std::time::Instant::now();
+    let p = &setup.params;
+    let mut reasons = Vec::new();
+    let mut warnings = Vec::new();
+    let start_pose = opts.start.or(car).unwrap_or(path.start);
+    let proj = path.project(start_pose.pos(), start_pose.heading);
+    let kappa_path = path
+        .pieces()
+        .iter()
+        .map(|q| q.kappa_mag)
+        .fold(0.0, f64::max);
+    if proj.residual > PROJECTION_RESIDUAL {
+        reasons.push(format!(
+            "the start's projection onto the path did not converge (tangential residual {:.1e} m)",
+            proj.residual
+        ));
+    }
+    // Widen by the projection's error (crate::path::PROJECTION_ERR explains the bound).
+    let (e, et) = (
+        PROJECTION_ERR,
+        PROJECTION_ERR.max(4.0 * proj.residual * kappa_path),
+    );
+    let sb = [
+        [proj.state[0] - e, proj.state[0] + e],
+        [proj.state[1] - et, proj.state[1] + et],
+    ];
+    let mut ws = Ws::new(&setup.net);
+    let c0v = jet(
+        &setup.net,
+        [iv(sb[0][0], sb[0][1]), iv(sb[1][0], sb[1][1])],
+        crate::activation::Order::Value,
+        &mut ws,
+    )
+    .v;
+    let c0 = [c0v.inf(), c0v.sup()];
+    let sbox = Box2::new(sb[0][0], sb[0][1], sb[1][0], sb[1][1]);
+    let in_disc = sbox.norm2().hi <= Ivl::point(p.r_out).sqr().lo;
+    let pieces = path.pieces();
+    let kappa = pieces
+        .iter()
+        .fold(Ivl::new(f64::INFINITY, f64::NEG_INFINITY), |a, q| {
+            Ivl::new(a.lo.min(q.kappa.lo), a.hi.max(q.kappa.hi))
+        });
+    let kappa_max = pieces.iter().map(|q| q.kappa_mag).fold(0.0, f64::max);
+    let mut report = Report {
+        path: path.name.clone(),
+        path_file: path.file.to_string_lossy().into_owned(),
+        path_sha256: path.sha256.clone(),
+        length: path.length(),
+        closed: path.closed,
+        verdict: MissionVerdict::Inconclusive,
+        reasons: vec![],
+        warnings: vec![],
+        start_pose,
+        projection: proj,
+        start_state: sb,
+        start_inside: false,
+        funnel: None,
+        curvature: Curvature {
+            path: [kappa.lo, kappa.hi],
+            limit: None,
+            ok: false,
+        },
+        reach: None,
+        obstacles: vec![],
+        corridor_ok: None,
+        end_extension: None,
+        offences: vec![],
+        seconds: 0.0,
+    };
+    let dec = base
+        .outcome
+        .get(ConditionKind::Decrease)
+        .map_or(Verdict::Inconclusive, |c| c.verdict);
+    let roa = base
+        .outcome
+        .get(ConditionKind::Roa)
+        .map_or(Verdict::Inconclusive, |c| c.verdict);
+    let (Some(bs), Some(bi)) = (base.beta_star, base.beta_in) else {
+        report
+            .reasons
+            .push("beta* or beta_in could not be bounded".into());
+        return Checked {
+            report,
+            figures: vec![],
+            cert: None,
+        };
+    };
+    let model_open = dec == Verdict::Inconclusive || roa == Verdict::Inconclusive;
+    if dec != Verdict::Certified {
+        reasons.push(format!("the CLF's decrease condition is {dec} on A"));
+    }
+    if roa != Verdict::Certified || bi >= bs {
+        reasons.push(
+            "beta_in < beta* is not proved: the CLF has no certified region of attraction".into(),
+        );
+    }
+    if proj.at_end {
+        reasons.push("the start pose projects beyond an end of the open path".into());
+    }
+    report.start_inside = in_disc && c0[1] < bs;
+    if !report.start_inside {
+        reasons.push(format!(
+            "the start state (d_e, theta_e) = ({:.4}, {:.4}) is not in the region of attraction (V in [{:.5}, {:.5}], beta* >= {:.5}{})",
+            proj.state[0],
+            proj.state[1],
+            c0[0],
+            c0[1],
+            bs,
+            if in_disc { "" } else { ", |x| > r_out" }
+        ));
+    }
+    let mut figures = Vec::new();
+    let aopts = AnalyzeOptions {
+        tol: opts.tol,
+        ..AnalyzeOptions::default()
+    };
+    let mut a = Analyzer::new(setup, &aopts);
+    let eps = opts
+        .dt
+        .and_then(|dt| a.epsilon_for(dt, kappa_max.max(p.curvature.mag())));
+    if opts.dt.is_some() && eps.is_none() {
+        reasons.push("the sampling margin epsilon could not be bounded".into());
+    }
+    let c_m = (iv(c0[1].max(bi), c0[1].max(bi)) + iv(eps.unwrap_or(0.0), eps.unwrap_or(0.0))).sup();
+    if reasons.is_empty() && c_m >= bs {
+        reasons.push(format!(
+            "the funnel level max(V(x0), beta_in){} <= {c_m:.6} is not below beta* >= {bs:.6}",
+            if eps.is_some() { " + epsilon" } else { "" }
+        ));
+    }
+    if !reasons.is_empty() {
+        report.verdict = if model_open {
+            MissionVerdict::Inconclusive
+        } else {
+            MissionVerdict::Rejected
+        };
+        report.reasons = reasons;
+        report.seconds = t0.elapsed().as_secs_f64();
+        return Checked {
+            report,
+            figures,
+            cert: None,
+        };
+    }
+    // The funnel: S_{c_m} and its extents.
+    // Inner points need V below the true level, which is at least V(x0) ≥ c0[0].
+    let (dev, th) = a.extents("mission", c_m, c0[0]);
+    let d_max = dev.outer[0].abs().max(dev.outer[1].abs());
+    // The curvature limit on S_{c_m} ∩ A.
+    let path_mag = kappa.mag();
+    let vehicle_covers = p.curvature.lo <= kappa.lo && kappa.hi <= p.curvature.hi;
+    let limit = if vehicle_covers {
+        Some(Limit {
+            kind: "vehicle".into(),
+            value: p.curvature.mag(),
+            controller: "any input achieving D < 0 (e.g. the pointwise minimiser)".into(),
+        })
+    } else if let Some([k, _]) = a.direct_limit(
+        "mission",
+        Some(c_m),
+        d_max,
+        path_mag.clamp(1e-3, 1.0 / d_max),
+    ) {
+        Some(Limit { kind: "direct".into(), value: k, controller: "any input achieving D < 0 for the path's curvature (e.g. the pointwise minimiser); no feedforward needed".into() })
+    } else {
+        a.u_req(Some(c_m)).map(|u| {
+            let gap = crate::analyze::limits::gap(setup.tan_max.inf(), u.tan.value[1]);
+            Limit {
+                kind: "exact".into(),
+                value: crate::analyze::limits::exact(gap, p.wheelbase.hi, d_max),
+                controller: "Algorithm 1 with the exact curvature feedforward tan u = tan u0 + L kappa cos theta/(1 - d kappa), u0 in [-u_req, u_req]".into(),
+            }
+        })
+    };
+    let kappa_ok = match &limit {
+        Some(l) if l.kind == "vehicle" => true,
+        Some(l) => path_mag < l.value,
+        None => false,
+    };
+    report.curvature = Curvature {
+        path: [kappa.lo, kappa.hi],
+        limit: limit.clone(),
+        ok: kappa_ok,
+    };
+    if !kappa_ok {
+        let at = pieces
+            .iter()
+            .find(|q| limit.as_ref().is_none_or(|l| q.kappa_mag >= l.value));
+        reasons.push(format!(
+            "the path's curvature reaches {path_mag:.4} 1/m, not below the certified limit {}",
+            limit
+                .as_ref()
+                .map_or("(none proved)".to_string(), |l| format!(
+                    "{:.4} 1/m ({})",
+                    l.value, l.kind
+                ))
+        ));
+        if let Some(q) = at {
+            report.offences.push(Offence {
+                s: q.s,
+                at: q.a,
+                what: format!("curvature {:.4} 1/m", q.kappa_mag),
+            });
+        }
+    }
+    // Widths with the footprint.
+    let (bl, br) = match &p.footprint {
+        Some(fp) => body_reach(
+            fp,
+            p.wheelbase.hi,
+            Ivl::new(th.outer[0], th.outer[1]),
+            kappa_max,
+            d_max,
+        ),
+        None => {
+            warnings.push("no footprint in the vehicle file (width, front_overhang, rear_overhang): the car is treated as a POINT at its rear axle".into());
+            (0.0, 0.0)
+        }
+    };
+    let left = (iv(dev.outer[1].max(0.0), dev.outer[1].max(0.0)) + iv(bl, bl)).sup();
+    let right = (iv((-dev.outer[0]).max(0.0), (-dev.outer[0]).max(0.0)) + iv(br, br)).sup();
+    report.funnel = Some(Funnel {
+        c_m,
+        c0,
+        beta_in: bi,
+        epsilon: eps,
+        beta_star: bs,
+        deviation: dev,
+        theta: th,
+        footprint: p.footprint,
+        left,
+        right,
+    });
+    let g = clearances(path, &pieces, p, left, right);
+    report.reach = Some(g.reach);
+    report.end_extension = g.end_extension;
+    report.obstacles = g.obstacles;
+    report.corridor_ok = g.corridor_ok;
+    report.offences.extend(g.offences);
+    reasons.extend(g.reasons);
+    // Keep the offences short: the first 50.
+    report.offences.truncate(50);
+    report.verdict = if reasons.is_empty() {
+        MissionVerdict::Certified
+    } else {
+        MissionVerdict::Rejected
+    };
+    report.reasons = reasons;
+    report.warnings = warnings;
+    report.seconds = t0.elapsed().as_secs_f64();
+    figures.append(&mut a.records);
+    let cert = (report.verdict == MissionVerdict::Certified).then(|| MissionCert {
+        path_file: report.path_file.clone(),
+        path_sha256: path.sha256.clone(),
+        start_pose,
+        start_s: proj.s,
+        start_state: sbox,
+        c0,
+        sampling: opts
+            .dt
+            .zip(eps)
+            .map(|(dt, epsilon)| Sampling { dt, epsilon }),
+        c_m,
+        curvature: [kappa.lo, kappa.hi],
+        limit: limit.clone().expect("a certified mission has a limit"),
+        left,
+        right,
+    });
+    Checked {
+        report,
+        figures,
+        cert,
+    }
+}
