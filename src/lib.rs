@@ -8,6 +8,7 @@ pub mod certificate;
 pub mod certify;
 pub mod checker;
 pub mod conditions;
+pub mod controllers;
 pub mod dynamics;
 pub mod elementary;
 pub mod error;
@@ -20,6 +21,7 @@ pub mod region;
 pub mod report;
 pub mod residual;
 pub mod sampling;
+pub mod simulate;
 pub mod vehicle;
 pub mod verdict;
 
@@ -39,5 +41,9 @@ pub mod docs {
     pub mod mission {}
     #[doc = include_str!("../docs/z3.md")]
     pub mod z3 {}
+    #[doc = include_str!("../docs/simulate.md")]
+    pub mod simulate {}
+    #[doc = include_str!("../docs/table1.md")]
+    pub mod table1 {}
 }
 pub mod smt;

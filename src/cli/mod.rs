@@ -8,6 +8,7 @@ mod junit;
 mod merge;
 mod mission;
 mod progress;
+mod simulate;
 mod tables;
 
 use clap::{Parser, Subcommand};
@@ -36,6 +37,8 @@ enum Command {
     /// Certify missions: a path and start pose against the certified sets, the funnel
     /// against obstacles and the track.
     Mission(mission::Args),
+    /// Simulate controllers in closed loop on paths: the paper's Table 1.
+    Simulate(simulate::Args),
     /// Join the partial certificates of a proof split with `certify --shard K/N`.
     Merge(merge::Args),
 }
@@ -61,6 +64,7 @@ pub fn main() -> i32 {
         Command::Analyze(a) => analyze::run(a),
         Command::Merge(a) => merge::run(a),
         Command::Mission(a) => mission::run(a),
+        Command::Simulate(a) => simulate::run(a),
     });
     match run {
         Ok(Ok(code)) => code,

@@ -10,6 +10,7 @@
 //! [`Order`](crate::activation::Order); the caller supplies a [`Workspace`] so that evaluation never allocates.
 
 mod eval;
+pub mod fast;
 
 pub use eval::{Jet, Workspace};
 

@@ -17,6 +17,7 @@
 pub mod files;
 pub mod geometry;
 pub mod spline;
+pub mod track;
 
 use crate::arith::Ivl;
 use serde::{Deserialize, Serialize};
@@ -180,7 +181,7 @@ impl Segment {
 
     /// The clothoid's pose at local arc length b from its pose `at` at a (b − a ≤ 5 cm):
     /// one 16-node Gauss–Legendre step of x′ = cos φ, y′ = sin φ, φ quadratic in s.
-    fn clothoid_step(&self, at: Pose, a: f64, b: f64) -> Pose {
+    pub(crate) fn clothoid_step(&self, at: Pose, a: f64, b: f64) -> Pose {
         let Kind::Clothoid { k0, k1 } = self.kind else {
             unreachable!()
         };
