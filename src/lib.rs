@@ -15,6 +15,7 @@ pub mod error;
 pub mod merge;
 pub mod mission;
 pub mod model;
+pub mod monitor;
 pub mod network;
 pub mod path;
 pub mod region;

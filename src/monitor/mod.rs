@@ -1,0 +1,584 @@
+//! The runtime safety monitor: gates every steering command on the car, accepting it only
+//! when a proof over the coming step keeps the state in the certified set S_{c_m}
+//! (MATH.md, "Sampled control: what the runtime monitor proves"; docs/monitor.md).
+//!
+//! Built once from a certificate that re-verifies (for a mission: the mission certificate,
+//! so the level guarded is the c_m the obstacle clearance was computed for), it holds the
+//! level, the parameter ranges the certificate was proved for and the configured
+//! assumptions; nothing in [`Monitor::check`] can widen them.
+//!
+//! Each check proves, for the proposed steering u, with T = latency + dt_max, the steering
+//! set U = hull(previous command, u) (what can act during the step: the previous command
+//! until the new one takes effect, any servo ramp in between), the certified speed,
+//! wheelbase and curvature ranges P:
+//! 1. a reach box R with B + [0, T]·F(R, U, P) ⊆ R (first-order Picard enclosure; B the
+//!    measurement box, F the interval extension of the Frenet dynamics), so the state stays
+//!    in R during the step;
+//! 2. R ⊂ {‖x‖ < r_out} and |d|·κ_max < 1 on R;
+//! 3. (a) V ≤ c_m on R, or (b) ∇V·f ≤ −δ_s on R × U × P together with the induction
+//!    hypothesis that the state at the measurement lies in S_{c_m} (the previous step's
+//!    proof covers this instant).
+//!
+//! All arithmetic is [`Ivl`] (round to nearest, one ulp outward) with the elementary
+//! enclosures of [`crate::elementary`] built from + − × only: sound on any IEEE binary64
+//! platform without flush-to-zero, which [`Monitor::new`] checks. No inari, no libm in the
+//! proof. `check` allocates nothing and does bounded work: at most 1 + 31 proofs of at most
+//! `PICARD` iterations.
+
+pub mod config;
+pub mod ffi;
+
+pub use config::Config;
+
+use crate::activation::Order;
+use crate::arith::{Ivl, Portable};
+use crate::certificate::Certificate;
+use crate::checker::audit_with_path;
+use crate::model::Model;
+use crate::network::{Network, Workspace};
+use crate::path::Path;
+use crate::vehicle::Params;
+use serde::{Deserialize, Serialize};
+use thiserror::Error;
+
+/// Why a monitor could not be built.
+#[derive(Debug, Error)]
+pub enum MonitorError {
+    #[error("the certificate does not re-verify against the model, vehicle and path: {0}")]
+    InvalidCertificate(String),
+    #[error("the certificate certifies no level to guard: {0}")]
+    NoLevel(String),
+    #[error("this platform's arithmetic is not IEEE binary64 with round-to-nearest and subnormals")]
+    Arithmetic,
+    #[error("configuration: {0}")]
+    Config(String),
+}
+
+/// A measurement: the estimated error state, its hard error bound, speed, curvature and
+/// the time it was taken (s, monotonic).
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[repr(C)]
+pub struct Measurement {
+    pub d: f64,
+    pub theta: f64,
+    pub speed: f64,
+    pub kappa: f64,
+    pub t: f64,
+    /// Bound on |d̂ − d| and |θ̂ − θ| for this estimate (the larger of this and the
+    /// configured bound is used).
+    pub err_d: f64,
+    pub err_theta: f64,
+}
+
+/// The decision's kind.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+#[repr(u32)]
+pub enum Verdict {
+    /// Apply the proposed command.
+    Accept = 0,
+    /// Apply `steer` (a certified fallback) instead.
+    Veto = 1,
+    /// No certified input: command the configured stop, steering `steer` (the best
+    /// certified one known) while braking.
+    Emergency = 2,
+}
+
+/// Why a command was not accepted. Stable numbers (the C ABI uses them).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+#[repr(u32)]
+pub enum Reason {
+    None = 0,
+    /// The measurement box is not proved inside S_{c_m}, and no induction covers it.
+    OutsideCertifiedSet = 1,
+    /// The proposed command could leave S_{c_m} within the step.
+    WouldLeave = 2,
+    SpeedOutOfRange = 3,
+    CurvatureOutOfRange = 4,
+    NonFiniteInput = 5,
+    /// Not newer than the previous measurement, or too old to continue the induction.
+    StaleMeasurement = 6,
+    /// The measurement box misses the previous step's reach box.
+    MeasurementJump = 7,
+    /// No candidate steering could be certified.
+    NoCertifiedInput = 8,
+}
+
+/// How an accepted (or fallback) command was proved.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+#[repr(u32)]
+pub enum Proof {
+    None = 0,
+    /// V ≤ c_m on the reach box.
+    Level = 1,
+    /// Strict decrease on the reach box, with the induction hypothesis.
+    Decrease = 2,
+}
+
+/// A decision.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[repr(C)]
+pub struct Decision {
+    pub verdict: Verdict,
+    pub reason: Reason,
+    /// The steering to apply (rad).
+    pub steer: f64,
+    pub proof: Proof,
+}
+
+/// The number of fallback candidates (MATH.md's Algorithm 1 grid).
+pub const CANDIDATES: usize = 31;
+/// Picard iterations per reach box.
+pub const PICARD: usize = 4;
+
+#[derive(Clone, Copy, Debug)]
+struct Prev {
+    t: f64,
+    /// The command in force and the reach box proved for it (None after an Emergency).
+    u: f64,
+    reach: Option<[Ivl; 2]>,
+}
+
+/// The monitor.
+pub struct Monitor {
+    net: Network,
+    ws: Workspace<Ivl>,
+    /// The guarded level c_m.
+    pub level: f64,
+    r_out2: f64,
+    kappa: Ivl,
+    kappa_mag: f64,
+    speed: Ivl,
+    wheelbase: Ivl,
+    max_steer: f64,
+    pub config: Config,
+    grid: [f64; CANDIDATES],
+    costs: [(f64, usize); CANDIDATES],
+    prev: Option<Prev>,
+    /// The best certified steering known (kept through an Emergency).
+    best: f64,
+}
+
+/// What the monitor was built from, for the log.
+#[derive(Clone, Debug, Serialize, Deserialize)]
+pub struct Summary {
+    pub level: f64,
+    pub level_from: String,
+    pub speed: [f64; 2],
+    pub wheelbase: [f64; 2],
+    pub curvature: [f64; 2],
+    pub max_steer: f64,
+    pub r_out: f64,
+    pub config: Config,
+}
+
+impl Monitor {
+    /// Builds a monitor from a certificate, which must re-verify (every proof is replayed
+    /// by the independent checker) against this model, vehicle and — for a mission
+    /// certificate — path.
+    pub fn new(
+        cert: &Certificate,
+        model: &Model,
+        params: &Params,
+        path: Option<&Path>,
+        config: Config,
+    ) -> Result<Monitor, MonitorError> {
+        if !crate::elementary::arithmetic_is_ieee() {
+            return Err(MonitorError::Arithmetic);
+        }
+        config.validate().map_err(MonitorError::Config)?;
+        let report = audit_with_path(cert, model, params, model.controller, None, path);
+        if !report.valid {
+            let mut why: Vec<String> = report.problems.clone();
+            why.extend(report.conditions.iter().flat_map(|c| c.problems.clone()));
+            if report.mission_unchecked {
+                why.push("a mission certificate needs its path file".into());
+            }
+            if report.smt_unchecked > 0 {
+                why.push(format!(
+                    "{} leaves closed by z3 cannot be re-checked here",
+                    report.smt_unchecked
+                ));
+            }
+            if why.is_empty() {
+                why.push(format!("verdict {}", cert.verdict));
+            }
+            return Err(MonitorError::InvalidCertificate(why.join("; ")));
+        }
+        let (level, kappa) = match &cert.mission {
+            Some(m) => (m.c_m, Ivl::new(m.curvature[0], m.curvature[1])),
+            None => {
+                let bs = cert.figures.iter().find(|f| f.name == "beta_star").ok_or_else(|| {
+                    MonitorError::NoLevel(
+                        "no mission section and no beta_star figure (use a mission certificate or `analyze --certificate`)".into(),
+                    )
+                })?;
+                (
+                    bs.value[0].next_down(),
+                    Ivl::new(params.curvature.lo, params.curvature.hi),
+                )
+            }
+        };
+        // The κ range must be covered by the certificate's proofs: for a mission its limit
+        // covers the path's enclosure; otherwise the vehicle file's range is the one proved.
+        let max_steer = params.max_steer;
+        let grid = std::array::from_fn(|i| {
+            -max_steer + 2.0 * max_steer * i as f64 / (CANDIDATES - 1) as f64
+        });
+        let net = model.network.clone();
+        let ws = Workspace::new(&net, Ivl::ZERO);
+        Ok(Monitor {
+            ws,
+            net,
+            level,
+            r_out2: Ivl::point(params.r_out).sqr().lo,
+            kappa,
+            kappa_mag: kappa.mag(),
+            speed: Ivl::new(params.speed.lo, params.speed.hi),
+            wheelbase: Ivl::new(params.wheelbase.lo, params.wheelbase.hi),
+            max_steer,
+            config,
+            grid,
+            costs: [(0.0, 0); CANDIDATES],
+            prev: None,
+            best: 0.0,
+        })
+    }
+
+    pub fn summary(&self, level_from: &str) -> Summary {
+        Summary {
+            level: self.level,
+            level_from: level_from.into(),
+            speed: [self.speed.lo, self.speed.hi],
+            wheelbase: [self.wheelbase.lo, self.wheelbase.hi],
+            curvature: [self.kappa.lo, self.kappa.hi],
+            max_steer: self.max_steer,
+            r_out: self.r_out2.sqrt(),
+            config: self.config,
+        }
+    }
+
+    /// Forgets the previous step (a new start: the next accept needs V ≤ c_m on its box).
+    pub fn reset(&mut self) {
+        self.prev = None;
+        self.best = 0.0;
+    }
+
+    /// The right-hand side of the Frenet error dynamics over a box, for steering tangents
+    /// `tan_u` and the certified ranges: (v sin θ, v (tan u / L − κ cos θ / (1 − dκ))).
+    #[inline]
+    fn field(&self, r: [Ivl; 2], tan_u: Ivl) -> Option<[Ivl; 2]> {
+        let one_minus = Ivl::ONE - r[0] * self.kappa;
+        if one_minus.lo.is_nan() || one_minus.lo <= 0.0 {
+            return None;
+        }
+        let (s, c) = (r[1].sin(), r[1].cos());
+        let v = self.speed;
+        let turn = tan_u / self.wheelbase - self.kappa * c / one_minus;
+        Some([v * s, v * turn])
+    }
+
+    /// The reach box from `b` over [0, `dur`] under steering tangents `tan_u`.
+    #[inline]
+    fn reach(&self, b: [Ivl; 2], tan_u: Ivl, dur: f64) -> Option<[Ivl; 2]> {
+        let horizon = Ivl::new(0.0, dur);
+        let grow = |f: [Ivl; 2]| [b[0] + horizon * f[0], b[1] + horizon * f[1]];
+        let mut r = grow(self.field(b, tan_u)?);
+        for _ in 0..PICARD {
+            // Inflate the candidate a little, then check the Picard inclusion.
+            let w = [
+                Ivl::new(
+                    r[0].lo - 0.1 * r[0].width() - 1e-12,
+                    r[0].hi + 0.1 * r[0].width() + 1e-12,
+                ),
+                Ivl::new(
+                    r[1].lo - 0.1 * r[1].width() - 1e-12,
+                    r[1].hi + 0.1 * r[1].width() + 1e-12,
+                ),
+            ];
+            let next = grow(self.field(w, tan_u)?);
+            if subset(next[0], w[0]) && subset(next[1], w[1]) {
+                return Some(w);
+            }
+            r = next;
+        }
+        None
+    }
+
+    /// The steering tangents of a set of angles, enclosed (`tan_interval` of the
+    /// elementary enclosures: tan is increasing on (−π/2, π/2)).
+    fn tangents(&self, u: Ivl) -> Ivl {
+        let (tl, th) = crate::elementary::tan_interval(u.lo, u.hi);
+        Ivl::new(tl, th)
+    }
+
+    /// Whether V ≤ c_m is kept on reach box `r` of a phase with steering tangents `tan_u`:
+    /// (a) V ≤ c_m on it (the natural extension first, then the mean-value form), or
+    /// (b) strict decrease on it when the state at the phase's start is in S_{c_m}.
+    fn keeps(&mut self, r: [Ivl; 2], tan_u: Ivl, induction: bool) -> Option<Proof> {
+        let jet = self.net.eval(&mut Portable, r, Order::Value, &mut self.ws);
+        if jet.v.hi <= self.level {
+            return Some(Proof::Level);
+        }
+        let g = self
+            .net
+            .eval(&mut Portable, r, Order::Gradient, &mut self.ws)
+            .g;
+        let c = [Ivl::point(r[0].mid()), Ivl::point(r[1].mid())];
+        let vc = self
+            .net
+            .eval(&mut Portable, c, Order::Value, &mut self.ws)
+            .v;
+        let mvf = vc + g[0] * (r[0] - c[0]) + g[1] * (r[1] - c[1]);
+        if mvf.hi <= self.level {
+            return Some(Proof::Level);
+        }
+        if induction {
+            let f = self.field(r, tan_u)?;
+            let dv = g[0] * f[0] + g[1] * f[1];
+            if dv.hi <= -self.config.delta_s {
+                return Some(Proof::Decrease);
+            }
+        }
+        None
+    }
+
+    /// Inside D_out, and away from the path's centre of curvature.
+    fn in_domain(&self, r: [Ivl; 2]) -> bool {
+        let n2 = r[0].sqr() + r[1].sqr();
+        n2.hi < self.r_out2 && (r[0].abs() * Ivl::point(self.kappa_mag)).hi < 1.0
+    }
+
+    /// Proves the new command `u` from measurement box `b`, the command in force being
+    /// `prev` (None: unknown). The step has two phases: for up to `latency_max` either
+    /// command may act (steering in their hull, or the whole range when `prev` is unknown);
+    /// then the new one acts (its hull with `prev` when the servo is rate-limited) for up
+    /// to `dt_max`, until the next command can take effect. The reach box of the step is
+    /// the hull R of both phases' boxes. V ≤ c_m on R proves the step at once; otherwise
+    /// each phase must keep V ≤ c_m by (a) or (b), the first phase's proof giving the
+    /// second its induction hypothesis.
+    fn prove(
+        &mut self,
+        b: [Ivl; 2],
+        prev: Option<f64>,
+        u: f64,
+        induction: bool,
+    ) -> Option<([Ivl; 2], Proof)> {
+        let both = self.tangents(self.steering(prev, u));
+        let after = if self.config.servo_rate.is_some() {
+            both
+        } else {
+            self.tangents(Ivl::point(u))
+        };
+        let lat = self.config.latency_max;
+        let ra = if lat > 0.0 {
+            self.reach(b, both, lat)?
+        } else {
+            b
+        };
+        let rb = self.reach(ra, after, self.config.dt_max)?;
+        let r = [ra[0].hull(rb[0]), ra[1].hull(rb[1])];
+        if !self.in_domain(r) {
+            return None;
+        }
+        if self
+            .net
+            .eval(&mut Portable, r, Order::Value, &mut self.ws)
+            .v
+            .hi
+            <= self.level
+        {
+            return Some((r, Proof::Level));
+        }
+        let (pa, entering) = if lat > 0.0 {
+            (self.keeps(ra, both, induction)?, true)
+        } else {
+            (Proof::Level, induction)
+        };
+        let pb = self.keeps(rb, after, entering)?;
+        let proof = if pa == Proof::Decrease || pb == Proof::Decrease {
+            Proof::Decrease
+        } else {
+            Proof::Level
+        };
+        Some((r, proof))
+    }
+
+    fn emergency(&mut self, reason: Reason, t: Option<f64>) -> Decision {
+        // The induction is lost (no reach box); the time is kept so that staleness is still
+        // judged, and the steering in force is the best certified one.
+        self.prev = match (t, self.prev) {
+            (Some(t), _) => Some(Prev {
+                t,
+                u: self.best,
+                reach: None,
+            }),
+            (None, Some(p)) => Some(Prev { reach: None, ..p }),
+            (None, None) => None,
+        };
+        Decision {
+            verdict: Verdict::Emergency,
+            reason,
+            steer: self.best,
+            proof: Proof::None,
+        }
+    }
+
+    /// Gates the proposed steering `u` (rad) for measurement `m`.
+    pub fn check(&mut self, m: &Measurement, u: f64) -> Decision {
+        let vals = [m.d, m.theta, m.speed, m.kappa, m.t, m.err_d, m.err_theta, u];
+        if vals.iter().any(|x| !x.is_finite()) || m.err_d < 0.0 || m.err_theta < 0.0 {
+            return self.emergency(Reason::NonFiniteInput, None);
+        }
+        if !(self.speed.lo <= m.speed && m.speed <= self.speed.hi) {
+            return self.emergency(Reason::SpeedOutOfRange, Some(m.t));
+        }
+        if !(self.kappa.lo <= m.kappa && m.kappa <= self.kappa.hi) {
+            return self.emergency(Reason::CurvatureOutOfRange, Some(m.t));
+        }
+        let mut induction = false;
+        let mut prev_u = None;
+        let (ed, et) = (
+            m.err_d.max(self.config.state_error[0]),
+            m.err_theta.max(self.config.state_error[1]),
+        );
+        let mut b = [
+            Ivl::point(m.d) + Ivl::new(-ed, ed),
+            Ivl::point(m.theta) + Ivl::new(-et, et),
+        ];
+        if let Some(p) = self.prev {
+            if m.t.is_nan() || m.t <= p.t {
+                return self.emergency(Reason::StaleMeasurement, None);
+            }
+            let gap = m.t - p.t;
+            if gap <= self.config.dt_max {
+                prev_u = Some(p.u);
+                if let Some(r) = p.reach {
+                    // The true state lies in the previous reach box (the previous proof) and
+                    // in B (the error bound): missing both is a jump.
+                    match (b[0].meet(r[0]), b[1].meet(r[1])) {
+                        (Some(x), Some(y)) => {
+                            b = [x, y];
+                            // gap ≤ dt_max ≤ latency + dt_max: the previous proof covers now.
+                            induction = true;
+                        }
+                        _ => return self.emergency(Reason::MeasurementJump, Some(m.t)),
+                    }
+                }
+            } else if p.reach.is_some() {
+                // Too late for the previous proof: no induction; (a) must hold from scratch.
+                return self.stale_or_level(m, u, b);
+            }
+        }
+        let u = u.clamp(-self.max_steer, self.max_steer);
+        if let Some((r, proof)) = self.prove(b, prev_u, u, induction) {
+            return self.accept(m.t, u, r, proof, Verdict::Accept, Reason::None);
+        }
+        self.fallback(m, b, induction, prev_u, Reason::WouldLeave)
+    }
+
+    /// The steering that can act during the step: the hull of the command in force and the
+    /// new one; on the first step (nothing known about the command in force) the whole range.
+    fn steering(&self, prev: Option<f64>, u: f64) -> Ivl {
+        match prev {
+            Some(p) => Ivl::new(p.min(u), p.max(u)),
+            None => Ivl::new(-self.max_steer, self.max_steer),
+        }
+    }
+
+    fn stale_or_level(&mut self, m: &Measurement, u: f64, b: [Ivl; 2]) -> Decision {
+        match self.prove(b, None, u.clamp(-self.max_steer, self.max_steer), false) {
+            Some((r, proof)) => {
+                let u = u.clamp(-self.max_steer, self.max_steer);
+                self.accept(m.t, u, r, proof, Verdict::Accept, Reason::None)
+            }
+            None => self.emergency(Reason::StaleMeasurement, Some(m.t)),
+        }
+    }
+
+    fn accept(
+        &mut self,
+        t: f64,
+        u: f64,
+        r: [Ivl; 2],
+        proof: Proof,
+        verdict: Verdict,
+        reason: Reason,
+    ) -> Decision {
+        self.prev = Some(Prev {
+            t,
+            u,
+            reach: Some(r),
+        });
+        self.best = u;
+        Decision {
+            verdict,
+            reason,
+            steer: u,
+            proof,
+        }
+    }
+
+    /// The Algorithm 1 candidates, cheapest first (K_v u² + V at the predicted centre),
+    /// each checked by the same proof.
+    fn fallback(
+        &mut self,
+        m: &Measurement,
+        b: [Ivl; 2],
+        induction: bool,
+        prev: Option<f64>,
+        why: Reason,
+    ) -> Decision {
+        let dt = self.config.dt_max;
+        let (l, v) = (self.wheelbase.mid(), m.speed);
+        let drift = m.kappa * m.theta.cos() / (1.0 - m.d * m.kappa);
+        let d1 = m.d + dt * v * m.theta.sin();
+        for i in 0..CANDIDATES {
+            let u = self.grid[i];
+            let t1 = m.theta + dt * v * (u.tan() / l - drift);
+            let vx = self
+                .net
+                .eval(
+                    &mut Portable,
+                    [Ivl::point(d1), Ivl::point(t1)],
+                    Order::Value,
+                    &mut self.ws,
+                )
+                .v
+                .mid();
+            self.costs[i] = (self.config.kv * u * u + vx, i);
+        }
+        self.costs.sort_unstable_by(|a, b| a.0.total_cmp(&b.0));
+        for k in 0..CANDIDATES {
+            let u = self.grid[self.costs[k].1];
+            if let Some((r, proof)) = self.prove(b, prev, u, induction) {
+                let reason = if induction || proof == Proof::Level {
+                    why
+                } else {
+                    Reason::OutsideCertifiedSet
+                };
+                return self.accept(m.t, u, r, proof, Verdict::Veto, reason);
+            }
+        }
+        let at = [Ivl::point(m.d), Ivl::point(m.theta)];
+        let reason = if self
+            .net
+            .eval(&mut Portable, at, Order::Value, &mut self.ws)
+            .v
+            .lo
+            > self.level
+            && !induction
+        {
+            Reason::OutsideCertifiedSet
+        } else {
+            Reason::NoCertifiedInput
+        };
+        self.emergency(reason, Some(m.t))
+    }
+}
+
+fn subset(a: Ivl, b: Ivl) -> bool {
+    b.lo <= a.lo && a.hi <= b.hi
+}

@@ -1,0 +1,220 @@
+//! The runtime monitor: states inside, on the boundary and outside S_{c_m}; a command that
+//! would cross the boundary within the step; non-finite, stale and jumping measurements;
+//! certificates that do not match.
+mod common;
+
+use clfcert::certificate::Certificate;
+use clfcert::conditions::Setup;
+use clfcert::mission::{self, Options};
+use clfcert::monitor::{Config, Measurement, Monitor, MonitorError, Proof, Reason, Verdict};
+use clfcert::path::files::load;
+use clfcert::vehicle::load_vehicle;
+use std::sync::OnceLock;
+
+struct Fx {
+    cert: Certificate,
+    model: clfcert::model::Model,
+    params: clfcert::vehicle::Params,
+    path: clfcert::path::Path,
+}
+
+/// A mission certificate for the circle (c_m = β_in: the car starts near the path).
+fn fx() -> &'static Fx {
+    static F: OnceLock<Fx> = OnceLock::new();
+    F.get_or_init(|| {
+        let model = common::shipped("paper_car_2x6.json");
+        let params = load_vehicle(&common::path("certificates/paper_car.toml")).unwrap();
+        let setup = Setup::new(model.network.clone(), params.clone(), model.controller);
+        let base = mission::base(&setup);
+        let l = load(&common::path("paths/circle.toml")).unwrap();
+        let c = mission::check(&setup, &base, &l.path, l.car, &Options::default());
+        let mut cert = Certificate::new(&model, &setup, &base.outcome);
+        cert.figures = base.figures.iter().chain(&c.figures).cloned().collect();
+        cert.mission = c.cert;
+        assert!(cert.mission.is_some());
+        Fx {
+            cert,
+            model,
+            params,
+            path: l.path,
+        }
+    })
+}
+
+fn monitor() -> Monitor {
+    let f = fx();
+    Monitor::new(
+        &f.cert,
+        &f.model,
+        &f.params,
+        Some(&f.path),
+        Config::default(),
+    )
+    .unwrap()
+}
+
+fn meas(d: f64, theta: f64, t: f64) -> Measurement {
+    Measurement {
+        d,
+        theta,
+        speed: 0.5,
+        kappa: 0.25,
+        t,
+        err_d: 0.0,
+        err_theta: 0.0,
+    }
+}
+
+fn v(d: f64, t: f64) -> f64 {
+    fx().model.network.value_f64([d, t])
+}
+
+/// The d > 0 where V(d, 0) crosses `level` (bisection on [0, 0.8]).
+fn crossing(level: f64) -> f64 {
+    let (mut lo, mut hi) = (0.0, 0.8);
+    for _ in 0..60 {
+        let m = 0.5 * (lo + hi);
+        if v(m, 0.0) < level { lo = m } else { hi = m }
+    }
+    lo
+}
+
+#[test]
+fn inside_the_set_a_good_command_is_accepted() {
+    let mut m = monitor();
+    let d = m.check(&meas(0.0, 0.0, 0.0), 0.0747);
+    assert_eq!(
+        (d.verdict, d.reason, d.proof),
+        (Verdict::Accept, Reason::None, Proof::Level)
+    );
+    assert_eq!(d.steer, 0.0747);
+    // Next steps keep accepting nominal commands.
+    for k in 1..20 {
+        let d = m.check(&meas(0.0, 0.0, k as f64 * 0.01), 0.0747);
+        assert_eq!(d.verdict, Verdict::Accept, "step {k}");
+    }
+}
+
+#[test]
+fn outside_the_set_nothing_is_accepted() {
+    let mut m = monitor();
+    let c = m.level;
+    let d_out = crossing(c) + 0.02;
+    assert!(v(d_out, 0.0) > c);
+    let d = m.check(&meas(d_out, 0.0, 0.0), 0.0);
+    assert_eq!(d.verdict, Verdict::Emergency);
+    assert_eq!(d.reason, Reason::OutsideCertifiedSet);
+    // Far outside the Lyapunov region.
+    let mut m = monitor();
+    assert_eq!(
+        m.check(&meas(0.9, 0.0, 0.0), 0.0).verdict,
+        Verdict::Emergency
+    );
+}
+
+/// A source that always steers hard left (u = +u_max) from a state heading left: the
+/// monitor accepts while the reach box stays in S_{c_m}, then vetoes the command though
+/// the state is still inside, and its fallback keeps the true state (integrated finely in
+/// the Frenet model with the applied steering) inside S_{c_m} throughout.
+#[test]
+fn a_command_that_would_cross_within_the_step_is_vetoed() {
+    let mut m = monitor();
+    let c = m.level;
+    let (vel, l, kap) = (0.5, 0.3, 0.25);
+    let mut x = [0.0f64, 0.1f64];
+    let mut vetoes = 0;
+    let mut accepts = 0;
+    for k in 0..400 {
+        let t = k as f64 * 0.01;
+        let d = m.check(&meas(x[0], x[1], t), 0.785);
+        assert_ne!(d.verdict, Verdict::Emergency, "step {k}: {d:?} at {x:?}");
+        if d.verdict == Verdict::Veto {
+            assert_eq!(d.reason, Reason::WouldLeave);
+            assert!(v(x[0], x[1]) < c, "vetoed while still inside");
+            vetoes += 1;
+        } else {
+            accepts += 1;
+        }
+        // 10 ms with the applied steering, in 100 Euler substeps.
+        for _ in 0..100 {
+            let h = 1e-4;
+            let dd = vel * x[1].sin();
+            let dt = vel * (d.steer.tan() / l - kap * x[1].cos() / (1.0 - x[0] * kap));
+            x = [x[0] + h * dd, x[1] + h * dt];
+            assert!(v(x[0], x[1]) <= c, "left S_c_m at {x:?} (step {k})");
+        }
+    }
+    assert!(
+        accepts > 0 && vetoes > 0,
+        "accepts {accepts}, vetoes {vetoes}"
+    );
+}
+
+#[test]
+fn non_finite_stale_and_jumping_measurements() {
+    let mut m = monitor();
+    for bad in [f64::NAN, f64::INFINITY, f64::NEG_INFINITY] {
+        let d = m.check(&meas(bad, 0.0, 0.0), 0.0);
+        assert_eq!(
+            (d.verdict, d.reason),
+            (Verdict::Emergency, Reason::NonFiniteInput)
+        );
+        let d = m.check(&meas(0.0, 0.0, 0.0), bad);
+        assert_eq!(
+            (d.verdict, d.reason),
+            (Verdict::Emergency, Reason::NonFiniteInput)
+        );
+    }
+    let mut m = monitor();
+    assert_eq!(m.check(&meas(0.0, 0.0, 1.0), 0.07).verdict, Verdict::Accept);
+    // Not newer than the previous measurement.
+    let d = m.check(&meas(0.0, 0.0, 1.0), 0.07);
+    assert_eq!(
+        (d.verdict, d.reason),
+        (Verdict::Emergency, Reason::StaleMeasurement)
+    );
+    let mut m = monitor();
+    assert_eq!(m.check(&meas(0.0, 0.0, 1.0), 0.07).verdict, Verdict::Accept);
+    // 5 cm sideways in 10 ms at 0.5 m/s: impossible, a jump.
+    let d = m.check(&meas(0.05, 0.0, 1.01), 0.07);
+    assert_eq!(
+        (d.verdict, d.reason),
+        (Verdict::Emergency, Reason::MeasurementJump)
+    );
+    // Speed and curvature outside the certified ranges.
+    let mut m = monitor();
+    let mut x = meas(0.0, 0.0, 0.0);
+    x.speed = 0.8;
+    assert_eq!(m.check(&x, 0.0).reason, Reason::SpeedOutOfRange);
+    let mut x = meas(0.0, 0.0, 0.0);
+    x.kappa = 0.4;
+    assert_eq!(m.check(&x, 0.0).reason, Reason::CurvatureOutOfRange);
+    // A measurement too late for the previous proof: no induction, but V ≤ c_m well inside
+    // still proves the step.
+    let mut m = monitor();
+    m.check(&meas(0.0, 0.0, 1.0), 0.07);
+    assert_eq!(m.check(&meas(0.0, 0.0, 1.5), 0.07).verdict, Verdict::Accept);
+}
+
+#[test]
+fn a_certificate_that_does_not_match_is_refused() {
+    let f = fx();
+    let other = common::shipped("paper_car_2x16x16.json");
+    let e = Monitor::new(&f.cert, &other, &f.params, Some(&f.path), Config::default());
+    assert!(matches!(e, Err(MonitorError::InvalidCertificate(ref s)) if s.contains("SHA-256")));
+    // Without the path of a mission certificate.
+    let e = Monitor::new(&f.cert, &f.model, &f.params, None, Config::default());
+    assert!(matches!(e, Err(MonitorError::InvalidCertificate(_))));
+    // An edited level.
+    let mut c = f.cert.clone();
+    c.mission.as_mut().unwrap().c_m = 0.6;
+    let e = Monitor::new(&c, &f.model, &f.params, Some(&f.path), Config::default());
+    assert!(matches!(e, Err(MonitorError::InvalidCertificate(_))));
+    // A bad configuration.
+    let cfg = Config {
+        dt_max: -1.0,
+        ..Config::default()
+    };
+    let e = Monitor::new(&f.cert, &f.model, &f.params, Some(&f.path), cfg);
+    assert!(matches!(e, Err(MonitorError::Config(_))));
+}

@@ -1,0 +1,92 @@
+//! `Monitor::check` allocates nothing: a counting global allocator over accepted, vetoed
+//! and emergency decisions (this test binary's allocator counts every allocation).
+mod common;
+
+use clfcert::certificate::Certificate;
+use clfcert::conditions::Setup;
+use clfcert::mission::{self, Options};
+use clfcert::monitor::{Config, Measurement, Monitor, Verdict};
+use clfcert::path::files::load;
+use clfcert::vehicle::load_vehicle;
+use std::alloc::{GlobalAlloc, Layout, System};
+use std::sync::atomic::{AtomicUsize, Ordering};
+
+struct Counting;
+static ALLOCS: AtomicUsize = AtomicUsize::new(0);
+unsafe impl GlobalAlloc for Counting {
+    unsafe fn alloc(&self, l: Layout) -> *mut u8 {
+        ALLOCS.fetch_add(1, Ordering::SeqCst);
+        unsafe { System.alloc(l) }
+    }
+    unsafe fn dealloc(&self, p: *mut u8, l: Layout) {
+        unsafe { System.dealloc(p, l) }
+    }
+}
+#[global_allocator]
+static A: Counting = Counting;
+
+#[test]
+fn check_never_allocates() {
+    let model = common::shipped("paper_car_2x6.json");
+    let params = load_vehicle(&common::path("certificates/paper_car.toml")).unwrap();
+    let setup = Setup::new(model.network.clone(), params.clone(), model.controller);
+    let base = mission::base(&setup);
+    let l = load(&common::path("paths/circle.toml")).unwrap();
+    let c = mission::check(&setup, &base, &l.path, l.car, &Options::default());
+    let mut cert = Certificate::new(&model, &setup, &base.outcome);
+    cert.figures = base.figures.iter().chain(&c.figures).cloned().collect();
+    cert.mission = c.cert;
+    let mut m = Monitor::new(&cert, &model, &params, Some(&l.path), Config::default()).unwrap();
+    let mut seen = [0usize; 3];
+    let mut decisions = [None; 64];
+    // Warm up once (nothing is lazily allocated, but make the point explicit).
+    let _ = m.check(
+        &Measurement {
+            d: 0.0,
+            theta: 0.0,
+            speed: 0.5,
+            kappa: 0.25,
+            t: -1.0,
+            err_d: 0.0,
+            err_theta: 0.0,
+        },
+        0.0,
+    );
+    m.reset();
+    let before = ALLOCS.load(Ordering::SeqCst);
+    let mut x = [0.0f64, 0.1f64];
+    for k in 0..400usize {
+        let meas = Measurement {
+            d: x[0],
+            theta: x[1],
+            speed: 0.5,
+            kappa: 0.25,
+            t: k as f64 * 0.01,
+            err_d: 0.0,
+            err_theta: 0.0,
+        };
+        // Hard left always (accepts, then vetoes), a NaN now and then (emergencies).
+        let u = if k % 97 == 96 { f64::NAN } else { 0.785 };
+        let d = m.check(&meas, u);
+        seen[d.verdict as usize] += 1;
+        decisions[k % 64] = Some(d);
+        for _ in 0..100 {
+            let h = 1e-4;
+            let dd = 0.5 * x[1].sin();
+            let dt = 0.5 * (d.steer.tan() / 0.3 - 0.25 * x[1].cos() / (1.0 - x[0] * 0.25));
+            x = [x[0] + h * dd, x[1] + h * dt];
+        }
+    }
+    let allocs = ALLOCS.load(Ordering::SeqCst) - before;
+    assert_eq!(allocs, 0, "check allocated {allocs} times");
+    assert!(
+        seen.iter().all(|&n| n > 0),
+        "all three verdicts exercised: {seen:?}"
+    );
+    assert!(
+        decisions
+            .iter()
+            .flatten()
+            .any(|d| d.verdict == Verdict::Veto)
+    );
+}
