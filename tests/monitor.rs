@@ -159,11 +159,18 @@ fn non_finite_stale_and_jumping_measurements() {
             (d.verdict, d.reason),
             (Verdict::Emergency, Reason::NonFiniteInput)
         );
-        let d = m.check(&meas(0.0, 0.0, 0.0), bad);
+    }
+    // A non-finite proposal for a sound measurement: a certified fallback.
+    for (k, bad) in [f64::NAN, f64::INFINITY, f64::NEG_INFINITY]
+        .into_iter()
+        .enumerate()
+    {
+        let d = m.check(&meas(0.0, 0.0, k as f64 * 0.01), bad);
         assert_eq!(
             (d.verdict, d.reason),
-            (Verdict::Emergency, Reason::NonFiniteInput)
+            (Verdict::Veto, Reason::NonFiniteInput)
         );
+        assert!(d.steer.is_finite() && d.proof != Proof::None);
     }
     let mut m = monitor();
     assert_eq!(m.check(&meas(0.0, 0.0, 1.0), 0.07).verdict, Verdict::Accept);

@@ -58,15 +58,16 @@ fn check_never_allocates() {
     for k in 0..400usize {
         let meas = Measurement {
             d: x[0],
-            theta: x[1],
+            // A NaN measurement now and then (emergencies).
+            theta: if k % 97 == 96 { f64::NAN } else { x[1] },
             speed: 0.5,
             kappa: 0.25,
             t: k as f64 * 0.01,
             err_d: 0.0,
             err_theta: 0.0,
         };
-        // Hard left always (accepts, then vetoes), a NaN now and then (emergencies).
-        let u = if k % 97 == 96 { f64::NAN } else { 0.785 };
+        // Hard left always (accepts, then vetoes), a NaN proposal now and then (a veto).
+        let u = if k % 89 == 88 { f64::NAN } else { 0.785 };
         let d = m.check(&meas, u);
         seen[d.verdict as usize] += 1;
         decisions[k % 64] = Some(d);

@@ -449,3 +449,30 @@ proptest! {
         }
     }
 }
+
+/// Regression (found by the monitor's campaign as measurement jumps): a foot point just past
+/// a segment's end was clamped to that end, so d and θ were measured against the end point
+/// (θ off by up to κ·0.1 rad). The foot must continue into the next segment.
+#[test]
+fn follow_crosses_segment_joins() {
+    use clfcert::path::track::Track;
+    for file in ["paths/avoidance.toml", "paths/circle.toml"] {
+        let loaded = clfcert::path::files::load(&common::path(file)).unwrap();
+        let track = Track::new(&loaded.path);
+        let len = track.length();
+        let mut worst: f64 = 0.0;
+        let mut s = 0.2;
+        while s < len - 0.2 {
+            let (p, _) = track.at(s);
+            let (d, th) = (0.07, 0.1);
+            let q = [p.x - d * p.heading.sin(), p.y + d * p.heading.cos()];
+            for hint in [s - 0.04, s + 0.04] {
+                let foot = track.follow(q, p.heading + th, Some(hint), 1.0);
+                worst = worst.max((foot.d - d).abs()).max((foot.theta - th).abs());
+                worst = worst.max((foot.s - s).abs() * 1e-3);
+            }
+            s += 0.013;
+        }
+        assert!(worst < 1e-6, "{file}: worst error {worst}");
+    }
+}

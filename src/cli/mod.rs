@@ -7,6 +7,7 @@ mod inputs;
 mod junit;
 mod merge;
 mod mission;
+mod monitor;
 mod progress;
 mod simulate;
 mod tables;
@@ -39,6 +40,9 @@ enum Command {
     Mission(mission::Args),
     /// Simulate controllers in closed loop on paths: the paper's Table 1.
     Simulate(simulate::Args),
+    /// Gate steering commands at runtime: JSON lines on stdin (or UDP on loopback) in,
+    /// decisions out, proved to keep the state in the certified set.
+    Monitor(monitor::Args),
     /// Join the partial certificates of a proof split with `certify --shard K/N`.
     Merge(merge::Args),
 }
@@ -64,6 +68,7 @@ pub fn main() -> i32 {
         Command::Analyze(a) => analyze::run(a),
         Command::Merge(a) => merge::run(a),
         Command::Mission(a) => mission::run(a),
+        Command::Monitor(a) => monitor::run(a),
         Command::Simulate(a) => simulate::run(a),
     });
     match run {

@@ -60,6 +60,11 @@ pub trait Controller: Send {
     fn decisions(&self) -> Option<usize> {
         None
     }
+    /// True once the controller has commanded a stop (a runtime monitor's Emergency): the
+    /// run ends there, counted as stopped.
+    fn stopped(&self) -> bool {
+        false
+    }
 }
 
 /// What the controllers may be built from.

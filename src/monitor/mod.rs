@@ -27,6 +27,7 @@
 
 pub mod config;
 pub mod ffi;
+pub mod wire;
 
 pub use config::Config;
 
@@ -141,12 +142,15 @@ struct Prev {
     reach: Option<[Ivl; 2]>,
 }
 
-/// The monitor.
+/// The monitor. A clone is a second monitor for the same certificate, sharing nothing
+/// (a clone carries the previous step: [`Monitor::reset`] it for a new run).
+#[derive(Clone)]
 pub struct Monitor {
     net: Network,
     ws: Workspace<Ivl>,
     /// The guarded level c_m.
     pub level: f64,
+    level_from: &'static str,
     r_out2: f64,
     kappa: Ivl,
     kappa_mag: f64,
@@ -207,8 +211,12 @@ impl Monitor {
             }
             return Err(MonitorError::InvalidCertificate(why.join("; ")));
         }
-        let (level, kappa) = match &cert.mission {
-            Some(m) => (m.c_m, Ivl::new(m.curvature[0], m.curvature[1])),
+        let (level, kappa, level_from) = match &cert.mission {
+            Some(m) => (
+                m.c_m,
+                Ivl::new(m.curvature[0], m.curvature[1]),
+                "the mission's c_m",
+            ),
             None => {
                 let bs = cert.figures.iter().find(|f| f.name == "beta_star").ok_or_else(|| {
                     MonitorError::NoLevel(
@@ -218,6 +226,7 @@ impl Monitor {
                 (
                     bs.value[0].next_down(),
                     Ivl::new(params.curvature.lo, params.curvature.hi),
+                    "below beta_star's lower end (no mission)",
                 )
             }
         };
@@ -233,6 +242,7 @@ impl Monitor {
             ws,
             net,
             level,
+            level_from,
             r_out2: Ivl::point(params.r_out).sqr().lo,
             kappa,
             kappa_mag: kappa.mag(),
@@ -247,10 +257,11 @@ impl Monitor {
         })
     }
 
-    pub fn summary(&self, level_from: &str) -> Summary {
+    /// What the monitor guards and assumes (logged when it starts).
+    pub fn summary(&self) -> Summary {
         Summary {
             level: self.level,
-            level_from: level_from.into(),
+            level_from: self.level_from.into(),
             speed: [self.speed.lo, self.speed.hi],
             wheelbase: [self.wheelbase.lo, self.wheelbase.hi],
             curvature: [self.kappa.lo, self.kappa.hi],
@@ -428,7 +439,7 @@ impl Monitor {
 
     /// Gates the proposed steering `u` (rad) for measurement `m`.
     pub fn check(&mut self, m: &Measurement, u: f64) -> Decision {
-        let vals = [m.d, m.theta, m.speed, m.kappa, m.t, m.err_d, m.err_theta, u];
+        let vals = [m.d, m.theta, m.speed, m.kappa, m.t, m.err_d, m.err_theta];
         if vals.iter().any(|x| !x.is_finite()) || m.err_d < 0.0 || m.err_theta < 0.0 {
             return self.emergency(Reason::NonFiniteInput, None);
         }
@@ -471,6 +482,10 @@ impl Monitor {
                 // Too late for the previous proof: no induction; (a) must hold from scratch.
                 return self.stale_or_level(m, u, b);
             }
+        }
+        if !u.is_finite() {
+            // A broken source, a sound measurement: a certified fallback, not a stop.
+            return self.fallback(m, b, induction, prev_u, Reason::NonFiniteInput);
         }
         let u = u.clamp(-self.max_steer, self.max_steer);
         if let Some((r, proof)) = self.prove(b, prev_u, u, induction) {

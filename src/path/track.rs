@@ -153,9 +153,51 @@ impl<'p> Track<'p> {
                 best = (d2, k);
             }
         }
-        // Refine within the segments around the best node: Newton on the tangential offset.
-        let node = self.nodes[best.1];
+        // Refine around the best node: Newton on the tangential offset; when the foot lies
+        // past the node's segment, continue in the neighbour segment (clamping to the
+        // segment instead measured d and θ against its end point, off by up to κ·2·STEP
+        // in θ — regression: `follow_crosses_segment_joins`).
+        let mut k = best.1;
+        let mut u = self.newton(k, q);
+        for _ in 0..3 {
+            let node = self.nodes[k];
+            let seg = &self.path.segments[node.seg];
+            let next = if u > seg.length {
+                self.neighbour(k, true)
+            } else if u < 0.0 {
+                self.neighbour(k, false)
+            } else {
+                None
+            };
+            match next {
+                Some(j) => {
+                    k = j;
+                    u = self.newton(k, q);
+                }
+                None => break,
+            }
+        }
+        let node = self.nodes[k];
         let seg = &self.path.segments[node.seg];
+        let last = node.seg + 1 == self.path.segments.len();
+        let at_end = !closed && ((node.seg == 0 && u < 0.0) || (last && u > seg.length));
+        let u = u.clamp(0.0, seg.length);
+        let p = self.pose_from(&node, u);
+        let nrm = [-p.heading.sin(), p.heading.cos()];
+        let d = (q[0] - p.x) * nrm[0] + (q[1] - p.y) * nrm[1];
+        let s = seg.s0 + u;
+        Foot {
+            s: if closed { s.rem_euclid(self.length) } else { s },
+            d,
+            theta: wrap(heading - p.heading),
+            kappa: seg.curvature(u),
+            at_end,
+        }
+    }
+
+    /// Newton on the tangential offset of q from the segment of node k, from the node.
+    fn newton(&self, k: usize, q: [f64; 2]) -> f64 {
+        let node = self.nodes[k];
         let tang = |u: f64| {
             let p = self.pose_from(&node, u);
             (q[0] - p.x) * p.heading.cos() + (q[1] - p.y) * p.heading.sin()
@@ -173,26 +215,35 @@ impl<'p> Track<'p> {
             }
             let next = u - f / df;
             if (next - node.u).abs() > 2.0 * STEP {
-                u = node.u + (next - node.u).signum() * 2.0 * STEP;
-                break;
+                return node.u + (next - node.u).signum() * 2.0 * STEP;
             }
             u = next;
         }
-        // Past a segment's end the neighbour segment continues; clamp to this segment for
-        // open ends and let the next call move on.
-        let last = node.seg + 1 == self.path.segments.len();
-        let at_end = !closed && ((node.seg == 0 && u < 0.0) || (last && u > seg.length));
-        let u = u.clamp(0.0, seg.length);
-        let p = self.pose_from(&node, u);
-        let nrm = [-p.heading.sin(), p.heading.cos()];
-        let d = (q[0] - p.x) * nrm[0] + (q[1] - p.y) * nrm[1];
-        let s = seg.s0 + u;
-        Foot {
-            s: if closed { s.rem_euclid(self.length) } else { s },
-            d,
-            theta: wrap(heading - p.heading),
-            kappa: seg.curvature(u),
-            at_end,
+        u
+    }
+
+    /// The node nearest to node k in the next (`forward`) or previous segment, if there is
+    /// one (a closed path wraps).
+    fn neighbour(&self, k: usize, forward: bool) -> Option<usize> {
+        let n = self.nodes.len();
+        let seg = self.nodes[k].seg;
+        let segs = self.path.segments.len();
+        let closed = self.path.closed;
+        if forward {
+            if seg + 1 < segs {
+                (k..n).find(|&j| self.nodes[j].seg == seg + 1)
+            } else if closed && segs > 1 {
+                Some(0)
+            } else {
+                None
+            }
+        } else if seg > 0 {
+            (0..k).rev().find(|&j| self.nodes[j].seg == seg - 1)
+        } else if closed && segs > 1 {
+            // The last sample of the last segment (the final node is the end point).
+            Some(n - 2)
+        } else {
+            None
         }
     }
 }

@@ -50,6 +50,8 @@ pub struct Scenario {
     pub funnel: Option<Funnel>,
     /// Record the trajectory every this many seconds (0: not at all).
     pub record: f64,
+    /// End a run after this many seconds (None: 2·length/v + 20 s).
+    pub duration: Option<f64>,
 }
 
 impl Scenario {
@@ -69,6 +71,7 @@ impl Scenario {
             footprint: p.footprint,
             funnel: None,
             record: 0.0,
+            duration: None,
         }
     }
 
@@ -106,6 +109,9 @@ pub struct Run {
     pub left_funnel: bool,
     pub lost: bool,
     pub completed: bool,
+    /// The controller commanded a stop (a monitor's Emergency); the run ended there.
+    #[serde(default)]
+    pub stopped: bool,
     pub steps: usize,
     /// Seconds of simulated time.
     pub time: f64,
@@ -252,7 +258,7 @@ pub fn run(sc: &Scenario, path: &Path, net: &FastNet, ctrl: &mut dyn Controller,
         ..Run::default()
     };
     let length = track.length();
-    let t_max = 2.0 * length / sc.speed + 20.0;
+    let t_max = sc.duration.unwrap_or(2.0 * length / sc.speed + 20.0);
     let mut s_prev = sc.start_s;
     let mut travelled = 0.0;
     let mut u_prev = 0.0;
@@ -325,6 +331,10 @@ pub fn run(sc: &Scenario, path: &Path, net: &FastNet, ctrl: &mut dyn Controller,
         let t = std::time::Instant::now();
         let mut u = ctrl.steer(&obs, &track);
         ctrl_time += t.elapsed().as_secs_f64();
+        if ctrl.stopped() {
+            r.stopped = true;
+            break;
+        }
         if !u.is_finite() {
             u = 0.0;
         }

@@ -178,3 +178,33 @@ pub mod mp {
         g[0].clone() * t.sin() - g[1].clone() * phi - auth * g[1].clone().abs()
     }
 }
+
+/// A mission certificate for the shipped 2-6-1 on `paths/NAME`, made once per test binary
+/// by the CLI (in a directory under the system temp dir, named after the process).
+pub fn mission_certificate(name: &str) -> PathBuf {
+    let dir = std::env::temp_dir().join(format!("clfcert-tests-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let cert = dir.join(format!("{name}.mission.json"));
+    if cert.exists() {
+        return cert;
+    }
+    let partial = dir.join(format!("{name}.{:?}.partial", std::thread::current().id()));
+    let out = std::process::Command::new(env!("CARGO_BIN_EXE_clfcert"))
+        .arg("mission")
+        .arg(root().join("paths").join(name))
+        .arg("--model")
+        .arg(root().join("certificates/paper_car_2x6.json"))
+        .arg("--vehicle")
+        .arg(root().join("certificates/paper_car.toml"))
+        .arg("--certificate")
+        .arg(&partial)
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "clfcert mission {name} failed: {}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    std::fs::rename(&partial, &cert).unwrap();
+    cert
+}
