@@ -12,6 +12,7 @@ pub mod controllers;
 pub mod dynamics;
 pub mod elementary;
 pub mod error;
+pub mod gate;
 pub mod merge;
 pub mod mission;
 pub mod model;
@@ -23,6 +24,7 @@ pub mod report;
 pub mod residual;
 pub mod sampling;
 pub mod simulate;
+pub mod train;
 pub mod vehicle;
 pub mod verdict;
 

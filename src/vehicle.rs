@@ -164,6 +164,37 @@ fn range_of(v: NumOrRange, field: &'static str) -> Result<Range, ParamError> {
 }
 
 impl Params {
+    /// The vehicle file of these parameters (it loads back to the same numbers: binary64
+    /// values are written in their shortest round-trip form).
+    pub fn to_toml(&self) -> String {
+        let r = |x: &Range| {
+            if x.is_point() {
+                format!("{:?}", x.lo)
+            } else {
+                format!("[{:?}, {:?}]", x.lo, x.hi)
+            }
+        };
+        let mut s = format!(
+            "[vehicle]\nspeed = {}\nwheelbase = {}\nmax_steer = {:?}\n",
+            r(&self.speed),
+            r(&self.wheelbase),
+            self.max_steer
+        );
+        if let Some(f) = &self.footprint {
+            s += &format!(
+                "width = {:?}\nfront_overhang = {:?}\nrear_overhang = {:?}\n",
+                f.width, f.front_overhang, f.rear_overhang
+            );
+        }
+        s += &format!(
+            "\n[region]\nr_in = {:?}\nr_out = {:?}\n\n[path]\ncurvature = {}\n",
+            self.r_in,
+            self.r_out,
+            r(&self.curvature)
+        );
+        s
+    }
+
     /// Checks the invariants of [`Params`] and names the first field that breaks one.
     pub fn validated(self) -> Result<Params, ParamError> {
         let finite = |x: f64, f: &'static str| {

@@ -95,6 +95,32 @@ fn inside_the_set_a_good_command_is_accepted() {
     }
 }
 
+/// On the boundary V = c_m with no previous proof: the measurement box straddles the level,
+/// nothing can be proved, so nothing is accepted; a little inside (more than the error
+/// bound and the step's reach), the same command is accepted by the level proof.
+#[test]
+fn on_the_boundary_nothing_is_accepted_without_induction() {
+    let f = fx();
+    let config = Config {
+        state_error: [1e-4, 1e-4],
+        ..Config::default()
+    };
+    let mk = || Monitor::new(&f.cert, &f.model, &f.params, Some(&f.path), config).unwrap();
+    let mut m = mk();
+    let c = m.level;
+    let b = crossing(c);
+    assert!(v(b, 0.0) < c && v(b + 1e-12, 0.0) >= c);
+    let d = m.check(&meas(b, 0.0, 0.0), -0.1);
+    assert_ne!(d.verdict, Verdict::Accept, "{d:?}");
+    let mut m = mk();
+    let d = m.check(&meas(b - 0.03, 0.0, 0.0), -0.1);
+    assert_eq!(
+        (d.verdict, d.proof),
+        (Verdict::Accept, Proof::Level),
+        "{d:?}"
+    );
+}
+
 #[test]
 fn outside_the_set_nothing_is_accepted() {
     let mut m = monitor();

@@ -3,6 +3,7 @@
 mod analyze;
 mod audit;
 mod certify;
+mod gate;
 mod inputs;
 mod junit;
 mod merge;
@@ -11,6 +12,7 @@ mod monitor;
 mod progress;
 mod simulate;
 mod tables;
+mod train;
 
 use clap::{Parser, Subcommand};
 use clfcert::error::{Error, InputError};
@@ -43,6 +45,11 @@ enum Command {
     /// Gate steering commands at runtime: JSON lines on stdin (or UDP on loopback) in,
     /// decisions out, proved to keep the state in the certified set.
     Monitor(monitor::Args),
+    /// Learn a CLF with the prover in the loop and write a certified model.
+    Train(train::Args),
+    /// The CI gate: every model in a directory has a certified certificate that
+    /// re-verifies against the current files (DIR/manifest.toml).
+    Gate(gate::Args),
     /// Join the partial certificates of a proof split with `certify --shard K/N`.
     Merge(merge::Args),
 }
@@ -69,6 +76,8 @@ pub fn main() -> i32 {
         Command::Merge(a) => merge::run(a),
         Command::Mission(a) => mission::run(a),
         Command::Monitor(a) => monitor::run(a),
+        Command::Train(a) => train::run(a),
+        Command::Gate(a) => gate::run(a),
         Command::Simulate(a) => simulate::run(a),
     });
     match run {

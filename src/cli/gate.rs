@@ -1,0 +1,46 @@
+//! `clfcert gate DIR [--json]`: the CI gate (clfcert::gate). Exit 0 when every model of
+//! the directory has a certified certificate that re-verifies against the current files,
+//! 1 naming each failure otherwise, 65 when the manifest cannot be read.
+
+use clap::Args as ClapArgs;
+use clfcert::gate::gate;
+use clfcert::verdict::exit;
+use std::path::PathBuf;
+
+#[derive(ClapArgs)]
+pub struct Args {
+    /// The directory (with its manifest.toml).
+    pub dir: PathBuf,
+    /// Print the report as JSON.
+    #[arg(long)]
+    pub json: bool,
+}
+
+pub fn run(a: Args) -> anyhow::Result<i32> {
+    let pool = rayon::ThreadPoolBuilder::new().build()?;
+    let r = pool.install(|| gate(&a.dir))?;
+    if a.json {
+        println!("{}", serde_json::to_string_pretty(&r)?);
+    } else {
+        for m in &r.models {
+            let v = m.verdict.map_or("unreadable", |v| v.as_str());
+            if m.ok {
+                println!("ok    {} ({v}, re-verified in {:.2} s)", m.model, m.seconds);
+            } else {
+                println!("FAIL  {} ({v})", m.model);
+                for p in &m.problems {
+                    println!("        {p}");
+                }
+            }
+        }
+        for u in &r.unlisted {
+            println!("FAIL  {u}: a model file not listed in manifest.toml (no certificate)");
+        }
+        println!(
+            "gate {}: {}",
+            a.dir.display(),
+            if r.ok { "passed" } else { "FAILED" }
+        );
+    }
+    Ok(if r.ok { exit::OK } else { exit::REFUTED })
+}

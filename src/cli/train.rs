@@ -1,0 +1,217 @@
+//! `clfcert train --vehicle V [--hidden 6 | --hidden 16,16] [--objective risk|roa] --out DIR/NAME`:
+//! learns a CLF with the prover in the loop (`clfcert::train`, docs/train.md) and writes
+//! NAME.json, NAME.onnx (float64, the same weights), NAME.toml (the vehicle file),
+//! NAME.cert.json (the certificate, with the analyze figures) and NAME.summary.txt.
+//! Exit 0 when the written model is certified, 2 when the budget ran out first (the files
+//! are still written, with the honest verdict), 65 on bad input.
+
+use super::inputs::{self, Inputs};
+use clap::Args as ClapArgs;
+use clfcert::analyze::{Options as AnalyzeOptions, analyze};
+use clfcert::bnb::Silent;
+use clfcert::certificate::{Certificate, write_atomic};
+use clfcert::certify::{Options as CertifyOptions, certify};
+use clfcert::conditions::Setup;
+use clfcert::error::Error;
+use clfcert::model::{onnx, parse_model, to_json};
+use clfcert::train::{Options, Round, conditions, train};
+use clfcert::verdict::{Verdict, exit};
+use std::path::PathBuf;
+use std::time::Duration;
+
+#[derive(ClapArgs)]
+pub struct Args {
+    /// The vehicle file (TOML: [vehicle], [region], [path]) to train and certify for.
+    #[arg(long, value_name = "FILE")]
+    pub vehicle: PathBuf,
+    /// Hidden layer widths, comma-separated (tanh).
+    #[arg(long, default_value = "6", value_delimiter = ',')]
+    pub hidden: Vec<usize>,
+    /// `risk`: the Lyapunov-risk objective; `roa`: also maximise β* relative to β_in.
+    #[arg(long, default_value = "risk", value_parser = ["risk", "roa"])]
+    pub objective: String,
+    /// `linear`: also learn the linear law u = k·x (from the LQR gain), proved with
+    /// controller_bound and controller_decrease, and stored in the JSON model.
+    #[arg(long, default_value = "none", value_parser = ["none", "linear"])]
+    pub controller: String,
+    #[arg(long, default_value_t = 1)]
+    pub seed: u64,
+    /// Counterexample-guided rounds at most.
+    #[arg(long, default_value_t = 30)]
+    pub rounds: usize,
+    /// Adam steps per round.
+    #[arg(long, default_value_t = 400)]
+    pub epochs: usize,
+    #[arg(long, default_value_t = 0.01)]
+    pub learning_rate: f64,
+    /// Wall-clock budget in seconds.
+    #[arg(long, default_value_t = 600.0)]
+    pub timeout: f64,
+    /// Output prefix: DIR/NAME (NAME.json, NAME.onnx, NAME.toml, NAME.cert.json, …).
+    #[arg(long, value_name = "PREFIX")]
+    pub out: PathBuf,
+    /// No per-round lines on stderr.
+    #[arg(short, long)]
+    pub quiet: bool,
+}
+
+fn round_line(r: &Round) -> String {
+    let conds: Vec<String> = r
+        .conditions
+        .iter()
+        .map(|(n, v, m)| match m {
+            Some(m) => format!("{n} {v} [{:.3e}, {:.3e}]", m[0], m[1]),
+            None => format!("{n} {v}"),
+        })
+        .collect();
+    format!(
+        "round {:2}: loss {:.4e} (decrease {:.2e}, positivity {:.2e}, closed loop {:.2e}, levels {:.2e}), {} violating samples; {}; {} boxes; added {} counterexamples, {} open-box centres, {} scan points ({:.1} s)",
+        r.round,
+        r.loss,
+        r.parts[0],
+        r.parts[1],
+        r.parts[2],
+        r.parts[3],
+        r.violations,
+        conds.join(", "),
+        r.boxes,
+        r.counterexamples,
+        r.open_boxes,
+        r.scan,
+        r.seconds
+    )
+}
+
+pub fn run(a: Args) -> anyhow::Result<i32> {
+    let params = inputs::params(&Inputs {
+        vehicle: a.vehicle.clone(),
+        overrides: Default::default(),
+    })?;
+    if a.hidden.is_empty() || a.hidden.iter().any(|&h| h == 0 || h > 256) {
+        return Err(Error::Usage("--hidden: widths between 1 and 256".into()).into());
+    }
+    let timeout_ok = a.timeout > 0.0 && a.timeout.is_finite();
+    let rate_ok = a.learning_rate > 0.0 && a.learning_rate < 1.0;
+    if !timeout_ok || !rate_ok || a.rounds == 0 {
+        return Err(Error::Usage(
+            "--timeout must be positive, --learning-rate in (0, 1), --rounds at least 1".into(),
+        )
+        .into());
+    }
+    let name = a
+        .out
+        .file_name()
+        .and_then(|n| n.to_str())
+        .filter(|n| !n.is_empty())
+        .ok_or_else(|| Error::Usage(format!("--out {}: needs a file name", a.out.display())))?
+        .to_string();
+    let dir = a
+        .out
+        .parent()
+        .map(PathBuf::from)
+        .unwrap_or_else(|| PathBuf::from("."));
+    if !dir.as_os_str().is_empty() && !dir.is_dir() {
+        return Err(Error::Usage(format!("--out: {} is not a directory", dir.display())).into());
+    }
+    let mut opts = Options {
+        hidden: a.hidden.clone(),
+        seed: a.seed,
+        rounds: a.rounds,
+        epochs: a.epochs,
+        learning_rate: a.learning_rate,
+        timeout: Duration::from_secs_f64(a.timeout),
+        controller: a.controller == "linear",
+        ..Options::default()
+    };
+    if a.objective == "roa" {
+        opts.weights.roa = 0.2;
+    }
+    let quiet = a.quiet;
+    let deadline = std::time::Instant::now() + opts.timeout;
+    let trained = train(&params, &opts, &mut |r| {
+        if !quiet {
+            eprintln!("{}", round_line(r));
+        }
+    })
+    .map_err(|e| anyhow::anyhow!("training failed: {e}"))?;
+    // Write the model, then certify exactly the bytes written.
+    let file = |ext: &str| dir.join(format!("{name}.{ext}"));
+    let json = to_json(&trained.network, trained.controller.as_ref());
+    let model = parse_model(&file("json"), json.as_bytes())?;
+    if model.network != trained.network {
+        anyhow::bail!("internal error: the JSON written does not read back to the trained network");
+    }
+    let onnx_bytes = onnx::write(
+        &trained.network,
+        &onnx::WriteOptions {
+            precision: onnx::Precision::F64,
+            ..onnx::WriteOptions::default()
+        },
+    )
+    .map_err(|e| anyhow::anyhow!("writing ONNX: {e}"))?;
+    let setup = Setup::new(model.network.clone(), params.clone(), model.controller);
+    // The written certificate is proved (with z3 on the residual boxes, as `certify` does)
+    // within what is left of the same budget: a run whose budget ran out is not certified
+    // by a proof nobody asked for.
+    let left = deadline.max(std::time::Instant::now());
+    let mut copts = CertifyOptions::new(conditions(model.controller.is_some()));
+    copts.budget.deadline = Some(left);
+    let outcome = certify(&setup, &copts, &Silent);
+    let mut aopts = AnalyzeOptions::default();
+    aopts.budget.deadline = Some(left);
+    let done = analyze(&setup, &aopts);
+    let mut cert = Certificate::new(&model, &setup, &outcome);
+    cert.figures = done.figures.clone();
+    let verdict = Verdict::worst(cert.conditions.iter().map(|c| c.verdict));
+    let law = match &trained.controller {
+        Some(c) => format!("trained law u = {:.6} d + {:.6} theta", c.k[0], c.k[1]),
+        None => "no linear law (the exists-u decrease form)".into(),
+    };
+    let summary = format!(
+        "clfcert train: {} for {}\nseed {}, {} rounds, {:.1} s; LQR start u = -({:.4} d + {:.4} theta); {law}\ncertificate verdict: {}\n{}\n\n{}",
+        trained.network.describe(),
+        a.vehicle.display(),
+        a.seed,
+        trained.rounds.len(),
+        trained.seconds,
+        trained.lqr.k[0],
+        trained.lqr.k[1],
+        cert.verdict.as_str(),
+        trained
+            .rounds
+            .iter()
+            .map(round_line)
+            .collect::<Vec<_>>()
+            .join("\n"),
+        super::analyze::human(&done.analysis)
+    );
+    write_atomic(&file("json"), json.as_bytes())?;
+    write_atomic(&file("onnx"), &onnx_bytes)?;
+    let vehicle = format!(
+        "# The vehicle file {name} was trained and certified for (written by clfcert train\n# from {}).\n{}",
+        a.vehicle.display(),
+        params.to_toml()
+    );
+    write_atomic(&file("toml"), vehicle.as_bytes())?;
+    write_atomic(&file("cert.json"), cert.to_json().as_bytes())?;
+    write_atomic(&file("summary.txt"), summary.as_bytes())?;
+    let certified = trained.certified && verdict == Verdict::Certified;
+    println!(
+        "{} {}: {} after {} rounds ({:.1} s); files {}.{{json,onnx,toml,cert.json,summary.txt}}",
+        if certified {
+            "certified"
+        } else {
+            "NOT CERTIFIED"
+        },
+        trained.network.describe(),
+        verdict.as_str(),
+        trained.rounds.len(),
+        trained.seconds,
+        dir.join(&name).display()
+    );
+    Ok(if certified {
+        exit::OK
+    } else {
+        exit::INCONCLUSIVE
+    })
+}

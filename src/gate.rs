@@ -1,0 +1,161 @@
+//! `clfcert gate DIR`: the CI gate over a directory of shipped models.
+//!
+//! `DIR/manifest.toml` lists every model with its vehicle file and certificate:
+//!
+//! ```toml
+//! [[model]]
+//! model = "paper_car_2x6.json"
+//! vehicle = "paper_car.toml"
+//! certificate = "paper_car_2x6.cert.json"
+//! exports = ["paper_car_2x6.onnx"]   # other files of the same network (optional)
+//! ```
+//!
+//! The gate passes when every entry's certificate re-verifies with the independent checker
+//! against the current model and vehicle files (hashes, every leaf, every figure) with the
+//! verdict `certified`, every export parses to exactly the same network, and every model file
+//! of the directory (`*.onnx`, `*.json` other than `*.cert.json`) is listed. Each failure
+//! names the file and the problem.
+
+use crate::certificate::Certificate;
+use crate::checker::audit;
+use crate::error::InputError;
+use crate::model::load_model;
+use crate::vehicle::load_vehicle;
+use crate::verdict::Verdict;
+use serde::{Deserialize, Serialize};
+use std::path::Path;
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct Manifest {
+    model: Vec<Entry>,
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct Entry {
+    model: String,
+    vehicle: String,
+    certificate: String,
+    #[serde(default)]
+    exports: Vec<String>,
+}
+
+/// The gate's finding for one model.
+#[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
+pub struct ModelReport {
+    pub model: String,
+    pub ok: bool,
+    pub verdict: Option<Verdict>,
+    pub problems: Vec<String>,
+    pub seconds: f64,
+}
+
+/// The gate's report.
+#[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
+pub struct GateReport {
+    pub ok: bool,
+    pub models: Vec<ModelReport>,
+    /// Model files of the directory the manifest does not list.
+    pub unlisted: Vec<String>,
+}
+
+/// Runs the gate on `dir`; an unreadable manifest is an input error.
+pub fn gate(dir: &Path) -> Result<GateReport, InputError> {
+    let mpath = dir.join("manifest.toml");
+    let text = std::fs::read_to_string(&mpath)
+        .map_err(|e| InputError::whole(&mpath, format!("cannot read: {e}")))?;
+    let manifest: Manifest =
+        toml::from_str(&text).map_err(|e| InputError::whole(&mpath, e.to_string()))?;
+    let mut listed = std::collections::BTreeSet::new();
+    let mut models = Vec::new();
+    for e in &manifest.model {
+        listed.insert(e.model.clone());
+        listed.extend(e.exports.iter().cloned());
+        models.push(check(dir, e));
+    }
+    let mut unlisted = Vec::new();
+    let entries =
+        std::fs::read_dir(dir).map_err(|e| InputError::whole(dir, format!("cannot list: {e}")))?;
+    for f in entries.flatten() {
+        let name = f.file_name().to_string_lossy().to_string();
+        let is_model =
+            name.ends_with(".onnx") || (name.ends_with(".json") && !name.ends_with(".cert.json"));
+        if is_model && !listed.contains(&name) {
+            unlisted.push(name);
+        }
+    }
+    unlisted.sort();
+    let ok = unlisted.is_empty() && models.iter().all(|m| m.ok);
+    Ok(GateReport {
+        ok,
+        models,
+        unlisted,
+    })
+}
+
+fn check(dir: &Path, e: &Entry) -> ModelReport {
+    let t = std::time::Instant::now();
+    let mut problems = Vec::new();
+    let mut verdict = None;
+    let loaded = (
+        load_model(&dir.join(&e.model)),
+        load_vehicle(&dir.join(&e.vehicle)),
+        Certificate::load(&dir.join(&e.certificate)),
+    );
+    match loaded {
+        (Ok(model), Ok(params), Ok(cert)) => {
+            let r = audit(&cert, &model, &params, model.controller, None);
+            verdict = Some(r.verdict);
+            problems.extend(r.problems.iter().map(|p| format!("{}: {p}", e.certificate)));
+            for c in &r.conditions {
+                problems.extend(
+                    c.problems
+                        .iter()
+                        .map(|p| format!("{} ({}): {p}", e.certificate, c.name.name())),
+                );
+            }
+            if r.smt_unchecked > 0 {
+                problems.push(format!(
+                    "{}: {} leaves closed by z3 are not re-checked by the gate",
+                    e.certificate, r.smt_unchecked
+                ));
+            }
+            if !r.valid && problems.is_empty() {
+                problems.push(format!("{}: does not re-verify", e.certificate));
+            }
+            if r.verdict != Verdict::Certified {
+                problems.push(format!(
+                    "{}: verdict {} (the gate needs certified)",
+                    e.certificate,
+                    r.verdict.as_str()
+                ));
+            }
+            for x in &e.exports {
+                match load_model(&dir.join(x)) {
+                    Ok(m) if m.network == model.network => {}
+                    Ok(_) => problems.push(format!("{x}: not the same network as {}", e.model)),
+                    Err(err) => problems.push(err.to_string()),
+                }
+            }
+        }
+        (m, v, c) => {
+            if let Err(err) = m {
+                problems.push(err.to_string());
+            }
+            if let Err(err) = v {
+                problems.push(err.to_string());
+            }
+            if let Err(err) = c {
+                problems.push(err.to_string());
+            }
+        }
+    }
+    ModelReport {
+        model: e.model.clone(),
+        ok: problems.is_empty(),
+        verdict,
+        problems,
+        seconds: t.elapsed().as_secs_f64(),
+    }
+}

@@ -1,0 +1,112 @@
+//! `clfcert gate`: every shipped model has a certified certificate that re-verifies against
+//! the current files (what CI enforces); a tampered model, an unlisted model and a broken
+//! manifest fail, naming the file.
+mod common;
+
+use clfcert::gate::{GateReport, gate};
+use std::path::Path;
+use std::process::Command;
+
+fn copy_dir(from: &Path, to: &Path) {
+    for f in std::fs::read_dir(from).unwrap().flatten() {
+        if f.file_type().unwrap().is_file() {
+            std::fs::copy(f.path(), to.join(f.file_name())).unwrap();
+        }
+    }
+}
+
+#[test]
+fn the_shipped_certificates_pass_the_gate() {
+    let r = gate(&common::path("certificates")).unwrap();
+    assert!(r.ok, "{r:#?}");
+    assert!(r.unlisted.is_empty());
+    assert!(r.models.len() >= 6);
+    let out = Command::new(env!("CARGO_BIN_EXE_clfcert"))
+        .args(["gate", "--json"])
+        .arg(common::path("certificates"))
+        .output()
+        .unwrap();
+    assert_eq!(out.status.code(), Some(0));
+    let typed: GateReport = serde_json::from_slice(&out.stdout).unwrap();
+    assert!(typed.ok);
+}
+
+#[test]
+fn tampered_unlisted_and_unreadable_fail_naming_the_file() {
+    let dir = tempfile::tempdir().unwrap();
+    copy_dir(&common::path("certificates"), dir.path());
+    // Drop the slow 2-64-64-1 from the copy (it is checked above).
+    let manifest = std::fs::read_to_string(dir.path().join("manifest.toml")).unwrap();
+    let entries: Vec<&str> = manifest.split("[[model]]").collect();
+    let kept: Vec<&str> = entries
+        .iter()
+        .copied()
+        .filter(|e| !e.contains("2x64x64"))
+        .collect();
+    std::fs::write(dir.path().join("manifest.toml"), kept.join("[[model]]")).unwrap();
+    for f in ["paper_car_2x64x64.json", "paper_car_2x64x64.onnx"] {
+        std::fs::remove_file(dir.path().join(f)).unwrap();
+    }
+    assert!(gate(dir.path()).unwrap().ok);
+    // A weight changed in the last digit: the hash no longer matches.
+    let m = dir.path().join("trained_2x6.json");
+    let text = std::fs::read_to_string(&m).unwrap();
+    let mut v: serde_json::Value = serde_json::from_str(&text).unwrap();
+    let w = v["layers"][0]["weight"][0][0].as_f64().unwrap();
+    v["layers"][0]["weight"][0][0] = serde_json::json!(w * (1.0 + 1e-12));
+    std::fs::write(&m, serde_json::to_string(&v).unwrap()).unwrap();
+    let r = gate(dir.path()).unwrap();
+    assert!(!r.ok);
+    let bad: Vec<_> = r.models.iter().filter(|m| !m.ok).collect();
+    assert_eq!(bad.len(), 1, "{bad:#?}");
+    assert_eq!(bad[0].model, "trained_2x6.json");
+    assert!(
+        bad[0].problems.iter().any(|p| p.contains("trained_2x6")),
+        "{bad:#?}"
+    );
+    std::fs::write(&m, text).unwrap();
+    // An ONNX export that is not the same network.
+    std::fs::copy(
+        dir.path().join("paper_car_2x6.onnx"),
+        dir.path().join("trained_2x6.onnx"),
+    )
+    .unwrap();
+    let r = gate(dir.path()).unwrap();
+    assert!(!r.ok);
+    assert!(
+        r.models
+            .iter()
+            .any(|m| m.problems.iter().any(|p| p.contains("trained_2x6.onnx")))
+    );
+    // A model nobody listed.
+    std::fs::copy(
+        common::path("certificates/trained_2x6.onnx"),
+        dir.path().join("trained_2x6.onnx"),
+    )
+    .unwrap();
+    std::fs::copy(
+        dir.path().join("paper_car_2x6.json"),
+        dir.path().join("new_model.json"),
+    )
+    .unwrap();
+    let out = Command::new(env!("CARGO_BIN_EXE_clfcert"))
+        .arg("gate")
+        .arg(dir.path())
+        .output()
+        .unwrap();
+    assert_eq!(out.status.code(), Some(1));
+    let text = String::from_utf8_lossy(&out.stdout);
+    assert!(
+        text.contains("new_model.json") && text.contains("FAILED"),
+        "{text}"
+    );
+    // A broken manifest: bad input.
+    std::fs::write(dir.path().join("manifest.toml"), "[[model]]\nmodel = 3\n").unwrap();
+    let out = Command::new(env!("CARGO_BIN_EXE_clfcert"))
+        .arg("gate")
+        .arg(dir.path())
+        .output()
+        .unwrap();
+    assert_eq!(out.status.code(), Some(65));
+    assert!(String::from_utf8_lossy(&out.stderr).contains("manifest.toml"));
+}

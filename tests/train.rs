@@ -1,0 +1,233 @@
+//! `train`: a short run from a fixed seed reaches a certified 2-6-1; a budget that is too
+//! small ends "not certified" (exit 2, and the written certificate says so); the ONNX and
+//! JSON written are the same network; runs are reproducible.
+mod common;
+
+use clfcert::conditions::{ConditionKind, Setup};
+use clfcert::model::load_model;
+use clfcert::train::{Options, train};
+use clfcert::vehicle::load_vehicle;
+use clfcert::verdict::Verdict;
+use std::process::Command;
+use std::time::Duration;
+
+fn car() -> clfcert::vehicle::Params {
+    load_vehicle(&common::path("certificates/paper_car.toml")).unwrap()
+}
+
+#[test]
+fn a_short_run_from_a_fixed_seed_is_certified_and_reproducible() {
+    let opts = Options {
+        rounds: 5,
+        timeout: Duration::from_secs(120),
+        ..Options::default()
+    };
+    let mut seen = Vec::new();
+    let a = train(&car(), &opts, &mut |r| seen.push(r.clone())).unwrap();
+    assert!(a.certified, "{seen:?}");
+    assert_eq!(seen.len(), a.rounds.len());
+    // The prover's verdict, re-derived independently of the training loop.
+    let setup = Setup::new(a.network.clone(), car(), None);
+    let out = clfcert::certify::certify(
+        &setup,
+        &clfcert::certify::Options::new(vec![
+            ConditionKind::Decrease,
+            ConditionKind::Positivity,
+            ConditionKind::Roa,
+        ]),
+        &clfcert::bnb::Silent,
+    );
+    assert_eq!(out.verdict, Verdict::Certified);
+    // Same seed, same network (bit for bit).
+    let b = train(&car(), &opts, &mut |_| {}).unwrap();
+    assert_eq!(a.network, b.network);
+    // Another seed, another network.
+    let c = train(
+        &car(),
+        &Options {
+            seed: 2,
+            ..opts.clone()
+        },
+        &mut |_| {},
+    )
+    .unwrap();
+    assert_ne!(a.network, c.network);
+}
+
+/// The counterexample loop at work: the ROA objective on the κ-robust car is refuted in its
+/// first round, learns from the prover's counterexample and is certified later.
+#[test]
+fn counterexamples_feed_the_next_round() {
+    let car = load_vehicle(&common::path("certificates/paper_car_k04.toml")).unwrap();
+    let mut opts = Options {
+        timeout: Duration::from_secs(120),
+        ..Options::default()
+    };
+    opts.weights.roa = 0.2;
+    let r = train(&car, &opts, &mut |_| {}).unwrap();
+    assert!(r.certified);
+    assert!(r.rounds.len() > 1, "{:?}", r.rounds);
+    let first = &r.rounds[0];
+    assert!(first.conditions.iter().any(|c| c.1 == "refuted"));
+    assert!(first.counterexamples > 0);
+}
+
+#[test]
+fn a_budget_too_small_ends_not_certified() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = Command::new(env!("CARGO_BIN_EXE_clfcert"))
+        .args(["train", "--hidden", "6", "--timeout", "0.000001", "-q"])
+        .arg("--vehicle")
+        .arg(common::path("certificates/paper_car.toml"))
+        .arg("--out")
+        .arg(dir.path().join("tiny"))
+        .output()
+        .unwrap();
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    assert_eq!(out.status.code(), Some(2), "{stdout}");
+    assert!(stdout.contains("NOT CERTIFIED"), "{stdout}");
+    let cert = clfcert::certificate::Certificate::load(&dir.path().join("tiny.cert.json")).unwrap();
+    assert_ne!(cert.verdict, Verdict::Certified);
+}
+
+#[test]
+fn written_files_are_one_network_and_audit() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = Command::new(env!("CARGO_BIN_EXE_clfcert"))
+        .args([
+            "train",
+            "--hidden",
+            "6",
+            "--rounds",
+            "5",
+            "--controller",
+            "linear",
+            "-q",
+        ])
+        .arg("--vehicle")
+        .arg(common::path("certificates/paper_car.toml"))
+        .arg("--out")
+        .arg(dir.path().join("m"))
+        .output()
+        .unwrap();
+    assert_eq!(
+        out.status.code(),
+        Some(0),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let f = |ext: &str| dir.path().join(format!("m.{ext}"));
+    let json = load_model(&f("json")).unwrap();
+    let onnx = load_model(&f("onnx")).unwrap();
+    assert_eq!(json.network, onnx.network);
+    // The learned law is in the JSON (ONNX holds the network only), inside the bound.
+    let k = json.controller.expect("a linear law").k;
+    assert!(0.8 * k[0].hypot(k[1]) <= std::f64::consts::FRAC_PI_4);
+    for i in 0..50 {
+        let x = [
+            0.8 * ((i * 7 % 50) as f64 / 25.0 - 1.0),
+            0.8 * (i as f64 / 25.0 - 1.0),
+        ];
+        assert_eq!(json.network.value_f64(x), onnx.network.value_f64(x));
+    }
+    // The written vehicle file is the same parameters, and the certificate audits.
+    assert_eq!(load_vehicle(&f("toml")).unwrap(), car());
+    let audit = Command::new(env!("CARGO_BIN_EXE_clfcert"))
+        .arg("audit")
+        .arg(f("cert.json"))
+        .arg("--model")
+        .arg(f("json"))
+        .arg("--vehicle")
+        .arg(f("toml"))
+        .output()
+        .unwrap();
+    assert_eq!(audit.status.code(), Some(0));
+    let cert = clfcert::certificate::Certificate::load(&f("cert.json")).unwrap();
+    let names: Vec<&str> = cert.conditions.iter().map(|c| c.name.name()).collect();
+    for c in [
+        "decrease",
+        "positivity",
+        "roa",
+        "controller_bound",
+        "controller_decrease",
+    ] {
+        assert!(names.contains(&c), "{names:?}");
+    }
+    assert_eq!(cert.verdict, Verdict::Certified);
+    let summary = std::fs::read_to_string(f("summary.txt")).unwrap();
+    assert!(summary.contains("maximal ROA") && summary.contains("curvature limits"));
+}
+
+/// The shipped trained models against dense sampling (a cross-check of their certified
+/// verdicts, independent of the prover): decrease, positivity and the level sets hold at
+/// every point of a 240 × 240 grid of A.
+#[test]
+fn shipped_trained_models_hold_on_a_dense_grid() {
+    use clfcert::activation::Order;
+    use clfcert::arith::F64;
+    use clfcert::network::Workspace;
+    use clfcert::train::loss::dtilde;
+    for (stem, vehicle) in [
+        ("trained_2x6", "trained_2x6.toml"),
+        ("trained_2x16x16", "trained_2x16x16.toml"),
+        ("trained_2x6_k04", "trained_2x6_k04.toml"),
+    ] {
+        let m = common::shipped(&format!("{stem}.json"));
+        let p = load_vehicle(&common::path(&format!("certificates/{vehicle}"))).unwrap();
+        let net = &m.network;
+        let mut ws = Workspace::new(net, 0.0);
+        let a = p.max_steer.tan() / p.wheelbase.hi;
+        let n = 240;
+        let (mut max_in, mut min_out) = (f64::NEG_INFINITY, f64::INFINITY);
+        for i in 0..=n {
+            for j in 0..=n {
+                let x = [
+                    p.r_out * (2.0 * i as f64 / n as f64 - 1.0),
+                    p.r_out * (2.0 * j as f64 / n as f64 - 1.0),
+                ];
+                let r = x[0].hypot(x[1]);
+                let jet = net.eval(&mut F64, x, Order::Gradient, &mut ws);
+                if r <= p.r_in {
+                    max_in = max_in.max(jet.v);
+                }
+                if r < p.r_in || r > p.r_out {
+                    continue;
+                }
+                assert!(jet.v > 0.0, "{stem}: V({x:?}) = {}", jet.v);
+                for k in p.curvature.endpoints() {
+                    let d = dtilde(jet.g, x, k, a).0;
+                    assert!(d < 0.0, "{stem}: D({x:?}, {k}) = {d}");
+                }
+            }
+        }
+        for k in 0..3600 {
+            let phi = std::f64::consts::TAU * k as f64 / 3600.0;
+            min_out = min_out.min(net.value_f64([p.r_out * phi.cos(), p.r_out * phi.sin()]));
+        }
+        assert!(
+            max_in < min_out,
+            "{stem}: beta_in {max_in} >= beta* {min_out}"
+        );
+    }
+}
+
+#[test]
+fn bad_train_arguments_are_refused_before_training() {
+    let run = |args: &[&str]| {
+        Command::new(env!("CARGO_BIN_EXE_clfcert"))
+            .arg("train")
+            .args(args)
+            .output()
+            .unwrap()
+    };
+    let car = common::path("certificates/paper_car.toml");
+    let car = car.to_str().unwrap();
+    let out = run(&["--vehicle", car, "--hidden", "0", "--out", "/tmp/x"]);
+    assert_eq!(out.status.code(), Some(64));
+    let out = run(&["--vehicle", car, "--out", "/nonexistent/dir/x"]);
+    assert_eq!(out.status.code(), Some(64));
+    assert!(String::from_utf8_lossy(&out.stderr).contains("not a directory"));
+    let out = run(&["--vehicle", "/nonexistent.toml", "--out", "/tmp/x"]);
+    assert_eq!(out.status.code(), Some(65));
+    assert!(String::from_utf8_lossy(&out.stderr).contains("nonexistent.toml"));
+}
