@@ -121,6 +121,24 @@ fn on_the_boundary_nothing_is_accepted_without_induction() {
     );
 }
 
+/// Regression (review): a command beyond the certified steering limit was answered Accept
+/// (the proof covered only the clamped command); now it is a Veto to the clamped one.
+#[test]
+fn regression_a_command_beyond_the_limit_is_vetoed_to_the_clamped_one() {
+    let mut m = monitor();
+    let lim = fx().params.max_steer;
+    let d = m.check(&meas(0.0, 0.0, 0.0), 0.0);
+    assert_eq!(d.verdict, Verdict::Accept);
+    let d = m.check(&meas(0.0, 0.0, 0.01), lim + 0.5);
+    assert_eq!(d.verdict, Verdict::Veto, "{d:?}");
+    if d.reason == Reason::SteeringOutOfRange {
+        assert_eq!(d.steer, lim);
+    } else {
+        assert_eq!(d.reason, Reason::WouldLeave);
+    }
+    assert!(d.steer.abs() <= lim);
+}
+
 #[test]
 fn outside_the_set_nothing_is_accepted() {
     let mut m = monitor();

@@ -12,11 +12,16 @@ pub struct Ivl {
 }
 
 /// Product of two endpoints where 0·∞ (NaN) counts as 0: in set-based interval arithmetic
-/// ±∞ endpoints only mark unboundedness, and 0 times any real is 0.
+/// ±∞ endpoints only mark unboundedness, and 0 times any real is 0. A NaN operand stays NaN
+/// (the callers then answer the entire line: `min`/`max` would silently drop it).
 #[inline(always)]
 fn pmul(x: f64, y: f64) -> f64 {
     let r = x * y;
-    if r.is_nan() { 0.0 } else { r }
+    if r.is_nan() && !x.is_nan() && !y.is_nan() {
+        0.0
+    } else {
+        r
+    }
 }
 
 impl Ivl {
@@ -66,12 +71,17 @@ impl Ivl {
             pmul(self.hi, o.lo),
             pmul(self.hi, o.hi),
         );
+        if a.is_nan() || b.is_nan() || c.is_nan() || d.is_nan() {
+            return Ivl::ENTIRE;
+        }
         Ivl::widened(a.min(b).min(c.min(d)), a.max(b).max(c.max(d)))
     }
     /// self × c for a constant c (exact value of the binary64 number c).
     #[inline(always)]
     pub fn scale(self, c: f64) -> Ivl {
-        if c >= 0.0 {
+        if c.is_nan() || self.lo.is_nan() || self.hi.is_nan() {
+            Ivl::ENTIRE
+        } else if c >= 0.0 {
             Ivl::widened(pmul(self.lo, c), pmul(self.hi, c))
         } else {
             Ivl::widened(pmul(self.hi, c), pmul(self.lo, c))
@@ -222,6 +232,17 @@ impl std::ops::Neg for Ivl {
 mod tests {
     use super::*;
     use inari::Interval;
+
+    /// Regression (review): a NaN endpoint must not vanish in a product's min/max.
+    #[test]
+    fn regression_nan_in_a_product_is_the_entire_line() {
+        let nan = Ivl::new(f64::NAN, 1.0);
+        assert_eq!(nan * Ivl::new(1.0, 2.0), Ivl::ENTIRE);
+        assert_eq!(Ivl::new(1.0, 2.0).scale(f64::NAN), Ivl::ENTIRE);
+        // 0·∞ is still 0 (set semantics).
+        let p = Ivl::ZERO * Ivl::new(1.0, f64::INFINITY);
+        assert!(p.lo <= 0.0 && p.hi >= 0.0 && p.hi.is_finite());
+    }
 
     fn inari(x: Ivl) -> Interval {
         Interval::try_from((x.lo, x.hi)).unwrap()

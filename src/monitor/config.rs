@@ -3,9 +3,10 @@
 //!
 //! ```toml
 //! state_error = [0.005, 0.005]   # hard bound on |d̂ − d| (m) and |θ̂ − θ| (rad)
-//! latency_max = 0.002            # s: the previous command acts at most this long after a measurement
+//! latency_max = 0.002            # s: a new command takes effect at most this long after its measurement
 //! dt_max = 0.012                 # s: the longest control period, jitter included
-//! servo_rate = 6.0               # rad/s (optional; informational: the proof covers the hull of old and new command)
+//! servo_rate = 6.0               # rad/s (optional): the servo's guaranteed slew rate; with it the
+//!                                # steering ramps, anywhere between the angles acting and the command
 //! delta_s = 1e-6                 # strict-progress margin of proof (b)
 //! kv = 0.0003                    # control cost of the fallback ordering (Algorithm 1's K_v)
 //! ```

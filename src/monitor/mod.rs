@@ -104,6 +104,11 @@ pub enum Reason {
     MeasurementJump = 7,
     /// No candidate steering could be certified.
     NoCertifiedInput = 8,
+    /// The proposed steering exceeds the certified limit: `steer` is the clamped command.
+    SteeringOutOfRange = 9,
+    /// The thread's floating-point environment is no longer IEEE round-to-nearest with
+    /// subnormals (checked on every call).
+    ArithmeticFault = 10,
 }
 
 /// How an accepted (or fallback) command was proved.
@@ -137,8 +142,12 @@ pub const PICARD: usize = 4;
 #[derive(Clone, Copy, Debug)]
 struct Prev {
     t: f64,
-    /// The command in force and the reach box proved for it (None after an Emergency).
-    u: f64,
+    /// The certified command issued at `t` (None after an Emergency: nothing certified was
+    /// commanded, and whether the integrator applied the Emergency's steering is unknown).
+    u: Option<f64>,
+    /// The steering angles that may have been acting at `t` (None: any).
+    in_force: Option<Ivl>,
+    /// The reach box proved for the step from `t` (None after an Emergency).
     reach: Option<[Ivl; 2]>,
 }
 
@@ -234,7 +243,8 @@ impl Monitor {
         // covers the path's enclosure; otherwise the vehicle file's range is the one proved.
         let max_steer = params.max_steer;
         let grid = std::array::from_fn(|i| {
-            -max_steer + 2.0 * max_steer * i as f64 / (CANDIDATES - 1) as f64
+            (-max_steer + 2.0 * max_steer * i as f64 / (CANDIDATES - 1) as f64)
+                .clamp(-max_steer, max_steer)
         });
         let net = model.network.clone();
         let ws = Workspace::new(&net, Ivl::ZERO);
@@ -373,11 +383,11 @@ impl Monitor {
     fn prove(
         &mut self,
         b: [Ivl; 2],
-        prev: Option<f64>,
+        acting: Option<Ivl>,
         u: f64,
         induction: bool,
     ) -> Option<([Ivl; 2], Proof)> {
-        let both = self.tangents(self.steering(prev, u));
+        let both = self.tangents(self.steering(acting, u));
         let after = if self.config.servo_rate.is_some() {
             both
         } else {
@@ -420,13 +430,15 @@ impl Monitor {
     fn emergency(&mut self, reason: Reason, t: Option<f64>) -> Decision {
         // The induction is lost (no reach box); the time is kept so that staleness is still
         // judged, and the steering in force is the best certified one.
+        let lost = |t| Prev {
+            t,
+            u: None,
+            in_force: None,
+            reach: None,
+        };
         self.prev = match (t, self.prev) {
-            (Some(t), _) => Some(Prev {
-                t,
-                u: self.best,
-                reach: None,
-            }),
-            (None, Some(p)) => Some(Prev { reach: None, ..p }),
+            (Some(t), _) => Some(lost(t)),
+            (None, Some(p)) => Some(lost(p.t)),
             (None, None) => None,
         };
         Decision {
@@ -439,6 +451,9 @@ impl Monitor {
 
     /// Gates the proposed steering `u` (rad) for measurement `m`.
     pub fn check(&mut self, m: &Measurement, u: f64) -> Decision {
+        if !crate::elementary::arithmetic_is_ieee() {
+            return self.emergency(Reason::ArithmeticFault, None);
+        }
         let vals = [m.d, m.theta, m.speed, m.kappa, m.t, m.err_d, m.err_theta];
         if vals.iter().any(|x| !x.is_finite()) || m.err_d < 0.0 || m.err_theta < 0.0 {
             return self.emergency(Reason::NonFiniteInput, None);
@@ -450,7 +465,7 @@ impl Monitor {
             return self.emergency(Reason::CurvatureOutOfRange, Some(m.t));
         }
         let mut induction = false;
-        let mut prev_u = None;
+        let mut acting = None;
         let (ed, et) = (
             m.err_d.max(self.config.state_error[0]),
             m.err_theta.max(self.config.state_error[1]),
@@ -463,9 +478,10 @@ impl Monitor {
             if m.t.is_nan() || m.t <= p.t {
                 return self.emergency(Reason::StaleMeasurement, None);
             }
-            let gap = m.t - p.t;
-            if gap <= self.config.dt_max {
-                prev_u = Some(p.u);
+            // The exact gap lies in [gap_lo, gap_hi] (the subtraction rounds).
+            let (gap_lo, gap_hi) = ((m.t - p.t).next_down(), (m.t - p.t).next_up());
+            if gap_hi <= self.config.dt_max {
+                acting = self.in_force(&p, gap_lo);
                 if let Some(r) = p.reach {
                     // The true state lies in the previous reach box (the previous proof) and
                     // in B (the error bound): missing both is a jump.
@@ -479,44 +495,77 @@ impl Monitor {
                     }
                 }
             } else if p.reach.is_some() {
-                // Too late for the previous proof: no induction; (a) must hold from scratch.
+                // Too late for the previous proof: no induction, and the steering acting is
+                // taken as unknown; (a) must hold from scratch.
+                if !u.is_finite() {
+                    return self.fallback(m, b, false, None, Reason::NonFiniteInput);
+                }
                 return self.stale_or_level(m, u, b);
             }
         }
         if !u.is_finite() {
             // A broken source, a sound measurement: a certified fallback, not a stop.
-            return self.fallback(m, b, induction, prev_u, Reason::NonFiniteInput);
+            return self.fallback(m, b, induction, acting, Reason::NonFiniteInput);
         }
-        let u = u.clamp(-self.max_steer, self.max_steer);
-        if let Some((r, proof)) = self.prove(b, prev_u, u, induction) {
-            return self.accept(m.t, u, r, proof, Verdict::Accept, Reason::None);
+        let clamped = u.clamp(-self.max_steer, self.max_steer);
+        if let Some((r, proof)) = self.prove(b, acting, clamped, induction) {
+            let (verdict, reason) = if clamped == u {
+                (Verdict::Accept, Reason::None)
+            } else {
+                (Verdict::Veto, Reason::SteeringOutOfRange)
+            };
+            return self.accept(m.t, clamped, acting, r, proof, verdict, reason);
         }
-        self.fallback(m, b, induction, prev_u, Reason::WouldLeave)
+        self.fallback(m, b, induction, acting, Reason::WouldLeave)
     }
 
-    /// The steering that can act during the step: the hull of the command in force and the
-    /// new one; on the first step (nothing known about the command in force) the whole range.
-    fn steering(&self, prev: Option<f64>, u: f64) -> Ivl {
-        match prev {
-            Some(p) => Ivl::new(p.min(u), p.max(u)),
+    /// The steering angles that may be acting at a measurement `gap` ≥ `gap_lo` after the
+    /// previous one `p` (None: any). Without a servo model the previous command acts once
+    /// its latency has passed, and before that the angles that were acting at `p.t` may
+    /// still act. With `servo_rate` r (the servo's guaranteed slew rate) the angle moves
+    /// from where it was towards the command in force, so it stays in their hull, and it
+    /// has reached the command once r·(gap − latency) covers that hull.
+    fn in_force(&self, p: &Prev, gap_lo: f64) -> Option<Ivl> {
+        acting_after(
+            p.u?,
+            p.in_force,
+            gap_lo,
+            self.config.latency_max,
+            self.config.servo_rate,
+            self.max_steer,
+        )
+    }
+
+    /// The steering that can act during the step: the angles that may be acting now and
+    /// the new command (the whole range when nothing is known).
+    fn steering(&self, acting: Option<Ivl>, u: f64) -> Ivl {
+        match acting {
+            Some(f) => f.hull(Ivl::point(u)),
             None => Ivl::new(-self.max_steer, self.max_steer),
         }
     }
 
     fn stale_or_level(&mut self, m: &Measurement, u: f64, b: [Ivl; 2]) -> Decision {
-        match self.prove(b, None, u.clamp(-self.max_steer, self.max_steer), false) {
+        let clamped = u.clamp(-self.max_steer, self.max_steer);
+        match self.prove(b, None, clamped, false) {
             Some((r, proof)) => {
-                let u = u.clamp(-self.max_steer, self.max_steer);
-                self.accept(m.t, u, r, proof, Verdict::Accept, Reason::None)
+                let (verdict, reason) = if clamped == u {
+                    (Verdict::Accept, Reason::None)
+                } else {
+                    (Verdict::Veto, Reason::SteeringOutOfRange)
+                };
+                self.accept(m.t, clamped, None, r, proof, verdict, reason)
             }
             None => self.emergency(Reason::StaleMeasurement, Some(m.t)),
         }
     }
 
+    #[allow(clippy::too_many_arguments)]
     fn accept(
         &mut self,
         t: f64,
         u: f64,
+        acting: Option<Ivl>,
         r: [Ivl; 2],
         proof: Proof,
         verdict: Verdict,
@@ -524,7 +573,8 @@ impl Monitor {
     ) -> Decision {
         self.prev = Some(Prev {
             t,
-            u,
+            u: Some(u),
+            in_force: acting,
             reach: Some(r),
         });
         self.best = u;
@@ -543,7 +593,7 @@ impl Monitor {
         m: &Measurement,
         b: [Ivl; 2],
         induction: bool,
-        prev: Option<f64>,
+        acting: Option<Ivl>,
         why: Reason,
     ) -> Decision {
         let dt = self.config.dt_max;
@@ -568,13 +618,13 @@ impl Monitor {
         self.costs.sort_unstable_by(|a, b| a.0.total_cmp(&b.0));
         for k in 0..CANDIDATES {
             let u = self.grid[self.costs[k].1];
-            if let Some((r, proof)) = self.prove(b, prev, u, induction) {
+            if let Some((r, proof)) = self.prove(b, acting, u, induction) {
                 let reason = if induction || proof == Proof::Level {
                     why
                 } else {
                     Reason::OutsideCertifiedSet
                 };
-                return self.accept(m.t, u, r, proof, Verdict::Veto, reason);
+                return self.accept(m.t, u, acting, r, proof, Verdict::Veto, reason);
             }
         }
         let at = [Ivl::point(m.d), Ivl::point(m.theta)];
@@ -594,6 +644,79 @@ impl Monitor {
     }
 }
 
+/// [`Monitor::in_force`] as a function: the angles that may act `gap` ≥ `gap_lo` after a
+/// certified command `u` was issued while `prev` could act (None: any).
+fn acting_after(
+    u: f64,
+    prev: Option<Ivl>,
+    gap_lo: f64,
+    latency: f64,
+    servo_rate: Option<f64>,
+    max_steer: f64,
+) -> Option<Ivl> {
+    let u = Ivl::point(u);
+    match servo_rate {
+        None if gap_lo >= latency => Some(u),
+        None => prev.map(|f| f.hull(u)),
+        Some(rate) => {
+            let w = prev.unwrap_or(Ivl::new(-max_steer, max_steer)).hull(u);
+            // (gap − latency)·rate rounded down, against the hull's width rounded up.
+            let travel = Ivl::point(gap_lo - latency).scale(rate).lo.next_down();
+            if gap_lo > latency && travel >= w.width().next_up() {
+                Some(u)
+            } else {
+                Some(w)
+            }
+        }
+    }
+}
+
 fn subset(a: Ivl, b: Ivl) -> bool {
     b.lo <= a.lo && a.hi <= b.hi
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Regression (review): with measurements closer together than the latency, the
+    /// command before the previous one may still act; after an Emergency nothing is known.
+    #[test]
+    fn regression_commands_closer_than_the_latency_keep_the_older_ones() {
+        let f = Some(Ivl::new(-0.2, -0.1));
+        // Latency passed: the previous command acts.
+        assert_eq!(
+            acting_after(0.3, f, 0.010, 0.002, None, 0.78),
+            Some(Ivl::point(0.3))
+        );
+        // Not yet: the older angles may still act.
+        assert_eq!(
+            acting_after(0.3, f, 0.001, 0.002, None, 0.78),
+            Some(Ivl::new(-0.2, 0.3))
+        );
+        // Unknown before stays unknown until the latency has passed.
+        assert_eq!(acting_after(0.3, None, 0.001, 0.002, None, 0.78), None);
+    }
+
+    /// Regression (review): a ramping servo reaches the command only after
+    /// rate·(gap − latency) has covered the hull of where it was and the command.
+    #[test]
+    fn regression_a_servo_ramp_spans_several_steps() {
+        let f = Some(Ivl::new(-0.5, -0.5));
+        // 6 rad/s over 8 ms covers 0.048 rad, not the 0.8 rad swing.
+        assert_eq!(
+            acting_after(0.3, f, 0.010, 0.002, Some(6.0), 0.78),
+            Some(Ivl::new(-0.5, 0.3))
+        );
+        // A long enough gap reaches it.
+        assert_eq!(
+            acting_after(0.3, f, 0.2, 0.002, Some(6.0), 0.78),
+            Some(Ivl::point(0.3))
+        );
+        // Unknown before: the whole range, until the ramp covers it.
+        assert_eq!(
+            acting_after(0.3, None, 0.010, 0.002, Some(6.0), 0.78),
+            Some(Ivl::new(-0.78, 0.78))
+        );
+    }
 }
