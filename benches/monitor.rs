@@ -38,13 +38,32 @@ fn main() {
     let mut cert = Certificate::new(&model, &setup, &base.outcome);
     cert.figures = base.figures.iter().chain(&c.figures).cloned().collect();
     cert.mission = c.cert;
-    let mut m = Monitor::new(&cert, &model, &params, Some(&l.path), Config::default()).unwrap();
-    // A closed loop: Frenet model, 10 ms steps, a proportional controller proposing.
+    let base = Monitor::new(&cert, &model, &params, Some(&l.path), Config::default()).unwrap();
+    // A good controller (every command accepted), then a hard-left source (most vetoed: the
+    // fallback's candidates are proved in cost order until one holds).
+    let good = |x: [f64; 2]| (0.0748 - 0.8 * x[0] - 1.2 * x[1]).clamp(-0.78, 0.78);
+    let hard_left = |_: [f64; 2]| 0.78;
+    for (name, source) in [
+        ("proportional controller", &good as &dyn Fn([f64; 2]) -> f64),
+        ("hard-left source", &hard_left),
+    ] {
+        let mut m = base.clone();
+        m.reset();
+        run(&mut m, name, source);
+    }
+}
+
+/// A closed loop: Frenet model, 10 ms steps, `source` proposing; prints the distribution of
+/// the check's time per verdict and the allocations.
+fn run(m: &mut Monitor, name: &str, source: &dyn Fn([f64; 2]) -> f64) {
     let (v, len, k) = (0.5, 0.3, 0.25);
     let mut x = [-0.1f64, 0.2f64];
     let n = 200_000;
-    let mut times = Vec::with_capacity(n);
-    let mut verdicts = [0usize; 3];
+    let mut times: [Vec<f64>; 3] = [
+        Vec::with_capacity(n),
+        Vec::with_capacity(n),
+        Vec::with_capacity(n),
+    ];
     let before = ALLOCS.load(Ordering::Relaxed);
     for i in 0..n {
         let t = i as f64 * 0.01;
@@ -57,11 +76,10 @@ fn main() {
             err_d: 0.0,
             err_theta: 0.0,
         };
-        let u = (0.0748 - 0.8 * x[0] - 1.2 * x[1]).clamp(-0.78, 0.78);
+        let u = source(x);
         let t0 = Instant::now();
         let d = m.check(&meas, u);
-        times.push(t0.elapsed().as_nanos() as f64);
-        verdicts[d.verdict as usize] += 1;
+        times[d.verdict as usize].push(t0.elapsed().as_nanos() as f64);
         if d.verdict == Verdict::Emergency {
             m.reset();
         }
@@ -81,18 +99,29 @@ fn main() {
         }
     }
     let allocs = ALLOCS.load(Ordering::Relaxed) - before; // `times` was allocated before
-    times.sort_by(f64::total_cmp);
-    let q = |p: f64| times[((n as f64 - 1.0) * p) as usize] / 1e3;
+    let mut all: Vec<f64> = times.iter().flatten().copied().collect();
+    all.sort_by(f64::total_cmp);
+    let q = |v: &[f64], p: f64| v[((v.len() as f64 - 1.0) * p) as usize] / 1e3;
     println!(
-        "monitor check (2-6-1, {n} calls): median {:.3} µs, p90 {:.3}, p99 {:.3}, p99.9 {:.3}, max {:.3} µs",
-        q(0.5),
-        q(0.9),
-        q(0.99),
-        q(0.999),
-        q(1.0)
+        "monitor check (2-6-1, {name}, {n} calls): median {:.3} µs, p90 {:.3}, p99 {:.3}, p99.9 {:.3}, max {:.3} µs; allocations {allocs}",
+        q(&all, 0.5),
+        q(&all, 0.9),
+        q(&all, 0.99),
+        q(&all, 0.999),
+        q(&all, 1.0)
     );
-    println!(
-        "verdicts: accept {}, veto {}, emergency {}; allocations during the checks: {allocs}",
-        verdicts[0], verdicts[1], verdicts[2]
-    );
+    for (i, verdict) in ["accept", "veto", "emergency"].iter().enumerate() {
+        let mut v = times[i].clone();
+        if v.is_empty() {
+            continue;
+        }
+        v.sort_by(f64::total_cmp);
+        println!(
+            "  {verdict}: {} calls, median {:.3} µs, p99 {:.3}, p99.9 {:.3}",
+            v.len(),
+            q(&v, 0.5),
+            q(&v, 0.99),
+            q(&v, 0.999)
+        );
+    }
 }
