@@ -58,6 +58,11 @@ int main(int argc, char **argv) {
   expect(strcmp(clfcert_status_name(CLFCERT_STATUS_INVALID_CERTIFICATE),
                 "invalid_certificate") == 0,
          "status names are stable");
+  expect(strcmp(clfcert_status_name(999), "unknown") == 0, "unknown status name");
+  /* Truncation: a 1-byte buffer gets just the NUL; the full length is still returned. */
+  char tiny[1] = {'x'};
+  expect(clfcert_last_error(tiny, 1) == n && tiny[0] == 0, "truncated to the NUL");
+  expect(clfcert_last_error(NULL, 0) == n, "length without a buffer");
 
   s = clfcert_monitor_new(argv[1], argv[2], argv[3], path, NULL, &m);
   if (s != CLFCERT_STATUS_OK) {
@@ -109,6 +114,8 @@ int main(int argc, char **argv) {
          "NaN measurement gives an emergency");
   expect(clfcert_monitor_check(m, NULL, 0.0, &dec) == CLFCERT_STATUS_NULL_POINTER,
          "NULL measurement is refused");
+  clfcert_last_error(msg, sizeof msg);
+  expect(strstr(msg, "NULL") != NULL, "a NULL argument sets the message");
   expect(clfcert_monitor_reset(m) == CLFCERT_STATUS_OK, "reset");
   clfcert_monitor_free(m);
   clfcert_monitor_free(NULL);

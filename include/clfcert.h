@@ -151,8 +151,10 @@ ClfcertStatus clfcert_monitor_level(const struct ClfcertMonitor *monitor, double
 void clfcert_monitor_free(struct ClfcertMonitor *monitor);
 
 /**
- * Copies the calling thread's last error message (NUL-terminated, truncated to `len`)
- * into `buf`; returns the message's full length in bytes (0: none).
+ * Copies the message of the calling thread's last failed call (NUL-terminated, truncated to
+ * `len` bytes including the NUL, at a UTF-8 character boundary) into `buf`; returns the
+ * message's full length in bytes, without the NUL (0: no call has failed on this thread).
+ * Successful calls do not clear it.
  *
  * # Safety
  * `buf` is NULL or valid for `len` bytes.

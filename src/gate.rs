@@ -12,9 +12,10 @@
 //!
 //! The gate passes when every entry's certificate re-verifies with the independent checker
 //! against the current model and vehicle files (hashes, every leaf, every figure) with the
-//! verdict `certified`, every export parses to exactly the same network, and every model file
-//! of the directory (`*.onnx`, `*.json` other than `*.cert.json`) is listed. Each failure
-//! names the file and the problem.
+//! verdict `certified`, every export parses to exactly the same network (and, when it stores
+//! one, the same linear law), and every file of the directory that the manifest does not name
+//! fails to read as a model (whatever its name: the readers also go by content). Entries are
+//! plain file names, each model listed once. Each failure names the file and the problem.
 
 use crate::certificate::Certificate;
 use crate::checker::audit;
@@ -67,21 +68,52 @@ pub fn gate(dir: &Path) -> Result<GateReport, InputError> {
         .map_err(|e| InputError::whole(&mpath, format!("cannot read: {e}")))?;
     let manifest: Manifest =
         toml::from_str(&text).map_err(|e| InputError::whole(&mpath, e.to_string()))?;
-    let mut listed = std::collections::BTreeSet::new();
-    let mut models = Vec::new();
-    for e in &manifest.model {
-        listed.insert(e.model.clone());
-        listed.extend(e.exports.iter().cloned());
-        models.push(check(dir, e));
+    if manifest.model.is_empty() {
+        return Err(InputError::whole(&mpath, "lists no model"));
     }
+    let mut named = std::collections::BTreeSet::new();
+    let mut models_seen = std::collections::BTreeSet::new();
+    for e in &manifest.model {
+        for f in std::iter::once(&e.model)
+            .chain([&e.vehicle, &e.certificate])
+            .chain(&e.exports)
+        {
+            // Plain file names only: nothing outside the directory can be vouched for.
+            let mut c = Path::new(f).components();
+            if !matches!(
+                (c.next(), c.next()),
+                (Some(std::path::Component::Normal(_)), None)
+            ) {
+                return Err(InputError::whole(
+                    &mpath,
+                    format!("{f:?}: entries are plain file names in the directory"),
+                ));
+            }
+        }
+        if !models_seen.insert(e.model.clone()) {
+            return Err(InputError::whole(
+                &mpath,
+                format!("{} is listed twice", e.model),
+            ));
+        }
+        named.insert(e.model.clone());
+        named.insert(e.vehicle.clone());
+        named.insert(e.certificate.clone());
+        named.extend(e.exports.iter().cloned());
+    }
+    let models: Vec<ModelReport> = manifest.model.iter().map(|e| check(dir, e)).collect();
+    // Every file the manifest does not name is tried as a model, whatever its name (the
+    // readers go by content when the extension says nothing): one that reads is unlisted.
     let mut unlisted = Vec::new();
     let entries =
         std::fs::read_dir(dir).map_err(|e| InputError::whole(dir, format!("cannot list: {e}")))?;
-    for f in entries.flatten() {
+    for f in entries {
+        let f = f.map_err(|e| InputError::whole(dir, format!("cannot list: {e}")))?;
         let name = f.file_name().to_string_lossy().to_string();
-        let is_model =
-            name.ends_with(".onnx") || (name.ends_with(".json") && !name.ends_with(".cert.json"));
-        if is_model && !listed.contains(&name) {
+        if named.contains(&name) || !f.path().is_file() {
+            continue;
+        }
+        if load_model(&f.path()).is_ok() {
             unlisted.push(name);
         }
     }
@@ -133,8 +165,13 @@ fn check(dir: &Path, e: &Entry) -> ModelReport {
             }
             for x in &e.exports {
                 match load_model(&dir.join(x)) {
-                    Ok(m) if m.network == model.network => {}
-                    Ok(_) => problems.push(format!("{x}: not the same network as {}", e.model)),
+                    Ok(m)
+                        if m.network == model.network
+                            && (m.controller.is_none() || m.controller == model.controller) => {}
+                    Ok(_) => problems.push(format!(
+                        "{x}: not the same network (and law) as {}",
+                        e.model
+                    )),
                     Err(err) => problems.push(err.to_string()),
                 }
             }

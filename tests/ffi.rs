@@ -13,15 +13,20 @@ fn cargo() -> String {
 
 /// Builds the static library of this profile (a no-op when current) and returns its path.
 fn static_lib() -> PathBuf {
+    // target/PROFILE/deps/ffi-HASH → target/PROFILE: build the library of the same profile.
+    let exe = std::env::current_exe().unwrap();
+    let dir = exe.parent().unwrap().parent().unwrap();
+    let release = dir.file_name().is_some_and(|n| n == "release");
+    let mut args = vec!["build", "--lib", "--quiet"];
+    if release {
+        args.push("--release");
+    }
     let status = Command::new(cargo())
-        .args(["build", "--release", "--lib", "--quiet"])
+        .args(&args)
         .current_dir(common::root())
         .status()
         .expect("running cargo build");
-    assert!(status.success(), "cargo build --release --lib failed");
-    // target/release/deps/ffi-HASH → target/release
-    let exe = std::env::current_exe().unwrap();
-    let dir = exe.parent().unwrap().parent().unwrap();
+    assert!(status.success(), "cargo {args:?} failed");
     let lib = dir.join("libclfcert.a");
     assert!(lib.exists(), "{} missing", lib.display());
     lib

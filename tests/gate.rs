@@ -100,6 +100,51 @@ fn tampered_unlisted_and_unreadable_fail_naming_the_file() {
         text.contains("new_model.json") && text.contains("FAILED"),
         "{text}"
     );
+    std::fs::remove_file(dir.path().join("new_model.json")).unwrap();
+    assert!(gate(dir.path()).unwrap().ok);
+    // Regression (review): an unlisted model is found whatever its name.
+    for (name, from) in [
+        ("UNCERTIFIED.ONNX", "paper_car_2x6.onnx"),
+        ("no_extension", "paper_car_2x6.onnx"),
+        ("sneaky.cert.json", "paper_car_2x6.json"),
+    ] {
+        let f = dir.path().join(name);
+        std::fs::copy(dir.path().join(from), &f).unwrap();
+        let r = gate(dir.path()).unwrap();
+        assert_eq!(r.unlisted, vec![name.to_string()], "{name}");
+        std::fs::remove_file(&f).unwrap();
+    }
+    // Regression (review): a JSON export with another linear law is not the same model.
+    let mut v: serde_json::Value = serde_json::from_str(
+        &std::fs::read_to_string(dir.path().join("trained_2x6.json")).unwrap(),
+    )
+    .unwrap();
+    v["controller"]["k"][0] = serde_json::json!(-0.1);
+    std::fs::write(dir.path().join("other_law.json"), v.to_string()).unwrap();
+    let manifest = std::fs::read_to_string(dir.path().join("manifest.toml")).unwrap();
+    let with_export = manifest.replace(
+        "exports = [\"trained_2x6.onnx\"]",
+        "exports = [\"trained_2x6.onnx\", \"other_law.json\"]",
+    );
+    assert_ne!(with_export, manifest);
+    std::fs::write(dir.path().join("manifest.toml"), &with_export).unwrap();
+    let r = gate(dir.path()).unwrap();
+    assert!(!r.ok);
+    assert!(
+        r.models
+            .iter()
+            .any(|m| m.problems.iter().any(|p| p.contains("other_law.json")))
+    );
+    // Regression (review): entries outside the directory are refused.
+    std::fs::write(
+        dir.path().join("manifest.toml"),
+        manifest.replace(
+            "model = \"trained_2x6.json\"",
+            "model = \"../trained_2x6.json\"",
+        ),
+    )
+    .unwrap();
+    assert!(gate(dir.path()).is_err());
     // A broken manifest: bad input.
     std::fs::write(dir.path().join("manifest.toml"), "[[model]]\nmodel = 3\n").unwrap();
     let out = Command::new(env!("CARGO_BIN_EXE_clfcert"))

@@ -184,7 +184,7 @@ struct Tally {
     over_bound: bool,
     start_emergency: bool,
     /// Emergencies by reason (the `Reason` numbers).
-    why: [usize; 9],
+    why: [usize; 11],
 }
 
 /// The source, the monitor (or none) and the judge, as one controller of the simulator.
@@ -271,7 +271,7 @@ struct Outcome {
     accept: usize,
     veto: usize,
     emergency: usize,
-    why: [usize; 9],
+    why: [usize; 11],
 }
 
 impl Outcome {

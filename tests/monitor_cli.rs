@@ -106,6 +106,35 @@ fn stdin_protocol_and_log() {
     assert_eq!(entries[2]["response"]["steer"], 0.2);
 }
 
+/// Regression (review): invalid UTF-8 on stdin ended the process without an answer.
+#[test]
+fn invalid_utf8_and_huge_lines_are_answered() {
+    let mut child = base_args(&mut Command::new(env!("CARGO_BIN_EXE_clfcert")))
+        .stdin(Stdio::piped())
+        .stdout(Stdio::piped())
+        .stderr(Stdio::null())
+        .spawn()
+        .unwrap();
+    let mut input = req(0.02, 0.0, 0.1).into_bytes();
+    input.extend_from_slice(b"\n\xff\xfe\n");
+    input.extend(std::iter::repeat_n(b'1', 100_000));
+    input.push(b'\n');
+    input.extend_from_slice(req(0.02, 0.01, 0.1).as_bytes());
+    input.push(b'\n');
+    child.stdin.take().unwrap().write_all(&input).unwrap();
+    let out = child.wait_with_output().unwrap();
+    assert_eq!(out.status.code(), Some(0));
+    let r: Vec<Response> = std::str::from_utf8(&out.stdout)
+        .unwrap()
+        .lines()
+        .map(|l| serde_json::from_str(l).unwrap())
+        .collect();
+    assert_eq!(r.len(), 4);
+    assert_eq!(r[1].verdict, Verdict::Emergency);
+    assert!(r[1].error.is_some() && r[2].error.is_some());
+    assert_eq!(r[3].seq, 4);
+}
+
 #[test]
 fn udp_mode_answers_on_loopback() {
     let mut child = base_args(&mut Command::new(env!("CARGO_BIN_EXE_clfcert")))
@@ -186,6 +215,6 @@ fn refuses_non_loopback_and_mismatched_certificates() {
         .stdin(Stdio::null())
         .output()
         .unwrap();
-    assert_ne!(out.status.code(), Some(0));
+    assert_eq!(out.status.code(), Some(65));
     assert!(String::from_utf8_lossy(&out.stderr).contains("state_error"));
 }

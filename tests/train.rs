@@ -25,7 +25,7 @@ fn a_short_run_from_a_fixed_seed_is_certified_and_reproducible() {
     let mut seen = Vec::new();
     let a = train(&car(), &opts, &mut |r| seen.push(r.clone())).unwrap();
     assert!(a.certified, "{seen:?}");
-    assert_eq!(seen.len(), a.rounds.len());
+    assert_eq!(seen, a.rounds);
     // The prover's verdict, re-derived independently of the training loop.
     let setup = Setup::new(a.network.clone(), car(), None);
     let out = clfcert::certify::certify(
@@ -38,9 +38,12 @@ fn a_short_run_from_a_fixed_seed_is_certified_and_reproducible() {
         &clfcert::bnb::Silent,
     );
     assert_eq!(out.verdict, Verdict::Certified);
-    // Same seed, same network (bit for bit).
+    // Same seed, same network (bit for bit: the JSON writes every weight exactly).
     let b = train(&car(), &opts, &mut |_| {}).unwrap();
-    assert_eq!(a.network, b.network);
+    assert_eq!(
+        clfcert::model::to_json(&a.network, None),
+        clfcert::model::to_json(&b.network, None)
+    );
     // Another seed, another network.
     let c = train(
         &car(),
@@ -227,6 +230,17 @@ fn bad_train_arguments_are_refused_before_training() {
     let out = run(&["--vehicle", car, "--out", "/nonexistent/dir/x"]);
     assert_eq!(out.status.code(), Some(64));
     assert!(String::from_utf8_lossy(&out.stderr).contains("not a directory"));
+    // Regression (review): a huge timeout overflowed the clock (a panic, exit 70).
+    let out = run(&["--vehicle", car, "--timeout", "1e30", "--out", "/tmp/x"]);
+    assert_eq!(out.status.code(), Some(64));
+    // r_in = 0: no CLF decreases at the origin; refused instead of spending the budget.
+    let dir = tempfile::tempdir().unwrap();
+    let v0 = dir.path().join("r0.toml");
+    let text = std::fs::read_to_string(common::path("certificates/paper_car.toml")).unwrap();
+    std::fs::write(&v0, text.replace("r_in = 0.2", "r_in = 0.0")).unwrap();
+    let out = run(&["--vehicle", v0.to_str().unwrap(), "--out", "/tmp/x"]);
+    assert_eq!(out.status.code(), Some(64));
+    assert!(String::from_utf8_lossy(&out.stderr).contains("r_in"));
     let out = run(&["--vehicle", "/nonexistent.toml", "--out", "/tmp/x"]);
     assert_eq!(out.status.code(), Some(65));
     assert!(String::from_utf8_lossy(&out.stderr).contains("nonexistent.toml"));

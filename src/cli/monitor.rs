@@ -88,6 +88,16 @@ impl Server {
         Ok(out)
     }
 
+    /// A log line for an event other than a decision.
+    fn log_event(&mut self, event: &str, from: &str) -> anyhow::Result<()> {
+        if let Some(f) = &mut self.log {
+            let entry = serde_json::json!({ "event": event, "from": from });
+            f.write_all(format!("{entry}\n").as_bytes())
+                .context("writing the log")?;
+        }
+        Ok(())
+    }
+
     /// The answer to a request that cannot be read: what a non-finite measurement gets.
     fn not_understood(&mut self) -> Decision {
         let nan = Measurement {
@@ -162,36 +172,75 @@ pub fn run(a: Args) -> anyhow::Result<i32> {
     }
 }
 
+/// The longest request read (a line or a datagram); longer ones are answered as unreadable.
+const MAX_REQUEST: usize = 64 * 1024;
+
 fn serve_stdio(server: &mut Server) -> anyhow::Result<i32> {
     let stdin = std::io::stdin();
+    let mut input = stdin.lock();
     let mut stdout = std::io::stdout().lock();
-    for line in stdin.lock().lines() {
-        let line = line.context("reading stdin")?;
-        if line.trim().is_empty() {
+    let mut buf = Vec::new();
+    loop {
+        buf.clear();
+        // Read one line, but never more than MAX_REQUEST + 1 bytes of it into memory.
+        let n = std::io::Read::take(&mut input, MAX_REQUEST as u64 + 1)
+            .read_until(b'\n', &mut buf)
+            .context("reading stdin")?;
+        if n == 0 {
+            return Ok(exit::OK);
+        }
+        let too_long = buf.len() > MAX_REQUEST && buf.last() != Some(&b'\n');
+        if too_long {
+            // Skip the rest of the line.
+            let mut rest = Vec::new();
+            input
+                .read_until(b'\n', &mut rest)
+                .context("reading stdin")?;
+        }
+        // Invalid UTF-8 is not valid JSON: answered as unreadable, never dropped.
+        let text = String::from_utf8_lossy(&buf);
+        let line = text.trim();
+        if line.is_empty() {
             continue;
         }
-        let out = server.handle(&line)?;
+        let out = if too_long {
+            server.handle("(a request longer than 64 KiB)")?
+        } else {
+            server.handle(line)?
+        };
         writeln!(stdout, "{out}")?;
         stdout.flush()?;
     }
-    Ok(exit::OK)
 }
 
 fn serve_udp(server: &mut Server, addr: SocketAddr) -> anyhow::Result<i32> {
     let socket = UdpSocket::bind(addr).with_context(|| format!("binding {addr}"))?;
     eprintln!("clfcert monitor: listening on {}", socket.local_addr()?);
-    let mut buf = [0u8; 4096];
+    let mut buf = vec![0u8; MAX_REQUEST + 1];
     loop {
-        let (n, from) = socket.recv_from(&mut buf)?;
+        let (n, from) = match socket.recv_from(&mut buf) {
+            Ok(x) => x,
+            Err(e) => {
+                eprintln!("clfcert monitor: receiving: {e} (still serving)");
+                continue;
+            }
+        };
         if !from.ip().is_loopback() {
             continue;
         }
-        let text = String::from_utf8_lossy(&buf[..n]);
+        let text = String::from_utf8_lossy(&buf[..n.min(MAX_REQUEST)]);
         let line = text.trim();
         if line == "shutdown" {
+            server.log_event("shutdown", &from.to_string())?;
             return Ok(exit::OK);
         }
-        let out = server.handle(line)?;
-        socket.send_to(out.as_bytes(), from)?;
+        let out = if n > MAX_REQUEST {
+            server.handle("(a datagram longer than 64 KiB)")?
+        } else {
+            server.handle(line)?
+        };
+        if let Err(e) = socket.send_to(out.as_bytes(), from) {
+            eprintln!("clfcert monitor: answering {from}: {e} (still serving)");
+        }
     }
 }

@@ -87,14 +87,24 @@ pub fn run(a: Args) -> anyhow::Result<i32> {
         vehicle: a.vehicle.clone(),
         overrides: Default::default(),
     })?;
+    if params.r_in <= 0.0 {
+        return Err(Error::Usage(format!(
+            "{}: r_in = 0: no CLF decreases at the origin itself, so training needs r_in > 0 \
+             (MATH.md: the region A excludes a disc around the origin)",
+            a.vehicle.display()
+        ))
+        .into());
+    }
     if a.hidden.is_empty() || a.hidden.iter().any(|&h| h == 0 || h > 256) {
         return Err(Error::Usage("--hidden: widths between 1 and 256".into()).into());
     }
-    let timeout_ok = a.timeout > 0.0 && a.timeout.is_finite();
+    // At most a week: a wall-clock budget, not a way to overflow the clock.
+    let timeout_ok = a.timeout > 0.0 && a.timeout <= 7.0 * 86400.0;
     let rate_ok = a.learning_rate > 0.0 && a.learning_rate < 1.0;
     if !timeout_ok || !rate_ok || a.rounds == 0 {
         return Err(Error::Usage(
-            "--timeout must be positive, --learning-rate in (0, 1), --rounds at least 1".into(),
+            "--timeout must be in (0, 604800] s, --learning-rate in (0, 1), --rounds at least 1"
+                .into(),
         )
         .into());
     }
@@ -185,17 +195,29 @@ pub fn run(a: Args) -> anyhow::Result<i32> {
             .join("\n"),
         super::analyze::human(&done.analysis)
     );
-    write_atomic(&file("json"), json.as_bytes())?;
-    write_atomic(&file("onnx"), &onnx_bytes)?;
     let vehicle = format!(
         "# The vehicle file {name} was trained and certified for (written by clfcert train\n# from {}).\n{}",
         a.vehicle.display(),
         params.to_toml()
     );
+    // Every file must read back to what was certified.
+    let back = parse_model(&file("onnx"), &onnx_bytes)?;
+    if back.network != trained.network {
+        anyhow::bail!("internal error: the ONNX written does not read back to the trained network");
+    }
+    let vehicle_back = clfcert::vehicle::parse_vehicle(&file("toml"), &vehicle)?;
+    if vehicle_back != params {
+        anyhow::bail!(
+            "internal error: the vehicle file written does not read back to the parameters"
+        );
+    }
+    write_atomic(&file("json"), json.as_bytes())?;
+    write_atomic(&file("onnx"), &onnx_bytes)?;
     write_atomic(&file("toml"), vehicle.as_bytes())?;
     write_atomic(&file("cert.json"), cert.to_json().as_bytes())?;
     write_atomic(&file("summary.txt"), summary.as_bytes())?;
-    let certified = trained.certified && verdict == Verdict::Certified;
+    // The verdict is the written certificate's: the proof of exactly the bytes written.
+    let certified = verdict == Verdict::Certified;
     println!(
         "{} {}: {} after {} rounds ({:.1} s); files {}.{{json,onnx,toml,cert.json,summary.txt}}",
         if certified {

@@ -9,6 +9,7 @@
 //! [`clfcert_last_error`].
 
 use super::{Config, Decision, Measurement, Monitor};
+use std::borrow::Cow;
 use std::cell::RefCell;
 use std::ffi::{CStr, c_char};
 use std::panic::{AssertUnwindSafe, catch_unwind};
@@ -67,14 +68,19 @@ pub struct ClfcertDecision {
 /// The opaque monitor handle.
 pub struct ClfcertMonitor {
     inner: Monitor,
+    /// Set when a call on this handle panicked: every later call answers `Panic`.
+    poisoned: bool,
 }
 
 thread_local! {
-    static LAST_ERROR: RefCell<String> = const { RefCell::new(String::new()) };
+    /// The message of the last failed call on this thread (static messages need no
+    /// allocation, so the error paths of `check` allocate nothing either).
+    static LAST_ERROR: RefCell<Cow<'static, str>> = const { RefCell::new(Cow::Borrowed("")) };
 }
 
-fn fail(status: ClfcertStatus, message: String) -> ClfcertStatus {
-    LAST_ERROR.with(|e| *e.borrow_mut() = message);
+fn fail(status: ClfcertStatus, message: impl Into<Cow<'static, str>>) -> ClfcertStatus {
+    let m = message.into();
+    LAST_ERROR.with(|e| *e.borrow_mut() = m);
     status
 }
 
@@ -82,9 +88,37 @@ fn guard(f: impl FnOnce() -> ClfcertStatus) -> ClfcertStatus {
     catch_unwind(AssertUnwindSafe(f)).unwrap_or_else(|_| {
         fail(
             ClfcertStatus::Panic,
-            "internal error (a bug): a panic was caught".into(),
+            "internal error (a bug): a panic was caught",
         )
     })
+}
+
+/// `guard` for a call on a handle: a poisoned handle answers `Panic`, and a panic poisons it.
+///
+/// # Safety
+/// `monitor` is non-NULL and a live handle.
+unsafe fn guard_handle(
+    monitor: *mut ClfcertMonitor,
+    f: impl FnOnce(&mut ClfcertMonitor) -> ClfcertStatus,
+) -> ClfcertStatus {
+    // SAFETY: the caller's contract.
+    let h = unsafe { &mut *monitor };
+    if h.poisoned {
+        return fail(
+            ClfcertStatus::Panic,
+            "this handle is unusable: an earlier call on it panicked",
+        );
+    }
+    match catch_unwind(AssertUnwindSafe(|| f(&mut *h))) {
+        Ok(s) => s,
+        Err(_) => {
+            h.poisoned = true;
+            fail(
+                ClfcertStatus::Panic,
+                "internal error (a bug): a panic was caught; the handle is unusable",
+            )
+        }
+    }
 }
 
 /// A path argument; `Ok(None)` for NULL when `optional`.
@@ -128,25 +162,32 @@ pub unsafe extern "C" fn clfcert_monitor_new(
 ) -> ClfcertStatus {
     guard(|| {
         if out.is_null() {
-            return fail(ClfcertStatus::NullPointer, "out is NULL".into());
+            return fail(ClfcertStatus::NullPointer, "out is NULL");
         }
-        let args = unsafe {
-            (
-                path_arg(certificate, "certificate", false),
-                path_arg(model, "model", false),
-                path_arg(vehicle, "vehicle", false),
-                path_arg(path, "path", true),
-                path_arg(config, "config", true),
-            )
+        // One argument after the other: the status and the message name the first problem.
+        let arg = |p, what, optional| unsafe { path_arg(p, what, optional) };
+        let c = match arg(certificate, "certificate", false) {
+            Ok(Some(x)) => x,
+            Ok(None) => return ClfcertStatus::NullPointer,
+            Err(s) => return s,
         };
-        let (Ok(Some(c)), Ok(Some(m)), Ok(Some(v)), Ok(p), Ok(cfg)) = args else {
-            let (a, b, c, d, e) = args;
-            for r in [a, b, c, d, e] {
-                if let Err(s) = r {
-                    return s;
-                }
-            }
-            return ClfcertStatus::NullPointer;
+        let m = match arg(model, "model", false) {
+            Ok(Some(x)) => x,
+            Ok(None) => return ClfcertStatus::NullPointer,
+            Err(s) => return s,
+        };
+        let v = match arg(vehicle, "vehicle", false) {
+            Ok(Some(x)) => x,
+            Ok(None) => return ClfcertStatus::NullPointer,
+            Err(s) => return s,
+        };
+        let p = match arg(path, "path", true) {
+            Ok(x) => x,
+            Err(s) => return s,
+        };
+        let cfg = match arg(config, "config", true) {
+            Ok(x) => x,
+            Err(s) => return s,
         };
         let bad = |e: String| fail(ClfcertStatus::BadInput, e);
         let cert = match crate::certificate::Certificate::load(c) {
@@ -172,7 +213,11 @@ pub unsafe extern "C" fn clfcert_monitor_new(
         match Monitor::new(&cert, &model, &params, path.as_ref(), config) {
             Ok(inner) => {
                 // SAFETY: `out` is non-NULL and valid for a write (the contract).
-                unsafe { *out = Box::into_raw(Box::new(ClfcertMonitor { inner })) };
+                let h = Box::new(ClfcertMonitor {
+                    inner,
+                    poisoned: false,
+                });
+                unsafe { *out = Box::into_raw(h) };
                 ClfcertStatus::Ok
             }
             Err(e) => {
@@ -201,12 +246,16 @@ pub unsafe extern "C" fn clfcert_monitor_check(
     proposed: f64,
     out: *mut ClfcertDecision,
 ) -> ClfcertStatus {
-    guard(|| {
-        if monitor.is_null() || measurement.is_null() || out.is_null() {
-            return ClfcertStatus::NullPointer;
-        }
-        // SAFETY: non-NULL and valid by the contract.
-        let (m, x) = unsafe { (&mut (*monitor).inner, *measurement) };
+    if monitor.is_null() || measurement.is_null() || out.is_null() {
+        return fail(
+            ClfcertStatus::NullPointer,
+            "clfcert_monitor_check: monitor, measurement or out is NULL",
+        );
+    }
+    let run = |h: &mut ClfcertMonitor| {
+        // SAFETY: non-NULL and valid for a read by the contract.
+        let x = unsafe { *measurement };
+        let m = &mut h.inner;
         let meas = Measurement {
             d: x.d,
             theta: x.theta,
@@ -227,7 +276,9 @@ pub unsafe extern "C" fn clfcert_monitor_check(
             }
         };
         ClfcertStatus::Ok
-    })
+    };
+    // SAFETY: non-NULL, and a live handle by the contract.
+    unsafe { guard_handle(monitor, run) }
 }
 
 /// Forgets the previous step (after a stop or a restart).
@@ -236,14 +287,19 @@ pub unsafe extern "C" fn clfcert_monitor_check(
 /// `monitor` is NULL or a live handle.
 #[unsafe(no_mangle)]
 pub unsafe extern "C" fn clfcert_monitor_reset(monitor: *mut ClfcertMonitor) -> ClfcertStatus {
-    guard(|| {
-        if monitor.is_null() {
-            return ClfcertStatus::NullPointer;
-        }
-        // SAFETY: a live handle by the contract.
-        unsafe { (*monitor).inner.reset() };
-        ClfcertStatus::Ok
-    })
+    if monitor.is_null() {
+        return fail(
+            ClfcertStatus::NullPointer,
+            "clfcert_monitor_reset: monitor is NULL",
+        );
+    }
+    // SAFETY: a live handle by the contract.
+    unsafe {
+        guard_handle(monitor, |h| {
+            h.inner.reset();
+            ClfcertStatus::Ok
+        })
+    }
 }
 
 /// The guarded level c_m, written to `*out`.
@@ -255,10 +311,13 @@ pub unsafe extern "C" fn clfcert_monitor_level(
     monitor: *const ClfcertMonitor,
     out: *mut f64,
 ) -> ClfcertStatus {
+    if monitor.is_null() || out.is_null() {
+        return fail(
+            ClfcertStatus::NullPointer,
+            "clfcert_monitor_level: monitor or out is NULL",
+        );
+    }
     guard(|| {
-        if monitor.is_null() || out.is_null() {
-            return ClfcertStatus::NullPointer;
-        }
         // SAFETY: valid by the contract.
         unsafe { *out = (*monitor).inner.level };
         ClfcertStatus::Ok
@@ -279,8 +338,10 @@ pub unsafe extern "C" fn clfcert_monitor_free(monitor: *mut ClfcertMonitor) {
     }
 }
 
-/// Copies the calling thread's last error message (NUL-terminated, truncated to `len`)
-/// into `buf`; returns the message's full length in bytes (0: none).
+/// Copies the message of the calling thread's last failed call (NUL-terminated, truncated to
+/// `len` bytes including the NUL, at a UTF-8 character boundary) into `buf`; returns the
+/// message's full length in bytes, without the NUL (0: no call has failed on this thread).
+/// Successful calls do not clear it.
 ///
 /// # Safety
 /// `buf` is NULL or valid for `len` bytes.
@@ -290,7 +351,10 @@ pub unsafe extern "C" fn clfcert_last_error(buf: *mut c_char, len: usize) -> usi
         LAST_ERROR.with(|e| {
             let e = e.borrow();
             if !buf.is_null() && len > 0 {
-                let n = e.len().min(len - 1);
+                let mut n = e.len().min(len - 1);
+                while !e.is_char_boundary(n) {
+                    n -= 1;
+                }
                 // SAFETY: `buf` is valid for `len` bytes; n + 1 ≤ len.
                 unsafe {
                     std::ptr::copy_nonoverlapping(e.as_ptr() as *const c_char, buf, n);

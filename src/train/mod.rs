@@ -203,7 +203,9 @@ fn prove(
 /// Trains; `report` is called after every round.
 pub fn train(p: &Params, o: &Options, report: &mut dyn FnMut(&Round)) -> Result<Trained, String> {
     let start = Instant::now();
-    let deadline = start + o.timeout;
+    let deadline = start
+        .checked_add(o.timeout)
+        .ok_or("the timeout is too large for this platform's clock")?;
     let (plant, lqr) = plant(p).ok_or("the LQR of the linearised model has no solution")?;
     let mut rng = Rng::new(o.seed);
     let mut m = Mlp::new(&o.hidden, &mut rng);
