@@ -16,6 +16,7 @@ use clfcert::error::Error;
 use clfcert::model::{onnx, parse_model, to_json};
 use clfcert::train::{Options, Round, conditions, train};
 use clfcert::verdict::{Verdict, exit};
+use std::io::IsTerminal;
 use std::path::PathBuf;
 use std::time::Duration;
 
@@ -138,12 +139,34 @@ pub fn run(a: Args) -> anyhow::Result<i32> {
     }
     let quiet = a.quiet;
     let deadline = std::time::Instant::now() + opts.timeout;
+    // On a terminal: a bar over the rounds (ticking while a round trains and proves), the
+    // round lines above it; otherwise the round lines alone.
+    let bar = (!quiet && std::io::stderr().is_terminal()).then(|| {
+        let b = indicatif::ProgressBar::new(opts.rounds as u64);
+        b.set_style(
+            indicatif::ProgressStyle::with_template("{spinner} round {pos}/{len} {elapsed} {msg}")
+                .expect("template"),
+        );
+        b.enable_steady_tick(Duration::from_millis(120));
+        b.set_message("training from the LQR start");
+        b
+    });
     let trained = train(&params, &opts, &mut |r| {
-        if !quiet {
-            eprintln!("{}", round_line(r));
+        let line = round_line(r);
+        match &bar {
+            Some(b) => {
+                b.println(&line);
+                b.set_position(r.round as u64);
+                b.set_message(format!("{} violating samples", r.violations));
+            }
+            None if !quiet => eprintln!("{line}"),
+            None => {}
         }
     })
     .map_err(|e| anyhow::anyhow!("training failed: {e}"))?;
+    if let Some(b) = &bar {
+        b.finish_and_clear();
+    }
     // Write the model, then certify exactly the bytes written.
     let file = |ext: &str| dir.join(format!("{name}.{ext}"));
     let json = to_json(&trained.network, trained.controller.as_ref());
