@@ -386,8 +386,9 @@ fn is_small(v: &serde_json::Value) -> bool {
     }
 }
 
-/// Writes `bytes` to `path` atomically (a temporary file in the same directory, then a
-/// rename), so a crash never leaves half a file.
+/// Writes `bytes` to `path` atomically (a temporary file in the same directory, synced to
+/// disk, then a rename), so a crash or a power loss never leaves half a file; the temporary
+/// file is removed when anything fails.
 pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<(), Error> {
     let err = |source| Error::Write {
         path: path.to_path_buf(),
@@ -402,8 +403,14 @@ pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<(), Error> {
         .map(|n| n.to_string_lossy().into_owned())
         .unwrap_or_else(|| "out".into());
     let tmp = dir.join(format!(".{name}.{}.tmp", std::process::id()));
-    std::fs::write(&tmp, bytes).map_err(err)?;
-    std::fs::rename(&tmp, path).map_err(|e| {
+    let written = (|| {
+        use std::io::Write;
+        let mut f = std::fs::File::create(&tmp)?;
+        f.write_all(bytes)?;
+        f.sync_all()?;
+        std::fs::rename(&tmp, path)
+    })();
+    written.map_err(|e| {
         let _ = std::fs::remove_file(&tmp);
         err(e)
     })
