@@ -2,7 +2,6 @@
 //! 2-6-1 (mission certificate of the circle; full two-phase proof with the reach box) on a
 //! closed-loop trajectory, and the allocations made by the checks (a counting allocator).
 //! Targets: median < 1 µs, 99.9th percentile < 5 µs, 0 allocations.
-use clfcert::certificate::Certificate;
 use clfcert::conditions::Setup;
 use clfcert::mission::{self, Options};
 use clfcert::monitor::{Config, Measurement, Monitor, Verdict};
@@ -35,9 +34,9 @@ fn main() {
     let base = mission::base(&setup);
     let l = load(&root.join("paths/circle.toml")).unwrap();
     let c = mission::check(&setup, &base, &l.path, l.car, &Options::default());
-    let mut cert = Certificate::new(&model, &setup, &base.outcome);
-    cert.figures = base.figures.iter().chain(&c.figures).cloned().collect();
-    cert.mission = c.cert;
+    let cert = c
+        .certificate(&model, &setup, &base)
+        .expect("certified mission");
     let base = Monitor::new(&cert, &model, &params, Some(&l.path), Config::default()).unwrap();
     // A good controller (every command accepted), then a hard-left source (most vetoed: the
     // fallback's candidates are proved in cost order until one holds).

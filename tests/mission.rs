@@ -452,9 +452,9 @@ fn edited_mission_certificates_are_caught() {
         ..Options::default()
     };
     let c = mission::check(&f.setup, &f.base, &l.path, l.car, &opts);
-    let mut cert = Certificate::new(&m, &f.setup, &f.base.outcome);
-    cert.figures = f.base.figures.iter().chain(&c.figures).cloned().collect();
-    cert.mission = c.cert.clone();
+    let cert = c
+        .certificate(&m, &f.setup, &f.base)
+        .expect("certified mission");
     let audit =
         |cert: &Certificate| audit_with_path(cert, &m, &f.setup.params, None, None, Some(&l.path));
     assert!(audit(&cert).valid, "{:?}", audit(&cert).problems);

@@ -28,9 +28,9 @@ fn fx() -> &'static Fx {
         let base = mission::base(&setup);
         let l = load(&common::path("paths/circle.toml")).unwrap();
         let c = mission::check(&setup, &base, &l.path, l.car, &Options::default());
-        let mut cert = Certificate::new(&model, &setup, &base.outcome);
-        cert.figures = base.figures.iter().chain(&c.figures).cloned().collect();
-        cert.mission = c.cert;
+        let cert = c
+            .certificate(&model, &setup, &base)
+            .expect("certified mission");
         assert!(cert.mission.is_some());
         Fx {
             cert,

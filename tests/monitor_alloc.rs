@@ -2,7 +2,6 @@
 //! and emergency decisions (this test binary's allocator counts every allocation).
 mod common;
 
-use clfcert::certificate::Certificate;
 use clfcert::conditions::Setup;
 use clfcert::mission::{self, Options};
 use clfcert::monitor::{Config, Measurement, Monitor, Verdict};
@@ -33,9 +32,9 @@ fn check_never_allocates() {
     let base = mission::base(&setup);
     let l = load(&common::path("paths/circle.toml")).unwrap();
     let c = mission::check(&setup, &base, &l.path, l.car, &Options::default());
-    let mut cert = Certificate::new(&model, &setup, &base.outcome);
-    cert.figures = base.figures.iter().chain(&c.figures).cloned().collect();
-    cert.mission = c.cert;
+    let cert = c
+        .certificate(&model, &setup, &base)
+        .expect("certified mission");
     let mut m = Monitor::new(&cert, &model, &params, Some(&l.path), Config::default()).unwrap();
     let mut seen = [0usize; 3];
     let mut decisions = [None; 64];

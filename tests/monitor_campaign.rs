@@ -12,7 +12,6 @@
 //! end there and are counted apart.
 mod common;
 
-use clfcert::certificate::Certificate;
 use clfcert::conditions::Setup;
 use clfcert::controllers::{self, Build, Controller, Observation};
 use clfcert::mission::{self, Options};
@@ -64,9 +63,9 @@ fn fx() -> Fx {
                 .funnel
                 .clone()
                 .expect("a certified mission has a funnel");
-            let mut cert = Certificate::new(&model, &setup, &base.outcome);
-            cert.figures = base.figures.iter().chain(&c.figures).cloned().collect();
-            cert.mission = c.cert;
+            let cert = c
+                .certificate(&model, &setup, &base)
+                .expect("mission certified");
             let c_m = cert.mission.as_ref().expect("mission certified").c_m;
             let config = Config {
                 state_error: [BOUND, BOUND],

@@ -8,7 +8,7 @@
 use super::inputs::{self, Inputs};
 use super::tables::{interval, num};
 use clap::Args as ClapArgs;
-use clfcert::certificate::{Certificate, write_atomic};
+use clfcert::certificate::write_atomic;
 use clfcert::conditions::Setup;
 use clfcert::error::{Error, InputError};
 use clfcert::mission::{self, Checked, MissionVerdict, Options, Report};
@@ -284,11 +284,8 @@ pub fn run(a: Args) -> anyhow::Result<i32> {
                 println!("figure: {}", file.display());
             }
         }
-        if let (Some(dir), Some(m)) = (&a.certificate, &c.cert) {
+        if let (Some(dir), Some(cert)) = (&a.certificate, c.certificate(&model, &setup, &base)) {
             let file = target(dir, many, stem, ".mission.json");
-            let mut cert = Certificate::new(&model, &setup, &base.outcome);
-            cert.figures = base.figures.iter().chain(&c.figures).cloned().collect();
-            cert.mission = Some(m.clone());
             write_atomic(&file, cert.to_json().as_bytes())?;
             written.push(file.display().to_string());
         }

@@ -417,6 +417,23 @@ pub struct Checked {
     pub cert: Option<MissionCert>,
 }
 
+impl Checked {
+    /// The mission certificate (the base conditions, every figure, the mission section) of
+    /// a certified mission of `model`; None when the mission is not certified.
+    pub fn certificate(
+        &self,
+        model: &crate::model::Model,
+        setup: &Setup,
+        base: &Base,
+    ) -> Option<crate::certificate::Certificate> {
+        let mission = self.cert.clone()?;
+        let mut cert = crate::certificate::Certificate::new(model, setup, &base.outcome);
+        cert.figures = base.figures.iter().chain(&self.figures).cloned().collect();
+        cert.mission = Some(mission);
+        Some(cert)
+    }
+}
+
 /// Checks one mission.
 pub fn check(
     setup: &Setup,
