@@ -3,42 +3,13 @@
 //! certificates that do not match.
 mod common;
 
-use clfcert::certificate::Certificate;
-use clfcert::conditions::Setup;
-use clfcert::mission::{self, Options};
 use clfcert::monitor::{Config, Measurement, Monitor, MonitorError, Proof, Reason, Verdict};
-use clfcert::path::files::load;
-use clfcert::vehicle::load_vehicle;
 use std::sync::OnceLock;
 
-struct Fx {
-    cert: Certificate,
-    model: clfcert::model::Model,
-    params: clfcert::vehicle::Params,
-    path: clfcert::path::Path,
-}
-
 /// A mission certificate for the circle (c_m = β_in: the car starts near the path).
-fn fx() -> &'static Fx {
-    static F: OnceLock<Fx> = OnceLock::new();
-    F.get_or_init(|| {
-        let model = common::shipped("paper_car_2x6.json");
-        let params = load_vehicle(&common::path("certificates/paper_car.toml")).unwrap();
-        let setup = Setup::new(model.network.clone(), params.clone(), model.controller);
-        let base = mission::base(&setup);
-        let l = load(&common::path("paths/circle.toml")).unwrap();
-        let c = mission::check(&setup, &base, &l.path, l.car, &Options::default());
-        let cert = c
-            .certificate(&model, &setup, &base)
-            .expect("certified mission");
-        assert!(cert.mission.is_some());
-        Fx {
-            cert,
-            model,
-            params,
-            path: l.path,
-        }
-    })
+fn fx() -> &'static common::MissionFx {
+    static F: OnceLock<common::MissionFx> = OnceLock::new();
+    F.get_or_init(|| common::mission_fixture("circle.toml"))
 }
 
 fn monitor() -> Monitor {

@@ -2,11 +2,7 @@
 //! and emergency decisions (this test binary's allocator counts every allocation).
 mod common;
 
-use clfcert::conditions::Setup;
-use clfcert::mission::{self, Options};
 use clfcert::monitor::{Config, Measurement, Monitor, Verdict};
-use clfcert::path::files::load;
-use clfcert::vehicle::load_vehicle;
 use std::alloc::{GlobalAlloc, Layout, System};
 use std::sync::atomic::{AtomicUsize, Ordering};
 
@@ -26,16 +22,13 @@ static A: Counting = Counting;
 
 #[test]
 fn check_never_allocates() {
-    let model = common::shipped("paper_car_2x6.json");
-    let params = load_vehicle(&common::path("certificates/paper_car.toml")).unwrap();
-    let setup = Setup::new(model.network.clone(), params.clone(), model.controller);
-    let base = mission::base(&setup);
-    let l = load(&common::path("paths/circle.toml")).unwrap();
-    let c = mission::check(&setup, &base, &l.path, l.car, &Options::default());
-    let cert = c
-        .certificate(&model, &setup, &base)
-        .expect("certified mission");
-    let mut m = Monitor::new(&cert, &model, &params, Some(&l.path), Config::default()).unwrap();
+    let common::MissionFx {
+        cert,
+        model,
+        params,
+        path,
+    } = common::mission_fixture("circle.toml");
+    let mut m = Monitor::new(&cert, &model, &params, Some(&path), Config::default()).unwrap();
     let mut seen = [0usize; 3];
     let mut decisions = [None; 64];
     // Warm up once (nothing is lazily allocated, but make the point explicit).

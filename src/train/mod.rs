@@ -249,6 +249,7 @@ pub fn train(p: &Params, o: &Options, report: &mut dyn FnMut(&Round)) -> Result<
     });
     let mut adam_k = Adam::new(2);
     let mut rounds = Vec::new();
+    let mut last = None;
     let mut adam = Adam::new(m.params.len());
     for round in 1..=o.rounds {
         let t0 = Instant::now();
@@ -394,26 +395,27 @@ pub fn train(p: &Params, o: &Options, report: &mut dyn FnMut(&Round)) -> Result<
         };
         report(&r);
         rounds.push(r);
-        if certified || Instant::now() >= deadline {
-            return Ok(Trained {
-                network: net,
-                certified,
-                rounds,
-                outcome,
-                seconds: start.elapsed().as_secs_f64(),
-                lqr,
-                controller: k.map(|k| LinearController { k }),
-            });
+        let stop = certified || Instant::now() >= deadline;
+        last = Some((net, outcome, certified));
+        if stop {
+            break;
         }
     }
-    let net = m.network();
-    let outcome = prove(&net, p, k, o.prover_boxes, deadline);
-    let certified = outcome
-        .conditions
-        .iter()
-        .all(|c| c.verdict == crate::verdict::Verdict::Certified);
+    // The last round's network and proof (with no round at all: the LQR start, proved).
+    let (network, outcome, certified) = match last {
+        Some(x) => x,
+        None => {
+            let net = m.network();
+            let outcome = prove(&net, p, k, o.prover_boxes, deadline);
+            let ok = outcome
+                .conditions
+                .iter()
+                .all(|c| c.verdict == crate::verdict::Verdict::Certified);
+            (net, outcome, ok)
+        }
+    };
     Ok(Trained {
-        network: net,
+        network,
         certified,
         rounds,
         outcome,

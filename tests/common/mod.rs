@@ -208,3 +208,31 @@ pub fn mission_certificate(name: &str) -> PathBuf {
     std::fs::rename(&partial, &cert).unwrap();
     cert
 }
+
+/// The shipped 2-6-1 for the paper's car with the mission certificate of `paths/NAME`
+/// (built in-process; the CLI-made file is `mission_certificate`).
+pub struct MissionFx {
+    pub cert: clfcert::certificate::Certificate,
+    pub model: Model,
+    pub params: Params,
+    pub path: clfcert::path::Path,
+}
+
+pub fn mission_fixture(name: &str) -> MissionFx {
+    use clfcert::mission;
+    let model = shipped("paper_car_2x6.json");
+    let params = clfcert::vehicle::load_vehicle(&path("certificates/paper_car.toml")).unwrap();
+    let setup = Setup::new(model.network.clone(), params.clone(), model.controller);
+    let base = mission::base(&setup);
+    let l = clfcert::path::files::load(&root().join("paths").join(name)).unwrap();
+    let c = mission::check(&setup, &base, &l.path, l.car, &mission::Options::default());
+    let cert = c
+        .certificate(&model, &setup, &base)
+        .expect("a certified mission");
+    MissionFx {
+        cert,
+        model,
+        params,
+        path: l.path,
+    }
+}
