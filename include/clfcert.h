@@ -17,7 +17,7 @@ enum ClfcertStatus
   CLFCERT_STATUS_OK = 0,
   CLFCERT_STATUS_NULL_POINTER = 1,
   /**
-   * A path argument is not UTF-8.
+   * A path argument is not UTF-8 (only where paths must be: not on Unix).
    */
   CLFCERT_STATUS_INVALID_UTF8 = 2,
   /**

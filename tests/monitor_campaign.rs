@@ -440,6 +440,8 @@ fn faulty_sources_never_leave_the_funnel_with_the_monitor() {
     let w = report(&f, "with the monitor", &with);
     let wo = report(&f, "without the monitor (same seeds)", &without);
     assert!(w.runs >= 10_000);
+    // A guard on the harness itself (the monitor's assumption): fails if the truncation of
+    // the simulated noise is ever loosened.
     assert_eq!(w.over_bound, 0, "the noise is truncated to the bound");
     assert_eq!(w.left, 0, "a monitored run left the funnel");
     assert_eq!(w.collided, 0, "a monitored run touched an obstacle");

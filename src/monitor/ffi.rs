@@ -21,7 +21,7 @@ use std::path::Path;
 pub enum ClfcertStatus {
     Ok = 0,
     NullPointer = 1,
-    /// A path argument is not UTF-8.
+    /// A path argument is not UTF-8 (only where paths must be: not on Unix).
     InvalidUtf8 = 2,
     /// A file could not be read or parsed (model, vehicle, certificate, path, config).
     BadInput = 3,
@@ -136,6 +136,14 @@ unsafe fn path_arg<'a>(
     }
     // SAFETY: the caller passes a NUL-terminated string (the documented contract).
     let s = unsafe { CStr::from_ptr(p) };
+    // On Unix a path is bytes: any NUL-terminated string names a file.
+    #[cfg(unix)]
+    {
+        use std::os::unix::ffi::OsStrExt;
+        let _ = what;
+        Ok(Some(Path::new(std::ffi::OsStr::from_bytes(s.to_bytes()))))
+    }
+    #[cfg(not(unix))]
     match s.to_str() {
         Ok(s) => Ok(Some(Path::new(s))),
         Err(_) => Err(fail(
