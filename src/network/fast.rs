@@ -58,7 +58,7 @@ pub fn tanh_branchless(z: f64) -> f64 {
     let x = 2.0 * a;
     // Small: the Taylor series of expm1 on [0, 1.1].
     let xs = x.min(1.1);
-    let small = expm1_taylor(xs);
+    let small = fast_expm1(xs);
     // Large: e^x − 1 with e^x = 2^k e^r.
     let kf = x.mul_add(std::f64::consts::LOG2_E, MAGIC) - MAGIC;
     let r = (x - kf * LN2_HI) - kf * LN2_LO;
@@ -67,28 +67,6 @@ pub fn tanh_branchless(z: f64) -> f64 {
     let big = exp_poly(r) * scale - 1.0;
     let e = if a < 0.55 { small } else { big };
     (e / (e + 2.0)).copysign(z)
-}
-
-#[inline(always)]
-fn expm1_taylor(x: f64) -> f64 {
-    const INV: [f64; 18] = {
-        let mut t = [0.0; 18];
-        let mut f = 1.0;
-        let mut n = 1;
-        while n <= 18 {
-            f *= n as f64;
-            t[n - 1] = 1.0 / f;
-            n += 1;
-        }
-        t
-    };
-    let mut s = INV[17];
-    let mut i = 17;
-    while i > 0 {
-        i -= 1;
-        s = s.mul_add(x, INV[i]);
-    }
-    s * x
 }
 
 /// tanh from exp (`fast_exp`): 1 − 2/(e^{2|z|} + 1) with the sign of z, and z itself below
@@ -125,7 +103,7 @@ pub fn fast_exp(x: f64) -> f64 {
 }
 
 /// e^x − 1 for 0 ≤ x ≤ 1.1 by its Taylor polynomial (degree 18, remainder < 1e-17).
-#[inline]
+#[inline(always)]
 fn fast_expm1(x: f64) -> f64 {
     // 1/n! for n = 1..=18.
     const INV: [f64; 18] = {
