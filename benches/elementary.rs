@@ -1,9 +1,9 @@
 //! `cargo bench --bench elementary`: the cost of one enclosure of tanh — the table method of
 //! `src/elementary` against inari's MPFR tanh — and of one box evaluation of the 2-6-1 CLF
 //! with its gradient and Hessian. Medians of 11 runs of 10⁵ (10⁴ for MPFR) calls.
-use clfcert::activation::Order;
-use clfcert::arith::{Inari, iv};
-use clfcert::network::Workspace;
+use clfcert::interval::{Inari, iv};
+use clfcert_core::activation::Order;
+use clfcert_core::network::{Evaluate, Workspace};
 use std::hint::black_box;
 use std::time::Instant;
 
@@ -24,7 +24,7 @@ fn median_ns(reps: usize, n: usize, mut f: impl FnMut(usize)) -> f64 {
 fn main() {
     let xs: Vec<f64> = (0..1024).map(|i| -5.0 + 10.0 * i as f64 / 1024.0).collect();
     let table = median_ns(11, 100_000, |i| {
-        black_box(clfcert::elementary::tanh(black_box(xs[i % 1024])));
+        black_box(clfcert_core::elementary::tanh(black_box(xs[i % 1024])));
     });
     let mpfr = median_ns(11, 10_000, |i| {
         let x = xs[i % 1024];
@@ -37,7 +37,7 @@ fn main() {
     println!("tanh point enclosure (table, portable): {table:8.1} ns");
     println!("tanh interval, inari MPFR:              {mpfr:8.1} ns");
     println!("inari interval mul_add (reference):     {fma:8.1} ns");
-    let m = clfcert::model::load_model(std::path::Path::new(concat!(
+    let m = clfcert_input::model::load_model(std::path::Path::new(concat!(
         env!("CARGO_MANIFEST_DIR"),
         "/certificates/paper_car_2x6.json"
     )))

@@ -3,10 +3,11 @@
 //! closed-loop trajectory, and the allocations made by the checks (a counting allocator).
 //! Targets: median < 1 µs, 99.9th percentile < 5 µs, 0 allocations.
 use clfcert::conditions::Setup;
-use clfcert::mission::{self, Options};
+use clfcert::mission;
+use clfcert::mission::Options;
 use clfcert::monitor::{Config, Measurement, Monitor, Verdict};
-use clfcert::path::files::load;
-use clfcert::vehicle::load_vehicle;
+use clfcert_input::path::files::load;
+use clfcert_input::vehicle::load_vehicle;
 use std::alloc::{GlobalAlloc, Layout, System};
 use std::path::Path;
 use std::sync::atomic::{AtomicUsize, Ordering};
@@ -28,7 +29,8 @@ static A: Counting = Counting;
 
 fn main() {
     let root = Path::new(env!("CARGO_MANIFEST_DIR"));
-    let model = clfcert::model::load_model(&root.join("certificates/paper_car_2x6.json")).unwrap();
+    let model =
+        clfcert_input::model::load_model(&root.join("certificates/paper_car_2x6.json")).unwrap();
     let params = load_vehicle(&root.join("certificates/paper_car.toml")).unwrap();
     let setup = Setup::new(model.network.clone(), params.clone(), model.controller);
     let base = mission::base(&setup);

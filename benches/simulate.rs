@@ -4,7 +4,7 @@
 use clfcert::controllers::Plant;
 use clfcert::controllers::alg1::Alg1;
 use clfcert::controllers::mpc::{Mpc, Weights};
-use clfcert::model::load_model;
+use clfcert_input::model::load_model;
 use std::hint::black_box;
 use std::path::Path;
 use std::process::Command;

@@ -5,7 +5,7 @@
 use clfcert::analyze::{Options as AnalyzeOptions, analyze};
 use clfcert::conditions::Setup;
 use clfcert::train::{Options, train};
-use clfcert::vehicle::load_vehicle;
+use clfcert_input::vehicle::load_vehicle;
 use std::path::Path;
 use std::time::Instant;
 

@@ -5,13 +5,14 @@
 //! 2. A thin-margin model: the shipped 2-6-1 with r_in just above the radius r* of the
 //!    pocket around the origin where its decrease condition fails. The smaller r_in − r*,
 //!    the thinner the margin; which engine certifies down to which gap.
-use clfcert::bnb::{Method, Silent};
+use clfcert::bnb::Silent;
 use clfcert::certify::{Engine, Evidence, Options, Outcome, certify};
-use clfcert::conditions::ConditionKind::*;
 use clfcert::conditions::Setup;
-use clfcert::model::load_model;
 use clfcert::residual::Z3Options;
-use clfcert::vehicle::load_vehicle;
+use clfcert_cert::ConditionKind::*;
+use clfcert_cert::Method;
+use clfcert_input::model::load_model;
+use clfcert_input::vehicle::load_vehicle;
 use std::path::Path;
 use std::time::Instant;
 

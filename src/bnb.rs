@@ -13,44 +13,11 @@
 //! binary64 midpoints, shared boundaries), which is what a certificate stores and the
 //! checker re-derives.
 
-use crate::region::Box2;
+use clfcert_cert::{Box2, Counterexample, Method, Shard};
+use clfcert_core::region::BoxOps;
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 use std::time::Instant;
-
-/// How a leaf was closed.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
-#[serde(rename_all = "snake_case")]
-pub enum Method {
-    /// Natural interval extension over the (contracted) box.
-    Interval,
-    /// Mean-value (centred) form around the box centre.
-    MeanValue,
-    /// An SMT query (z3) proved that box ∩ set holds no violation; the queries are kept.
-    Smt,
-    /// Proved disjoint from the set.
-    Outside,
-    /// Not closed (budget or minimum width reached).
-    Open,
-    /// Left to another shard of a split proof (`certify --shard K/N`); only in partial
-    /// certificates, replaced by `clfcert merge`.
-    Shard,
-}
-
-/// A point where a condition provably fails, with the enclosure that shows it.
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct Counterexample {
-    pub state: [f64; 2],
-    /// Enclosure of the violated quantity at the state (lies on the wrong side).
-    pub value: [f64; 2],
-    /// The parameter corner where it fails, in words (e.g. `kappa = 0.4, L = 0.3`).
-    pub at: String,
-    /// For the ROA condition: the angle φ of the outer-circle point r_out·(cos φ, sin φ)
-    /// whose V is at most the V at `state`.
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub circle_angle: Option<f64>,
-}
 
 /// What a judge says about one box.
 #[derive(Clone, Debug)]
@@ -277,33 +244,6 @@ pub struct Silent;
 
 impl Progress for Silent {
     fn level(&self, _: usize, _: usize) {}
-}
-
-/// One part of a proof split across machines: part `index` (1-based) of `count`.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct Shard {
-    pub index: u32,
-    pub count: u32,
-    /// The initial cover: the root split `depth` times, alternating d and θ (2^depth boxes,
-    /// numbered in pre-order); box i belongs to part (i mod count) + 1.
-    pub depth: u32,
-}
-
-impl Shard {
-    /// Part `index` of `count`, with an initial cover of at least 4·count boxes (and 16).
-    pub fn new(index: u32, count: u32) -> Shard {
-        let depth = (32 - (4 * count.max(1) - 1).leading_zeros()).max(4);
-        Shard {
-            index,
-            count,
-            depth,
-        }
-    }
-
-    pub fn owns(&self, initial_box: usize) -> bool {
-        initial_box as u32 % self.count + 1 == self.index
-    }
 }
 
 /// The tree of the initial cover of a sharded proof: the root split `depth` times

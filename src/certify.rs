@@ -5,27 +5,30 @@
 //! the attained side of the margin). Then branch and bound covers the set. The certified
 //! side of the margin is the worst bound over the closed leaves.
 
-use crate::activation::Order;
-use crate::arith::{F64, iv};
-use crate::bnb::{self, Budget, Counterexample, Progress, Search, Shard, Stop};
+use crate::bnb::{Budget, Progress, Search, Stop};
 use crate::conditions::controller::{ControllerJudge, max_steering, worst_point};
 use crate::conditions::decrease::DecreaseJudge;
 use crate::conditions::level::{LevelJudge, Side};
-use crate::conditions::{ConditionKind, Setup, Ws, jet};
-use crate::dynamics::{Frenet, decrease_tilde, lie_tilde};
-use crate::network::Workspace;
-use crate::region::{Shape, circle_point};
+use crate::conditions::{Setup, Ws, jet};
+use crate::interval::iv;
 use crate::residual::{
     CrossCheck, Residual, Z3Options, Z3Stats, cross_check, resolve_open, z3_engine,
 };
-use crate::sampling;
-use crate::verdict::Verdict;
+use crate::{bnb, sampling};
+use clfcert_cert::verdict::Verdict;
+use clfcert_cert::{Claim, ConditionKind, Counterexample, Shape, Shard};
+use clfcert_core::activation::Order;
+use clfcert_core::arith::F64;
+use clfcert_core::dynamics::{Frenet, decrease_tilde, lie_tilde};
+use clfcert_core::network::{Evaluate, Workspace};
+use clfcert_core::region::{ShapeOps, circle_point};
 use std::time::Instant;
 
 /// What to prove and with which budget.
 #[derive(Clone, Debug)]
 pub struct Options {
-    pub conditions: Vec<ConditionKind>,
+    /// What to certify: the claim's conditions are proved, in their canonical order.
+    pub claim: Claim,
     pub budget: Budget,
     /// Grid resolution of the float search (n×n candidates).
     pub samples: usize,
@@ -49,9 +52,9 @@ pub enum Engine {
 }
 
 impl Options {
-    pub fn new(conditions: Vec<ConditionKind>) -> Options {
+    pub fn new(claim: impl Into<Claim>) -> Options {
         Options {
-            conditions,
+            claim: claim.into(),
             budget: Budget::default(),
             samples: 48,
             z3: Some(Z3Options::default()),
@@ -59,6 +62,16 @@ impl Options {
             cross_check: 0,
             shard: None,
         }
+    }
+}
+
+/// The claim a model is certified for when none is asked: `closed_loop` when it comes with
+/// a linear law, else `invariance`.
+pub fn default_claim(controller: bool) -> Claim {
+    if controller {
+        Claim::ClosedLoop
+    } else {
+        Claim::Invariance
     }
 }
 
@@ -121,7 +134,7 @@ impl ConditionResult {
     }
 
     /// The boxes left open.
-    pub fn open_boxes(&self) -> Vec<crate::region::Box2> {
+    pub fn open_boxes(&self) -> Vec<clfcert_cert::Box2> {
         match &self.evidence {
             Evidence::Cover(s) => s.open_boxes(),
             Evidence::Levels { disc, circle, .. } => {
@@ -137,6 +150,8 @@ impl ConditionResult {
 /// The result of a run.
 #[derive(Clone, Debug)]
 pub struct Outcome {
+    /// The claim the run set out to certify.
+    pub claim: Claim,
     pub conditions: Vec<ConditionResult>,
     pub verdict: Verdict,
     /// V(0) enclosed.
@@ -152,7 +167,7 @@ impl Outcome {
     }
 
     /// The verdict the guarantees of `analyze`, `mission` and the monitor rest on:
-    /// decrease on A and β_in < β* (MATH.md). `None` unless both were asked.
+    /// decrease on A and β_in < β* (docs/math.md). `None` unless both were asked.
     pub fn invariance(&self) -> Option<Verdict> {
         let d = self.get(ConditionKind::Decrease)?;
         let r = self.get(ConditionKind::Roa)?;
@@ -168,7 +183,7 @@ impl Outcome {
 /// accumulating z3's figures into `r`.
 fn cover<J: bnb::Judge + Residual>(
     judge: &J,
-    root: crate::region::Box2,
+    root: clfcert_cert::Box2,
     opts: &Options,
     progress: &dyn Progress,
     r: &mut ConditionResult,
@@ -231,7 +246,7 @@ pub fn certify(setup: &Setup, opts: &Options, progress: &dyn Progress) -> Outcom
     )
     .v;
     let mut results: Vec<ConditionResult> = Vec::new();
-    for &kind in &opts.conditions {
+    for kind in opts.claim.required() {
         progress.begin(kind.name());
         let t = Instant::now();
         let mut r = match kind {
@@ -252,6 +267,7 @@ pub fn certify(setup: &Setup, opts: &Options, progress: &dyn Progress) -> Outcom
     }
     let verdict = Verdict::worst(results.iter().map(|r| r.verdict));
     Outcome {
+        claim: opts.claim.clone(),
         conditions: results,
         verdict,
         v0: [v0.inf(), v0.sup()],

@@ -8,21 +8,23 @@
 //! vehicle = "paper_car.toml"
 //! certificate = "paper_car_2x6.cert.json"
 //! exports = ["paper_car_2x6.onnx"]   # other files of the same network (optional)
+//! require = "invariance"              # the claim it must carry (the default)
 //! ```
 //!
 //! The gate passes when every entry's certificate re-verifies with the independent checker
 //! against the current model and vehicle files (hashes, every leaf, every figure) with the
-//! verdict `certified`, every export parses to exactly the same network (and, when it stores
+//! verdict `certified`, certifies a claim that includes the entry's `require` (`invariance`:
+//! decrease, positivity, roa; `closed_loop`: those and the two controller conditions; or a
+//! comma-separated list), every export parses to exactly the same network (and, when it stores
 //! one, the same linear law), and every file of the directory that the manifest does not name
 //! fails to read as a model (whatever its name: the readers also go by content). Entries are
 //! plain file names, each model listed once. Each failure names the file and the problem.
 
-use crate::certificate::Certificate;
-use crate::checker::audit;
-use crate::error::InputError;
-use crate::model::load_model;
-use crate::vehicle::load_vehicle;
-use crate::verdict::Verdict;
+use clfcert_cert::{Claim, Verdict};
+use clfcert_check::{Inputs, audit};
+use clfcert_input::error::InputError;
+use clfcert_input::model::load_model;
+use clfcert_input::vehicle::load_vehicle;
 use serde::{Deserialize, Serialize};
 use std::path::Path;
 
@@ -40,6 +42,10 @@ struct Entry {
     certificate: String,
     #[serde(default)]
     exports: Vec<String>,
+    /// The claim the certificate must carry: `invariance` (the default), `closed_loop`, or a
+    /// comma-separated list of conditions.
+    #[serde(default)]
+    require: Option<String>,
 }
 
 /// The gate's finding for one model.
@@ -101,7 +107,21 @@ pub fn gate(dir: &Path) -> Result<GateReport, InputError> {
         named.insert(e.certificate.clone());
         named.extend(e.exports.iter().cloned());
     }
-    let models: Vec<ModelReport> = manifest.model.iter().map(|e| check(dir, e)).collect();
+    let mut required = Vec::new();
+    for e in &manifest.model {
+        let claim = match &e.require {
+            None => Claim::Invariance,
+            Some(r) => Claim::parse(r)
+                .map_err(|why| InputError::at(&mpath, format!("{}: require", e.model), why))?,
+        };
+        required.push(claim);
+    }
+    let models: Vec<ModelReport> = manifest
+        .model
+        .iter()
+        .zip(&required)
+        .map(|(e, r)| check(dir, e, r))
+        .collect();
     // Every file the manifest does not name is tried as a model, whatever its name (the
     // readers go by content when the extension says nothing): one that reads is unlisted.
     let mut unlisted = Vec::new();
@@ -126,27 +146,27 @@ pub fn gate(dir: &Path) -> Result<GateReport, InputError> {
     })
 }
 
-fn check(dir: &Path, e: &Entry) -> ModelReport {
+fn check(dir: &Path, e: &Entry, required: &Claim) -> ModelReport {
     let t = std::time::Instant::now();
     let mut problems = Vec::new();
     let mut verdict = None;
     let loaded = (
         load_model(&dir.join(&e.model)),
         load_vehicle(&dir.join(&e.vehicle)),
-        Certificate::load(&dir.join(&e.certificate)),
+        clfcert_input::certificate::load_certificate(&dir.join(&e.certificate)),
     );
     match loaded {
         (Ok(model), Ok(params), Ok(cert)) => {
-            let r = audit(&cert, &model, &params, model.controller, None);
+            let inputs = Inputs {
+                model: &model,
+                params: &params,
+                controller: model.controller,
+                path: None,
+                smt: None,
+            };
+            let r = audit(&cert, &inputs);
             verdict = Some(r.verdict);
-            problems.extend(r.problems.iter().map(|p| format!("{}: {p}", e.certificate)));
-            for c in &r.conditions {
-                problems.extend(
-                    c.problems
-                        .iter()
-                        .map(|p| format!("{} ({}): {p}", e.certificate, c.name.name())),
-                );
-            }
+            problems.extend(r.all_problems().map(|p| format!("{}: {p}", e.certificate)));
             if r.smt_unchecked > 0 {
                 problems.push(format!(
                     "{}: {} leaves closed by z3 are not re-checked by the gate",
@@ -161,6 +181,21 @@ fn check(dir: &Path, e: &Entry) -> ModelReport {
                     "{}: verdict {} (the gate needs certified)",
                     e.certificate,
                     r.verdict.as_str()
+                ));
+            }
+            let missing: Vec<&str> = required
+                .required()
+                .into_iter()
+                .filter(|k| !cert.claim.required().contains(k))
+                .map(|k| k.name())
+                .collect();
+            if !missing.is_empty() {
+                problems.push(format!(
+                    "{}: certifies the claim {}, the manifest requires {} (missing: {})",
+                    e.certificate,
+                    cert.claim,
+                    required,
+                    missing.join(", ")
                 ));
             }
             for x in &e.exports {

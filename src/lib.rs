@@ -1,35 +1,34 @@
 //! clfcert: formal certification and audit of neural control Lyapunov functions (CLFs) for
-//! path following. See `README.md`, `docs/` and `../shared/MATH.md` for what is proved.
-pub mod activation;
+//! path following — the prover and the commands built on it. See `README.md`, and
+//! `docs/math.md` for what is proved.
+//!
+//! The workspace around it (docs/architecture.md): `clfcert-cert` (the certificate's wire
+//! format), `clfcert-input` (the readers of every input file), `clfcert-core` (the portable
+//! arithmetic shared with the runtime monitor) and `clfcert-check` (the independent checker,
+//! which depends on none of this crate).
 pub mod analyze;
-pub mod arith;
 pub mod bnb;
 pub mod certificate;
 pub mod certify;
-pub mod checker;
 pub mod conditions;
 pub mod controllers;
-pub mod dynamics;
-pub mod elementary;
 pub mod error;
 pub mod gate;
+pub mod interval;
 pub mod merge;
 pub mod mission;
-pub mod model;
 pub mod monitor;
-pub mod network;
-pub mod path;
-pub mod region;
 pub mod report;
 pub mod residual;
 pub mod sampling;
 pub mod simulate;
+pub mod smt;
 pub mod train;
-pub mod vehicle;
-pub mod verdict;
 
-/// The soundness argument and the file formats, as written in `docs/`.
+/// The specification, the soundness argument and the file formats, as written in `docs/`.
 pub mod docs {
+    #[doc = include_str!("../docs/math.md")]
+    pub mod math {}
     #[doc = include_str!("../docs/soundness.md")]
     pub mod soundness {}
     #[doc = include_str!("../docs/formats.md")]
@@ -49,4 +48,3 @@ pub mod docs {
     #[doc = include_str!("../docs/table1.md")]
     pub mod table1 {}
 }
-pub mod smt;

@@ -9,11 +9,11 @@
 //! subtrees under the common prefix. The result is an ordinary certificate: `clfcert audit`
 //! re-checks it like any other (the merge itself proves nothing).
 
-use crate::bnb::{Counterexample, Method};
-use crate::certificate::{Certificate, ConditionCert, Cover, Leaf, Proof};
-use crate::conditions::ConditionKind;
-use crate::error::InputError;
-use crate::verdict::Verdict;
+use clfcert_cert::verdict::Verdict;
+use clfcert_cert::{
+    Certificate, ConditionCert, ConditionKind, Counterexample, Cover, Leaf, Method, Proof,
+};
+use clfcert_input::error::InputError;
 use inari::Interval;
 use std::path::PathBuf;
 

@@ -14,14 +14,11 @@
 //! Margins are enclosures `[lo, hi]` of the condition's extreme value; what it means and
 //! which sign is needed is in `margin_meaning`.
 
-use crate::bnb::{Counterexample, Stop};
+use crate::bnb::Stop;
 use crate::certify::{ConditionResult, Evidence, Outcome};
-use crate::conditions::ConditionKind;
-use crate::model::LinearController;
-use crate::region::Box2;
 use crate::residual::{CrossCheck, Z3Stats};
-use crate::vehicle::Params;
-use crate::verdict::Verdict;
+use clfcert_cert::verdict::Verdict;
+use clfcert_cert::{Box2, ConditionKind, Counterexample, LinearController, Params};
 use serde::{Deserialize, Serialize};
 
 /// At most this many open boxes are listed per condition (all are counted).

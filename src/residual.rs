@@ -9,13 +9,14 @@
 //! are resolved in parallel and grafted back in leaf order, so the result is deterministic
 //! given z3's answers.
 
-use crate::bnb::{Counterexample, Graft, Method, Search, Stop};
+use crate::bnb::{Graft, Search, Stop};
 use crate::conditions::decrease::DecreaseJudge;
 use crate::conditions::level::{LevelJudge, Side};
 use crate::conditions::{Setup, Ws};
-use crate::region::{Box2, Shape};
 use crate::smt::encode::{Claim, query};
 use crate::smt::{Answer, solve};
+use clfcert_cert::{Box2, Counterexample, Method, Shape};
+use clfcert_core::region::{BoxOps, ShapeOps};
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 use std::time::Instant;
@@ -272,7 +273,7 @@ pub fn resolve_leaves<R: Residual>(r: &R, search: &mut Search, o: &Z3Options) ->
 /// boxes disjoint from the set dropped, one query per remaining box (no further splits).
 pub fn z3_engine<R: Residual>(r: &R, root: Box2, depth: u32, o: &Z3Options) -> (Search, Z3Stats) {
     use crate::bnb::{Node, Tree};
-    use crate::region::Overlap;
+    use clfcert_core::region::Overlap;
     let start = Instant::now();
     let mut tree = Tree {
         boxes: vec![root],

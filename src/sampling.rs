@@ -2,8 +2,10 @@
 //! never decides a verdict; it only proposes points that interval arithmetic then checks
 //! (a counterexample, or the attained side of a margin).
 
-use crate::network::{Network, Workspace};
-use crate::region::Shape;
+use clfcert_cert::Shape;
+use clfcert_core::network::Workspace;
+use clfcert_core::region::{BoxOps, ShapeOps};
+use clfcert_input::network::Network;
 
 /// A float objective evaluated with a reusable network workspace.
 pub type Objective<'a> = dyn Fn(&mut Workspace<f64>, [f64; 2]) -> f64 + Sync + 'a;

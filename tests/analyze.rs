@@ -2,13 +2,16 @@
 //! orderings of the curvature limits, the certificate of the figures.
 mod common;
 
-use clfcert::activation::{Activation, Order};
-use clfcert::analyze::{Analysis, Analyzer, Options, PaperUReq, Sound, analyze};
-use clfcert::arith::F64;
-use clfcert::checker::audit;
+use clfcert::analyze::{Analysis, Analyzer, Options, PaperUReq, analyze};
 use clfcert::conditions::Setup;
-use clfcert::network::{Network, Workspace};
-use clfcert::verdict::Verdict;
+use clfcert_cert::Sound;
+use clfcert_cert::verdict::Verdict;
+use clfcert_check::{Inputs, audit};
+use clfcert_core::activation::Order;
+use clfcert_core::arith::F64;
+use clfcert_core::network::{Evaluate, Workspace};
+use clfcert_input::activation::Activation;
+use clfcert_input::network::Network;
 use common::*;
 use std::process::Command;
 
@@ -97,7 +100,7 @@ fn affine_v_u_req_closed_form_and_no_roa() {
             .iter()
             .any(|n| n.contains("no region of attraction"))
     );
-    // Curvature limits on A, in the order MATH.md proves (gap ≤ 1 here).
+    // Curvature limits on A, in the order docs/math.md proves (gap ≤ 1 here).
     let cl = &out.curvature_limit;
     let (p, e, d) = (
         cl.paper.a.unwrap(),
@@ -199,7 +202,7 @@ fn shipped_figures_contain_dense_samples() {
     }
     assert!(
         matches!(a.u_req.paper, PaperUReq::Unbounded { .. }),
-        "MATH.md: unbounded for a useful CLF"
+        "docs/math.md: unbounded for a useful CLF"
     );
     // Curvature limits: paper ≤ exact ≤ direct on the same region (gap ≤ 1), and the smaller
     // d_max of the region of attraction gives larger limits.
@@ -235,9 +238,9 @@ fn shipped_figures_contain_dense_samples() {
     let sm = st.sampled.as_ref().unwrap();
     assert!(sm.epsilon > 0.0 && sm.deviation.outer[1] >= st.continuous.outer[1]);
     // The figures' certificate audits.
-    let mut cert = clfcert::certificate::Certificate::new(&m, &setup, &done.base);
+    let mut cert = clfcert::certificate::build(&m, &setup, &done.base);
     cert.figures = done.figures.clone();
-    let r = audit(&cert, &m, &setup.params, None, None);
+    let r = audit(&cert, &Inputs::new(&m, &setup.params, None));
     assert!(r.valid && r.figures_checked > 20, "{:?}", r.problems);
     // A figure claimed beyond its proof is caught.
     let f = cert
@@ -246,7 +249,7 @@ fn shipped_figures_contain_dense_samples() {
         .find(|f| f.name == "roa.d.max")
         .unwrap();
     f.value[1] -= 1e-3;
-    assert!(!audit(&cert, &m, &setup.params, None, None).valid);
+    assert!(!audit(&cert, &Inputs::new(&m, &setup.params, None)).valid);
 }
 
 #[test]

@@ -2,20 +2,21 @@
 //! honestly verified; and prove → write → check with a fresh checker round-trips.
 mod common;
 
-use clfcert::activation::Activation;
-use clfcert::certificate::Certificate;
 use clfcert::certify::{Options, certify};
-use clfcert::checker::audit;
-use clfcert::conditions::{ConditionKind, Setup};
-use clfcert::model::parse_model;
-use clfcert::network::Network;
-use clfcert::vehicle::parse_vehicle;
+use clfcert::conditions::Setup;
+use clfcert_cert::{Certificate, ConditionKind};
+use clfcert_check::{Inputs, audit};
+use clfcert_core::network::Evaluate;
+use clfcert_input::activation::Activation;
+use clfcert_input::model::parse_model;
+use clfcert_input::network::Network;
+use clfcert_input::vehicle::parse_vehicle;
 use common::*;
 use proptest::prelude::*;
 use serde_json::Value;
 use std::path::Path;
 
-fn certificate_for(name: &str) -> (clfcert::model::Model, Setup, Certificate) {
+fn certificate_for(name: &str) -> (clfcert_input::model::Model, Setup, Certificate) {
     let m = shipped(name);
     let setup = Setup::new(m.network.clone(), paper(), m.controller);
     let o = certify(
@@ -23,7 +24,7 @@ fn certificate_for(name: &str) -> (clfcert::model::Model, Setup, Certificate) {
         &Options::new(ConditionKind::ALL.to_vec()),
         &clfcert::bnb::Silent,
     );
-    let c = Certificate::new(&m, &setup, &o);
+    let c = clfcert::certificate::build(&m, &setup, &o);
     (m, setup, c)
 }
 
@@ -44,11 +45,11 @@ fn numbers(v: &Value, at: String, out: &mut Vec<String>) {
 
 /// Max of D̃ (f64, dense grid) over a box ∩ A, or None when no sample lies in A.
 fn sampled_max_d(net: &Network, b: [f64; 4]) -> Option<f64> {
-    use clfcert::activation::Order;
-    use clfcert::arith::F64;
-    use clfcert::dynamics::{Frenet, decrease_tilde};
+    use clfcert_core::activation::Order;
+    use clfcert_core::arith::F64;
+    use clfcert_core::dynamics::{Frenet, decrease_tilde};
     let p = paper();
-    let mut ws = clfcert::network::Workspace::new(net, 0.0);
+    let mut ws = clfcert_core::network::Workspace::new(net, 0.0);
     let mut best: Option<f64> = None;
     let n = if b[1] - b[0] > 1.0 { 300 } else { 24 };
     for i in 0..=n {
@@ -88,12 +89,14 @@ fn annulus_min_v(net: &Network) -> f64 {
 #[test]
 fn every_edit_is_caught_or_honestly_verified() {
     let (m, setup, cert) = certificate_for("paper_car_2x6.json");
-    assert!(audit(&cert, &m, &setup.params, setup.controller, None).valid);
+    assert!(audit(&cert, &Inputs::new(&m, &setup.params, setup.controller)).valid);
     let base = serde_json::to_value(&cert).unwrap();
     let mut paths = Vec::new();
     numbers(&base, String::new(), &mut paths);
     // Every number outside the leaf lists, and a spread of the leaf numbers.
-    let (leafy, other): (Vec<_>, Vec<_>) = paths.into_iter().partition(|p| p.contains("/leaves/"));
+    let (leafy, other): (Vec<_>, Vec<_>) = paths
+        .into_iter()
+        .partition(|p| p.to_string().contains("/leaves/"));
     let mut chosen = other;
     chosen.extend(leafy.iter().step_by((leafy.len() / 300).max(1)).cloned());
     let (mut caught, mut honest) = (0, 0);
@@ -104,14 +107,17 @@ fn every_edit_is_caught_or_honestly_verified() {
         let delta = (x.abs() * 1e-3).max(1e-6);
         let new = if n % 2 == 0 { x + delta } else { x - delta };
         *v.pointer_mut(at).unwrap() = serde_json::json!(new);
-        let edited = match Certificate::parse(Path::new("c.json"), &v.to_string()) {
+        let edited = match clfcert_input::certificate::parse_certificate(
+            Path::new("c.json"),
+            &v.to_string(),
+        ) {
             Ok(c) => c,
             Err(_) => {
                 caught += 1;
                 continue;
             }
         };
-        if !audit(&edited, &m, &setup.params, setup.controller, None).valid {
+        if !audit(&edited, &Inputs::new(&m, &setup.params, setup.controller)).valid {
             caught += 1;
             continue;
         }
@@ -156,15 +162,15 @@ fn every_edit_is_caught_or_honestly_verified() {
     // Structural edits: the split string and the closing methods.
     let mut c = cert.clone();
     let s = c.conditions[0].proof.clone();
-    if let clfcert::certificate::Proof::Cover { mut cover } = s {
+    if let clfcert_cert::Proof::Cover { mut cover } = s {
         let i = cover.splits.find('d').unwrap();
         cover.splits.replace_range(i..i + 1, "t");
-        c.conditions[0].proof = clfcert::certificate::Proof::Cover { cover };
-        assert!(!audit(&c, &m, &setup.params, setup.controller, None).valid);
+        c.conditions[0].proof = clfcert_cert::Proof::Cover { cover };
+        assert!(!audit(&c, &Inputs::new(&m, &setup.params, setup.controller)).valid);
     }
     let mut c = cert.clone();
-    c.verdict = clfcert::verdict::Verdict::Inconclusive;
-    assert!(!audit(&c, &m, &setup.params, setup.controller, None).valid);
+    c.verdict = clfcert_cert::verdict::Verdict::Inconclusive;
+    assert!(!audit(&c, &Inputs::new(&m, &setup.params, setup.controller)).valid);
 }
 
 #[test]
@@ -175,11 +181,11 @@ fn edited_model_or_vehicle_files_are_caught() {
     let i = text.find("2.498809576034546").unwrap();
     let edited = format!("{}2.498809576034547{}", &text[..i], &text[i + 17..]);
     let m2 = parse_model(Path::new("m.json"), edited.as_bytes()).unwrap();
-    let r = audit(&cert, &m2, &setup.params, setup.controller, None);
-    assert!(!r.valid && r.problems[0].contains("SHA-256"));
+    let r = audit(&cert, &Inputs::new(&m2, &setup.params, setup.controller));
+    assert!(!r.valid && r.problems[0].to_string().contains("SHA-256"));
     // Whitespace only: the same network, but the certificate binds to the file's bytes.
     let m3 = parse_model(Path::new("m.json"), format!("{text}\n").as_bytes()).unwrap();
-    assert!(!audit(&cert, &m3, &setup.params, setup.controller, None).valid);
+    assert!(!audit(&cert, &Inputs::new(&m3, &setup.params, setup.controller)).valid);
     let vtext = std::fs::read_to_string(path("certificates/paper_car.toml")).unwrap();
     for (from, to) in [
         ("speed = 0.5", "speed = 0.51"),
@@ -187,10 +193,13 @@ fn edited_model_or_vehicle_files_are_caught() {
         ("curvature = 0.0", "curvature = 0.01"),
     ] {
         let p = parse_vehicle(Path::new("v.toml"), &vtext.replace(from, to)).unwrap();
-        assert!(!audit(&cert, &m, &p, setup.controller, None).valid, "{to}");
+        assert!(
+            !audit(&cert, &Inputs::new(&m, &p, setup.controller)).valid,
+            "{to}"
+        );
     }
     assert!(
-        !audit(&cert, &m, &setup.params, None, None).valid,
+        !audit(&cert, &Inputs::new(&m, &setup.params, None)).valid,
         "controller dropped"
     );
 }
@@ -216,14 +225,14 @@ proptest! {
     fn prove_write_check_round_trips(seed in any::<u64>(), relu in any::<bool>()) {
         let act = if relu { Activation::Relu } else { Activation::Tanh };
         let net = random_net(seed, act);
-        let json = clfcert::model::to_json(&net, None);
+        let json = clfcert_input::model::to_json(&net, None);
         let m = parse_model(Path::new("r.json"), json.as_bytes()).unwrap();
         let setup = Setup::new(m.network.clone(), paper(), None);
         let opts = Options { budget: clfcert::bnb::Budget { max_boxes: 3000, min_width: 1e-4, deadline: None }, ..Options::new(vec![ConditionKind::Decrease, ConditionKind::Positivity, ConditionKind::Roa]) };
         let o = certify(&setup, &opts, &clfcert::bnb::Silent);
-        let text = Certificate::new(&m, &setup, &o).to_json();
-        let back = Certificate::parse(Path::new("c.json"), &text).unwrap();
-        let r = audit(&back, &m, &setup.params, None, None);
+        let text = clfcert::certificate::build(&m, &setup, &o).to_json();
+        let back = clfcert_input::certificate::parse_certificate(Path::new("c.json"), &text).unwrap();
+        let r = audit(&back, &Inputs::new(&m, &setup.params, None));
         prop_assert!(r.valid, "{:?} {:?}", r.problems, r.conditions.iter().flat_map(|c| c.problems.clone()).collect::<Vec<_>>());
     }
 }

@@ -2,11 +2,10 @@
 //! JUnit, certificates and audit, and bad input (ripgrep's habits).
 mod common;
 
-use clfcert::checker::AuditReport;
-use clfcert::conditions::ConditionKind;
-use clfcert::model::sha256_hex;
 use clfcert::report::CertifyReport;
-use clfcert::verdict::Verdict;
+use clfcert_cert::verdict::Verdict;
+use clfcert_cert::{ConditionKind, sha256_hex};
+use clfcert_check::AuditReport;
 use common::path;
 use std::process::{Command, Output};
 

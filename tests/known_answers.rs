@@ -1,12 +1,11 @@
 //! Hand-built networks whose conditions hold or fail analytically.
 mod common;
 
-use clfcert::activation::Activation;
-use clfcert::conditions::ConditionKind::*;
-use clfcert::model::LinearController;
-use clfcert::network::Network;
-use clfcert::vehicle::Range;
-use clfcert::verdict::Verdict::*;
+use clfcert_cert::ConditionKind::*;
+use clfcert_cert::verdict::Verdict::*;
+use clfcert_cert::{LinearController, Range};
+use clfcert_input::activation::Activation;
+use clfcert_input::network::Network;
 use common::*;
 
 /// V = a d + b θ + c: D̃ = a sin θ − (T/L)|b| with T/L = 1/0.3. On A, |θ| ≤ 0.8, so
@@ -150,7 +149,7 @@ fn linear_controller_known_answers() {
 }
 
 /// The speed only scales D; the largest wheelbase is the worst case; curvature intervals
-/// reduce to their endpoints (MATH.md). With κ ∈ [0, k] the decrease of V = d + θ + 5 fails
+/// reduce to their endpoints (docs/math.md). With κ ∈ [0, k] the decrease of V = d + θ + 5 fails
 /// once the curvature term can beat the steering authority.
 #[test]
 fn parameter_intervals_follow_the_facts() {

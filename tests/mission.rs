@@ -3,12 +3,13 @@
 //! mission certificate's round trip through `audit --path`, and edits of it are caught.
 mod common;
 
-use clfcert::certificate::Certificate;
-use clfcert::checker::{AuditReport, audit_with_path};
 use clfcert::conditions::Setup;
-use clfcert::mission::{self, Base, MissionVerdict, Options, Report};
-use clfcert::path::files::load;
-use clfcert::vehicle::{Params, load_vehicle};
+use clfcert::mission;
+use clfcert::mission::{Base, MissionVerdict, Options, Report};
+use clfcert_cert::{Certificate, Params};
+use clfcert_check::{AuditReport, Inputs, audit as audit_cert};
+use clfcert_input::path::files::load;
+use clfcert_input::vehicle::load_vehicle;
 use serde::Deserialize;
 use std::process::{Command, Output};
 use std::sync::OnceLock;
@@ -431,7 +432,7 @@ fn mission_certificate_round_trips_through_audit() {
     let (code1, r) = audit_json(c, BODY, Some("paths/circle.toml"));
     assert_eq!(code1, 1);
     assert!(
-        r.problems.iter().any(|p| p.contains("SHA-256")),
+        r.problems.iter().any(|p| p.to_string().contains("SHA-256")),
         "{:?}",
         r.problems
     );
@@ -455,10 +456,14 @@ fn edited_mission_certificates_are_caught() {
     let cert = c
         .certificate(&m, &f.setup, &f.base)
         .expect("certified mission");
-    let audit =
-        |cert: &Certificate| audit_with_path(cert, &m, &f.setup.params, None, None, Some(&l.path));
+    let audit = |cert: &Certificate| {
+        audit_cert(
+            cert,
+            &Inputs::new(&m, &f.setup.params, None).with_path(&l.path),
+        )
+    };
     assert!(audit(&cert).valid, "{:?}", audit(&cert).problems);
-    type Edit = (&'static str, fn(&mut clfcert::certificate::MissionCert));
+    type Edit = (&'static str, fn(&mut clfcert_cert::MissionCert));
     let edits: [Edit; 10] = [
         ("c_m above beta*", |m| m.c_m = 0.6),
         ("c_m below V(x0)", |m| m.c_m = m.c0[1] * 0.5),
@@ -481,7 +486,9 @@ fn edited_mission_certificates_are_caught() {
         let r = audit(&e);
         assert!(!r.valid && !r.problems.is_empty(), "{what} not caught");
         assert!(
-            r.problems.iter().all(|p| p.starts_with("mission: ")),
+            r.problems
+                .iter()
+                .all(|p| p.to_string().starts_with("mission: ")),
             "{what}: {:?}",
             r.problems
         );
@@ -498,9 +505,12 @@ fn edited_mission_certificates_are_caught() {
     // Another obstacle in the path file: the path's hash no longer matches.
     let text = std::fs::read_to_string(common::path(file)).unwrap()
         + "\n[[obstacle]]\ntype = \"circle\"\ncenter = [12.0, 1.73]\nradius = 0.1\n";
-    let p2 = clfcert::path::files::parse_toml(std::path::Path::new("edited.toml"), &text)
+    let p2 = clfcert_input::path::files::parse_toml(std::path::Path::new("edited.toml"), &text)
         .unwrap()
         .path;
-    let r = audit_with_path(&cert, &m, &f.setup.params, None, None, Some(&p2));
-    assert!(!r.valid && r.problems.iter().any(|p| p.contains("SHA-256")));
+    let r = audit_cert(
+        &cert,
+        &Inputs::new(&m, &f.setup.params, None).with_path(&p2),
+    );
+    assert!(!r.valid && r.problems.iter().any(|p| p.to_string().contains("SHA-256")));
 }

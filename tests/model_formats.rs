@@ -1,7 +1,8 @@
 //! Model readers: ONNX as exporters write it, the JSON/TOML schema, and bad input.
-use clfcert::activation::Activation;
-use clfcert::model::onnx::{self, Precision, WriteOptions};
-use clfcert::model::{load_model, parse_model, to_json};
+use clfcert_core::network::Evaluate;
+use clfcert_input::activation::Activation;
+use clfcert_input::model::onnx::{self, Precision, WriteOptions};
+use clfcert_input::model::{load_model, parse_model, to_json};
 use proptest::prelude::*;
 use std::path::{Path, PathBuf};
 
@@ -230,20 +231,20 @@ proptest! {
     fn vehicle_and_certificate_parsers_never_panic(bytes in proptest::collection::vec(any::<u8>(), 0..300),
                                                    pos in 0..VEHICLE.len(), byte in any::<u8>()) {
         let text = String::from_utf8_lossy(&bytes).into_owned();
-        let _ = clfcert::vehicle::parse_vehicle(Path::new("v.toml"), &text);
-        let _ = clfcert::certificate::Certificate::parse(Path::new("c.json"), &text);
+        let _ = clfcert_input::vehicle::parse_vehicle(Path::new("v.toml"), &text);
+        let _ = clfcert_input::certificate::parse_certificate(Path::new("c.json"), &text);
         let mut b = VEHICLE.as_bytes().to_vec();
         b[pos] = byte;
-        let _ = clfcert::vehicle::parse_vehicle(Path::new("v.toml"), &String::from_utf8_lossy(&b));
-        let _ = clfcert::vehicle::parse_vehicle(Path::new("v.toml"), &VEHICLE[..pos]);
+        let _ = clfcert_input::vehicle::parse_vehicle(Path::new("v.toml"), &String::from_utf8_lossy(&b));
+        let _ = clfcert_input::vehicle::parse_vehicle(Path::new("v.toml"), &VEHICLE[..pos]);
         let text = std::fs::read_to_string(cert("paper_car_2x6.cert.json")).unwrap();
         let mut c = text.as_bytes().to_vec();
         let p = (pos * 97) % c.len();
         c[p] = byte;
-        if let Ok(c) = clfcert::certificate::Certificate::parse(Path::new("c.json"), &String::from_utf8_lossy(&c)) {
+        if let Ok(c) = clfcert_input::certificate::parse_certificate(Path::new("c.json"), &String::from_utf8_lossy(&c)) {
             // A certificate that parses but was edited: the checker must not panic on it.
             let m = load_model(&cert("paper_car_2x6.json")).unwrap();
-            let _ = clfcert::checker::audit(&c, &m, &c.parameters.clone(), m.controller, None);
+            let _ = clfcert_check::audit(&c, &clfcert_check::Inputs::new(&m, &c.parameters.clone(), m.controller));
         }
     }
 }

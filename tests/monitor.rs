@@ -4,6 +4,7 @@
 mod common;
 
 use clfcert::monitor::{Config, Measurement, Monitor, MonitorError, Proof, Reason, Verdict};
+use clfcert_core::network::Evaluate;
 use std::sync::OnceLock;
 
 /// A mission certificate for the circle (c_m = β_in: the car starts near the path).

@@ -13,15 +13,18 @@
 mod common;
 
 use clfcert::conditions::Setup;
-use clfcert::controllers::{self, Build, Controller, Observation};
-use clfcert::mission::{self, Options};
+use clfcert::controllers::{Build, Controller, Observation};
+use clfcert::mission::Options;
 use clfcert::monitor::{Config, Measurement, Monitor, Verdict};
-use clfcert::network::Network;
-use clfcert::network::fast::FastNet;
-use clfcert::path::files::load;
-use clfcert::path::track::Track;
-use clfcert::simulate::{self, Funnel, Rng, Scenario};
-use clfcert::vehicle::{Params, load_vehicle};
+use clfcert::simulate::{Funnel, Rng, Scenario};
+use clfcert::{controllers, mission, simulate};
+use clfcert_cert::Params;
+use clfcert_core::network::Evaluate;
+use clfcert_core::network::fast::FastNet;
+use clfcert_input::network::Network;
+use clfcert_input::path::files::load;
+use clfcert_input::path::track::Track;
+use clfcert_input::vehicle::load_vehicle;
 use rayon::prelude::*;
 
 const DT: f64 = 0.01;
@@ -35,7 +38,7 @@ const V_TOL: f64 = 1e-9;
 
 struct Mission {
     name: &'static str,
-    path: clfcert::path::Path,
+    path: clfcert_input::path::Path,
     /// Built (and the certificate re-verified) once; each run gets a reset clone.
     monitor: Monitor,
     c_m: f64,
@@ -43,7 +46,7 @@ struct Mission {
 }
 
 struct Fx {
-    model: clfcert::model::Model,
+    model: clfcert_input::model::Model,
     params: Params,
     missions: Vec<Mission>,
 }

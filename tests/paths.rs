@@ -2,9 +2,9 @@
 //! obstacle geometry at the funnel's edge, and path files (good and bad).
 mod common;
 
-use clfcert::path::files::{parse_csv, parse_toml};
-use clfcert::path::geometry::{Cell, segment_distance_lb};
-use clfcert::path::{Obstacle, Path};
+use clfcert_core::path::geometry::{Cell, segment_distance_lb};
+use clfcert_input::path::files::{parse_csv, parse_toml};
+use clfcert_input::path::{Obstacle, Path};
 use proptest::prelude::*;
 use std::f64::consts::{FRAC_PI_2, PI};
 use std::path::Path as FsPath;
@@ -91,7 +91,7 @@ fn clothoid_positions_and_curvature_match_an_independent_integration() {
     let th_end = 0.3 - 0.2 * 5.0 + 0.5 * 0.16 * 25.0;
     assert!((end.heading - th_end).abs() < 1e-12);
     // Every piece's curvature enclosure holds the exact linear curvature of its span.
-    for q in p.pieces() {
+    for q in clfcert_core::path::pieces(&p) {
         for t in [0.0, 0.5, 1.0] {
             let s = q.s[0] + t * (q.s[1] - q.s[0]);
             let k = -0.2 + 0.16 * s;
@@ -112,7 +112,7 @@ fn spline_curvature_bounds_hold_under_dense_sampling() {
     let p = parse_csv(FsPath::new("w.csv"), &csv).unwrap().path;
     let mut worst = 0.0f64;
     for (i, seg) in p.segments.iter().enumerate() {
-        let pieces = seg.pieces(i);
+        let pieces = clfcert_core::path::pieces::segment_pieces(seg, i);
         for q in &pieces {
             let (u0, u1) = (q.s[0] - seg.s0, q.s[1] - seg.s0);
             let mut len = 0.0;
@@ -149,7 +149,7 @@ fn circle_waypoints_give_a_closed_path_of_curvature_near_one_over_r() {
     let p = parse_csv(FsPath::new("c.csv"), &csv).unwrap().path;
     assert!(p.closed);
     assert!((p.length() - 2.0 * PI * 5.0).abs() < 1e-2, "{}", p.length());
-    for q in p.pieces() {
+    for q in clfcert_core::path::pieces(&p) {
         assert!(q.kappa.lo > 0.19 && q.kappa.hi < 0.21, "{:?}", q.kappa);
     }
 }
@@ -159,7 +159,7 @@ fn f1tenth_track_reads_as_a_closed_corridor() {
     let text = std::fs::read_to_string(common::path("paths/track_oval.csv")).unwrap();
     let p = parse_csv(FsPath::new("t.csv"), &text).unwrap().path;
     assert!(p.closed && p.corridor.is_some());
-    for q in p.pieces() {
+    for q in clfcert_core::path::pieces(&p) {
         assert_eq!(q.corridor, Some((1.0, 1.0)));
     }
 }
@@ -169,7 +169,7 @@ fn f1tenth_track_reads_as_a_closed_corridor() {
 #[test]
 fn polygon_corner_just_inside_or_just_outside_the_funnel() {
     let p = line(10.0);
-    let piece = p.pieces()[0];
+    let piece = clfcert_core::path::pieces(&p)[0];
     let r = Cell::of(&piece, 0.3, 0.2).unwrap();
     let diamond = |tip_y: f64| {
         vec![
@@ -205,7 +205,7 @@ fn polygon_corner_just_inside_or_just_outside_the_funnel() {
 #[test]
 fn obstacle_near_a_curved_funnel_edge() {
     let p = arc(4.0, PI);
-    let pieces = p.pieces();
+    let pieces = clfcert_core::path::pieces(&p);
     // Outer edge of the right side (the right of a left turn is outside): radius 4.2.
     let a: f64 = 1.0;
     let clear = |gap: f64| {
@@ -263,8 +263,8 @@ fn the_bottleneck_sees_a_hairpin() {
     let p = toml(
         "[start]\nx = 0.0\ny = 0.0\nheading = 0.0\n[[segment]]\ntype = \"line\"\nlength = 5.0\n[[segment]]\ntype = \"arc\"\nradius = 1.0\nangle = 3.141592653589793\n[[segment]]\ntype = \"line\"\nlength = 5.0\n",
     );
-    let pieces = p.pieces();
-    let b = clfcert::path::geometry::bottleneck(&pieces, PI, p.length(), false);
+    let pieces = clfcert_core::path::pieces(&p);
+    let b = clfcert_core::path::geometry::bottleneck(&pieces, PI, p.length(), false);
     assert!(b <= 2.0 + 1e-9 && b > 1.9, "{b}");
 }
 
@@ -431,13 +431,13 @@ proptest! {
         let text = format!("[start]\nx = {x}\ny = {y}\nheading = {h}\n{}", segs.concat());
         if let Ok(l) = parse_toml(FsPath::new("random.toml"), &text) {
             let p = l.path;
-            let pieces = p.pieces();
+            let pieces = clfcert_core::path::pieces(&p);
             for w in pieces.windows(2) {
                 let gap = (w[0].b[0] - w[1].a[0]).hypot(w[0].b[1] - w[1].a[1]);
                 prop_assert!(gap <= 1e-6, "pieces do not chain: gap {}", gap);
             }
             for (i, seg) in p.segments.iter().enumerate() {
-                for q in seg.pieces(i) {
+                for q in clfcert_core::path::pieces::segment_pieces(seg, i) {
                     let u = 0.5 * (q.s[0] + q.s[1]) - seg.s0;
                     let k = seg.curvature(u);
                     prop_assert!(q.kappa.lo <= k && k <= q.kappa.hi);
@@ -455,9 +455,9 @@ proptest! {
 /// (θ off by up to κ·0.1 rad). The foot must continue into the next segment.
 #[test]
 fn follow_crosses_segment_joins() {
-    use clfcert::path::track::Track;
+    use clfcert_input::path::track::Track;
     for file in ["paths/avoidance.toml", "paths/circle.toml"] {
-        let loaded = clfcert::path::files::load(&common::path(file)).unwrap();
+        let loaded = clfcert_input::path::files::load(&common::path(file)).unwrap();
         let track = Track::new(&loaded.path);
         let len = track.length();
         let mut worst: f64 = 0.0;

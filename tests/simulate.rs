@@ -3,17 +3,18 @@
 mod common;
 
 use clfcert::controllers::mpc::{Mpc, Weights};
-use clfcert::controllers::{self, Build, Controller, Plant};
-use clfcert::network::fast::FastNet;
-use clfcert::path::Pose;
-use clfcert::path::files::parse_toml;
-use clfcert::simulate::{self, Row, Scenario, bicycle};
-use clfcert::vehicle::load_vehicle;
+use clfcert::controllers::{Build, Controller, Plant};
+use clfcert::simulate::{Row, Scenario, bicycle};
+use clfcert::{controllers, simulate};
+use clfcert_cert::Pose;
+use clfcert_core::network::fast::FastNet;
+use clfcert_input::path::files::parse_toml;
+use clfcert_input::vehicle::load_vehicle;
 use serde::Deserialize;
 use std::path::Path as FsPath;
 use std::process::Command;
 
-fn line(len: f64, obstacle: Option<[f64; 3]>) -> clfcert::path::Path {
+fn line(len: f64, obstacle: Option<[f64; 3]>) -> clfcert_input::path::Path {
     let mut t = format!(
         "[start]\nx = 0.0\ny = 0.0\nheading = 0.0\n[[segment]]\ntype = \"line\"\nlength = {len}\n"
     );
@@ -23,7 +24,7 @@ fn line(len: f64, obstacle: Option<[f64; 3]>) -> clfcert::path::Path {
     parse_toml(FsPath::new("line.toml"), &t).unwrap().path
 }
 
-fn circle(r: f64) -> clfcert::path::Path {
+fn circle(r: f64) -> clfcert_input::path::Path {
     parse_toml(
         FsPath::new("circle.toml"),
         &format!(
@@ -35,9 +36,9 @@ fn circle(r: f64) -> clfcert::path::Path {
 }
 
 struct Fx {
-    net: clfcert::network::Network,
-    learned: Option<clfcert::model::LinearController>,
-    params: clfcert::vehicle::Params,
+    net: clfcert_input::network::Network,
+    learned: Option<clfcert_cert::LinearController>,
+    params: clfcert_cert::Params,
 }
 
 fn fx() -> Fx {
@@ -196,7 +197,7 @@ fn a_run_that_hits_an_obstacle_is_unsafe() {
     assert!(!r.collided && r.safe());
     // With a body, an obstacle beside the axle's path but within the car's width is hit.
     let mut sc = sc;
-    sc.footprint = Some(clfcert::vehicle::Footprint {
+    sc.footprint = Some(clfcert_cert::Footprint {
         width: 0.3,
         front_overhang: 0.05,
         rear_overhang: 0.05,

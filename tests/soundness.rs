@@ -4,10 +4,11 @@
 //! (`cargo test --release --test soundness -- --nocapture`).
 mod common;
 
-use clfcert::conditions::ConditionKind::{self, *};
-use clfcert::network::Network;
-use clfcert::vehicle::Params;
-use clfcert::verdict::Verdict;
+use clfcert_cert::ConditionKind::{self, *};
+use clfcert_cert::Params;
+use clfcert_cert::verdict::Verdict;
+use clfcert_core::network::Evaluate;
+use clfcert_input::network::Network;
 use common::*;
 use std::collections::BTreeMap;
 
@@ -36,10 +37,10 @@ fn annulus_samples(p: &Params, n: usize) -> Vec<[f64; 2]> {
 }
 
 fn d_tilde(net: &Network, p: &Params, x: [f64; 2]) -> f64 {
-    use clfcert::activation::Order;
-    use clfcert::arith::F64;
-    use clfcert::dynamics::{Frenet, decrease_tilde};
-    use clfcert::network::Workspace;
+    use clfcert_core::activation::Order;
+    use clfcert_core::arith::F64;
+    use clfcert_core::dynamics::{Frenet, decrease_tilde};
+    use clfcert_core::network::Workspace;
     let mut ws = Workspace::new(net, 0.0);
     let j = net.eval(&mut F64, x, Order::Gradient, &mut ws);
     let fx = Frenet::new(&mut F64, &x[0], &x[1]);
@@ -93,7 +94,7 @@ fn counterexample_fails(
     net: &Network,
     p: &Params,
     k: ConditionKind,
-    c: &clfcert::bnb::Counterexample,
+    c: &clfcert_cert::Counterexample,
 ) -> Option<String> {
     let x = c.state;
     let r = x[0].hypot(x[1]);

@@ -3,15 +3,17 @@
 //! JSON written are the same network; runs are reproducible.
 mod common;
 
-use clfcert::conditions::{ConditionKind, Setup};
-use clfcert::model::load_model;
+use clfcert::conditions::Setup;
 use clfcert::train::{Options, train};
-use clfcert::vehicle::load_vehicle;
-use clfcert::verdict::Verdict;
+use clfcert_cert::ConditionKind;
+use clfcert_cert::verdict::Verdict;
+use clfcert_core::network::Evaluate;
+use clfcert_input::model::load_model;
+use clfcert_input::vehicle::load_vehicle;
 use std::process::Command;
 use std::time::Duration;
 
-fn car() -> clfcert::vehicle::Params {
+fn car() -> clfcert_cert::Params {
     load_vehicle(&common::path("certificates/paper_car.toml")).unwrap()
 }
 
@@ -41,8 +43,8 @@ fn a_short_run_from_a_fixed_seed_is_certified_and_reproducible() {
     // Same seed, same network (bit for bit: the JSON writes every weight exactly).
     let b = train(&car(), &opts, &mut |_| {}).unwrap();
     assert_eq!(
-        clfcert::model::to_json(&a.network, None),
-        clfcert::model::to_json(&b.network, None)
+        clfcert_input::model::to_json(&a.network, None),
+        clfcert_input::model::to_json(&b.network, None)
     );
     // Another seed, another network.
     let c = train(
@@ -89,7 +91,8 @@ fn a_budget_too_small_ends_not_certified() {
     let stdout = String::from_utf8_lossy(&out.stdout);
     assert_eq!(out.status.code(), Some(2), "{stdout}");
     assert!(stdout.contains("NOT CERTIFIED"), "{stdout}");
-    let cert = clfcert::certificate::Certificate::load(&dir.path().join("tiny.cert.json")).unwrap();
+    let cert =
+        clfcert_input::certificate::load_certificate(&dir.path().join("tiny.cert.json")).unwrap();
     assert_ne!(cert.verdict, Verdict::Certified);
 }
 
@@ -145,7 +148,7 @@ fn written_files_are_one_network_and_audit() {
         .output()
         .unwrap();
     assert_eq!(audit.status.code(), Some(0));
-    let cert = clfcert::certificate::Certificate::load(&f("cert.json")).unwrap();
+    let cert = clfcert_input::certificate::load_certificate(&f("cert.json")).unwrap();
     let names: Vec<&str> = cert.conditions.iter().map(|c| c.name.name()).collect();
     for c in [
         "decrease",
@@ -166,10 +169,10 @@ fn written_files_are_one_network_and_audit() {
 /// every point of a 240 × 240 grid of A.
 #[test]
 fn shipped_trained_models_hold_on_a_dense_grid() {
-    use clfcert::activation::Order;
-    use clfcert::arith::F64;
-    use clfcert::network::Workspace;
     use clfcert::train::loss::dtilde;
+    use clfcert_core::activation::Order;
+    use clfcert_core::arith::F64;
+    use clfcert_core::network::Workspace;
     for (stem, vehicle) in [
         ("trained_2x6", "trained_2x6.toml"),
         ("trained_2x16x16", "trained_2x16x16.toml"),

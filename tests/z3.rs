@@ -2,16 +2,18 @@
 //! replay, cross-checks and the z3-only engine, proofs split into shards.
 mod common;
 
-use clfcert::activation::Activation;
-use clfcert::bnb::{Budget, Method, Silent};
-use clfcert::certificate::{Certificate, Proof};
+use clfcert::bnb::{Budget, Silent};
 use clfcert::certify::{Engine, Options, certify};
-use clfcert::checker::audit;
-use clfcert::conditions::ConditionKind::{self, *};
 use clfcert::conditions::Setup;
-use clfcert::network::Network;
 use clfcert::residual::Z3Options;
-use clfcert::verdict::Verdict;
+use clfcert::smt::replay::Z3Replay;
+use clfcert_cert::ConditionKind::{self, *};
+use clfcert_cert::verdict::Verdict;
+use clfcert_cert::{Method, Proof};
+use clfcert_check::{Inputs, audit};
+use clfcert_core::network::Evaluate;
+use clfcert_input::activation::Activation;
+use clfcert_input::network::Network;
 use common::*;
 use std::process::Command;
 
@@ -29,7 +31,7 @@ fn opts(z3: bool) -> Options {
     }
 }
 
-fn setup_with_r_in(r_in: f64) -> (clfcert::model::Model, Setup) {
+fn setup_with_r_in(r_in: f64) -> (clfcert_input::model::Model, Setup) {
     let m = shipped("paper_car_2x6.json");
     let mut p = paper();
     p.r_in = r_in;
@@ -56,10 +58,11 @@ fn z3_closes_residual_boxes_that_intervals_cannot() {
     assert_eq!(d.verdict, Verdict::Certified, "{:?}", d.z3);
     assert!(d.z3.closed >= 1 && d.z3.sat_confirmed == 0);
     // The certificate replays: plain audit cannot check the z3 leaves, --with-z3 can.
-    let cert = Certificate::new(&m, &s, &o);
+    let cert = clfcert::certificate::build(&m, &s, &o);
     let text = cert.to_json();
-    let back = Certificate::parse(std::path::Path::new("c.json"), &text).unwrap();
-    let plain = audit(&back, &m, &s.params, None, None);
+    let back = clfcert_input::certificate::parse_certificate(std::path::Path::new("c.json"), &text)
+        .unwrap();
+    let plain = audit(&back, &Inputs::new(&m, &s.params, None));
     assert!(!plain.valid && plain.smt_unchecked >= 1);
     assert!(
         plain.problems.is_empty() && plain.conditions.iter().all(|c| c.problems.is_empty()),
@@ -71,7 +74,10 @@ fn z3_closes_residual_boxes_that_intervals_cannot() {
             .flat_map(|c| c.problems.clone())
             .collect::<Vec<_>>()
     );
-    let full = audit(&back, &m, &s.params, None, Some(20_000));
+    let full = audit(
+        &back,
+        &Inputs::new(&m, &s.params, None).with_smt(&Z3Replay::new(&m, &s.params, None, 20_000)),
+    );
     assert!(
         full.valid,
         "{:?}",
@@ -90,13 +96,16 @@ fn z3_closes_residual_boxes_that_intervals_cannot() {
             .unwrap();
         leaf.smt[0] = "(assert false)\n(check-sat)\n".into();
     }
-    let r = audit(&forged, &m, &s.params, None, Some(20_000));
+    let r = audit(
+        &forged,
+        &Inputs::new(&m, &s.params, None).with_smt(&Z3Replay::new(&m, &s.params, None, 20_000)),
+    );
     assert!(
         !r.valid
             && r.conditions[0]
                 .problems
                 .iter()
-                .any(|p| p.contains("stored query"))
+                .any(|p| p.to_string().contains("stored query"))
     );
 }
 
@@ -123,8 +132,8 @@ fn a_counterexample_in_a_thin_sliver_by_the_inner_circle_is_found_and_rechecked(
     let dt = mp::decrease_tilde(&m.network, c.state, 0.0, s.params.max_steer, 0.3);
     assert!(dt >= 0, "MPFR: D~ = {}", dt.to_f64());
     // The refuted certificate audits (its counterexample re-checked).
-    let cert = Certificate::new(&m, &s, &o);
-    assert!(audit(&cert, &m, &s.params, None, None).valid);
+    let cert = clfcert::certificate::build(&m, &s, &o);
+    assert!(audit(&cert, &Inputs::new(&m, &s.params, None)).valid);
 }
 
 fn relu(weights: Vec<f64>, bias: Vec<f64>, out: Vec<f64>) -> Network {
@@ -252,9 +261,9 @@ fn cross_check_agrees_and_the_z3_engine_does_not_contradict_intervals() {
 /// counterexample must hold in MPFR.
 #[test]
 fn soundness_campaign_with_z3_on_residual_boxes() {
-    use clfcert::activation::Order;
-    use clfcert::arith::F64;
-    use clfcert::dynamics::{Frenet, decrease_tilde};
+    use clfcert_core::activation::Order;
+    use clfcert_core::arith::F64;
+    use clfcert_core::dynamics::{Frenet, decrease_tilde};
     let base = shipped("paper_car_2x6.json").network;
     let mut used_z3 = 0;
     let mut counts = [0usize; 3];
@@ -273,7 +282,7 @@ fn soundness_campaign_with_z3_on_residual_boxes() {
         match d.verdict {
             Verdict::Certified => {
                 // Dense polar samples of the band next to the inner circle, where the pocket is.
-                let mut ws = clfcert::network::Workspace::new(&net, 0.0);
+                let mut ws = clfcert_core::network::Workspace::new(&net, 0.0);
                 for j in 0..4000 {
                     let phi = -0.9 + 0.5 * j as f64 / 4000.0;
                     for k in 0..40 {
@@ -368,7 +377,7 @@ fn shards_merge_into_a_certificate_that_audits() {
         "{}",
         String::from_utf8_lossy(&a.stdout)
     );
-    let c = Certificate::load(std::path::Path::new(&whole)).unwrap();
+    let c = clfcert_input::certificate::load_certificate(std::path::Path::new(&whole)).unwrap();
     assert!(c.shard.is_none() && c.verdict == Verdict::Certified);
     // A missing part.
     let o = clfcert(&["merge", &part(1), &part(3), "-o", &whole]);

@@ -1,4 +1,4 @@
-//! The curvature limits of Prop. 1, as MATH.md states them, in outward-rounded arithmetic.
+//! The curvature limits of Prop. 1, as docs/math.md states them, in outward-rounded arithmetic.
 //!
 //! With gap = tan u_max − tan u_req (sign-aware u_req) and d_max bounding |d| on the region:
 //! - paper (as printed): |κ| < gap / (L + d_max);
@@ -41,7 +41,7 @@ pub fn gap(tan_max_lo: f64, t_hi: f64) -> f64 {
 mod tests {
     use super::*;
 
-    /// The paper's arithmetic (MATH.md): tan(u_req)/L = 0.496, L = 0.3, u_max = π/4,
+    /// The paper's arithmetic (docs/math.md): tan(u_req)/L = 0.496, L = 0.3, u_max = π/4,
     /// d_max = 0.8: gap = 1 − 0.1488 = 0.8512, Prop. 1 gives 0.7738 m⁻¹ (R ≥ 1.292 m) and
     /// the exact form 0.8677 m⁻¹ (R ≥ 1.152 m).
     #[test]

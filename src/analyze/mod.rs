@@ -1,4 +1,4 @@
-//! `clfcert analyze`: the certified figures of MATH.md — u_req, the curvature limits, the
+//! `clfcert analyze`: the certified figures of docs/math.md — u_req, the curvature limits, the
 //! level sets β* and β_in, the maximal region of attraction, the invariant set from a start
 //! state and the deviations they guarantee, the convergence time and the steady state.
 //!
@@ -15,11 +15,12 @@ pub mod limits;
 pub mod plot;
 mod sets;
 
-use crate::arith::iv;
 use crate::bnb::{Budget, Silent};
 use crate::certify::{Options as CertifyOptions, certify};
-use crate::conditions::{ConditionKind, Setup};
-use crate::verdict::Verdict;
+use crate::conditions::Setup;
+use crate::interval::iv;
+use clfcert_cert::verdict::Verdict;
+use clfcert_cert::{Claim, ConditionKind, Sound};
 use serde::{Deserialize, Serialize};
 use std::time::Instant;
 
@@ -37,11 +38,15 @@ pub struct Options {
     /// Compute the direct curvature limits (the slowest figure).
     pub direct: bool,
     pub budget: Budget,
+    /// The claim of the base run (its conditions are proved and go into the certificate);
+    /// the figures need decrease and roa, which every named claim includes.
+    pub claim: Claim,
 }
 
 impl Default for Options {
     fn default() -> Self {
         Options {
+            claim: Claim::Invariance,
             start: None,
             dt: 150e-6,
             tol: 1e-3,
@@ -53,16 +58,6 @@ impl Default for Options {
             },
         }
     }
-}
-
-/// Which end of an enclosure is certified.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
-#[serde(rename_all = "snake_case")]
-pub enum Sound {
-    /// `value[0]` is a proved lower bound; `value[1]` is attained (at `witness`).
-    Lower,
-    /// `value[1]` is a proved upper bound; `value[0]` is attained.
-    Upper,
 }
 
 /// A certified figure.
@@ -117,7 +112,7 @@ pub struct UReqs {
     pub paper: PaperUReq,
 }
 
-/// A figure on the two regions of MATH.md.
+/// A figure on the two regions of docs/math.md.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct PerRegion<T> {
     #[serde(rename = "A")]
@@ -183,7 +178,7 @@ pub struct Sampled {
 pub struct Analysis {
     pub tool: String,
     pub network: String,
-    pub parameters: crate::vehicle::Params,
+    pub parameters: clfcert_cert::Params,
     /// The conditions the guarantees rest on.
     pub decrease: Verdict,
     pub roa_condition: Verdict,
@@ -212,7 +207,7 @@ pub struct Analysis {
 pub struct Analyzed {
     pub analysis: Analysis,
     pub base: crate::certify::Outcome,
-    pub figures: Vec<crate::certificate::FigureCert>,
+    pub figures: Vec<clfcert_cert::FigureCert>,
 }
 
 /// Runs the analysis.
@@ -225,7 +220,7 @@ pub fn analyze(setup: &Setup, opts: &Options) -> Analyzed {
         setup,
         &CertifyOptions {
             budget: opts.budget,
-            ..CertifyOptions::new(vec![ConditionKind::Decrease, ConditionKind::Roa])
+            ..CertifyOptions::new(opts.claim.clone())
         },
         &Silent,
     );
@@ -362,7 +357,7 @@ pub fn analyze(setup: &Setup, opts: &Options) -> Analyzed {
     for (kind, per) in derived {
         for (region, v) in [("A", per.a), ("roa", per.roa)] {
             if let Some(v) = v {
-                a.records.push(crate::certificate::FigureCert {
+                a.records.push(clfcert_cert::FigureCert {
                     name: format!("curvature.{kind}.{region}"),
                     value: v,
                     sound: Sound::Lower,

@@ -3,11 +3,13 @@
 //! with its extents, and the set of the start state.
 
 use super::{Analysis, Extent};
-use crate::activation::Order;
-use crate::arith::F64;
 use crate::error::Error;
-use crate::network::{Network, Workspace};
-use crate::region::Box2;
+use clfcert_cert::Box2;
+use clfcert_core::activation::Order;
+use clfcert_core::arith::F64;
+use clfcert_core::network::{Evaluate, Workspace};
+use clfcert_core::region::BoxOps;
+use clfcert_input::network::Network;
 use plotters::prelude::*;
 use std::path::{Path, PathBuf};
 

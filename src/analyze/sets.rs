@@ -3,7 +3,7 @@
 //!
 //! - β_in ≤ b: V < b on the inner disc (level judge); β* ≥ b: V > b on the outer circle.
 //! - tan u_req ≤ t: D̃ < 0 on the region with steering authority t/L_max at κ = 0 (the
-//!   sign-aware ratio is below t/L wherever V_θ ≠ 0; MATH.md, "Minimal required steering").
+//!   sign-aware ratio is below t/L wherever V_θ ≠ 0; docs/math.md, "Minimal required steering").
 //! - max of d over S_c ≤ b: V > c on D_out ∩ {d ≥ b} (a cover whose root is that half of the
 //!   square); the other three directions likewise.
 //! - the direct curvature limit ≥ k: D̃ < 0 on the region for κ = ±k.
@@ -11,16 +11,17 @@
 
 use super::bisect::bisect;
 use super::{Extent, Figure, FromStart, PaperUReq, Roa, Sound, UReq};
-use crate::activation::Order;
-use crate::arith::{F64, iv};
-use crate::bnb::{self, Budget, Search, Silent};
-use crate::certificate::{ClaimProof, Cover, FigureCert, FigureClaim};
+use crate::bnb::{Budget, Search, Silent};
 use crate::conditions::decrease::DecreaseJudge;
 use crate::conditions::level::{LevelJudge, Side};
 use crate::conditions::{Setup, Ws, jet, sin_cos};
-use crate::network::Workspace;
-use crate::region::{Box2, Overlap, Shape, circle_point};
-use crate::sampling;
+use crate::interval::iv;
+use crate::{bnb, sampling};
+use clfcert_cert::{Box2, ClaimProof, FigureCert, FigureClaim, Shape};
+use clfcert_core::activation::Order;
+use clfcert_core::arith::F64;
+use clfcert_core::network::{Evaluate, Workspace};
+use clfcert_core::region::{BoxOps, Overlap, ShapeOps, circle_point};
 use inari::Interval;
 use serde::{Deserialize, Serialize};
 
@@ -55,7 +56,7 @@ pub struct Analyzer<'a> {
 fn proof(claim: FigureClaim, s: &Search) -> ClaimProof {
     ClaimProof {
         claim,
-        cover: Cover::from_search(s),
+        cover: crate::certificate::cover_of(s),
     }
 }
 
@@ -378,8 +379,8 @@ impl<'a> Analyzer<'a> {
                         (ga.sup() < 0.0 && gb.inf() > 0.0) || (ga.inf() > 0.0 && gb.sup() < 0.0);
                     let seg_box = Box2::new(d0, d0, a, b);
                     let n2 = seg_box.norm2();
-                    let in_a = n2.lo >= (crate::arith::Ivl::point(r_in).sqr()).hi
-                        && n2.hi <= (crate::arith::Ivl::point(r_out).sqr()).lo;
+                    let in_a = n2.lo >= (clfcert_core::arith::Ivl::point(r_in).sqr()).hi
+                        && n2.hi <= (clfcert_core::arith::Ivl::point(r_out).sqr()).lo;
                     if opposite && !num.contains(0.0) && in_a {
                         return PaperUReq::Unbounded {
                             d: d0,
@@ -561,7 +562,7 @@ impl<'a> Analyzer<'a> {
         let mut stack = vec![Box2::square(r)];
         let (mut inside, mut boundary) = (Vec::new(), Vec::new());
         let min = r / 64.0;
-        let r2 = crate::arith::Ivl::point(r).sqr();
+        let r2 = clfcert_core::arith::Ivl::point(r).sqr();
         while let Some(b) = stack.pop() {
             if disc.overlap(&b) == Overlap::Disjoint {
                 continue;

@@ -5,8 +5,9 @@ use super::tables::{interval, num};
 use clap::Args as ClapArgs;
 use clfcert::analyze::{Analysis, Extent, Figure, Options, PaperUReq, analyze, plot};
 use clfcert::conditions::Setup;
-use clfcert::error::{Error, InputError};
-use clfcert::verdict::{Verdict, exit};
+use clfcert::error::Error;
+use clfcert_cert::verdict::{Verdict, exit};
+use clfcert_input::error::InputError;
 use std::path::{Path, PathBuf};
 
 #[derive(ClapArgs)]
@@ -47,7 +48,7 @@ fn fig(f: &Option<Figure>) -> String {
             format!(
                 "{} ({} side certified)",
                 interval(Some(f.value)),
-                if f.sound == clfcert::analyze::Sound::Lower {
+                if f.sound == clfcert_cert::Sound::Lower {
                     "lower"
                 } else {
                     "upper"
@@ -208,6 +209,7 @@ pub fn run(a: Args) -> anyhow::Result<i32> {
         dt: a.dt,
         tol: a.tol,
         direct: !a.no_direct,
+        claim: clfcert::certify::default_claim(controller.is_some()),
         ..Options::default()
     };
     let pool = rayon::ThreadPoolBuilder::new()
@@ -215,7 +217,7 @@ pub fn run(a: Args) -> anyhow::Result<i32> {
         .build()?;
     let done = pool.install(|| analyze(&setup, &opts));
     if let Some(path) = &a.certificate {
-        let mut cert = clfcert::certificate::Certificate::new(&model, &setup, &done.base);
+        let mut cert = clfcert::certificate::build(&model, &setup, &done.base);
         cert.figures = done.figures.clone();
         clfcert::certificate::write_atomic(path, cert.to_json().as_bytes())?;
     }

@@ -6,9 +6,10 @@
 use super::inputs::{self, Inputs};
 use super::tables::interval;
 use clap::Args as ClapArgs;
-use clfcert::certificate::Certificate;
-use clfcert::checker::audit_with_path;
-use clfcert::verdict::exit;
+use clfcert::conditions::Setup;
+use clfcert::smt::replay::Z3Replay;
+use clfcert_cert::verdict::exit;
+use clfcert_check::{Inputs as AuditInputs, SmtReplay, audit};
 use std::path::PathBuf;
 
 #[derive(ClapArgs)]
@@ -36,20 +37,29 @@ pub struct Args {
 }
 
 pub fn run(a: Args) -> anyhow::Result<i32> {
-    let cert = Certificate::load(&a.certificate)?;
+    let cert = clfcert_input::certificate::load_certificate(&a.certificate)?;
     let model = inputs::model(&a.model)?;
     let params = inputs::params(&a.inputs)?;
     let controller = inputs::controller(&model, &a.inputs.overrides)?;
     let pool = rayon::ThreadPoolBuilder::new().build()?;
-    let z3 = a.with_z3.then_some(a.z3_timeout);
+    let z3 = a.with_z3.then(|| Z3Replay {
+        setup: Setup::new(model.network.clone(), params.clone(), controller),
+        timeout_ms: a.z3_timeout,
+    });
     let path = a
         .path
         .as_deref()
-        .map(clfcert::path::files::load)
+        .map(clfcert_input::path::files::load)
         .transpose()?
         .map(|l| l.path);
-    let report =
-        pool.install(|| audit_with_path(&cert, &model, &params, controller, z3, path.as_ref()));
+    let inputs = AuditInputs {
+        model: &model,
+        params: &params,
+        controller,
+        path: path.as_ref(),
+        smt: z3.as_ref().map(|r| r as &dyn SmtReplay),
+    };
+    let report = pool.install(|| audit(&cert, &inputs));
     if a.json {
         println!("{}", serde_json::to_string_pretty(&report)?);
     } else {

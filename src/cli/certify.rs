@@ -1,15 +1,17 @@
 //! `clfcert certify MODEL --vehicle V [--json] [--certificate FILE] [--junit FILE]`.
 
 use super::inputs::{self, Inputs};
-use super::{junit, progress::Bar, tables};
+use super::progress::Bar;
+use super::{junit, tables};
 use clap::Args as ClapArgs;
-use clfcert::bnb::{Budget, Shard};
-use clfcert::certificate::{Certificate, write_atomic};
-use clfcert::certify::{Engine, Options, certify};
-use clfcert::conditions::{ConditionKind, Setup};
+use clfcert::bnb::Budget;
+use clfcert::certificate::write_atomic;
+use clfcert::certify::{Engine, Options, certify, default_claim};
+use clfcert::conditions::Setup;
 use clfcert::error::Error;
 use clfcert::report::{BudgetReport, CertifyReport, RunInfo};
 use clfcert::residual::Z3Options;
+use clfcert_cert::{Claim, Shard};
 use std::path::PathBuf;
 use std::time::{Duration, Instant};
 
@@ -28,9 +30,15 @@ pub struct Args {
     /// Write a JUnit XML report to FILE.
     #[arg(long, value_name = "FILE")]
     pub junit: Option<PathBuf>,
-    /// Conditions to prove, comma-separated: decrease, positivity, roa, controller_bound,
-    /// controller_decrease [default: the first three, and the controller ones when a
-    /// controller is given].
+    /// The claim to certify: `invariance` (decrease, positivity, roa: what analyze,
+    /// mission and the monitor rely on) or `closed_loop` (invariance and the two controller
+    /// conditions for the linear law) [default: closed_loop when a controller is given,
+    /// else invariance].
+    #[arg(long, value_name = "CLAIM", conflicts_with = "conditions", value_parser = ["invariance", "closed_loop"])]
+    pub claim: Option<String>,
+    /// Prove exactly these conditions instead of a named claim, comma-separated: decrease,
+    /// positivity, roa, controller_bound, controller_decrease (the certificate then claims
+    /// only these).
     #[arg(long, value_delimiter = ',')]
     pub conditions: Option<Vec<String>>,
     /// Stop after judging this many boxes per search (inconclusive).
@@ -82,28 +90,12 @@ pub fn run(a: Args) -> anyhow::Result<i32> {
     let model = inputs::model(&a.model)?;
     let params = inputs::params(&a.inputs)?;
     let controller = inputs::controller(&model, &a.inputs.overrides)?;
-    let conditions = match &a.conditions {
-        Some(names) => names
-            .iter()
-            .map(|n| {
-                ConditionKind::from_name(n.trim())
-                    .ok_or_else(|| usage(format!("--conditions: unknown condition {n:?}")))
-            })
-            .collect::<anyhow::Result<Vec<_>>>()?,
-        None => {
-            let mut v = vec![
-                ConditionKind::Decrease,
-                ConditionKind::Positivity,
-                ConditionKind::Roa,
-            ];
-            if controller.is_some() {
-                v.extend([
-                    ConditionKind::ControllerBound,
-                    ConditionKind::ControllerDecrease,
-                ]);
-            }
-            v
+    let claim = match (&a.claim, &a.conditions) {
+        (_, Some(names)) => {
+            Claim::parse(&names.join(",")).map_err(|e| usage(format!("--conditions: {e}")))?
         }
+        (Some(name), None) => Claim::parse(name).map_err(|e| usage(format!("--claim: {e}")))?,
+        (None, None) => default_claim(controller.is_some()),
     };
     if !(a.min_width > 0.0 && a.min_width.is_finite()) {
         return Err(usage("--min-width must be a positive number"));
@@ -167,7 +159,7 @@ pub fn run(a: Args) -> anyhow::Result<i32> {
         engine,
         cross_check: a.cross_check,
         shard,
-        ..Options::new(conditions)
+        ..Options::new(claim)
     };
     let bar = Bar::new(a.quiet || a.json);
     let pool = rayon::ThreadPoolBuilder::new()
@@ -176,7 +168,7 @@ pub fn run(a: Args) -> anyhow::Result<i32> {
     let outcome = pool.install(|| certify(&setup, &opts, &bar));
     bar.finish();
     if let Some(path) = &a.certificate {
-        let cert = Certificate::new(&model, &setup, &outcome);
+        let cert = clfcert::certificate::build(&model, &setup, &outcome);
         write_atomic(path, cert.to_json().as_bytes())?;
     }
     let report = CertifyReport::new(

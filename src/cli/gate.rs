@@ -4,7 +4,7 @@
 
 use clap::Args as ClapArgs;
 use clfcert::gate::gate;
-use clfcert::verdict::exit;
+use clfcert_cert::verdict::exit;
 use std::path::PathBuf;
 
 #[derive(ClapArgs)]

@@ -1,9 +1,11 @@
 //! The inputs every proving command takes: a model, a vehicle file and overrides.
 
 use clap::Args as ClapArgs;
-use clfcert::error::{Error, InputError};
-use clfcert::model::{LinearController, Model, load_model};
-use clfcert::vehicle::{Params, Range, load_vehicle, parse_range_arg};
+use clfcert::error::Error;
+use clfcert_cert::{LinearController, Params, Range};
+use clfcert_input::error::InputError;
+use clfcert_input::model::{Model, load_model};
+use clfcert_input::vehicle::{load_vehicle, parse_range_arg};
 use std::path::{Path, PathBuf};
 
 /// Flags that override single values of the vehicle file. A value is a number or `lo,hi`.

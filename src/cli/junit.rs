@@ -2,7 +2,7 @@
 //! failure, inconclusive an error).
 
 use clfcert::report::CertifyReport;
-use clfcert::verdict::Verdict;
+use clfcert_cert::verdict::Verdict;
 use std::fmt::Write;
 
 fn esc(s: &str) -> String {

@@ -1,7 +1,7 @@
 //! `clfcert merge PART… --output FILE`: joins the partial certificates of a sharded proof.
 
 use clap::Args as ClapArgs;
-use clfcert::certificate::{Certificate, write_atomic};
+use clfcert::certificate::write_atomic;
 use clfcert::merge::merge;
 use std::path::PathBuf;
 
@@ -18,7 +18,7 @@ pub struct Args {
 pub fn run(a: Args) -> anyhow::Result<i32> {
     let mut parts = Vec::new();
     for p in &a.parts {
-        parts.push((p.clone(), Certificate::load(p)?));
+        parts.push((p.clone(), clfcert_input::certificate::load_certificate(p)?));
     }
     let whole = merge(&parts)?;
     write_atomic(&a.output, whole.to_json().as_bytes())?;

@@ -15,8 +15,9 @@ mod tables;
 mod train;
 
 use clap::{Parser, Subcommand};
-use clfcert::error::{Error, InputError};
-use clfcert::verdict::exit;
+use clfcert::error::Error;
+use clfcert_cert::verdict::exit;
+use clfcert_input::error::InputError;
 
 /// Formal certification and audit of neural control Lyapunov functions for path following.
 ///

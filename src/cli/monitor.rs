@@ -16,11 +16,10 @@
 use super::inputs::{self, Inputs};
 use anyhow::Context;
 use clap::Args as ClapArgs;
-use clfcert::certificate::Certificate;
 use clfcert::error::Error;
 use clfcert::monitor::wire::{Request, ResetDone, Response};
 use clfcert::monitor::{Config, Decision, Measurement, Monitor};
-use clfcert::verdict::exit;
+use clfcert_cert::verdict::exit;
 use std::io::{BufRead, Write};
 use std::net::{SocketAddr, UdpSocket};
 use std::path::PathBuf;
@@ -122,7 +121,7 @@ pub fn run(a: Args) -> anyhow::Result<i32> {
         ))
         .into());
     }
-    let cert = Certificate::load(&a.certificate)?;
+    let cert = clfcert_input::certificate::load_certificate(&a.certificate)?;
     let model = inputs::model(&a.model)?;
     let params = inputs::params(&a.inputs)?;
     let config = match &a.config {
@@ -132,7 +131,7 @@ pub fn run(a: Args) -> anyhow::Result<i32> {
     let path = a
         .path
         .as_deref()
-        .map(clfcert::path::files::load)
+        .map(clfcert_input::path::files::load)
         .transpose()?
         .map(|l| l.path);
     let monitor = match Monitor::new(&cert, &model, &params, path.as_ref(), config) {

@@ -1,7 +1,7 @@
 //! Human-readable reports (tabled).
 
 use clfcert::report::CertifyReport;
-use clfcert::verdict::Verdict;
+use clfcert_cert::verdict::Verdict;
 use tabled::settings::Style;
 use tabled::{Table, Tabled};
 

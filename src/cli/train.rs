@@ -9,13 +9,13 @@ use super::inputs::{self, Inputs};
 use clap::Args as ClapArgs;
 use clfcert::analyze::{Options as AnalyzeOptions, analyze};
 use clfcert::bnb::Silent;
-use clfcert::certificate::{Certificate, write_atomic};
-use clfcert::certify::{Options as CertifyOptions, certify};
+use clfcert::certificate::write_atomic;
+use clfcert::certify::{Options as CertifyOptions, certify, default_claim};
 use clfcert::conditions::Setup;
 use clfcert::error::Error;
-use clfcert::model::{onnx, parse_model, to_json};
-use clfcert::train::{Options, Round, conditions, train};
-use clfcert::verdict::{Verdict, exit};
+use clfcert::train::{Options, Round, train};
+use clfcert_cert::verdict::{Verdict, exit};
+use clfcert_input::model::{onnx, parse_model, to_json};
 use std::io::IsTerminal;
 use std::path::PathBuf;
 use std::time::Duration;
@@ -91,7 +91,7 @@ pub fn run(a: Args) -> anyhow::Result<i32> {
     if params.r_in <= 0.0 {
         return Err(Error::Usage(format!(
             "{}: r_in = 0: no CLF decreases at the origin itself, so training needs r_in > 0 \
-             (MATH.md: the region A excludes a disc around the origin)",
+             (docs/math.md: the region A excludes a disc around the origin)",
             a.vehicle.display()
         ))
         .into());
@@ -187,13 +187,13 @@ pub fn run(a: Args) -> anyhow::Result<i32> {
     // within what is left of the same budget: a run whose budget ran out is not certified
     // by a proof nobody asked for.
     let left = deadline.max(std::time::Instant::now());
-    let mut copts = CertifyOptions::new(conditions(model.controller.is_some()));
+    let mut copts = CertifyOptions::new(default_claim(model.controller.is_some()));
     copts.budget.deadline = Some(left);
     let outcome = certify(&setup, &copts, &Silent);
     let mut aopts = AnalyzeOptions::default();
     aopts.budget.deadline = Some(left);
     let done = analyze(&setup, &aopts);
-    let mut cert = Certificate::new(&model, &setup, &outcome);
+    let mut cert = clfcert::certificate::build(&model, &setup, &outcome);
     cert.figures = done.figures.clone();
     let verdict = Verdict::worst(cert.conditions.iter().map(|c| c.verdict));
     let law = match &trained.controller {
@@ -221,14 +221,14 @@ pub fn run(a: Args) -> anyhow::Result<i32> {
     let vehicle = format!(
         "# The vehicle file {name} was trained and certified for (written by clfcert train\n# from {}).\n{}",
         a.vehicle.display(),
-        params.to_toml()
+        clfcert_input::vehicle::to_toml(&params)
     );
     // Every file must read back to what was certified.
     let back = parse_model(&file("onnx"), &onnx_bytes)?;
     if back.network != trained.network {
         anyhow::bail!("internal error: the ONNX written does not read back to the trained network");
     }
-    let vehicle_back = clfcert::vehicle::parse_vehicle(&file("toml"), &vehicle)?;
+    let vehicle_back = clfcert_input::vehicle::parse_vehicle(&file("toml"), &vehicle)?;
     if vehicle_back != params {
         anyhow::bail!(
             "internal error: the vehicle file written does not read back to the parameters"

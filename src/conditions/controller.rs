@@ -7,13 +7,13 @@
 //!   It relies on the bound (proved first): on A, k·x ∈ [−u_max, u_max].
 
 use super::{Setup, Ws, ivx, jet, pad, sin_cos};
-use crate::activation::Order;
-use crate::arith::{Inari, iv};
-use crate::bnb::{Counterexample, Judge, Judgement, Method};
-use crate::dynamics::{Frenet, curvature_term, lie_tilde};
-use crate::elementary::tan_interval;
-use crate::model::LinearController;
-use crate::region::{Box2, Overlap, Shape};
+use crate::bnb::{Judge, Judgement};
+use crate::interval::{Inari, iv};
+use clfcert_cert::{Box2, Counterexample, LinearController, Method, Shape};
+use clfcert_core::activation::Order;
+use clfcert_core::dynamics::{Frenet, curvature_term, lie_tilde};
+use clfcert_core::elementary::tan_interval;
+use clfcert_core::region::{BoxOps, Overlap, ShapeOps};
 use inari::Interval;
 
 /// Enclosure of max over A of |k·x| = r_out ‖k‖.

@@ -9,12 +9,13 @@
 //!    g = V_d sin θ − V_θ φ and inf |V_θ| ≥ |V_θ(c)| − |∇V_θ(E)·(E − c)|.
 
 use super::{Setup, Ws, ivx, jet, pad, sin_cos};
-use crate::activation::Order;
-use crate::arith::{Inari, iv};
-use crate::bnb::{Counterexample, Judge, Judgement, Method};
-use crate::dynamics::{Frenet, curvature_term, decrease_tilde};
-use crate::network::Jet;
-use crate::region::{Box2, Overlap, Shape};
+use crate::bnb::{Judge, Judgement};
+use crate::interval::{Inari, iv};
+use clfcert_cert::{Box2, Counterexample, Method, Shape};
+use clfcert_core::activation::Order;
+use clfcert_core::dynamics::{Frenet, curvature_term, decrease_tilde};
+use clfcert_core::network::Jet;
+use clfcert_core::region::{BoxOps, Overlap, ShapeOps};
 use inari::Interval;
 
 /// Judges D̃ < `below` on `shape` (normally D̃ < 0 on the region A).

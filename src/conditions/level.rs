@@ -6,10 +6,11 @@
 //! Clarke-sound gradient enclosure contains every generalized gradient on E).
 
 use super::{Setup, Ws, ivx, jet, pad};
-use crate::activation::Order;
-use crate::arith::iv;
-use crate::bnb::{Counterexample, Judge, Judgement, Method};
-use crate::region::{Box2, Overlap, Shape};
+use crate::bnb::{Judge, Judgement};
+use crate::interval::iv;
+use clfcert_cert::{Box2, Counterexample, Method, Shape};
+use clfcert_core::activation::Order;
+use clfcert_core::region::{BoxOps, Overlap, ShapeOps};
 use inari::Interval;
 
 /// Which side of the level V must be on.

@@ -1,4 +1,4 @@
-//! The CLF conditions of MATH.md as box judges for the branch and bound ([`crate::bnb`]).
+//! The CLF conditions of docs/math.md as box judges for the branch and bound ([`crate::bnb`]).
 //!
 //! - [`decrease`]: D(x, κ) < 0 on A for all parameters (the exact ∃u closed form);
 //! - [`level`]: V above / below a level on a set (positivity V > 0 on A, and the two halves
@@ -12,12 +12,11 @@ pub mod controller;
 pub mod decrease;
 pub mod level;
 
-use crate::activation::Order;
-use crate::arith::{Inari, iv};
-use crate::model::LinearController;
-use crate::network::{Jet, Network, Workspace};
-use crate::region::{Box2, Shape};
-use crate::vehicle::Params;
+use crate::interval::{Inari, iv};
+use clfcert_cert::{Box2, LinearController, Params, Shape};
+use clfcert_core::activation::Order;
+use clfcert_core::network::{Evaluate, Jet, Workspace};
+use clfcert_input::network::Network;
 use inari::Interval;
 use serde::{Deserialize, Serialize};
 
@@ -29,7 +28,7 @@ pub enum ConditionKind {
     Decrease,
     /// V > 0 on A (the paper's positivity).
     Positivity,
-    /// β_in < β*: the level sets between them are invariant (MATH.md, "Level sets").
+    /// β_in < β*: the level sets between them are invariant (docs/math.md, "Level sets").
     Roa,
     /// |k·x| ≤ u_max on A for the learned linear law.
     ControllerBound,
@@ -152,7 +151,7 @@ pub fn ivx(b: &Box2) -> [Interval; 2] {
 
 /// sin and cos of an interval of θ.
 pub fn sin_cos(t: Interval) -> (Interval, Interval) {
-    use crate::arith::Algebra;
+    use clfcert_core::arith::Algebra;
     (Inari.sin(&t), Inari.cos(&t))
 }
 

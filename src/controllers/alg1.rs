@@ -1,4 +1,4 @@
-//! The paper's Algorithm 1 (MATH.md, "Control extraction"): for each of N steering
+//! The paper's Algorithm 1 (docs/math.md, "Control extraction"): for each of N steering
 //! candidates predict one step ahead with the error model, cost K_v u² + V(x_next), apply
 //! the argmin. With `tan_u_req` the candidates are u₀ ∈ [−u_req, u_req] and the exact
 //! curvature feedforward is added: tan u = tan u₀ + Lκcos θ/(1 − dκ).
@@ -7,9 +7,9 @@
 //! are computed once per step and shifted per candidate.
 
 use super::{Controller, Observation, Plant};
-use crate::network::Network;
-use crate::network::fast::FastNet;
-use crate::path::track::Track;
+use clfcert_core::network::fast::FastNet;
+use clfcert_input::network::Network;
+use clfcert_input::path::track::Track;
 
 /// The control cost per second: K_v = K_V_RATE · dt. The paper does not give its K_v; a
 /// weight proportional to the step keeps the u² term comparable to the one-step change of

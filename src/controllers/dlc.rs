@@ -2,8 +2,8 @@
 //! file's `controller`), as the paper's verified comparison controller.
 
 use super::{Controller, Observation};
-use crate::model::LinearController;
-use crate::path::track::Track;
+use clfcert_cert::LinearController;
+use clfcert_input::path::track::Track;
 
 pub struct Dlc {
     k: [f64; 2],

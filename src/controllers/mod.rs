@@ -3,7 +3,7 @@
 //! | name | what | file |
 //! |---|---|---|
 //! | `alg1` | the paper's Algorithm 1: N candidates over [−u_max, u_max], one-step prediction, cost K_v u² + V(x_next) | `alg1.rs` |
-//! | `alg1-ff` | Algorithm 1 with the exact curvature feedforward tan u = tan u₀ + Lκcos θ/(1 − dκ), u₀ ∈ [−u_req, u_req] (MATH.md) | `alg1.rs` |
+//! | `alg1-ff` | Algorithm 1 with the exact curvature feedforward tan u = tan u₀ + Lκcos θ/(1 − dκ), u₀ ∈ [−u_req, u_req] (docs/math.md) | `alg1.rs` |
 //! | `dlc` | the linear law u = k₁d + k₂θ learned with the CLF, stored with the model | `dlc.rs` |
 //! | `mpc-low`, `mpc-high` | LTV MPC on the linearised error model, a QP (clarabel) every 50 ms, low / high control cost | `mpc.rs` |
 //! | `stanley` | Stanley's front-axle law with curvature feedforward | `stanley.rs` |
@@ -19,10 +19,9 @@ pub mod pure_pursuit;
 pub mod stanley;
 
 use crate::error::Error;
-use crate::model::LinearController;
-use crate::network::Network;
-use crate::path::Pose;
-use crate::path::track::Track;
+use clfcert_cert::{LinearController, Pose};
+use clfcert_input::network::Network;
+use clfcert_input::path::track::Track;
 
 /// What a controller sees at a control step (measured, possibly noisy).
 #[derive(Clone, Copy, Debug)]

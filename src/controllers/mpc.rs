@@ -11,11 +11,11 @@
 //! fails, the previous plan's next input is used (and counted).
 
 use super::{Controller, Observation, Plant};
-use crate::path::track::Track;
 use clarabel::algebra::CscMatrix;
 use clarabel::solver::{
     DefaultSettingsBuilder, DefaultSolver, IPSolver, SolverStatus, SupportedConeT,
 };
+use clfcert_input::path::track::Track;
 use nalgebra::{DMatrix, DVector};
 
 /// Re-planning period (s).

@@ -2,7 +2,7 @@
 //! u = atan(2 L sin α / ℓ), α the target's bearing from the rear axle, ℓ its distance.
 
 use super::{Controller, Observation, Plant};
-use crate::path::track::Track;
+use clfcert_input::path::track::Track;
 
 pub struct PurePursuit {
     plant: Plant,

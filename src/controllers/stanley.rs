@@ -3,7 +3,7 @@
 //! e_f = d + L sin θ the front axle's offset (> 0 left).
 
 use super::{Controller, Observation, Plant};
-use crate::path::track::Track;
+use clfcert_input::path::track::Track;
 
 pub struct Stanley {
     plant: Plant,

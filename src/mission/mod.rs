@@ -1,6 +1,6 @@
 //! `clfcert mission`: certify a proposed path and start pose before the car drives.
 //!
-//! A mission is certified when every one of these is proved (MATH.md, "Level sets" and
+//! A mission is certified when every one of these is proved (docs/math.md, "Level sets" and
 //! "Curvature limit"; docs/mission.md):
 //! 1. the CLF's decrease condition on A and β_in < β* (the base certificate);
 //! 2. the start pose, projected onto the path (d_e, θ_e, widened by the projection's error),
@@ -21,16 +21,19 @@
 pub mod plot;
 
 use crate::analyze::{Analyzer, Extent, Options as AnalyzeOptions};
-use crate::arith::{Ivl, iv};
 use crate::bnb::Silent;
-use crate::certificate::{FigureCert, MissionCert, Sampling};
 use crate::certify::{Options as CertifyOptions, Outcome, certify};
-use crate::conditions::{ConditionKind, Setup, Ws, jet};
-use crate::path::geometry::{Cell, bottleneck};
-use crate::path::{Obstacle, PROJECTION_ERR, PROJECTION_RESIDUAL, Path, Piece, Pose, Projection};
-use crate::region::Box2;
-use crate::vehicle::Footprint;
-use crate::verdict::Verdict;
+use crate::conditions::{Setup, Ws, jet};
+use crate::interval::iv;
+use clfcert_cert::verdict::Verdict;
+use clfcert_cert::{
+    Box2, Claim, ConditionKind, FigureCert, Footprint, Limit, MissionCert, Pose, Sampling,
+};
+use clfcert_core::arith::Ivl;
+use clfcert_core::path::Piece;
+use clfcert_core::path::geometry::{Cell, bottleneck};
+use clfcert_core::region::BoxOps;
+use clfcert_input::path::{Obstacle, PROJECTION_ERR, PROJECTION_RESIDUAL, Path, Projection};
 use serde::{Deserialize, Serialize};
 
 /// Options of a mission check.
@@ -61,13 +64,9 @@ pub struct Base {
     pub figures: Vec<FigureCert>,
 }
 
-/// Proves decrease and the ROA condition and computes β*, β_in.
+/// Proves the invariance claim (decrease, positivity, roa) and computes β*, β_in.
 pub fn base(setup: &Setup) -> Base {
-    let outcome = certify(
-        setup,
-        &CertifyOptions::new(vec![ConditionKind::Decrease, ConditionKind::Roa]),
-        &Silent,
-    );
+    let outcome = certify(setup, &CertifyOptions::new(Claim::Invariance), &Silent);
     let opts = AnalyzeOptions::default();
     let mut a = Analyzer::new(setup, &opts);
     let bs = a.beta_star().map(|f| f.value[0]);
@@ -78,19 +77,6 @@ pub fn base(setup: &Setup) -> Base {
         beta_in: bi,
         figures: a.records,
     }
-}
-
-/// The curvature limit the mission relies on.
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
-pub struct Limit {
-    /// `vehicle`: the vehicle file's curvature range covers the path (the base certificate
-    /// applies as is); `direct`: D < 0 proved for |κ| ≤ value on S_{c_m} ∩ A; `exact`: the
-    /// exact form of Prop. 1 on S_{c_m} ∩ A.
-    pub kind: String,
-    /// Strict bound: |κ| < value (1/m); for `vehicle`, the range's magnitude.
-    pub value: f64,
-    /// The controller the guarantee assumes.
-    pub controller: String,
 }
 
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -291,7 +277,7 @@ pub struct Clearances {
 pub fn clearances(
     path: &Path,
     pieces: &[Piece],
-    p: &crate::vehicle::Params,
+    p: &clfcert_cert::Params,
     left: f64,
     right: f64,
 ) -> Clearances {
@@ -422,12 +408,12 @@ impl Checked {
     /// a certified mission of `model`; None when the mission is not certified.
     pub fn certificate(
         &self,
-        model: &crate::model::Model,
+        model: &clfcert_input::model::Model,
         setup: &Setup,
         base: &Base,
-    ) -> Option<crate::certificate::Certificate> {
+    ) -> Option<clfcert_cert::Certificate> {
         let mission = self.cert.clone()?;
-        let mut cert = crate::certificate::Certificate::new(model, setup, &base.outcome);
+        let mut cert = crate::certificate::build(model, setup, &base.outcome);
         cert.figures = base.figures.iter().chain(&self.figures).cloned().collect();
         cert.mission = Some(mission);
         Some(cert)
@@ -448,8 +434,7 @@ pub fn check(
     let mut warnings = Vec::new();
     let start_pose = opts.start.or(car).unwrap_or(path.start);
     let proj = path.project(start_pose.pos(), start_pose.heading);
-    let kappa_path = path
-        .pieces()
+    let kappa_path = clfcert_core::path::pieces(path)
         .iter()
         .map(|q| q.kappa_mag)
         .fold(0.0, f64::max);
@@ -459,7 +444,7 @@ pub fn check(
             proj.residual
         ));
     }
-    // Widen by the projection's error (crate::path::PROJECTION_ERR explains the bound).
+    // Widen by the projection's error (clfcert_input::path::PROJECTION_ERR explains the bound).
     let (e, et) = (
         PROJECTION_ERR,
         PROJECTION_ERR.max(4.0 * proj.residual * kappa_path),
@@ -472,14 +457,14 @@ pub fn check(
     let c0v = jet(
         &setup.net,
         [iv(sb[0][0], sb[0][1]), iv(sb[1][0], sb[1][1])],
-        crate::activation::Order::Value,
+        clfcert_core::activation::Order::Value,
         &mut ws,
     )
     .v;
     let c0 = [c0v.inf(), c0v.sup()];
     let sbox = Box2::new(sb[0][0], sb[0][1], sb[1][0], sb[1][1]);
     let in_disc = sbox.norm2().hi <= Ivl::point(p.r_out).sqr().lo;
-    let pieces = path.pieces();
+    let pieces = clfcert_core::path::pieces(path);
     let kappa = pieces
         .iter()
         .fold(Ivl::new(f64::INFINITY, f64::NEG_INFINITY), |a, q| {

@@ -3,8 +3,8 @@
 
 use super::Report;
 use crate::error::Error;
-use crate::path::geometry::Cell;
-use crate::path::{Obstacle, Path};
+use clfcert_core::path::geometry::Cell;
+use clfcert_input::path::{Obstacle, Path};
 use plotters::prelude::*;
 use std::path::Path as FsPath;
 
@@ -13,7 +13,7 @@ pub fn write(file: &FsPath, path: &Path, r: &Report) -> Result<(), Error> {
         path: file.to_path_buf(),
         source: std::io::Error::other(x),
     };
-    let pieces = path.pieces();
+    let pieces = clfcert_core::path::pieces(path);
     let (left, right) = r.funnel.as_ref().map_or((0.0, 0.0), |f| (f.left, f.right));
     // Extent of the drawing.
     let mut xs: Vec<f64> = pieces.iter().flat_map(|p| [p.a[0], p.b[0]]).collect();

@@ -1,4 +1,4 @@
-//! The monitor's assumptions (MATH.md, "Sampled control"), stated in a TOML file and
+//! The monitor's assumptions (docs/math.md, "Sampled control"), stated in a TOML file and
 //! logged when the monitor starts:
 //!
 //! ```toml
@@ -75,17 +75,18 @@ impl Config {
     }
 
     /// Reads a configuration file.
-    pub fn load(file: &Path) -> Result<Config, crate::error::InputError> {
-        let text = std::fs::read_to_string(file)
-            .map_err(|e| crate::error::InputError::whole(file, format!("cannot read: {e}")))?;
+    pub fn load(file: &Path) -> Result<Config, clfcert_input::error::InputError> {
+        let text = std::fs::read_to_string(file).map_err(|e| {
+            clfcert_input::error::InputError::whole(file, format!("cannot read: {e}"))
+        })?;
         let c: Config = toml::from_str(&text).map_err(|e| {
             let at = e
                 .span()
-                .map(|s| format!("line {}", crate::error::line_of(&text, s.start)));
-            crate::error::InputError::new(file, at, e.message().trim().to_string())
+                .map(|s| format!("line {}", clfcert_input::error::line_of(&text, s.start)));
+            clfcert_input::error::InputError::new(file, at, e.message().trim().to_string())
         })?;
         c.validate()
-            .map_err(|e| crate::error::InputError::whole(file, e))?;
+            .map_err(|e| clfcert_input::error::InputError::whole(file, e))?;
         Ok(c)
     }
 }

@@ -198,19 +198,19 @@ pub unsafe extern "C" fn clfcert_monitor_new(
             Err(s) => return s,
         };
         let bad = |e: String| fail(ClfcertStatus::BadInput, e);
-        let cert = match crate::certificate::Certificate::load(c) {
+        let cert = match clfcert_input::certificate::load_certificate(c) {
             Ok(x) => x,
             Err(e) => return bad(e.to_string()),
         };
-        let model = match crate::model::load_model(m) {
+        let model = match clfcert_input::model::load_model(m) {
             Ok(x) => x,
             Err(e) => return bad(e.to_string()),
         };
-        let params = match crate::vehicle::load_vehicle(v) {
+        let params = match clfcert_input::vehicle::load_vehicle(v) {
             Ok(x) => x,
             Err(e) => return bad(e.to_string()),
         };
-        let path = match p.map(crate::path::files::load).transpose() {
+        let path = match p.map(clfcert_input::path::files::load).transpose() {
             Ok(x) => x.map(|l| l.path),
             Err(e) => return bad(e.to_string()),
         };

@@ -1,6 +1,6 @@
 //! The runtime safety monitor: gates every steering command on the car, accepting it only
 //! when a proof over the coming step keeps the state in the certified set S_{c_m}
-//! (MATH.md, "Sampled control: what the runtime monitor proves"; docs/monitor.md).
+//! (docs/math.md, "Sampled control: what the runtime monitor proves"; docs/monitor.md).
 //!
 //! Built once from a certificate that re-verifies (for a mission: the mission certificate,
 //! so the level guarded is the c_m the obstacle clearance was computed for), it holds the
@@ -31,14 +31,14 @@ pub mod wire;
 
 pub use config::Config;
 
-use crate::activation::Order;
-use crate::arith::{Ivl, Portable};
-use crate::certificate::Certificate;
-use crate::checker::audit_with_path;
-use crate::model::Model;
-use crate::network::{Network, Workspace};
-use crate::path::Path;
-use crate::vehicle::Params;
+use clfcert_cert::{Certificate, Claim, Params};
+use clfcert_check::{Inputs, audit};
+use clfcert_core::activation::Order;
+use clfcert_core::arith::{Ivl, Portable};
+use clfcert_core::network::{Evaluate, Workspace};
+use clfcert_input::model::Model;
+use clfcert_input::network::Network;
+use clfcert_input::path::Path;
 use serde::{Deserialize, Serialize};
 use thiserror::Error;
 
@@ -134,7 +134,7 @@ pub struct Decision {
     pub proof: Proof,
 }
 
-/// The number of fallback candidates (MATH.md's Algorithm 1 grid).
+/// The number of fallback candidates (docs/math.md's Algorithm 1 grid).
 pub const CANDIDATES: usize = 31;
 /// Picard iterations per reach box.
 pub const PICARD: usize = 4;
@@ -198,14 +198,26 @@ impl Monitor {
         path: Option<&Path>,
         config: Config,
     ) -> Result<Monitor, MonitorError> {
-        if !crate::elementary::arithmetic_is_ieee() {
+        if !clfcert_core::elementary::arithmetic_is_ieee() {
             return Err(MonitorError::Arithmetic);
         }
         config.validate().map_err(MonitorError::Config)?;
-        let report = audit_with_path(cert, model, params, model.controller, None, path);
-        if !report.valid {
-            let mut why: Vec<String> = report.problems.clone();
-            why.extend(report.conditions.iter().flat_map(|c| c.problems.clone()));
+        let inputs = Inputs {
+            model,
+            params,
+            controller: model.controller,
+            path,
+            smt: None,
+        };
+        let report = audit(cert, &inputs);
+        if !report.claim_holds || !cert.claim.includes(&Claim::Invariance) {
+            let mut why: Vec<String> = report.all_problems().map(|p| p.to_string()).collect();
+            if !cert.claim.includes(&Claim::Invariance) {
+                why.push(format!(
+                    "the certificate's claim {} does not include invariance",
+                    cert.claim
+                ));
+            }
             if report.mission_unchecked {
                 why.push("a mission certificate needs its path file".into());
             }
@@ -331,7 +343,7 @@ impl Monitor {
     /// The steering tangents of a set of angles, enclosed (`tan_interval` of the
     /// elementary enclosures: tan is increasing on (−π/2, π/2)).
     fn tangents(&self, u: Ivl) -> Ivl {
-        let (tl, th) = crate::elementary::tan_interval(u.lo, u.hi);
+        let (tl, th) = clfcert_core::elementary::tan_interval(u.lo, u.hi);
         Ivl::new(tl, th)
     }
 
@@ -451,7 +463,7 @@ impl Monitor {
 
     /// Gates the proposed steering `u` (rad) for measurement `m`.
     pub fn check(&mut self, m: &Measurement, u: f64) -> Decision {
-        if !crate::elementary::arithmetic_is_ieee() {
+        if !clfcert_core::elementary::arithmetic_is_ieee() {
             return self.emergency(Reason::ArithmeticFault, None);
         }
         let vals = [m.d, m.theta, m.speed, m.kappa, m.t, m.err_d, m.err_theta];

@@ -1,7 +1,7 @@
 //! The kinematic bicycle in the world frame: rear-axle position (x, y) and heading ψ,
 //! ẋ = v cos ψ, ẏ = v sin ψ, ψ̇ = v tan(u)/L, the steering u held over each step.
 
-use crate::path::Pose;
+use clfcert_cert::Pose;
 
 fn rhs(p: &Pose, v: f64, w: f64) -> [f64; 3] {
     [v * p.heading.cos(), v * p.heading.sin(), w]

@@ -20,10 +20,10 @@ pub mod bicycle;
 pub mod plot;
 
 use crate::controllers::{Controller, Observation, Plant};
-use crate::network::fast::FastNet;
-use crate::path::track::Track;
-use crate::path::{Obstacle, Path, Pose};
-use crate::vehicle::{Footprint, Params};
+use clfcert_cert::{Footprint, Params, Pose};
+use clfcert_core::network::fast::FastNet;
+use clfcert_input::path::track::Track;
+use clfcert_input::path::{Obstacle, Path};
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 

@@ -3,8 +3,8 @@
 
 use super::Run;
 use crate::error::Error;
-use crate::path::geometry::Cell;
-use crate::path::{Obstacle, Path};
+use clfcert_core::path::geometry::Cell;
+use clfcert_input::path::{Obstacle, Path};
 use plotters::prelude::*;
 use std::path::Path as FsPath;
 
@@ -28,7 +28,7 @@ pub fn write(
         path: file.to_path_buf(),
         source: std::io::Error::other(x),
     };
-    let pieces = path.pieces();
+    let pieces = clfcert_core::path::pieces(path);
     let mut xs: Vec<f64> = pieces.iter().flat_map(|p| [p.a[0], p.b[0]]).collect();
     let mut ys: Vec<f64> = pieces.iter().flat_map(|p| [p.a[1], p.b[1]]).collect();
     for (_, runs) in batches {

@@ -14,12 +14,15 @@
 
 use super::rat;
 use super::term::{Smt, Term};
-use crate::activation::{Activation, Order};
-use crate::arith::{Algebra, iv};
 use crate::conditions::Setup;
-use crate::dynamics::{Frenet, decrease_tilde};
-use crate::network::Workspace;
-use crate::region::{Box2, Overlap, Shape};
+use crate::interval::iv;
+use clfcert_cert::{Box2, Shape};
+use clfcert_core::activation::Order;
+use clfcert_core::arith::Algebra;
+use clfcert_core::dynamics::{Frenet, decrease_tilde};
+use clfcert_core::network::{Evaluate, Workspace};
+use clfcert_core::region::{Overlap, ShapeOps};
+use clfcert_input::activation::Activation;
 use rug::Rational;
 
 /// What a query tries to violate.

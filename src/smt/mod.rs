@@ -14,6 +14,7 @@
 
 pub mod encode;
 pub mod relax;
+pub mod replay;
 pub mod term;
 
 use std::fmt::Write;

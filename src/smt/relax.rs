@@ -18,8 +18,10 @@
 
 use super::rat_mp;
 use super::term::{Smt, Term};
-use crate::activation::{ActJet, Activation, Order};
-use crate::arith::{Algebra, iv};
+use crate::interval::iv;
+use clfcert_core::activation::{ActJet, Order};
+use clfcert_core::arith::Algebra;
+use clfcert_input::activation::Activation;
 use inari::Interval;
 use rug::Float;
 use rug::float::Round;
@@ -166,8 +168,12 @@ fn relaxed(s: &mut Smt, f: Sig, z: &Term, i: Interval) -> Term {
 /// σ(z), σ′(z), σ″(z) as terms for the activation `act`.
 pub fn activation(s: &mut Smt, act: Activation, z: &Term, order: Order) -> ActJet<Term> {
     // The interval enclosures (prover's, sound) bound every fresh variable.
-    let j = crate::activation::enclose(act, crate::arith::Ivl::new(z.iv.inf(), z.iv.sup()), order);
-    let ivl = |x: crate::arith::Ivl| iv(x.lo, x.hi);
+    let j = clfcert_core::activation::enclose(
+        act,
+        clfcert_core::arith::Ivl::new(z.iv.inf(), z.iv.sup()),
+        order,
+    );
+    let ivl = |x: clfcert_core::arith::Ivl| iv(x.lo, x.hi);
     let one = Term {
         e: "1.0".into(),
         iv: iv(1.0, 1.0),
@@ -287,7 +293,7 @@ pub fn activation(s: &mut Smt, act: Activation, z: &Term, order: Order) -> ActJe
 pub fn sin_cos(s: &mut Smt, t: &Term, cos: bool) -> Term {
     let (l, u) = (t.iv.inf(), t.iv.sup());
     let enc = {
-        let i = crate::arith::Ivl::new(l, u);
+        let i = clfcert_core::arith::Ivl::new(l, u);
         let r = if cos { i.cos() } else { i.sin() };
         iv(r.lo, r.hi)
     };

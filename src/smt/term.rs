@@ -7,10 +7,11 @@
 //! box, with every intermediate variable set to its exact value, satisfies all assertions,
 //! so an `unsat` answer covers every point of the box.
 
-use super::relax;
-use super::{Query, rat};
-use crate::activation::{ActJet, Activation, Order};
-use crate::arith::{Algebra, iv};
+use super::{Query, rat, relax};
+use crate::interval::iv;
+use clfcert_core::activation::{ActJet, Order};
+use clfcert_core::arith::Algebra;
+use clfcert_input::activation::Activation;
 use inari::Interval;
 
 /// A term and an enclosure of its value over the box.

@@ -1,5 +1,5 @@
 //! The Lyapunov-risk objective (Chang, Roohi and Gao, "Neural Lyapunov Control", the
-//! paper's reference 1), with the exact ∃u decrease form of MATH.md.
+//! paper's reference 1), with the exact ∃u decrease form of docs/math.md.
 //!
 //! Over samples of A (r_in ≤ ‖x‖ ≤ r_out), of the inner disc and of the outer circle:
 //! - decrease: Σ_κ relu(D̃(x, κ) + μ_d) with D̃ = V_d sin θ − V_θ κ cos θ/(1 − dκ) − (T/L_max)|V_θ|,

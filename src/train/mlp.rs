@@ -12,9 +12,9 @@
 //! z̄ = ȳ ⊙ s + Σ_k ẏ̄_k ⊙ ż_k ⊙ σ″(z) with σ″ = −2 y s, ż̄_k = ẏ̄_k ⊙ s, and then
 //! W̄ += z̄ aᵀ + Σ_k ż̄_k ȧ_kᵀ, b̄ += z̄, ā = Wᵀ z̄, ǡ_k = Wᵀ ż̄_k.
 
-use crate::activation::Activation;
-use crate::network::{Layer, Network};
 use crate::simulate::Rng;
+use clfcert_input::activation::Activation;
+use clfcert_input::network::{Layer, Network};
 
 /// An MLP 2 → hidden… → 1 with its parameters in one vector (per layer: W row-major, b).
 #[derive(Clone, Debug, PartialEq)]
@@ -196,6 +196,7 @@ impl Mlp {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use clfcert_core::network::Evaluate;
 
     /// The reverse mode against central differences, for a random weighting of V and ∇V.
     #[test]

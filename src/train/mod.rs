@@ -17,11 +17,11 @@ pub mod mlp;
 
 use crate::bnb::{Budget, Silent};
 use crate::certify::{Options as CertifyOptions, Outcome, certify};
-use crate::conditions::{ConditionKind, Setup};
-use crate::model::LinearController;
-use crate::network::Network;
+use crate::conditions::Setup;
 use crate::simulate::Rng;
-use crate::vehicle::Params;
+use clfcert_cert::{ConditionKind, LinearController, Params};
+use clfcert_core::region::BoxOps;
+use clfcert_input::network::Network;
 use loss::{Parts, Plant, Samples, Weights};
 use mlp::Mlp;
 use serde::{Deserialize, Serialize};
@@ -164,22 +164,6 @@ fn plant(p: &Params) -> Option<(Plant, lqr::Lqr)> {
     Some((pl, q))
 }
 
-/// The conditions a trained model must satisfy.
-pub fn conditions(controller: bool) -> Vec<ConditionKind> {
-    let mut c = vec![
-        ConditionKind::Decrease,
-        ConditionKind::Positivity,
-        ConditionKind::Roa,
-    ];
-    if controller {
-        c.extend([
-            ConditionKind::ControllerBound,
-            ConditionKind::ControllerDecrease,
-        ]);
-    }
-    c
-}
-
 fn prove(
     net: &Network,
     p: &Params,
@@ -195,7 +179,7 @@ fn prove(
             deadline: Some(deadline),
         },
         z3: None,
-        ..CertifyOptions::new(conditions(k.is_some()))
+        ..CertifyOptions::new(crate::certify::default_claim(k.is_some()))
     };
     certify(&setup, &opts, &Silent)
 }
@@ -283,7 +267,7 @@ pub fn train(p: &Params, o: &Options, report: &mut dyn FnMut(&Round)) -> Result<
         let certified = outcome
             .conditions
             .iter()
-            .all(|c| c.verdict == crate::verdict::Verdict::Certified);
+            .all(|c| c.verdict == clfcert_cert::verdict::Verdict::Certified);
         // Counterexamples and open boxes for the next round.
         let mut added = (0, 0, 0);
         let mut new_pts: Vec<[f64; 2]> = Vec::new();
@@ -410,7 +394,7 @@ pub fn train(p: &Params, o: &Options, report: &mut dyn FnMut(&Round)) -> Result<
             let ok = outcome
                 .conditions
                 .iter()
-                .all(|c| c.verdict == crate::verdict::Verdict::Certified);
+                .all(|c| c.verdict == clfcert_cert::verdict::Verdict::Certified);
             (net, outcome, ok)
         }
     };

@@ -1,13 +1,13 @@
 //! Helpers shared by the integration tests.
 #![allow(dead_code)]
 
-use clfcert::activation::Activation;
 use clfcert::bnb::{Budget, Silent};
 use clfcert::certify::{Options, Outcome, certify};
-use clfcert::conditions::{ConditionKind, Setup};
-use clfcert::model::{LinearController, Model, load_model};
-use clfcert::network::{Layer, Network};
-use clfcert::vehicle::{Params, Range};
+use clfcert::conditions::Setup;
+use clfcert_cert::{ConditionKind, LinearController, Params, Range};
+use clfcert_input::activation::Activation;
+use clfcert_input::model::{Model, load_model};
+use clfcert_input::network::{Layer, Network};
 use std::path::{Path, PathBuf};
 
 pub fn root() -> PathBuf {
@@ -69,7 +69,7 @@ pub fn run(
     certify(&setup, &opts, &Silent)
 }
 
-pub fn verdict_of(o: &Outcome, k: ConditionKind) -> clfcert::verdict::Verdict {
+pub fn verdict_of(o: &Outcome, k: ConditionKind) -> clfcert_cert::verdict::Verdict {
     o.get(k).unwrap().verdict
 }
 
@@ -102,8 +102,8 @@ impl Rng {
 /// V and ∇V at a point in MPFR at 256 bits: an evaluation independent of the prover's and
 /// far more precise, to re-check counterexamples.
 pub mod mp {
-    use clfcert::activation::Activation;
-    use clfcert::network::Network;
+    use clfcert_input::activation::Activation;
+    use clfcert_input::network::Network;
     use rug::Float;
 
     pub const PREC: u32 = 256;
@@ -212,19 +212,20 @@ pub fn mission_certificate(name: &str) -> PathBuf {
 /// The shipped 2-6-1 for the paper's car with the mission certificate of `paths/NAME`
 /// (built in-process; the CLI-made file is `mission_certificate`).
 pub struct MissionFx {
-    pub cert: clfcert::certificate::Certificate,
+    pub cert: clfcert_cert::Certificate,
     pub model: Model,
     pub params: Params,
-    pub path: clfcert::path::Path,
+    pub path: clfcert_input::path::Path,
 }
 
 pub fn mission_fixture(name: &str) -> MissionFx {
     use clfcert::mission;
     let model = shipped("paper_car_2x6.json");
-    let params = clfcert::vehicle::load_vehicle(&path("certificates/paper_car.toml")).unwrap();
+    let params =
+        clfcert_input::vehicle::load_vehicle(&path("certificates/paper_car.toml")).unwrap();
     let setup = Setup::new(model.network.clone(), params.clone(), model.controller);
     let base = mission::base(&setup);
-    let l = clfcert::path::files::load(&root().join("paths").join(name)).unwrap();
+    let l = clfcert_input::path::files::load(&root().join("paths").join(name)).unwrap();
     let c = mission::check(&setup, &base, &l.path, l.car, &mission::Options::default());
     let cert = c
         .certificate(&model, &setup, &base)

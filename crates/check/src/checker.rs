@@ -1,0 +1,424 @@
+//! The checker's statement of each condition on a box, from docs/math.md, and the check of
+//! one cover: every leaf closed, dropped or (for a partial certificate) left to another part.
+
+use crate::eval::{ONE, Taylor, ZERO, pt, span, taylor};
+use crate::problem::{Fault, LeafFault, Place, Problem};
+use crate::sets::{Set, covers_square, meets, rebuild};
+use crate::smt::{SmtGoal, SmtReplay};
+use clfcert_cert::{Cover, Leaf, LinearController, Method, Params};
+use clfcert_input::network::Network;
+use inari::Interval;
+use rayon::prelude::*;
+
+/// κ cos θ / (1 − dκ) and its partials ∂/∂d, ∂/∂θ.
+pub(crate) fn curvature(d: Interval, t: Interval, kappa: f64) -> [Interval; 3] {
+    if kappa == 0.0 {
+        return [ZERO; 3];
+    }
+    let k = pt(kappa);
+    let den = ONE - d * k;
+    [
+        k * t.cos() / den,
+        k * k * t.cos() / den.sqr(),
+        -(k * t.sin()) / den,
+    ]
+}
+
+/// The parameters of a decrease statement: D̃ < `below` with steering authority
+/// `authority` = tan(steer)/L_max, for every κ in `kappas`, on A (∩ {V ≤ cap}).
+#[derive(Clone, Debug)]
+pub(crate) struct Dec {
+    pub authority: Interval,
+    pub kappas: Vec<f64>,
+    pub below: f64,
+    pub cap: Option<f64>,
+}
+
+/// What every leaf of a cover must satisfy.
+#[derive(Clone, Copy)]
+pub(crate) enum Goal<'d> {
+    /// D̃ ≤ bound (< `below`) for every curvature of the statement.
+    Decrease(&'d Dec),
+    /// ∇V·f(x, k·x)/v ≤ bound (< 0) for every curvature endpoint and wheelbase.
+    Closed(LinearController),
+    /// V ≥ bound (> level).
+    Above(f64),
+    /// V ≤ bound (< level).
+    Below(f64),
+}
+
+/// The checker of one certificate's proofs.
+pub(crate) struct Checker<'a> {
+    pub net: &'a Network,
+    pub p: &'a Params,
+    /// The decrease condition itself: the vehicle's authority and curvature endpoints.
+    pub dec: Dec,
+    /// 1/L over the wheelbase range.
+    pub inv_l: Interval,
+    /// The re-runner of z3 leaves, if the caller gave one.
+    pub smt: Option<&'a dyn SmtReplay>,
+    /// A partial certificate (`certify --shard`): leaves of other parts are excused.
+    pub partial: bool,
+}
+
+/// The result of checking one cover.
+pub(crate) struct CoverCheck {
+    pub leaves: usize,
+    pub open: usize,
+    /// The leaves closed by z3 that were not re-checked.
+    pub unchecked: Vec<Place>,
+    /// The extreme bound over the closed leaves (max, or min for an `Above` goal).
+    pub extreme: Option<f64>,
+    pub problems: Vec<Problem>,
+}
+
+enum LeafCheck {
+    Ok,
+    Fault(LeafFault),
+    /// Closed by z3, not re-checked (no replay given).
+    Unchecked,
+}
+
+impl<'a> Checker<'a> {
+    pub(crate) fn new(
+        net: &'a Network,
+        p: &'a Params,
+        smt: Option<&'a dyn SmtReplay>,
+        partial: bool,
+    ) -> Checker<'a> {
+        Checker {
+            net,
+            p,
+            dec: Dec {
+                authority: pt(p.max_steer).tan() / pt(p.wheelbase.hi),
+                kappas: p.curvature.endpoints(),
+                below: 0.0,
+                cap: None,
+            },
+            inv_l: span(p.wheelbase.lo, p.wheelbase.hi).recip(),
+            smt,
+            partial,
+        }
+    }
+
+    /// sup D̃ over the box x for curvature κ: the natural form, and the mean-value form
+    /// when `mvf`; the smaller is returned.
+    fn decrease_sup(&self, x: [Interval; 2], kappa: f64, mvf: bool, a: Interval) -> f64 {
+        let tb = taylor(self.net, x, if mvf { 2 } else { 1 });
+        let [phi, phi_d, phi_t] = curvature(x[0], x[1], kappa);
+        let (s, co) = (x[1].sin(), x[1].cos());
+        let natural = (tb.g[0] * s - tb.g[1] * phi - a * tb.g[1].abs()).sup();
+        if !mvf {
+            return natural;
+        }
+        let cp = [pt(x[0].mid()), pt(x[1].mid())];
+        let tc = taylor(self.net, cp, 1);
+        let [phic, _, _] = curvature(cp[0], cp[1], kappa);
+        let (sc, dx) = (cp[1].sin(), [x[0] - cp[0], x[1] - cp[1]]);
+        let [hdd, hdt, htt] = tb.h;
+        // g = V_d sin θ − V_θ φ and its gradient over the box.
+        let gd = hdd * s - hdt * phi - tb.g[1] * phi_d;
+        let gt = hdt * s + tb.g[0] * co - htt * phi - tb.g[1] * phi_t;
+        let gc = tc.g[0] * sc - tc.g[1] * phic;
+        let vt = tb.g[1];
+        let bound = if vt.inf() > 0.0 || vt.sup() < 0.0 {
+            let sa = pt(if vt.inf() > 0.0 { 1.0 } else { -1.0 }) * a;
+            (gc - sa * tc.g[1] + (gd - sa * hdt) * dx[0] + (gt - sa * htt) * dx[1]).sup()
+        } else {
+            let g_sup = (gc + gd * dx[0] + gt * dx[1]).sup();
+            let change = (hdt * dx[0] + htt * dx[1]).mag();
+            let abs_lo = (pt(tc.g[1].mig()) - pt(change)).inf().max(0.0);
+            (pt(g_sup) - a * pt(abs_lo)).sup()
+        };
+        natural.min(bound)
+    }
+
+    /// tan(k·x) over the box, k·x clipped to the steering limits.
+    fn tan_law(&self, k: &LinearController, x: [Interval; 2]) -> Interval {
+        let u = pt(k.k[0]) * x[0] + pt(k.k[1]) * x[1];
+        let m = self.p.max_steer;
+        let u = u.intersection(span(-m, m));
+        if u.is_empty() {
+            span(-m, m).tan()
+        } else {
+            u.tan()
+        }
+    }
+
+    /// sup of (∇V·f)/v over the box for the linear law (natural, then mean-value).
+    fn closed_sup(&self, k: &LinearController, x: [Interval; 2], kappa: f64, mvf: bool) -> f64 {
+        let lie = |tb: &Taylor, x: [Interval; 2], phi: Interval| {
+            tb.g[0] * x[1].sin() + tb.g[1] * (self.tan_law(k, x) * self.inv_l - phi)
+        };
+        let tb = taylor(self.net, x, if mvf { 2 } else { 1 });
+        let [phi, phi_d, phi_t] = curvature(x[0], x[1], kappa);
+        let natural = lie(&tb, x, phi).sup();
+        if !mvf {
+            return natural;
+        }
+        let cp = [pt(x[0].mid()), pt(x[1].mid())];
+        let tc = taylor(self.net, cp, 1);
+        let [phic, _, _] = curvature(cp[0], cp[1], kappa);
+        let tau = self.tan_law(k, x);
+        let sec2 = ONE + tau.sqr();
+        let m = self.inv_l;
+        let rate = tau * m - phi;
+        let [hdd, hdt, htt] = tb.h;
+        let hd = hdd * x[1].sin() + hdt * rate + tb.g[1] * (sec2 * pt(k.k[0]) * m - phi_d);
+        let ht = hdt * x[1].sin()
+            + tb.g[0] * x[1].cos()
+            + htt * rate
+            + tb.g[1] * (sec2 * pt(k.k[1]) * m - phi_t);
+        let bound = (lie(&tc, cp, phic) + hd * (x[0] - cp[0]) + ht * (x[1] - cp[1])).sup();
+        natural.min(bound)
+    }
+
+    /// The enclosure of V over the box: natural, tightened by the mean-value form.
+    pub(crate) fn value(&self, x: [Interval; 2], mvf: bool) -> Interval {
+        let tb = taylor(self.net, x, if mvf { 1 } else { 0 });
+        if !mvf {
+            return tb.v;
+        }
+        let cp = [pt(x[0].mid()), pt(x[1].mid())];
+        let vc = taylor(self.net, cp, 0).v;
+        let m = vc + tb.g[0] * (x[0] - cp[0]) + tb.g[1] * (x[1] - cp[1]);
+        m.intersection(tb.v)
+    }
+
+    /// True when V > cap is proved on the box (it lies outside S_cap).
+    fn above_cap(&self, x: [Interval; 2], goal: Goal) -> bool {
+        matches!(goal, Goal::Decrease(d) if d.cap.is_some_and(|cap| self.value(x, true).inf() > cap))
+    }
+
+    /// Checks one closed leaf.
+    fn leaf(&self, set: Set, leaf: &Leaf, goal: Goal) -> Option<LeafFault> {
+        let x = meets(set, &leaf.b)?; // a leaf missing the set holds vacuously
+        let Some(bound) = leaf.bound else {
+            return Some(LeafFault::NoBound);
+        };
+        let mvf = leaf.by == Method::MeanValue;
+        let strict = |level: f64, above: bool| LeafFault::BoundNotStrict {
+            bound,
+            level,
+            above,
+        };
+        match goal {
+            Goal::Decrease(_) | Goal::Closed(_) => {
+                if self.above_cap(x, goal) {
+                    return None; // outside S_cap
+                }
+                let (below, kappas) = match goal {
+                    Goal::Decrease(dec) => (dec.below, &dec.kappas),
+                    _ => (0.0, &self.dec.kappas),
+                };
+                if !(bound < below) {
+                    return Some(strict(below, false));
+                }
+                for &kappa in kappas {
+                    let s = match goal {
+                        Goal::Closed(k) => self.closed_sup(&k, x, kappa, mvf),
+                        Goal::Decrease(dec) => self.decrease_sup(x, kappa, mvf, dec.authority),
+                        _ => unreachable!("decrease goals only"),
+                    };
+                    if !(s <= bound) {
+                        return Some(LeafFault::NotConfirmed {
+                            bound,
+                            checker: s,
+                            kappa: Some(kappa),
+                            above: false,
+                        });
+                    }
+                }
+                None
+            }
+            Goal::Above(level) | Goal::Below(level) => {
+                let above = matches!(goal, Goal::Above(_));
+                let v = self.value(x, mvf);
+                let (side_ok, checker, confirmed) = if above {
+                    (bound > level, v.inf(), v.inf() >= bound)
+                } else {
+                    (bound < level, v.sup(), v.sup() <= bound)
+                };
+                if !side_ok {
+                    Some(strict(level, above))
+                } else if !confirmed {
+                    Some(LeafFault::NotConfirmed {
+                        bound,
+                        checker,
+                        kappa: None,
+                        above,
+                    })
+                } else {
+                    None
+                }
+            }
+        }
+    }
+
+    /// Checks a leaf closed by z3: its bound is the goal's level, it stores one query per
+    /// curvature endpoint, and (given a replay) each re-runs to `unsat`.
+    fn smt_leaf(&self, set: Set, leaf: &Leaf, goal: Goal) -> LeafCheck {
+        let smt = |reason: String| LeafCheck::Fault(LeafFault::Smt { reason });
+        let (level, goals): (f64, Vec<SmtGoal>) = match goal {
+            Goal::Decrease(dec) if !std::ptr::eq(dec, &self.dec) => {
+                return smt(
+                    "z3 leaves are only supported for the decrease condition itself".into(),
+                );
+            }
+            Goal::Decrease(_) => (
+                0.0,
+                self.dec
+                    .kappas
+                    .iter()
+                    .map(|&kappa| SmtGoal::Decrease { kappa })
+                    .collect(),
+            ),
+            Goal::Above(l) => (l, vec![SmtGoal::Above(l)]),
+            Goal::Below(l) => (l, vec![SmtGoal::Below(l)]),
+            Goal::Closed(_) => return smt("z3 leaves are not supported for the closed loop".into()),
+        };
+        if leaf.bound != Some(level) {
+            return smt(format!(
+                "a z3 leaf's bound must be the level {level}, not {:?}",
+                leaf.bound
+            ));
+        }
+        if leaf.smt.len() != goals.len() {
+            return smt(format!(
+                "{} queries stored, {} expected",
+                leaf.smt.len(),
+                goals.len()
+            ));
+        }
+        let Some(replay) = self.smt else {
+            return LeafCheck::Unchecked;
+        };
+        for (g, stored) in goals.iter().zip(&leaf.smt) {
+            if let Err(e) = replay.replay(set.shape(), &leaf.b, *g, stored) {
+                return smt(e);
+            }
+        }
+        LeafCheck::Ok
+    }
+
+    fn check_one(&self, set: Set, leaf: &Leaf, goal: Goal) -> LeafCheck {
+        let of = |o: Option<LeafFault>| o.map_or(LeafCheck::Ok, LeafCheck::Fault);
+        match leaf.by {
+            Method::Outside => of(meets(set, &leaf.b).and_then(|x| {
+                // With a level cap, a box where V exceeds the cap is outside the set too.
+                (!self.above_cap(x, goal)).then_some(LeafFault::NotDisjoint)
+            })),
+            Method::Open => LeafCheck::Ok,
+            Method::Shard if self.partial => LeafCheck::Ok,
+            Method::Shard => LeafCheck::Fault(LeafFault::ShardInWhole),
+            Method::Interval | Method::MeanValue => of(self.leaf(set, leaf, goal)),
+            Method::Smt => self.smt_leaf(set, leaf, goal),
+        }
+    }
+
+    /// Checks a cover named `what` of `set` against `goal`; with `full_root` its root must
+    /// contain the set's square.
+    pub(crate) fn cover(
+        &self,
+        what: &str,
+        set: Set,
+        cover: &Cover,
+        goal: Goal,
+        full_root: bool,
+    ) -> CoverCheck {
+        let mut out = CoverCheck {
+            leaves: 0,
+            open: 0,
+            unchecked: vec![],
+            extreme: None,
+            problems: vec![],
+        };
+        let at = Place::Cover {
+            cover: what.to_string(),
+        };
+        let (_, outer) = set.radii();
+        if full_root && !covers_square(&cover.root, outer) {
+            out.problems.push(Problem::new(
+                at,
+                Fault::Root {
+                    root: cover.root,
+                    radius: outer,
+                },
+            ));
+            return out;
+        }
+        if let Err(why) = rebuild(cover) {
+            out.problems.push(Problem::new(at, Fault::Splits { why }));
+            return out;
+        }
+        let results: Vec<LeafCheck> = cover
+            .leaves
+            .par_iter()
+            .map(|leaf| self.check_one(set, leaf, goal))
+            .collect();
+        for (index, res) in results.into_iter().enumerate() {
+            let place = || Place::Leaf {
+                cover: what.to_string(),
+                index,
+                b: cover.leaves[index].b,
+            };
+            match res {
+                LeafCheck::Ok => {}
+                LeafCheck::Unchecked => out.unchecked.push(place()),
+                LeafCheck::Fault(f) => out.problems.push(Problem::new(place(), Fault::Leaf(f))),
+            }
+        }
+        out.leaves = cover.leaves.len();
+        out.open = cover.leaves.iter().filter(|l| l.by == Method::Open).count();
+        let bounds = cover
+            .leaves
+            .iter()
+            .filter(|l| l.by.closes())
+            .filter_map(|l| l.bound);
+        out.extreme = match goal {
+            Goal::Above(_) => bounds.reduce(f64::min),
+            _ => bounds.reduce(f64::max),
+        };
+        out
+    }
+
+    /// max over the curvature endpoints of a lower bound of D̃ at a point.
+    pub(crate) fn decrease_at(&self, p: [f64; 2]) -> f64 {
+        let x = [pt(p[0]), pt(p[1])];
+        let tb = taylor(self.net, x, 1);
+        self.dec
+            .kappas
+            .iter()
+            .map(|&k| {
+                let [phi, _, _] = curvature(x[0], x[1], k);
+                (tb.g[0] * x[1].sin() - tb.g[1] * phi - self.dec.authority * tb.g[1].abs()).inf()
+            })
+            .fold(f64::NEG_INFINITY, f64::max)
+    }
+
+    /// max over curvature and wheelbase endpoints of a lower bound of (∇V·f)/v at a point.
+    pub(crate) fn closed_at(&self, k: &LinearController, p: [f64; 2]) -> f64 {
+        let x = [pt(p[0]), pt(p[1])];
+        let tb = taylor(self.net, x, 1);
+        let tan = self.tan_law(k, x);
+        let mut best = f64::NEG_INFINITY;
+        for &kappa in &self.dec.kappas {
+            let [phi, _, _] = curvature(x[0], x[1], kappa);
+            for l in [self.p.wheelbase.lo, self.p.wheelbase.hi] {
+                best = best.max((tb.g[0] * x[1].sin() + tb.g[1] * (tan / pt(l) - phi)).inf());
+            }
+        }
+        best
+    }
+
+    /// The box of the outer-circle point r_out·(cos φ, sin φ).
+    pub(crate) fn circle_box(&self, phi: f64) -> [Interval; 2] {
+        let (r, f) = (pt(self.p.r_out), pt(phi));
+        [r * f.cos(), r * f.sin()]
+    }
+
+    /// V at a point, enclosed.
+    pub(crate) fn value_at(&self, p: [f64; 2]) -> Interval {
+        self.value([pt(p[0]), pt(p[1])], false)
+    }
+}

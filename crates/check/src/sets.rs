@@ -1,0 +1,170 @@
+//! The sets of the plane and the boxes of a cover, as the checker sees them: membership and
+//! disjointness proved with inari, and the split of a cover rebuilt from its string.
+
+use crate::eval::{pt, span};
+use clfcert_cert::{Box2, Cover, Shape};
+use inari::Interval;
+
+/// A set of the plane: r_in ≤ ‖x‖ ≤ r_out, ‖x‖ ≤ r, or ‖x‖ = r.
+#[derive(Clone, Copy, Debug)]
+pub(crate) enum Set {
+    Annulus(f64, f64),
+    Disc(f64),
+    Circle(f64),
+}
+
+impl Set {
+    pub(crate) fn of(s: &Shape) -> Set {
+        match *s {
+            Shape::Annulus { r_in, r_out } => Set::Annulus(r_in, r_out),
+            Shape::Disc { r } => Set::Disc(r),
+            Shape::Circle { r } => Set::Circle(r),
+        }
+    }
+
+    pub(crate) fn shape(self) -> Shape {
+        match self {
+            Set::Annulus(r_in, r_out) => Shape::Annulus { r_in, r_out },
+            Set::Disc(r) => Shape::Disc { r },
+            Set::Circle(r) => Shape::Circle { r },
+        }
+    }
+
+    pub(crate) fn radii(self) -> (f64, f64) {
+        match self {
+            Set::Annulus(a, b) => (a, b),
+            Set::Disc(r) => (0.0, r),
+            Set::Circle(r) => (r, r),
+        }
+    }
+}
+
+pub(crate) fn sq(r: f64) -> Interval {
+    pt(r).sqr()
+}
+
+pub(crate) fn boxi(b: &Box2) -> [Interval; 2] {
+    [span(b.d.lo, b.d.hi), span(b.t.lo, b.t.hi)]
+}
+
+/// A box containing b ∩ set, or `None` when b misses the set (proved).
+pub(crate) fn meets(set: Set, b: &Box2) -> Option<[Interval; 2]> {
+    let (inner, outer) = set.radii();
+    let [mut d, mut t] = boxi(b);
+    let n2 = d.sqr() + t.sqr();
+    if n2.inf() > sq(outer).sup() || n2.sup() < sq(inner).inf() {
+        return None;
+    }
+    // On the set, x² ≤ outer² − y² ≤ outer² − mig(y)².
+    let cap = |x: Interval, y: Interval| -> Option<Interval> {
+        let room = (sq(outer) - pt(y.mig()).sqr()).sup();
+        if room < 0.0 {
+            return None;
+        }
+        let m = pt(room).sqrt().sup();
+        let r = x.intersection(span(-m, m));
+        (!r.is_empty()).then_some(r)
+    };
+    // On the set, x² ≥ inner² − y² ≥ inner² − mag(y)²; usable when x has one sign.
+    let floor = |x: Interval, y: Interval| -> Option<Interval> {
+        let need = (sq(inner) - pt(y.mag()).sqr()).inf();
+        if need <= 0.0 || (x.inf() < 0.0 && x.sup() > 0.0) {
+            return Some(x);
+        }
+        let m = pt(need).sqrt().inf();
+        let r = if x.inf() >= 0.0 {
+            x.intersection(span(m, f64::INFINITY))
+        } else {
+            x.intersection(span(f64::NEG_INFINITY, -m))
+        };
+        (!r.is_empty()).then_some(r)
+    };
+    for _ in 0..2 {
+        d = cap(d, t)?;
+        t = cap(t, d)?;
+    }
+    if inner > 0.0 {
+        d = floor(d, t)?;
+        t = floor(t, d)?;
+        d = floor(d, t)?;
+    }
+    Some([d, t])
+}
+
+/// Proves the point lies in the set (never for a circle).
+pub(crate) fn holds_point(set: Set, p: [f64; 2]) -> bool {
+    let n2 = pt(p[0]).sqr() + pt(p[1]).sqr();
+    match set {
+        Set::Annulus(a, b) => n2.inf() >= sq(a).sup() && n2.sup() <= sq(b).inf(),
+        Set::Disc(r) => n2.sup() <= sq(r).inf(),
+        Set::Circle(_) => false,
+    }
+}
+
+/// True when the box contains the square [−r, r]².
+pub(crate) fn covers_square(b: &Box2, r: f64) -> bool {
+    b.d.lo <= -r && b.d.hi >= r && b.t.lo <= -r && b.t.hi >= r
+}
+
+/// The split point of [lo, hi] as docs/certificate.md states it: the binary64 value of
+/// 0.5·lo + 0.5·hi, kept inside [lo, hi]. (Written here from the format's text; the prover
+/// has its own.)
+fn midpoint(lo: f64, hi: f64) -> f64 {
+    (0.5 * lo + 0.5 * hi).clamp(lo, hi)
+}
+
+/// Rebuilds the leaf boxes from the root and the split string and compares them with the
+/// listed ones: the leaves then partition the root exactly.
+pub(crate) fn rebuild(cover: &Cover) -> Result<(), String> {
+    let chars = cover.splits.as_bytes();
+    let (mut pos, mut leaf) = (0usize, 0usize);
+    let mut stack = vec![cover.root];
+    while let Some(b) = stack.pop() {
+        let Some(&c) = chars.get(pos) else {
+            return Err("split string ends early".into());
+        };
+        pos += 1;
+        match c {
+            b'.' => {
+                let Some(l) = cover.leaves.get(leaf) else {
+                    return Err("more leaves in the split string than listed".into());
+                };
+                if l.b != b {
+                    return Err(format!(
+                        "leaf {leaf} is {:?} but the split string gives {:?}",
+                        l.b, b
+                    ));
+                }
+                leaf += 1;
+            }
+            b'd' | b't' => {
+                let (mut lo, mut hi) = (b, b);
+                if c == b'd' {
+                    let m = midpoint(b.d.lo, b.d.hi);
+                    (lo.d.hi, hi.d.lo) = (m, m);
+                } else {
+                    let m = midpoint(b.t.lo, b.t.hi);
+                    (lo.t.hi, hi.t.lo) = (m, m);
+                }
+                stack.push(hi);
+                stack.push(lo);
+            }
+            other => {
+                return Err(format!(
+                    "unknown character {:?} in the split string",
+                    other as char
+                ));
+            }
+        }
+    }
+    if pos != chars.len() {
+        return Err("split string continues after the tree is complete".into());
+    }
+    if leaf != cover.leaves.len() {
+        return Err(format!(
+            "{} leaves listed, the split string has {leaf}",
+            cover.leaves.len()
+        ));
+    }
+    Ok(())
+}

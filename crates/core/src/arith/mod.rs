@@ -1,0 +1,169 @@
+//! The arithmetic every evaluation in clfcert runs on, behind one trait.
+//!
+//! [`Algebra`] abstracts the scalar: the network ([`crate::network`]) and the dynamics
+//! ([`crate::dynamics`]) are written once against it and run on
+//! - [`F64`]: plain binary64, for simulation, sampling and training (never a proof);
+//! - [`Portable`]: the portable intervals of [`ivl`], for the runtime monitor;
+//! - in the prover (`clfcert`): inari's outward-rounded intervals, and z3 terms (an algebra
+//!   whose activations add constraints to a solver).
+//!
+//! Methods take `&mut self` so that an algebra may record side conditions (z3). For the
+//! interval algebras every method is an enclosure: its result contains the exact real
+//! result for every real input in its arguments.
+
+pub mod ivl;
+
+pub use ivl::Ivl;
+
+use crate::activation::{self, ActJet, Order};
+use clfcert_input::activation::Activation;
+
+pub trait Algebra {
+    type S: Clone + std::fmt::Debug;
+    /// The exact value of the binary64 number `c`.
+    fn cst(&mut self, c: f64) -> Self::S;
+    fn add(&mut self, a: &Self::S, b: &Self::S) -> Self::S;
+    fn sub(&mut self, a: &Self::S, b: &Self::S) -> Self::S;
+    fn mul(&mut self, a: &Self::S, b: &Self::S) -> Self::S;
+    fn div(&mut self, a: &Self::S, b: &Self::S) -> Self::S;
+    fn neg(&mut self, a: &Self::S) -> Self::S;
+    fn abs(&mut self, a: &Self::S) -> Self::S;
+    fn sin(&mut self, a: &Self::S) -> Self::S;
+    fn cos(&mut self, a: &Self::S) -> Self::S;
+    /// a².
+    fn sqr(&mut self, a: &Self::S) -> Self::S {
+        self.mul(a, a)
+    }
+    /// a × c for a constant c.
+    fn scale(&mut self, a: &Self::S, c: f64) -> Self::S {
+        let c = self.cst(c);
+        self.mul(a, &c)
+    }
+    /// b + Σᵢ wᵢ xᵢ.
+    fn affine(&mut self, w: &[f64], x: &[Self::S], b: f64) -> Self::S {
+        let mut acc = self.cst(b);
+        for (wi, xi) in w.iter().zip(x) {
+            let t = self.scale(xi, *wi);
+            acc = self.add(&acc, &t);
+        }
+        acc
+    }
+    /// σ(z) and, up to `order`, σ′(z), σ″(z) (Clarke-sound at kinks).
+    fn activation(&mut self, act: Activation, z: &Self::S, order: Order) -> ActJet<Self::S>;
+}
+
+/// Plain binary64 arithmetic with libm's functions. Not rigorous: for simulation, sampling
+/// and training only.
+#[derive(Clone, Copy, Debug, Default)]
+pub struct F64;
+
+impl Algebra for F64 {
+    type S = f64;
+    #[inline(always)]
+    fn cst(&mut self, c: f64) -> f64 {
+        c
+    }
+    #[inline(always)]
+    fn add(&mut self, a: &f64, b: &f64) -> f64 {
+        a + b
+    }
+    #[inline(always)]
+    fn sub(&mut self, a: &f64, b: &f64) -> f64 {
+        a - b
+    }
+    #[inline(always)]
+    fn mul(&mut self, a: &f64, b: &f64) -> f64 {
+        a * b
+    }
+    #[inline(always)]
+    fn div(&mut self, a: &f64, b: &f64) -> f64 {
+        a / b
+    }
+    #[inline(always)]
+    fn neg(&mut self, a: &f64) -> f64 {
+        -a
+    }
+    #[inline(always)]
+    fn abs(&mut self, a: &f64) -> f64 {
+        a.abs()
+    }
+    #[inline(always)]
+    fn sin(&mut self, a: &f64) -> f64 {
+        a.sin()
+    }
+    #[inline(always)]
+    fn cos(&mut self, a: &f64) -> f64 {
+        a.cos()
+    }
+    #[inline(always)]
+    fn scale(&mut self, a: &f64, c: f64) -> f64 {
+        a * c
+    }
+    #[inline(always)]
+    fn affine(&mut self, w: &[f64], x: &[f64], b: f64) -> f64 {
+        w.iter()
+            .zip(x)
+            .fold(b, |acc, (wi, xi)| wi.mul_add(*xi, acc))
+    }
+    #[inline]
+    fn activation(&mut self, act: Activation, z: &f64, _order: Order) -> ActJet<f64> {
+        let (v, d1, d2) = activation::eval_f64(act, *z);
+        ActJet { v, d1, d2 }
+    }
+}
+
+/// The portable intervals of [`ivl`]: the runtime monitor's arithmetic.
+#[derive(Clone, Copy, Debug, Default)]
+pub struct Portable;
+
+impl Algebra for Portable {
+    type S = Ivl;
+    #[inline(always)]
+    fn cst(&mut self, c: f64) -> Ivl {
+        Ivl::point(c)
+    }
+    #[inline(always)]
+    fn add(&mut self, a: &Ivl, b: &Ivl) -> Ivl {
+        *a + *b
+    }
+    #[inline(always)]
+    fn sub(&mut self, a: &Ivl, b: &Ivl) -> Ivl {
+        *a - *b
+    }
+    #[inline(always)]
+    fn mul(&mut self, a: &Ivl, b: &Ivl) -> Ivl {
+        *a * *b
+    }
+    #[inline(always)]
+    fn sqr(&mut self, a: &Ivl) -> Ivl {
+        a.sqr()
+    }
+    #[inline(always)]
+    fn div(&mut self, a: &Ivl, b: &Ivl) -> Ivl {
+        *a / *b
+    }
+    #[inline(always)]
+    fn neg(&mut self, a: &Ivl) -> Ivl {
+        -*a
+    }
+    #[inline(always)]
+    fn abs(&mut self, a: &Ivl) -> Ivl {
+        a.abs()
+    }
+    #[inline(always)]
+    fn sin(&mut self, a: &Ivl) -> Ivl {
+        a.sin()
+    }
+    #[inline(always)]
+    fn cos(&mut self, a: &Ivl) -> Ivl {
+        a.cos()
+    }
+    #[inline(always)]
+    fn scale(&mut self, a: &Ivl, c: f64) -> Ivl {
+        a.scale(c)
+    }
+    #[inline]
+    fn activation(&mut self, act: Activation, z: &Ivl, order: Order) -> ActJet<Ivl> {
+        activation::enclose(act, *z, order)
+    }
+}

@@ -1,0 +1,250 @@
+//! Rigorous plane geometry for the mission check: the funnel cell of a piece, its
+//! distance to circles, its separation from convex polygons (separating axes), distances
+//! between pieces (for the bottleneck), in outward-rounded arithmetic ([`Ivl`]).
+
+// Checks are written `!(x < bound)` on purpose: a NaN must fail them.
+#![allow(clippy::neg_cmp_op_on_partial_ord)]
+
+use super::Piece;
+use crate::arith::Ivl;
+
+fn iv(x: f64) -> Ivl {
+    Ivl::point(x)
+}
+
+/// The funnel over one piece, enclosed: the quadrilateral spanned by the offset points
+/// a − right·n_a, b − right·n_b, b + left·n_b, a + left·n_a (n the path's unit normal at
+/// the piece's ends), grown by `grow`.
+///
+/// Why it encloses: for a fixed offset x ∈ [−right, left] the offset curve p(s) + x n(s)
+/// runs from a + x n_a to b + x n_b with curvature ≤ κ/(1 − wκ) and length ≤ ℓ(1 + wκ)
+/// (w = max(left, right) < 1/κ, which the reach check demands), so it stays within
+/// κ′ℓ′²/8 of its chord, and that chord lies in the quadrilateral (a convex combination
+/// of its corners). `grow` is that sagitta plus the pieces' endpoint error and rounding.
+/// With pieces of ≤ 5 cm the growth is below 1e-4 m on the paths clfcert is meant for.
+#[derive(Clone, Copy, Debug)]
+pub struct Cell {
+    /// Corners, enclosed (counter-clockwise when the cell is not degenerate).
+    pub corners: [(Ivl, Ivl); 4],
+    pub grow: f64,
+}
+
+impl Cell {
+    /// The cell of a piece for half-widths `left` ≥ 0 and `right` ≥ 0 (m). `None` when the
+    /// half-widths reach the centre of curvature (wκ ≥ 1: the offset curves fold).
+    pub fn of(p: &Piece, left: f64, right: f64) -> Option<Cell> {
+        let w = left.max(right);
+        let k = iv(p.kappa_mag);
+        let wk = (iv(w) * k).hi;
+        if !(wk < 1.0) {
+            return None;
+        }
+        let kp = k / (iv(1.0) - iv(wk));
+        let lp = iv(p.len) * (iv(1.0) + iv(wk));
+        // The normals come from binary64 headings: each within 1e-15 of the true unit normal.
+        let err = iv(p.err) + iv(1e-14 * (1.0 + w));
+        let grow = (kp * lp.sqr() * iv(0.125) + err).hi;
+        let n = |h: f64| (iv(-h.sin()), iv(h.cos()));
+        let at =
+            |q: [f64; 2], n: (Ivl, Ivl), x: f64| (iv(q[0]) + n.0 * iv(x), iv(q[1]) + n.1 * iv(x));
+        let (na, nb) = (n(p.ha), n(p.hb));
+        Some(Cell {
+            corners: [
+                at(p.a, na, -right),
+                at(p.b, nb, -right),
+                at(p.b, nb, left),
+                at(p.a, na, left),
+            ],
+            grow,
+        })
+    }
+
+    /// Float corners for drawing.
+    pub fn corners_f64(&self) -> [[f64; 2]; 4] {
+        self.corners.map(|(x, y)| [x.mid(), y.mid()])
+    }
+
+    /// Candidate separating directions: the edge normals and the directions from each
+    /// corner to `q` (binary64; any direction gives a valid bound, these give the exact
+    /// distance up to rounding: MATH of support functions, see `distance_lb`).
+    fn axes(&self, q: Option<[f64; 2]>) -> Vec<[f64; 2]> {
+        let c = self.corners_f64();
+        let mut ax = Vec::with_capacity(8);
+        for i in 0..4 {
+            let (p, r) = (c[i], c[(i + 1) % 4]);
+            ax.push([r[1] - p[1], -(r[0] - p[0])]);
+            ax.push([-(r[1] - p[1]), r[0] - p[0]]);
+            if let Some(q) = q {
+                ax.push([q[0] - p[0], q[1] - p[1]]);
+            }
+        }
+        ax.retain(|a| a[0].is_finite() && a[1].is_finite() && (a[0] != 0.0 || a[1] != 0.0));
+        ax
+    }
+
+    /// The cell's support along `u` (enclosed axis), grown: an upper bound of max u·z over
+    /// the grown cell.
+    fn support(&self, ux: Ivl, uy: Ivl) -> f64 {
+        let h = self
+            .corners
+            .iter()
+            .map(|(x, y)| (*x * ux + *y * uy).hi)
+            .fold(f64::NEG_INFINITY, f64::max);
+        (iv(h) + iv(self.grow) * (ux.sqr() + uy.sqr()).sqrt()).hi
+    }
+
+    /// A lower bound of the distance from q to the grown cell (0 if q may be inside).
+    ///
+    /// For a convex set K and any unit u, dist(q, K) ≥ u·q − max over K of u·z; the maximum
+    /// over u is the distance, attained at the edge normal or at the direction from the
+    /// nearest corner. u is the binary64 axis normalised in interval arithmetic.
+    pub fn distance_lb(&self, q: [f64; 2]) -> f64 {
+        let mut best = 0.0f64;
+        for a in self.axes(Some(q)) {
+            let (ax, ay) = (iv(a[0]), iv(a[1]));
+            let len = (ax.sqr() + ay.sqr()).sqrt();
+            let (ux, uy) = (ax / len, ay / len);
+            let lb = (iv(q[0]) * ux + iv(q[1]) * uy - iv(self.support(ux, uy))).lo;
+            if lb.is_finite() {
+                best = best.max(lb);
+            }
+        }
+        best
+    }
+
+    /// True when the grown cell and the disc are proved disjoint.
+    pub fn misses_circle(&self, c: [f64; 2], r: f64) -> bool {
+        (iv(self.distance_lb(c)) - iv(r)).lo > 0.0
+    }
+
+    /// True when the grown cell and the convex polygon are proved disjoint: an edge normal
+    /// of either separates their projections with a strict gap (separating axes).
+    pub fn misses_polygon(&self, poly: &[[f64; 2]]) -> bool {
+        let mut axes = self.axes(None);
+        for i in 0..poly.len() {
+            let (p, q) = (poly[i], poly[(i + 1) % poly.len()]);
+            axes.push([-(q[1] - p[1]), q[0] - p[0]]);
+        }
+        axes.iter().any(|a| {
+            let (ax, ay) = (iv(a[0]), iv(a[1]));
+            let hi_cell = self.support(ax, ay);
+            let lo_cell = -self.support(-ax, -ay);
+            let proj = poly
+                .iter()
+                .map(|v| iv(v[0]) * ax + iv(v[1]) * ay)
+                .reduce(|a, b| a.hull(b))
+                .expect("vertices");
+            hi_cell < proj.lo || proj.hi < lo_cell
+        })
+    }
+}
+
+/// A lower bound of the distance between two segments (of the chords; 0 if they may meet).
+pub fn segment_distance_lb(a: [f64; 2], b: [f64; 2], c: [f64; 2], d: [f64; 2]) -> f64 {
+    // Two segments that do not cross properly (each one's ends strictly on both sides of
+    // the other's line) are at the least distance of an endpoint from the other segment
+    // (collinear ones included); orientation tests exclude a proper crossing rigorously.
+    let orient = |p: [f64; 2], q: [f64; 2], r: [f64; 2]| {
+        (iv(q[0]) - iv(p[0])) * (iv(r[1]) - iv(p[1]))
+            - (iv(q[1]) - iv(p[1])) * (iv(r[0]) - iv(p[0]))
+    };
+    let (o1, o2, o3, o4) = (
+        orient(a, b, c),
+        orient(a, b, d),
+        orient(c, d, a),
+        orient(c, d, b),
+    );
+    let sep = |x: Ivl, y: Ivl| (x.lo >= 0.0 && y.lo >= 0.0) || (x.hi <= 0.0 && y.hi <= 0.0);
+    // Or: their projections on one segment's direction are disjoint (this settles the
+    // collinear case, where the orientations' enclosures straddle 0).
+    let apart = |u0: [f64; 2], u1: [f64; 2]| {
+        let (ux, uy) = (iv(u1[0]) - iv(u0[0]), iv(u1[1]) - iv(u0[1]));
+        let pr = |p: [f64; 2]| iv(p[0]) * ux + iv(p[1]) * uy;
+        let (s, t) = (pr(a).hull(pr(b)), pr(c).hull(pr(d)));
+        s.hi < t.lo || t.hi < s.lo
+    };
+    if !sep(o1, o2) && !sep(o3, o4) && !apart(a, b) && !apart(c, d) {
+        return 0.0; // may cross properly
+    }
+    let pt_seg = |p: [f64; 2], s: [f64; 2], e: [f64; 2]| -> f64 {
+        let (dx, dy) = (iv(e[0]) - iv(s[0]), iv(e[1]) - iv(s[1]));
+        let (px, py) = (iv(p[0]) - iv(s[0]), iv(p[1]) - iv(s[1]));
+        let len2 = dx.sqr() + dy.sqr();
+        let t = (px * dx + py * dy) / len2;
+        let t = if t.lo >= 1.0 {
+            Ivl::ONE
+        } else if t.hi <= 0.0 || !t.is_finite() {
+            Ivl::ZERO
+        } else {
+            Ivl::new(t.lo.max(0.0), t.hi.min(1.0))
+        };
+        let (qx, qy) = (px - dx * t, py - dy * t);
+        (qx.sqr() + qy.sqr()).sqrt().lo.max(0.0)
+    };
+    pt_seg(a, c, d)
+        .min(pt_seg(b, c, d))
+        .min(pt_seg(c, a, b))
+        .min(pt_seg(d, a, b))
+}
+
+/// A lower bound of the path's bottleneck: the closest approach of two of its points whose
+/// arc-length separation is at least `sep` (along the path, the shorter way round for a
+/// closed path). +∞ when no two pieces are that far apart.
+pub fn bottleneck(pieces: &[Piece], sep: f64, total: f64, closed: bool) -> f64 {
+    // Pairs of pieces are kept when some of their points may be `sep` apart, so a long
+    // piece would pair with its own neighbours: straight pieces are cut to at most sep/8
+    // first (the pairs then kept are at least sep − sep/4 apart along the path, which only
+    // lowers the bound).
+    let h = sep / 8.0;
+    let mut cut = Vec::with_capacity(pieces.len());
+    for p in pieces {
+        if p.kappa_mag == 0.0 && p.len > h {
+            let n = (p.len / h).ceil() as usize;
+            let at = |i: usize| {
+                let t = i as f64 / n as f64;
+                [
+                    p.a[0] + (p.b[0] - p.a[0]) * t,
+                    p.a[1] + (p.b[1] - p.a[1]) * t,
+                ]
+            };
+            let ds = (p.s[1] - p.s[0]) / n as f64;
+            for i in 0..n {
+                let mut q = *p;
+                q.a = at(i);
+                q.b = at(i + 1);
+                q.len = (p.len / n as f64).next_up();
+                // Interpolated ends: within a few ulps of the chord's points.
+                q.err = p.err
+                    + 1e-15 * (1.0 + p.a[0].abs() + p.a[1].abs() + p.b[0].abs() + p.b[1].abs());
+                q.s = [p.s[0] + ds * i as f64, p.s[0] + ds * (i + 1) as f64];
+                cut.push(q);
+            }
+        } else {
+            cut.push(*p);
+        }
+    }
+    let pieces = &cut[..];
+    let mut best = f64::INFINITY;
+    for (i, p) in pieces.iter().enumerate() {
+        for q in &pieces[i + 1..] {
+            // The largest separation of two points of the pieces (so no pair at ≥ sep is
+            // missed): Δ ranges over [q.s0 − p.s1, q.s1 − p.s0]; on a closed path the
+            // separation is min(Δ, T − Δ), largest at Δ = T/2 or at the end nearest it.
+            let (dlo, dhi) = ((q.s[0] - p.s[1]).max(0.0), q.s[1] - p.s[0]);
+            let far = if !closed {
+                dhi
+            } else if dlo <= 0.5 * total && 0.5 * total <= dhi {
+                0.5 * total
+            } else {
+                let f = |d: f64| d.min(total - d);
+                f(dlo).max(f(dhi))
+            };
+            if far < sep {
+                continue;
+            }
+            let d = segment_distance_lb(p.a, p.b, q.a, q.b) - p.sagitta() - q.sagitta();
+            best = best.min(d.max(0.0));
+        }
+    }
+    best
+}

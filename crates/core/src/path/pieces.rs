@@ -1,0 +1,140 @@
+//! The pieces of a path with rigorous bounds: each piece between two cuts of a segment
+//! ([`Segment::chain`]) gets its chord endpoints (with their error bound), an upper bound of
+//! its arc length and an enclosure of κ on it.
+//!
+//! A curve of length ℓ and curvature ≤ κ stays within κℓ²/8 of its chord, and its tangent
+//! turns by at most κℓ, so a funnel of half-width w around the piece lies in the chord's
+//! rectangle grown by σ = κℓ²/8 + w·κℓ + (endpoint error): the mission's obstacle and
+//! corridor checks run on those rectangles ([`super::geometry`]), exactly for lines and
+//! conservatively by σ (≈ 1e-4 m) for curves.
+
+// Checks are written `!(x > bound)` on purpose: a NaN must fail them.
+#![allow(clippy::neg_cmp_op_on_partial_ord)]
+
+use crate::arith::Ivl;
+use clfcert_input::path::{Kind, Path, Segment};
+
+/// A short piece of a segment with rigorous bounds.
+#[derive(Clone, Copy, Debug)]
+pub struct Piece {
+    pub a: [f64; 2],
+    pub b: [f64; 2],
+    /// The path's heading at a and at b.
+    pub ha: f64,
+    pub hb: f64,
+    /// Upper bound of the piece's arc length.
+    pub len: f64,
+    /// Upper bound of |κ| on the piece, and an enclosure of κ.
+    pub kappa_mag: f64,
+    pub kappa: Ivl,
+    /// Bound of the error of `a` and `b`.
+    pub err: f64,
+    /// Arc-length range (approximate for splines) and the segment index.
+    pub s: [f64; 2],
+    pub segment: usize,
+    /// Track half-widths (right, left) lower bounds on the piece, if a corridor is given.
+    pub corridor: Option<(f64, f64)>,
+}
+
+impl Piece {
+    /// The distance within which every path point of the piece lies from its chord.
+    pub fn sagitta(&self) -> f64 {
+        (Ivl::point(self.kappa_mag) * Ivl::point(self.len).sqr())
+            .scale(0.125)
+            .hi
+            + self.err
+    }
+    /// The tangent's turn over the piece.
+    pub fn turn(&self) -> f64 {
+        (Ivl::point(self.kappa_mag) * Ivl::point(self.len)).hi
+    }
+}
+
+/// All pieces of the path, with the corridor's widths attached.
+pub fn pieces(path: &Path) -> Vec<Piece> {
+    let mut out = Vec::new();
+    for (i, seg) in path.segments.iter().enumerate() {
+        let corridor = path.corridor_over(i);
+        out.extend(segment_pieces(seg, i).into_iter().map(|mut p| {
+            p.corridor = corridor;
+            p
+        }));
+    }
+    out
+}
+
+/// The pieces of one segment (index `idx` in the path).
+pub fn segment_pieces(seg: &Segment, idx: usize) -> Vec<Piece> {
+    let err = seg.chain_err();
+    let chain = seg.chain();
+    chain
+        .windows(2)
+        .map(|w| {
+            let ((u0, p0), (u1, p1)) = (w[0], w[1]);
+            let (len, kappa) = bounds(seg, u0, u1);
+            Piece {
+                a: p0.pos(),
+                b: p1.pos(),
+                ha: p0.heading,
+                hb: p1.heading,
+                len,
+                kappa_mag: kappa.mag(),
+                kappa,
+                err,
+                s: [seg.s0 + u0, seg.s0 + u1],
+                segment: idx,
+                corridor: None,
+            }
+        })
+        .collect()
+}
+
+/// An upper bound of the arc length between local arc lengths u0 < u1, and an enclosure of
+/// κ there.
+fn bounds(seg: &Segment, u0: f64, u1: f64) -> (f64, Ivl) {
+    let h = (Ivl::point(u1) - Ivl::point(u0)).hi;
+    match &seg.kind {
+        Kind::Line => (h, Ivl::ZERO),
+        Kind::Arc { radius } => (h, Ivl::point(1.0) / Ivl::point(*radius)),
+        Kind::Clothoid { k0, k1 } => {
+            // κ(u) = k0 + (k1 − k0) u / length, monotone in u: its values at the ends.
+            let at = |u: f64| {
+                Ivl::point(*k0)
+                    + (Ivl::point(*k1) - Ivl::point(*k0)) * Ivl::point(u) / Ivl::point(seg.length)
+            };
+            let (a, b) = (at(u0), at(u1));
+            (h, Ivl::new(a.lo.min(b.lo), a.hi.max(b.hi)))
+        }
+        Kind::Cubic { x, y } => cubic_bounds(x, y, u0 / seg.length, u1 / seg.length),
+    }
+}
+
+/// Rigorous bounds of the arc length and of κ of the cubic over t ∈ [t0, t1].
+fn cubic_bounds(x: &[f64; 4], y: &[f64; 4], t0: f64, t1: f64) -> (f64, Ivl) {
+    let t = Ivl::new(t0, t1);
+    let (xd, yd) = (d1_exact(x, t), d1_exact(y, t));
+    let (xdd, ydd) = (d2_exact(x, t), d2_exact(y, t));
+    let speed = (xd.sqr() + yd.sqr()).sqrt();
+    let len = (speed * (Ivl::point(t1) - Ivl::point(t0))).hi;
+    let num = xd * ydd - yd * xdd;
+    let den = speed.sqr() * speed;
+    if !(den.lo > 0.0) || !len.is_finite() {
+        // The parametrisation may stop (a cusp): no curvature bound.
+        return (len.max(0.0), Ivl::ENTIRE);
+    }
+    let k = num / den;
+    if k.lo.is_nan() || k.hi.is_nan() {
+        return (len, Ivl::ENTIRE);
+    }
+    (len, k)
+}
+
+/// x′(t) = c1 + 2c2 t + 3c3 t² enclosed over the interval t.
+fn d1_exact(c: &[f64; 4], t: Ivl) -> Ivl {
+    Ivl::point(c[1]) + t * (Ivl::point(c[2]).scale(2.0) + t * Ivl::point(c[3]).scale(3.0))
+}
+
+/// x″(t) = 2c2 + 6c3 t enclosed over the interval t.
+fn d2_exact(c: &[f64; 4], t: Ivl) -> Ivl {
+    Ivl::point(c[2]).scale(2.0) + t * Ivl::point(c[3]).scale(6.0)
+}

@@ -1,0 +1,420 @@
+//! Path files (`docs/formats.md`, "Paths"): a TOML path of segments and obstacles, CSV
+//! waypoints (x, y) turned into a C² spline, and the F1TENTH race-track CSV
+//! (`# x_m, y_m, w_tr_right_m, w_tr_left_m`, a closed centre line with half-widths).
+
+use super::{Kind, Obstacle, Path, Pose, Segment, spline};
+use crate::error::{InputError, line_of};
+use clfcert_cert::sha256_hex;
+use serde::Deserialize;
+use std::path::Path as FsPath;
+use toml::Spanned;
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct FilePose {
+    x: f64,
+    y: f64,
+    heading: f64,
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields, tag = "type", rename_all = "snake_case")]
+enum FileSegment {
+    Line { length: f64 },
+    Arc { radius: f64, angle: f64 },
+    Clothoid { k0: f64, k1: f64, length: f64 },
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields, tag = "type", rename_all = "snake_case")]
+enum FileObstacle {
+    Circle { center: [f64; 2], radius: f64 },
+    Polygon { vertices: Vec<[f64; 2]> },
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct FilePath {
+    #[serde(default)]
+    name: Option<String>,
+    #[serde(default)]
+    description: Option<String>,
+    start: FilePose,
+    /// The car's start pose, when it is not the path's.
+    #[serde(default)]
+    car: Option<FilePose>,
+    /// Demand that the path returns to its start (a lap).
+    #[serde(default)]
+    closed: bool,
+    segment: Vec<Spanned<FileSegment>>,
+    #[serde(default)]
+    obstacle: Vec<Spanned<FileObstacle>>,
+}
+
+/// A parsed path file: the path and, if the file gives one, the car's start pose.
+pub struct Loaded {
+    pub path: Path,
+    pub car: Option<Pose>,
+}
+
+fn finite(x: f64) -> bool {
+    x.is_finite()
+}
+
+/// Plausible ranges for a car's path (a unit mistake — millimetres for metres, degrees for
+/// radians — lands outside them): coordinates within 1000 km, segments up to 100 km,
+/// curvatures up to 100 1/m (radius ≥ 1 cm), angles up to 100 rad.
+const MAX_COORD: f64 = 1e6;
+const MAX_LENGTH: f64 = 1e5;
+const MAX_CURVATURE: f64 = 100.0;
+const MAX_ANGLE: f64 = 100.0;
+/// Clothoids (transition curves) up to 1 km: their positions are integrated numerically.
+const MAX_CLOTHOID: f64 = 1000.0;
+
+/// Checks that a polygon is convex with ≥ 3 vertices; returns it counter-clockwise.
+fn convex(v: &[[f64; 2]]) -> Result<Vec<[f64; 2]>, String> {
+    if v.len() < 3 {
+        return Err(format!(
+            "a polygon needs at least 3 vertices, got {}",
+            v.len()
+        ));
+    }
+    if v.iter().any(|p| !finite(p[0]) || !finite(p[1])) {
+        return Err("non-finite vertex".into());
+    }
+    let n = v.len();
+    let cross = |i: usize| {
+        let (a, b, c) = (v[i], v[(i + 1) % n], v[(i + 2) % n]);
+        (b[0] - a[0]) * (c[1] - b[1]) - (b[1] - a[1]) * (c[0] - b[0])
+    };
+    let signs: Vec<f64> = (0..n).map(cross).collect();
+    let pos = signs.iter().all(|&s| s > 0.0);
+    let neg = signs.iter().all(|&s| s < 0.0);
+    if !(pos || neg) {
+        return Err("the polygon is not strictly convex (clfcert checks convex obstacles; split a concave one)".into());
+    }
+    let mut out = v.to_vec();
+    if neg {
+        out.reverse();
+    }
+    Ok(out)
+}
+
+fn obstacle(o: &FileObstacle) -> Result<Obstacle, String> {
+    match o {
+        FileObstacle::Circle { center, radius } => {
+            if !(finite(center[0]) && finite(center[1])) {
+                return Err("non-finite centre".into());
+            }
+            if !(*radius > 0.0 && radius.is_finite()) {
+                return Err(format!("radius must be > 0 m, got {radius}"));
+            }
+            Ok(Obstacle::Circle {
+                center: *center,
+                radius: *radius,
+            })
+        }
+        FileObstacle::Polygon { vertices } => Ok(Obstacle::Polygon {
+            vertices: convex(vertices)?,
+        }),
+    }
+}
+
+fn pose(p: &FilePose) -> Result<Pose, String> {
+    if !(finite(p.x) && finite(p.y) && finite(p.heading)) {
+        return Err("non-finite pose".into());
+    }
+    if p.x.abs() > MAX_COORD || p.y.abs() > MAX_COORD || p.heading.abs() > MAX_ANGLE {
+        return Err(format!(
+            "out of range: |x|, |y| <= {MAX_COORD} m and |heading| <= {MAX_ANGLE} rad (radians, not degrees)"
+        ));
+    }
+    Ok(Pose {
+        x: p.x,
+        y: p.y,
+        heading: p.heading,
+    })
+}
+
+/// Chains segments from `start`.
+fn chain(start: Pose, kinds: Vec<(Kind, f64, String)>) -> Vec<Segment> {
+    let mut out: Vec<Segment> = Vec::new();
+    let (mut pose, mut s0) = (start, 0.0);
+    for (kind, length, origin) in kinds {
+        let seg = Segment {
+            kind,
+            start: pose,
+            s0,
+            length,
+            origin,
+        };
+        pose = seg.end();
+        s0 += length;
+        out.push(seg);
+    }
+    out
+}
+
+fn closes(path: &Path) -> bool {
+    let end = path.segments.last().expect("segments").end();
+    let gap = (end.x - path.start.x).hypot(end.y - path.start.y);
+    let turn = super::wrap(end.heading - path.start.heading).abs();
+    gap <= 1e-6 * (1.0 + path.length()) && turn <= 1e-6
+}
+
+/// Parses a TOML path.
+pub fn parse_toml(file: &FsPath, text: &str) -> Result<Loaded, InputError> {
+    let f: FilePath = toml::from_str(text).map_err(|e| {
+        let at = e.span().map(|s| format!("line {}", line_of(text, s.start)));
+        InputError::new(file, at, e.message().trim().to_string())
+    })?;
+    let _ = f.description;
+    let at = |span: std::ops::Range<usize>| format!("line {}", line_of(text, span.start));
+    let start = pose(&f.start).map_err(|e| InputError::at(file, "start", e))?;
+    let car = f
+        .car
+        .as_ref()
+        .map(pose)
+        .transpose()
+        .map_err(|e| InputError::at(file, "car", e))?;
+    if f.segment.is_empty() {
+        return Err(InputError::at(file, "segment", "the path has no segments"));
+    }
+    let mut kinds = Vec::new();
+    for (i, s) in f.segment.iter().enumerate() {
+        let where_ = format!("{}: segment {}", at(s.span()), i + 1);
+        let bad = |m: String| InputError::at(file, where_.clone(), m);
+        let (kind, length) = match *s.get_ref() {
+            FileSegment::Line { length } => (Kind::Line, length),
+            FileSegment::Arc { radius, angle } => {
+                if !(radius.is_finite() && radius.abs() >= 1.0 / MAX_CURVATURE) {
+                    return Err(bad(format!(
+                        "radius must be finite with |radius| >= {} m (signed: > 0 turns left), got {radius}",
+                        1.0 / MAX_CURVATURE
+                    )));
+                }
+                if !(angle > 0.0 && angle <= MAX_ANGLE) {
+                    return Err(bad(format!(
+                        "angle must be in (0, {MAX_ANGLE}] rad (the turn's direction is the radius' sign), got {angle}"
+                    )));
+                }
+                (Kind::Arc { radius }, radius.abs() * angle)
+            }
+            FileSegment::Clothoid { k0, k1, length } => {
+                if length > MAX_CLOTHOID {
+                    return Err(bad(format!(
+                        "a clothoid is a transition: length must be <= {MAX_CLOTHOID} m, got {length}"
+                    )));
+                }
+                if !(k0.abs() <= MAX_CURVATURE && k1.abs() <= MAX_CURVATURE) {
+                    return Err(bad(format!(
+                        "curvatures k0, k1 must be finite with |k| <= {MAX_CURVATURE} 1/m, got {k0}, {k1}"
+                    )));
+                }
+                (Kind::Clothoid { k0, k1 }, length)
+            }
+        };
+        if !(length > 1e-6 && length <= MAX_LENGTH) {
+            return Err(bad(format!(
+                "length must be in (1e-6, {MAX_LENGTH}] m, got {length}"
+            )));
+        }
+        kinds.push((kind, length, where_.clone()));
+    }
+    let mut obstacles = Vec::new();
+    for (i, o) in f.obstacle.iter().enumerate() {
+        obstacles.push(obstacle(o.get_ref()).map_err(|e| {
+            InputError::at(file, format!("{}: obstacle {}", at(o.span()), i + 1), e)
+        })?);
+    }
+    let segments = chain(start, kinds);
+    let mut path = Path {
+        name: f.name.unwrap_or_else(|| {
+            file.file_stem()
+                .map(|s| s.to_string_lossy().into_owned())
+                .unwrap_or_default()
+        }),
+        file: file.to_path_buf(),
+        sha256: sha256_hex(text.as_bytes()),
+        segments,
+        start,
+        closed: false,
+        obstacles,
+        corridor: None,
+    };
+    let closed = closes(&path);
+    if f.closed && !closed {
+        let end = path.segments.last().expect("segments").end();
+        return Err(InputError::at(
+            file,
+            "closed",
+            format!(
+                "the path is declared closed but ends at ({}, {}, heading {}), not at its start",
+                end.x, end.y, end.heading
+            ),
+        ));
+    }
+    path.closed = closed;
+    super::simple::check_simple(&path).map_err(|e| InputError::whole(file, e))?;
+    Ok(Loaded { path, car })
+}
+
+/// Parses a CSV of waypoints `x,y` or an F1TENTH track `x_m, y_m, w_tr_right_m, w_tr_left_m`.
+pub fn parse_csv(file: &FsPath, text: &str) -> Result<Loaded, InputError> {
+    let mut pts: Vec<[f64; 2]> = Vec::new();
+    let mut widths: Vec<(f64, f64)> = Vec::new();
+    let mut track = false;
+    for (i, line) in text.lines().enumerate() {
+        let ln = i + 1;
+        let l = line.trim();
+        if l.is_empty() {
+            continue;
+        }
+        if l.starts_with('#') {
+            if l.contains("w_tr_right") {
+                track = true;
+            }
+            continue;
+        }
+        let cols: Vec<&str> = l.split(',').map(str::trim).collect();
+        let nums: Result<Vec<f64>, _> = cols.iter().map(|c| c.parse::<f64>()).collect();
+        let nums = match nums {
+            Ok(n) => n,
+            Err(_) if pts.is_empty() && widths.is_empty() && ln == 1 => continue, // a header line
+            Err(_) => {
+                return Err(InputError::at(
+                    file,
+                    format!("line {ln}"),
+                    format!("{l:?} is not a row of numbers"),
+                ));
+            }
+        };
+        let want = if track { 4 } else { 2 };
+        // Four columns switch a waypoint file to a track; otherwise the count must match.
+        if nums.len() != want && (track || nums.len() != 4) {
+            return Err(InputError::at(
+                file,
+                format!("line {ln}"),
+                format!("expected {want} columns, got {}", nums.len()),
+            ));
+        }
+        if nums.iter().any(|x| !x.is_finite()) {
+            return Err(InputError::at(
+                file,
+                format!("line {ln}"),
+                "non-finite number",
+            ));
+        }
+        if nums.iter().any(|x| x.abs() > MAX_COORD) {
+            return Err(InputError::at(
+                file,
+                format!("line {ln}"),
+                format!("out of range: coordinates and widths within {MAX_COORD} m"),
+            ));
+        }
+        if nums.len() == 4 {
+            track = true;
+            if nums[2] < 0.0 || nums[3] < 0.0 {
+                return Err(InputError::at(
+                    file,
+                    format!("line {ln}"),
+                    "track half-widths must be >= 0 m",
+                ));
+            }
+            widths.push((nums[2], nums[3]));
+        }
+        if let Some(p) = pts.last() {
+            if (p[0] - nums[0]).hypot(p[1] - nums[1]) < 1e-9 {
+                return Err(InputError::at(
+                    file,
+                    format!("line {ln}"),
+                    "repeats the previous point (a zero-length span)",
+                ));
+            }
+        }
+        pts.push([nums[0], nums[1]]);
+    }
+    if pts.len() < 3 {
+        return Err(InputError::whole(
+            file,
+            format!("needs at least 3 points, got {}", pts.len()),
+        ));
+    }
+    // A track is a closed loop; waypoints are closed when the last point repeats the first.
+    let first_last = (pts[0][0] - pts[pts.len() - 1][0]).hypot(pts[0][1] - pts[pts.len() - 1][1]);
+    let closed = track || first_last < 1e-9;
+    if first_last < 1e-9 {
+        pts.pop();
+        if track {
+            widths.pop();
+        }
+    }
+    let spans = spline::fit(&pts, closed);
+    let mut kinds = Vec::new();
+    for (i, (x, y)) in spans.into_iter().enumerate() {
+        // The span's length: Gauss–Legendre on the speed (its own bound is per piece).
+        let speed = |t: f64| {
+            let dx = x[1] + t * (2.0 * x[2] + 3.0 * t * x[3]);
+            let dy = y[1] + t * (2.0 * y[2] + 3.0 * t * y[3]);
+            dx.hypot(dy)
+        };
+        let len: f64 = (0..64).map(|k| speed((k as f64 + 0.5) / 64.0) / 64.0).sum();
+        kinds.push((Kind::Cubic { x, y }, len, format!("point {}", i + 1)));
+    }
+    // Chain the cubic spans (their poses are their own; the chain only sets s0).
+    let mut segments = Vec::new();
+    let mut s0 = 0.0;
+    for (kind, length, origin) in kinds {
+        let mut seg = Segment {
+            kind,
+            start: Pose {
+                x: 0.0,
+                y: 0.0,
+                heading: 0.0,
+            },
+            s0,
+            length,
+            origin,
+        };
+        seg.start = seg.pose(0.0);
+        s0 += length;
+        segments.push(seg);
+    }
+    let start = segments[0].start;
+    let mut corridor = None;
+    if track {
+        let mut w = widths.clone();
+        w.push(widths[0]);
+        corridor = Some(w);
+    }
+    let path = Path {
+        name: file
+            .file_stem()
+            .map(|s| s.to_string_lossy().into_owned())
+            .unwrap_or_default(),
+        file: file.to_path_buf(),
+        sha256: sha256_hex(text.as_bytes()),
+        segments,
+        start,
+        closed,
+        obstacles: vec![],
+        corridor,
+    };
+    super::simple::check_simple(&path).map_err(|e| InputError::whole(file, e))?;
+    Ok(Loaded { path, car: None })
+}
+
+/// Reads a path file (TOML, or CSV by extension).
+pub fn load(file: &FsPath) -> Result<Loaded, InputError> {
+    let text = std::fs::read_to_string(file)
+        .map_err(|e| InputError::whole(file, format!("cannot read: {e}")))?;
+    match file
+        .extension()
+        .and_then(|e| e.to_str())
+        .map(str::to_ascii_lowercase)
+        .as_deref()
+    {
+        Some("csv") => parse_csv(file, &text),
+        _ => parse_toml(file, &text),
+    }
+}
