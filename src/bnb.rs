@@ -13,7 +13,7 @@
 //! binary64 midpoints, shared boundaries), which is what a certificate stores and the
 //! checker re-derives.
 
-use clfcert_cert::{Box2, Counterexample, Method, Shard};
+use clfcert_cert::{Box2, Counterexample, Leaf, Method, Shard};
 use clfcert_core::region::BoxOps;
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
@@ -27,7 +27,8 @@ pub enum Judgement {
         bound: f64,
     },
     Outside,
-    Counterexample(Counterexample),
+    /// Boxed: judgements are kept for a whole level, and most are not counterexamples.
+    Counterexample(Box<Counterexample>),
     /// Not decided; split along `dim` (0 = d, 1 = θ).
     Split {
         dim: usize,
@@ -52,7 +53,23 @@ pub struct Budget {
     /// Wall-clock deadline.
     #[serde(skip)]
     pub deadline: Option<Instant>,
+    /// The memory the search tree may take, in bytes ([`BYTES_PER_BOX`] per box kept and
+    /// [`BYTES_PER_JUDGED`] per box of the level being judged): a level that would exceed
+    /// it is judged only in part and the rest stays open ([`Stop::Memory`]).
+    pub max_memory: usize,
 }
+
+/// The default memory cap of a search: 1 GiB.
+pub const DEFAULT_MAX_MEMORY: usize = 1 << 30;
+
+/// What one box of the tree costs: its box and node, twice (a vector grows by doubling),
+/// and its leaf in the certificate when one is written.
+pub const BYTES_PER_BOX: usize =
+    2 * (std::mem::size_of::<Box2>() + std::mem::size_of::<Node>()) + std::mem::size_of::<Leaf>();
+
+/// What one box of the level being judged costs on top: its judgement and its index.
+pub const BYTES_PER_JUDGED: usize =
+    std::mem::size_of::<Option<Judgement>>() + 2 * std::mem::size_of::<u32>();
 
 impl Default for Budget {
     fn default() -> Self {
@@ -60,7 +77,18 @@ impl Default for Budget {
             max_boxes: 20_000_000,
             min_width: 1e-6,
             deadline: None,
+            max_memory: DEFAULT_MAX_MEMORY,
         }
+    }
+}
+
+impl Budget {
+    /// How many boxes of a level of `frontier` boxes may be judged with `tree` boxes kept:
+    /// each judged box may add two boxes to the tree.
+    fn room_in_memory(&self, tree: usize, frontier: usize) -> usize {
+        let kept = tree.saturating_mul(BYTES_PER_BOX);
+        let left = self.max_memory.saturating_sub(kept);
+        frontier.min(left / (2 * BYTES_PER_BOX + BYTES_PER_JUDGED))
     }
 }
 
@@ -71,6 +99,8 @@ pub enum Stop {
     MaxBoxes,
     Timeout,
     MinWidth,
+    /// The memory cap (`--max-memory`) was reached.
+    Memory,
 }
 
 /// A node of the search tree.
@@ -237,6 +267,8 @@ pub trait Progress: Sync {
     fn begin(&self, _what: &str) {}
     /// A level of the current search starts.
     fn level(&self, judged: usize, frontier: usize);
+    /// The z3 pass of the current search has resolved `done` of `total` boxes.
+    fn smt(&self, _done: usize, _total: usize) {}
 }
 
 /// No progress display.
@@ -335,9 +367,18 @@ pub fn search_part<J: Judge>(
             });
             break; // the frontier stays open
         }
-        let take = frontier.len().min(room);
+        let fits = budget.room_in_memory(tree.boxes.len(), frontier.len());
+        if fits == 0 {
+            stopped = Some(Stop::Memory);
+            break; // the frontier stays open
+        }
+        let take = frontier.len().min(room).min(fits);
         if take < frontier.len() {
-            stopped = Some(Stop::MaxBoxes);
+            stopped = Some(if fits < room.min(frontier.len()) {
+                Stop::Memory
+            } else {
+                Stop::MaxBoxes
+            });
         }
         let deadline = budget.deadline;
         let verdicts: Vec<Option<Judgement>> = frontier[..take]
@@ -372,7 +413,7 @@ pub fn search_part<J: Judge>(
                 },
                 Some(Judgement::Counterexample(c)) => {
                     if cex.is_none() {
-                        cex = Some(c);
+                        cex = Some(*c);
                     }
                     Node::Leaf {
                         by: Method::Open,

@@ -166,14 +166,6 @@ impl Outcome {
         self.conditions.iter().find(|c| c.kind == k)
     }
 
-    /// The verdict the guarantees of `analyze`, `mission` and the monitor rest on:
-    /// decrease on A and β_in < β* (docs/math.md). `None` unless both were asked.
-    pub fn invariance(&self) -> Option<Verdict> {
-        let d = self.get(ConditionKind::Decrease)?;
-        let r = self.get(ConditionKind::Roa)?;
-        Some(Verdict::worst([d.verdict, r.verdict]))
-    }
-
     pub fn boxes(&self) -> usize {
         self.conditions.iter().map(|c| c.boxes).sum()
     }
@@ -188,17 +180,20 @@ fn cover<J: bnb::Judge + Residual>(
     progress: &dyn Progress,
     r: &mut ConditionResult,
 ) -> Search {
-    let z = opts.z3.unwrap_or_default();
+    let z = Z3Options {
+        deadline: opts.budget.deadline,
+        ..opts.z3.unwrap_or_default()
+    };
     let search = match opts.engine {
         Engine::Interval => {
             let mut s = bnb::search_part(judge, root, opts.shard, &opts.budget, progress);
             if opts.z3.is_some() {
-                r.z3.add(&resolve_open(judge, &mut s, &z));
+                r.z3.add(&resolve_open(judge, &mut s, &z, progress));
             }
             s
         }
         Engine::Z3 { depth } => {
-            let (s, st) = z3_engine(judge, root, depth, &z);
+            let (s, st) = z3_engine(judge, root, depth, &z, progress);
             r.z3.add(&st);
             s
         }

@@ -3,22 +3,24 @@
 //! output into these types.
 //!
 //! ```json
-//! { "tool": "clfcert 0.1.0", "verdict": "certified", "invariance": "certified",
+//! { "tool": "clfcert 0.1.0", "claim": "closed_loop", "verdict": "certified",
 //!   "conditions": [ { "name": "decrease", "verdict": "certified", "margin": [-0.05, -0.002],
-//!                     "margin_meaning": "...", "boxes": 441, "leaves": 221, ... } ],
+//!                     "open_end": null, "margin_meaning": "...", "boxes": 441, "leaves": 221, ... } ],
 //!   "counterexample": null, "V0": [0.0006, 0.0006], "boxes": 1355, "seconds": 0.008,
 //!   "model": "...", "model_sha256": "...", "network": "2-6-1 tanh",
 //!   "parameters": { "speed": {"lo": 0.5, "hi": 0.5}, ... }, "parameters_sha256": "...",
 //!   "controller": {"k": [-0.46, -0.86]}, "budget": {...}, "certificate": null }
 //! ```
 //! Margins are enclosures `[lo, hi]` of the condition's extreme value; what it means and
-//! which sign is needed is in `margin_meaning`.
+//! which sign is needed is in `margin_meaning`. When z3 closed the leaves that decide the
+//! certified end, that end is the condition's level itself, proved strictly (D < 0, not
+//! D ≤ 0): `open_end` names it (`"hi"` or `"lo"`), and the value there is not attained.
 
 use crate::bnb::Stop;
 use crate::certify::{ConditionResult, Evidence, Outcome};
 use crate::residual::{CrossCheck, Z3Stats};
 use clfcert_cert::verdict::Verdict;
-use clfcert_cert::{Box2, ConditionKind, Counterexample, LinearController, Params};
+use clfcert_cert::{Box2, Claim, ConditionKind, Counterexample, LinearController, Params};
 use serde::{Deserialize, Serialize};
 
 /// At most this many open boxes are listed per condition (all are counted).
@@ -42,6 +44,9 @@ pub struct ConditionReport {
     pub verdict: Verdict,
     pub statement: String,
     pub margin: Option<[f64; 2]>,
+    /// The end of `margin` that is the condition's level, proved strictly by z3 (the
+    /// extreme value lies strictly beyond it: `hi` for decrease, `lo` for positivity).
+    pub open_end: Option<End>,
     pub margin_meaning: String,
     /// The point attaining the margin's attained side.
     pub witness: Option<[f64; 2]>,
@@ -61,6 +66,25 @@ pub struct ConditionReport {
     pub cross_check: Option<CrossCheck>,
 }
 
+/// An end of an interval.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum End {
+    Lo,
+    Hi,
+}
+
+/// The end of a certified margin that is the condition's level itself: a strict inequality
+/// that only z3 closed (intervals always close a leaf with a bound strictly past the level).
+pub fn open_end(kind: ConditionKind, margin: Option<[f64; 2]>) -> Option<End> {
+    let [lo, hi] = margin?;
+    match kind {
+        ConditionKind::Decrease | ConditionKind::ControllerDecrease if hi == 0.0 => Some(End::Hi),
+        ConditionKind::Positivity | ConditionKind::Roa if lo == 0.0 => Some(End::Lo),
+        _ => None,
+    }
+}
+
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct BudgetReport {
@@ -73,9 +97,10 @@ pub struct BudgetReport {
 #[serde(deny_unknown_fields)]
 pub struct CertifyReport {
     pub tool: String,
+    /// What was certified: `invariance`, `closed_loop`, or `{"conditions": [...]}`.
+    pub claim: Claim,
+    /// The claim's verdict: the worst of its conditions'.
     pub verdict: Verdict,
-    /// Decrease on A and beta_in < beta* together: what analyze, mission and the monitor rely on.
-    pub invariance: Option<Verdict>,
     pub conditions: Vec<ConditionReport>,
     /// The first counterexample, in condition order.
     pub counterexample: Option<CounterexampleReport>,
@@ -112,6 +137,7 @@ impl ConditionReport {
             verdict: r.verdict,
             statement: r.kind.statement().into(),
             margin: r.margin,
+            open_end: open_end(r.kind, r.margin),
             margin_meaning: r.kind.margin_meaning().into(),
             witness: r.witness,
             boxes: r.boxes,
@@ -151,8 +177,8 @@ impl CertifyReport {
         });
         CertifyReport {
             tool: format!("clfcert {}", env!("CARGO_PKG_VERSION")),
+            claim: o.claim.clone(),
             verdict: o.verdict,
-            invariance: o.invariance(),
             conditions: o.conditions.iter().map(ConditionReport::new).collect(),
             counterexample,
             v0: o.v0,

@@ -9,7 +9,7 @@
 //! are resolved in parallel and grafted back in leaf order, so the result is deterministic
 //! given z3's answers.
 
-use crate::bnb::{Graft, Search, Stop};
+use crate::bnb::{Graft, Progress, Search, Stop};
 use crate::conditions::decrease::DecreaseJudge;
 use crate::conditions::level::{LevelJudge, Side};
 use crate::conditions::{Setup, Ws};
@@ -19,6 +19,7 @@ use clfcert_cert::{Box2, Counterexample, Method, Shape};
 use clfcert_core::region::{BoxOps, ShapeOps};
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
+use std::sync::atomic::{AtomicUsize, Ordering};
 use std::time::Instant;
 
 /// How z3 is used.
@@ -28,6 +29,9 @@ pub struct Z3Options {
     pub timeout_ms: u32,
     /// Extra split levels below the minimum width after an unconfirmed `sat`.
     pub depth: u32,
+    /// The run's deadline: no query is sent after it, and each gets at most the time left.
+    #[serde(skip)]
+    pub deadline: Option<Instant>,
 }
 
 impl Default for Z3Options {
@@ -35,7 +39,20 @@ impl Default for Z3Options {
         Z3Options {
             timeout_ms: 5_000,
             depth: 3,
+            deadline: None,
         }
+    }
+}
+
+impl Z3Options {
+    /// The time-out of the next query: the per-query one, cut to the time left before the
+    /// deadline; `None` once the deadline has passed.
+    fn query_timeout(&self) -> Option<u32> {
+        let Some(d) = self.deadline else {
+            return Some(self.timeout_ms);
+        };
+        let left = d.saturating_duration_since(Instant::now()).as_millis();
+        (left > 0).then(|| (left.min(u128::from(self.timeout_ms)) as u32).max(1))
     }
 }
 
@@ -51,6 +68,9 @@ pub struct Z3Stats {
     pub unknown: usize,
     /// Leaves closed by z3.
     pub closed: usize,
+    /// Queries not sent because the deadline had passed (their boxes stay open).
+    #[serde(default)]
+    pub skipped: usize,
     pub seconds: f64,
 }
 
@@ -62,6 +82,7 @@ impl Z3Stats {
         self.sat_unconfirmed += o.sat_unconfirmed;
         self.unknown += o.unknown;
         self.closed += o.closed;
+        self.skipped += o.skipped;
         self.seconds += o.seconds;
     }
 }
@@ -161,11 +182,15 @@ fn resolve<R: Residual>(
     let mut texts = Vec::new();
     let mut unconfirmed = false;
     for claim in r.claims() {
+        let Some(timeout) = o.query_timeout() else {
+            st.skipped += 1;
+            return (open, None);
+        };
         let Some(text) = query(r.setup(), r.shape(), &b, claim) else {
             return (open, None);
         };
         st.queries += 1;
-        match solve(&text, o.timeout_ms) {
+        match solve(&text, timeout) {
             Answer::Unsat => {
                 st.unsat += 1;
                 texts.push(text);
@@ -223,15 +248,26 @@ fn resolve<R: Residual>(
 
 /// Sends the open leaves of `search` to z3 (only when the search stopped at the minimum
 /// width: leaves left by a budget stay open) and grafts the results back.
-pub fn resolve_open<R: Residual>(r: &R, search: &mut Search, o: &Z3Options) -> Z3Stats {
+pub fn resolve_open<R: Residual>(
+    r: &R,
+    search: &mut Search,
+    o: &Z3Options,
+    progress: &dyn Progress,
+) -> Z3Stats {
     if search.stopped != Some(Stop::MinWidth) || search.counterexample.is_some() {
         return Z3Stats::default();
     }
-    resolve_leaves(r, search, o)
+    resolve_leaves(r, search, o, progress)
 }
 
-/// Sends every open leaf of `search` to z3 and grafts the results back.
-pub fn resolve_leaves<R: Residual>(r: &R, search: &mut Search, o: &Z3Options) -> Z3Stats {
+/// Sends every open leaf of `search` to z3 and grafts the results back; `progress` hears
+/// of each leaf done.
+pub fn resolve_leaves<R: Residual>(
+    r: &R,
+    search: &mut Search,
+    o: &Z3Options,
+    progress: &dyn Progress,
+) -> Z3Stats {
     let start = Instant::now();
     let open: Vec<(u32, Box2)> = search
         .tree
@@ -240,6 +276,8 @@ pub fn resolve_leaves<R: Residual>(r: &R, search: &mut Search, o: &Z3Options) ->
         .filter(|l| l.by == Method::Open)
         .map(|l| (l.node, l.b))
         .collect();
+    let done = AtomicUsize::new(0);
+    progress.smt(0, open.len());
     let results: Vec<(u32, Graft, Option<Counterexample>, Z3Stats)> = open
         .par_iter()
         .map_init(
@@ -247,6 +285,7 @@ pub fn resolve_leaves<R: Residual>(r: &R, search: &mut Search, o: &Z3Options) ->
             |ws, &(node, b)| {
                 let mut st = Z3Stats::default();
                 let (g, c) = resolve(r, b, 0, o, &mut st, ws);
+                progress.smt(done.fetch_add(1, Ordering::Relaxed) + 1, open.len());
                 (node, g, c, st)
             },
         )
@@ -262,6 +301,8 @@ pub fn resolve_leaves<R: Residual>(r: &R, search: &mut Search, o: &Z3Options) ->
     let still_open = search.tree.leaves().iter().any(|l| l.by == Method::Open);
     search.stopped = if search.counterexample.is_some() || !still_open {
         None
+    } else if stats.skipped > 0 {
+        Some(Stop::Timeout)
     } else {
         Some(Stop::MinWidth)
     };
@@ -271,7 +312,13 @@ pub fn resolve_leaves<R: Residual>(r: &R, search: &mut Search, o: &Z3Options) ->
 
 /// The z3-only engine: the root split into a grid of 2^depth boxes (alternating d and θ),
 /// boxes disjoint from the set dropped, one query per remaining box (no further splits).
-pub fn z3_engine<R: Residual>(r: &R, root: Box2, depth: u32, o: &Z3Options) -> (Search, Z3Stats) {
+pub fn z3_engine<R: Residual>(
+    r: &R,
+    root: Box2,
+    depth: u32,
+    o: &Z3Options,
+    progress: &dyn Progress,
+) -> (Search, Z3Stats) {
     use crate::bnb::{Node, Tree};
     use clfcert_core::region::Overlap;
     let start = Instant::now();
@@ -324,7 +371,7 @@ pub fn z3_engine<R: Residual>(r: &R, root: Box2, depth: u32, o: &Z3Options) -> (
         seconds: 0.0,
     };
     let o = Z3Options { depth: 0, ..*o };
-    let stats = resolve_leaves(r, &mut search, &o);
+    let stats = resolve_leaves(r, &mut search, &o, progress);
     search.seconds = start.elapsed().as_secs_f64();
     (search, stats)
 }
@@ -362,10 +409,13 @@ pub fn cross_check<R: Residual>(r: &R, search: &Search, n: usize, o: &Z3Options)
             || Ws::new(&r.setup().net),
             |ws, b| {
                 for claim in r.claims() {
+                    let Some(timeout) = o.query_timeout() else {
+                        return (Answer::Unknown("deadline".into()), None);
+                    };
                     let Some(text) = query(r.setup(), r.shape(), b, claim) else {
                         continue;
                     };
-                    match solve(&text, o.timeout_ms) {
+                    match solve(&text, timeout) {
                         Answer::Unsat => continue,
                         Answer::Sat { d, t } => {
                             let c = if d.is_finite() && t.is_finite() {

@@ -228,7 +228,7 @@ proptest! {
         let json = clfcert_input::model::to_json(&net, None);
         let m = parse_model(Path::new("r.json"), json.as_bytes()).unwrap();
         let setup = Setup::new(m.network.clone(), paper(), None);
-        let opts = Options { budget: clfcert::bnb::Budget { max_boxes: 3000, min_width: 1e-4, deadline: None }, ..Options::new(vec![ConditionKind::Decrease, ConditionKind::Positivity, ConditionKind::Roa]) };
+        let opts = Options { budget: clfcert::bnb::Budget { max_boxes: 3000, min_width: 1e-4, deadline: None, ..clfcert::bnb::Budget::default() }, ..Options::new(vec![ConditionKind::Decrease, ConditionKind::Positivity, ConditionKind::Roa]) };
         let o = certify(&setup, &opts, &clfcert::bnb::Silent);
         let text = clfcert::certificate::build(&m, &setup, &o).to_json();
         let back = clfcert_input::certificate::parse_certificate(Path::new("c.json"), &text).unwrap();

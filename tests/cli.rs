@@ -39,7 +39,7 @@ fn certified_model_exits_0_with_typed_json() {
     assert_eq!(code(&o), 0, "{}", stderr(&o));
     let r = json(&o);
     assert_eq!(r.verdict, Verdict::Certified);
-    assert_eq!(r.invariance, Some(Verdict::Certified));
+    assert_eq!(r.claim, clfcert_cert::Claim::ClosedLoop);
     let names: Vec<ConditionKind> = r.conditions.iter().map(|c| c.name).collect();
     use ConditionKind::*;
     assert_eq!(

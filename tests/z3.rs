@@ -152,10 +152,12 @@ fn decide(net: &Network, conds: &[ConditionKind]) -> clfcert::certify::Outcome {
             max_boxes: 200_000,
             min_width: 0.02,
             deadline: None,
+            ..Budget::default()
         },
         z3: Some(Z3Options {
             timeout_ms: 5_000,
             depth: 1,
+            deadline: None,
         }),
         ..Options::new(conds.to_vec())
     };

@@ -55,6 +55,7 @@ impl Default for Options {
                 max_boxes: 2_000_000,
                 min_width: 1e-6,
                 deadline: None,
+                ..Budget::default()
             },
         }
     }

@@ -86,20 +86,12 @@ pub fn run(a: Args) -> anyhow::Result<i32> {
                 interval(c.margin)
             );
         }
-        for p in report
-            .problems
-            .iter()
-            .chain(report.conditions.iter().flat_map(|c| c.problems.iter()))
-            .take(50)
-        {
+        let needed: Vec<&str> = cert.claim.required().iter().map(|k| k.name()).collect();
+        println!("  claim {} (needs {})", cert.claim, needed.join(", "));
+        for p in report.all_problems().take(50) {
             println!("  problem: {p}");
         }
-        let n = report.problems.len()
-            + report
-                .conditions
-                .iter()
-                .map(|c| c.problems.len())
-                .sum::<usize>();
+        let n = report.all_problems().count();
         if n > 50 {
             println!("  ... and {} more problems", n - 50);
         }
@@ -131,10 +123,23 @@ pub fn run(a: Args) -> anyhow::Result<i32> {
                 m.path_file, m.c_m, m.left, m.right, m.limit.kind, m.limit.value
             );
         }
-        if report.valid {
+        if report.claim_holds {
             println!(
-                "valid: the certificate's claims (verdict {}) re-verify ({} leaves, {:.3} s)",
-                report.verdict, report.leaves_checked, report.seconds
+                "valid: the claim {} holds, every condition it needs certified ({} leaves, {:.3} s)",
+                report.claim, report.leaves_checked, report.seconds
+            );
+        } else if report.valid {
+            println!(
+                "valid: the certificate re-verifies, but the claim {} is {} ({}{} leaves, {:.3} s)",
+                report.claim,
+                report.verdict,
+                if report.partial {
+                    "one shard of a split proof; "
+                } else {
+                    ""
+                },
+                report.leaves_checked,
+                report.seconds
             );
         } else if n == 0 {
             println!(
@@ -144,11 +149,9 @@ pub fn run(a: Args) -> anyhow::Result<i32> {
             println!("INVALID: {n} problem(s)");
         }
     }
-    let failed =
-        !report.problems.is_empty() || report.conditions.iter().any(|c| !c.problems.is_empty());
     Ok(if report.valid {
         exit::OK
-    } else if failed {
+    } else if report.failed() {
         exit::REFUTED
     } else {
         exit::INCONCLUSIVE

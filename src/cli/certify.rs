@@ -47,6 +47,10 @@ pub struct Args {
     /// Stop after this many seconds (inconclusive).
     #[arg(long, value_name = "SECONDS")]
     pub timeout: Option<f64>,
+    /// Memory the search tree of one condition may take, in MiB; a search that would need
+    /// more stops with its open boxes listed (inconclusive).
+    #[arg(long, value_name = "MIB", default_value_t = 1024)]
+    pub max_memory: usize,
     /// Leave boxes narrower than this open instead of splitting them.
     #[arg(long, default_value_t = 1e-6)]
     pub min_width: f64,
@@ -111,11 +115,13 @@ pub fn run(a: Args) -> anyhow::Result<i32> {
         deadline: a
             .timeout
             .map(|t| Instant::now() + Duration::from_secs_f64(t)),
+        max_memory: a.max_memory.saturating_mul(1 << 20),
     };
     let setup = Setup::new(model.network.clone(), params.clone(), controller);
     let z3 = (!a.no_z3).then_some(Z3Options {
         timeout_ms: a.z3_timeout,
         depth: a.z3_depth,
+        deadline: None,
     });
     if a.engine == "z3" && a.no_z3 {
         return Err(usage("--engine z3 and --no-z3 contradict each other"));

@@ -31,6 +31,19 @@ impl Bar {
         }
     }
 
+    /// Shows a message once the run has taken more than a second.
+    fn say(&self, msg: impl FnOnce(&str) -> String) {
+        let Some(b) = &self.bar else { return };
+        let mut shown = self.shown.lock().expect("lock");
+        if !*shown && self.start.elapsed() > Duration::from_secs(1) {
+            b.set_draw_target(ProgressDrawTarget::stderr());
+            b.enable_steady_tick(Duration::from_millis(120));
+            *shown = true;
+        }
+        let what = self.what.lock().expect("lock").clone();
+        b.set_message(msg(&what));
+    }
+
     pub fn finish(&self) {
         if let Some(b) = &self.bar {
             b.finish_and_clear();
@@ -44,16 +57,10 @@ impl Progress for Bar {
     }
 
     fn level(&self, judged: usize, frontier: usize) {
-        let Some(b) = &self.bar else { return };
-        let mut shown = self.shown.lock().expect("lock");
-        if !*shown && self.start.elapsed() > Duration::from_secs(1) {
-            b.set_draw_target(ProgressDrawTarget::stderr());
-            b.enable_steady_tick(Duration::from_millis(120));
-            *shown = true;
-        }
-        let what = self.what.lock().expect("lock").clone();
-        b.set_message(format!(
-            "{what}: {judged} boxes judged, {frontier} in the next level"
-        ));
+        self.say(|what| format!("{what}: {judged} boxes judged, {frontier} in the next level"));
+    }
+
+    fn smt(&self, done: usize, total: usize) {
+        self.say(|what| format!("{what}: z3 on the boxes left open, {done} of {total} done"));
     }
 }

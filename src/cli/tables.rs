@@ -1,6 +1,7 @@
 //! Human-readable reports (tabled).
 
-use clfcert::report::CertifyReport;
+use clfcert::bnb::Stop;
+use clfcert::report::{CertifyReport, End};
 use clfcert_cert::verdict::Verdict;
 use tabled::settings::Style;
 use tabled::{Table, Tabled};
@@ -19,6 +20,15 @@ pub fn interval(m: Option<[f64; 2]>) -> String {
         .unwrap_or_else(|| "-".into())
 }
 
+/// A margin, its end that z3 proved strictly written as such (`< 0, strict (z3)`).
+fn margin(m: Option<[f64; 2]>, open: Option<End>) -> String {
+    match (m, open) {
+        (Some([a, _]), Some(End::Hi)) => format!("[{}, < 0 strict (z3)]", num(a)),
+        (Some([_, b]), Some(End::Lo)) => format!("[> 0 strict (z3), {}]", num(b)),
+        _ => interval(m),
+    }
+}
+
 #[derive(Tabled)]
 struct Row {
     condition: String,
@@ -30,6 +40,16 @@ struct Row {
     note: String,
 }
 
+/// Why a search stopped, in the words of the flag that set the limit.
+fn stop(s: Stop) -> &'static str {
+    match s {
+        Stop::MaxBoxes => "--max-boxes reached",
+        Stop::Timeout => "--timeout reached",
+        Stop::MinWidth => "--min-width reached",
+        Stop::Memory => "--max-memory reached",
+    }
+}
+
 pub fn certify(r: &CertifyReport) -> String {
     let rows: Vec<Row> = r
         .conditions
@@ -37,7 +57,7 @@ pub fn certify(r: &CertifyReport) -> String {
         .map(|c| Row {
             condition: c.name.name().into(),
             verdict: c.verdict.to_string(),
-            margin: interval(c.margin),
+            margin: margin(c.margin, c.open_end),
             boxes: c.boxes,
             time: format!("{:.3} s", c.seconds),
             note: match (c.verdict, &c.counterexample, &c.note) {
@@ -47,8 +67,11 @@ pub fn certify(r: &CertifyReport) -> String {
                     num(x.state[1])
                 ),
                 (Verdict::Inconclusive, _, n) => format!(
-                    "{} open boxes{}",
+                    "{} open boxes{}{}",
                     c.unresolved_count,
+                    c.stopped
+                        .map(|s| format!(" ({})", stop(s)))
+                        .unwrap_or_default(),
                     n.as_ref().map(|n| format!("; {n}")).unwrap_or_default()
                 ),
                 (_, _, Some(n)) => n.clone(),
@@ -90,21 +113,23 @@ pub fn certify(r: &CertifyReport) -> String {
         );
     }
     s += &format!("V(0) in {}\n", interval(Some(r.v0)));
-    if let Some(v) = r.invariance {
-        s += &format!(
-            "invariance (decrease on A and beta_in < beta*; what analyze/mission/monitor rely on): {v}\n"
-        );
-    }
+    let needed: Vec<&str> = r.claim.required().iter().map(|k| k.name()).collect();
+    s += &format!("claim {} ({}): {}\n", r.claim, needed.join(", "), r.verdict);
     for c in &r.conditions {
         if c.z3.queries > 0 {
             s += &format!(
-                "z3 ({}): {} queries on residual boxes, {} closed, {} counterexamples, {} unconfirmed, {} unknown ({:.3} s)\n",
+                "z3 ({}): {} queries on residual boxes, {} closed, {} counterexamples, {} unconfirmed, {} unknown{} ({:.3} s)\n",
                 c.name.name(),
                 c.z3.queries,
                 c.z3.closed,
                 c.z3.sat_confirmed,
                 c.z3.sat_unconfirmed,
                 c.z3.unknown,
+                if c.z3.skipped > 0 {
+                    format!(", {} not sent (--timeout reached)", c.z3.skipped)
+                } else {
+                    String::new()
+                },
                 c.z3.seconds
             );
         }

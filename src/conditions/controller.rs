@@ -195,7 +195,7 @@ impl Judge for ControllerJudge<'_> {
             };
         }
         if let Some(cex) = self.counterexample_at(cp, ws) {
-            return Judgement::Counterexample(cex);
+            return Judgement::Counterexample(Box::new(cex));
         }
         let dim = if w[0].is_finite() && w[1].is_finite() && w != [0.0, 0.0] {
             if w[1] > w[0] { 1 } else { 0 }

@@ -241,7 +241,7 @@ impl Judge for DecreaseJudge<'_> {
             };
         }
         if let Some(cex) = self.counterexample_at(cp, ws) {
-            return Judgement::Counterexample(cex);
+            return Judgement::Counterexample(Box::new(cex));
         }
         let dim = if contrib[0].is_finite() && contrib[1].is_finite() && contrib != [0.0, 0.0] {
             if contrib[1] > contrib[0] { 1 } else { 0 }

@@ -108,12 +108,12 @@ impl Judge for LevelJudge<'_> {
                 Side::Below => vc.inf() >= self.level,
             };
             if wrong {
-                return Judgement::Counterexample(Counterexample {
+                return Judgement::Counterexample(Box::new(Counterexample {
                     state: cp,
                     value: [vc.inf(), vc.sup()],
                     at: String::new(),
                     circle_angle: None,
-                });
+                }));
             }
         }
         let w = [(nat.g[0] * ed).mag(), (nat.g[1] * et).mag()];

@@ -177,6 +177,7 @@ fn prove(
             max_boxes: boxes,
             min_width: 1e-5,
             deadline: Some(deadline),
+            ..Budget::default()
         },
         z3: None,
         ..CertifyOptions::new(crate::certify::default_claim(k.is_some()))

@@ -52,6 +52,7 @@ pub fn budget() -> Budget {
         max_boxes: 200_000,
         min_width: 1e-5,
         deadline: None,
+        ..Budget::default()
     }
 }
 

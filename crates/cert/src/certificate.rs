@@ -300,13 +300,102 @@ impl Certificate {
         self.conditions.iter().find(|c| c.name == k)
     }
 
-    /// JSON text: pretty at the top, one line per leaf.
+    /// JSON text: pretty at the top, one line per leaf. The leaves are written straight
+    /// from the values (never as a JSON tree in memory), so writing a certificate takes
+    /// little more memory than the certificate itself.
     pub fn to_json(&self) -> String {
-        let v = serde_json::to_value(self).expect("certificate serializes");
+        let (skeleton, leaves) = self.skeleton();
+        let v = serde_json::to_value(&skeleton).expect("certificate serializes");
         let mut out = String::new();
-        write_json(&v, 0, &mut out);
+        write_json(&v, 0, &mut out, &mut leaves.into_iter());
         out.push('\n');
         out
+    }
+
+    /// The certificate with every cover's leaves taken out, and those leaves, in the order
+    /// the covers are serialized (conditions, then figures).
+    fn skeleton(&self) -> (Certificate, Vec<&[Leaf]>) {
+        let mut leaves: Vec<&[Leaf]> = Vec::new();
+        let strip = |c: &Cover| Cover {
+            root: c.root,
+            splits: c.splits.clone(),
+            leaves: vec![],
+        };
+        let mut sk = self.shallow();
+        for c in &self.conditions {
+            let proof = match &c.proof {
+                Proof::Cover { cover } => {
+                    leaves.push(&cover.leaves);
+                    Proof::Cover {
+                        cover: strip(cover),
+                    }
+                }
+                Proof::Levels {
+                    tau,
+                    outer_angle,
+                    disc,
+                    circle,
+                } => {
+                    leaves.push(&disc.leaves);
+                    leaves.push(&circle.leaves);
+                    Proof::Levels {
+                        tau: *tau,
+                        outer_angle: *outer_angle,
+                        disc: strip(disc),
+                        circle: strip(circle),
+                    }
+                }
+                other => other.clone(),
+            };
+            sk.conditions.push(ConditionCert {
+                name: c.name,
+                verdict: c.verdict,
+                margin: c.margin,
+                witness: c.witness,
+                counterexample: c.counterexample.clone(),
+                proof,
+            });
+        }
+        for f in &self.figures {
+            let proofs = f
+                .proofs
+                .iter()
+                .map(|p| {
+                    leaves.push(&p.cover.leaves);
+                    ClaimProof {
+                        claim: p.claim.clone(),
+                        cover: strip(&p.cover),
+                    }
+                })
+                .collect();
+            sk.figures.push(FigureCert {
+                name: f.name.clone(),
+                value: f.value,
+                sound: f.sound,
+                proofs,
+            });
+        }
+        (sk, leaves)
+    }
+
+    /// Everything but the conditions and figures (which hold the covers).
+    fn shallow(&self) -> Certificate {
+        Certificate {
+            format: self.format.clone(),
+            format_version: self.format_version,
+            tool: self.tool.clone(),
+            model: self.model.clone(),
+            parameters: self.parameters.clone(),
+            parameters_sha256: self.parameters_sha256.clone(),
+            controller: self.controller,
+            claim: self.claim.clone(),
+            verdict: self.verdict,
+            v0: self.v0,
+            conditions: vec![],
+            shard: self.shard,
+            figures: vec![],
+            mission: self.mission.clone(),
+        }
     }
 
     /// Parses a certificate's JSON text: a [`CertError`] names the line and the field.
@@ -367,8 +456,38 @@ impl std::fmt::Display for CertError {
 impl std::error::Error for CertError {}
 
 /// Pretty JSON where arrays of scalars and small objects (leaves) stay on one line.
-fn write_json(v: &serde_json::Value, indent: usize, out: &mut String) {
+fn write_json<'a>(
+    v: &serde_json::Value,
+    indent: usize,
+    out: &mut String,
+    leaves: &mut impl Iterator<Item = &'a [Leaf]>,
+) {
     use serde_json::Value;
+    let pad = |n: usize| "  ".repeat(n);
+    if let Value::Object(m) = v {
+        if m.len() == 3 && m.contains_key("root") && m.contains_key("splits") {
+            // A cover: its root and split string, then its leaves one per line.
+            out.push_str("{\n");
+            for k in ["root", "splits"] {
+                out.push_str(&format!("{}\"{k}\": {},\n", pad(indent + 1), m[k]));
+            }
+            out.push_str(&format!("{}\"leaves\": [", pad(indent + 1)));
+            let list = leaves.next().unwrap_or_default();
+            for (i, l) in list.iter().enumerate() {
+                out.push_str(if i == 0 { "\n" } else { ",\n" });
+                out.push_str(&pad(indent + 2));
+                out.push_str(&serde_json::to_string(l).expect("leaf"));
+            }
+            if !list.is_empty() {
+                out.push('\n');
+                out.push_str(&pad(indent + 1));
+            }
+            out.push_str("]\n");
+            out.push_str(&pad(indent));
+            out.push('}');
+            return;
+        }
+    }
     let flat = |v: &Value| match v {
         Value::Array(a) => a
             .iter()
@@ -383,7 +502,7 @@ fn write_json(v: &serde_json::Value, indent: usize, out: &mut String) {
                 out.push_str(&"  ".repeat(indent + 1));
                 out.push_str(&serde_json::to_string(k).expect("key"));
                 out.push_str(": ");
-                write_json(x, indent + 1, out);
+                write_json(x, indent + 1, out, leaves);
                 out.push_str(if i + 1 < m.len() { ",\n" } else { "\n" });
             }
             out.push_str(&"  ".repeat(indent));
@@ -393,7 +512,7 @@ fn write_json(v: &serde_json::Value, indent: usize, out: &mut String) {
             out.push_str("[\n");
             for (i, x) in a.iter().enumerate() {
                 out.push_str(&"  ".repeat(indent + 1));
-                write_json(x, indent + 1, out);
+                write_json(x, indent + 1, out, leaves);
                 out.push_str(if i + 1 < a.len() { ",\n" } else { "\n" });
             }
             out.push_str(&"  ".repeat(indent));

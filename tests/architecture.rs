@@ -1,0 +1,92 @@
+//! The crate graph is the architecture (docs/architecture.md): the checker never depends on
+//! the prover, the wire format and the readers on nothing of either, the portable core on
+//! no solver and no MPFR. Checked on `cargo tree`'s normal (non-dev) dependencies.
+mod common;
+
+use std::collections::BTreeSet;
+use std::process::Command;
+
+/// The crates `package` depends on (normal dependencies, the whole tree).
+fn tree(package: &str) -> BTreeSet<String> {
+    let o = Command::new(env!("CARGO"))
+        .args([
+            "tree",
+            "--offline",
+            "-p",
+            package,
+            "-e",
+            "normal",
+            "--prefix",
+            "none",
+        ])
+        .current_dir(common::root())
+        .output()
+        .expect("cargo tree runs");
+    assert!(
+        o.status.success(),
+        "cargo tree -p {package}: {}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+    String::from_utf8_lossy(&o.stdout)
+        .lines()
+        .filter_map(|l| l.split_whitespace().next())
+        .map(str::to_string)
+        .collect()
+}
+
+fn assert_none(package: &str, forbidden: &[&str]) {
+    let deps = tree(package);
+    assert!(deps.contains(package), "{package}: {deps:?}");
+    let bad: Vec<&&str> = forbidden.iter().filter(|f| deps.contains(**f)).collect();
+    assert!(bad.is_empty(), "{package} depends on {bad:?}");
+}
+
+#[test]
+fn the_checker_depends_on_no_prover_code_and_no_solver() {
+    assert_none(
+        "clfcert-check",
+        &[
+            "clfcert",
+            "clfcert-core",
+            "z3",
+            "z3-sys",
+            "clarabel",
+            "nalgebra",
+            "plotters",
+        ],
+    );
+    let deps = tree("clfcert-check");
+    for needed in ["clfcert-cert", "clfcert-input", "inari"] {
+        assert!(deps.contains(needed), "the checker should use {needed}");
+    }
+}
+
+#[test]
+fn the_wire_format_and_the_readers_hold_no_arithmetic() {
+    let arithmetic = [
+        "clfcert",
+        "clfcert-core",
+        "clfcert-check",
+        "inari",
+        "rug",
+        "z3",
+    ];
+    assert_none("clfcert-cert", &arithmetic);
+    assert_none("clfcert-input", &arithmetic);
+}
+
+#[test]
+fn the_portable_core_links_no_solver_and_no_mpfr() {
+    assert_none(
+        "clfcert-core",
+        &[
+            "clfcert",
+            "clfcert-check",
+            "inari",
+            "rug",
+            "gmp-mpfr-sys",
+            "z3",
+            "z3-sys",
+        ],
+    );
+}

@@ -1,0 +1,152 @@
+//! Budgets hold: `--timeout` bounds the whole run, z3 included; the memory cap bounds the
+//! search tree; a model that no budget can decide ends inconclusive (or refuted), on time.
+mod common;
+
+use clfcert::bnb::{BYTES_PER_BOX, Budget, Silent, Stop, search};
+use clfcert::conditions::Setup;
+use clfcert::conditions::level::{LevelJudge, Side};
+use clfcert::report::CertifyReport;
+use clfcert_cert::Verdict;
+use clfcert_core::region::ShapeOps;
+use std::process::Command;
+use std::time::{Duration, Instant};
+
+fn clfcert(args: &[&str]) -> (std::process::Output, Duration) {
+    let t = Instant::now();
+    let o = Command::new(env!("CARGO_BIN_EXE_clfcert"))
+        .args(args)
+        .current_dir(common::root())
+        .output()
+        .unwrap();
+    (o, t.elapsed())
+}
+
+/// The 2-6-1 with every weight and bias 0: V ≡ 0, so neither decrease nor positivity can
+/// hold, and positivity cannot be refuted either (tanh(0) is enclosed, not exact).
+fn zero_model(dir: &std::path::Path) -> std::path::PathBuf {
+    let text = std::fs::read_to_string(common::path("certificates/paper_car_2x6.json")).unwrap();
+    let mut v: serde_json::Value = serde_json::from_str(&text).unwrap();
+    for l in v["layers"].as_array_mut().unwrap() {
+        for row in l["weight"].as_array_mut().unwrap() {
+            for w in row.as_array_mut().unwrap() {
+                *w = serde_json::json!(0.0);
+            }
+        }
+        for b in l["bias"].as_array_mut().unwrap() {
+            *b = serde_json::json!(0.0);
+        }
+    }
+    v.as_object_mut().unwrap().remove("controller");
+    let p = dir.join("zero.json");
+    std::fs::write(&p, v.to_string()).unwrap();
+    p
+}
+
+/// The case of the issue that found the bug: a steering limit at which the decrease
+/// condition holds only by a hair, so z3 works on hundreds of residual boxes for ~30 s.
+#[test]
+fn timeout_bounds_the_whole_run_z3_included() {
+    let (o, took) = clfcert(&[
+        "certify",
+        "certificates/paper_car_2x6.json",
+        "--vehicle",
+        "certificates/paper_car.toml",
+        "--max-steer",
+        "0.612176",
+        "--conditions",
+        "decrease",
+        "--timeout",
+        "2",
+        "--json",
+    ]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(took < Duration::from_secs(3), "--timeout 2 took {took:?}");
+    let r: CertifyReport = serde_json::from_slice(&o.stdout).unwrap();
+    let d = &r.conditions[0];
+    assert_eq!(d.verdict, Verdict::Inconclusive);
+    assert_eq!(d.stopped, Some(Stop::Timeout));
+    assert!(d.unresolved_count > 0 && !d.unresolved.is_empty());
+    assert!(d.z3.skipped > 0, "{:?}", d.z3);
+}
+
+#[test]
+fn timeout_holds_on_every_shipped_model() {
+    for (m, v) in [
+        ("paper_car_2x6", "paper_car"),
+        ("paper_car_2x16x16", "paper_car"),
+        ("paper_car_2x64x64", "paper_car"),
+        ("trained_2x6", "trained_2x6"),
+        ("trained_2x16x16", "trained_2x16x16"),
+        ("trained_2x6_k04", "trained_2x6_k04"),
+    ] {
+        let (o, took) = clfcert(&[
+            "certify",
+            &format!("certificates/{m}.json"),
+            "--vehicle",
+            &format!("certificates/{v}.toml"),
+            "--timeout",
+            "1",
+            "-q",
+        ]);
+        assert!(matches!(o.status.code(), Some(0 | 2)), "{m}");
+        assert!(
+            took < Duration::from_secs(2),
+            "{m}: --timeout 1 took {took:?}"
+        );
+    }
+}
+
+#[test]
+fn a_zero_network_ends_within_the_budget() {
+    let dir = tempfile::tempdir().unwrap();
+    let z = zero_model(dir.path());
+    let (o, took) = clfcert(&[
+        "certify",
+        z.to_str().unwrap(),
+        "--vehicle",
+        "certificates/paper_car.toml",
+        "--timeout",
+        "10",
+        "--max-memory",
+        "256",
+        "--json",
+    ]);
+    assert!(took < Duration::from_secs(11), "took {took:?}");
+    let r: CertifyReport = serde_json::from_slice(&o.stdout).unwrap();
+    assert_eq!(r.verdict, Verdict::Refuted, "decrease fails at every point");
+    let pos = r
+        .conditions
+        .iter()
+        .find(|c| c.name.name() == "positivity")
+        .unwrap();
+    assert_eq!(pos.verdict, Verdict::Inconclusive);
+    assert!(matches!(pos.stopped, Some(Stop::Memory | Stop::Timeout)));
+}
+
+#[test]
+fn the_memory_cap_bounds_the_search_tree() {
+    let dir = tempfile::tempdir().unwrap();
+    let m = clfcert_input::model::load_model(&zero_model(dir.path())).unwrap();
+    let setup = Setup::new(m.network.clone(), common::paper(), None);
+    let judge = LevelJudge {
+        setup: &setup,
+        shape: setup.region,
+        side: Side::Above,
+        level: 0.0,
+        refute: true,
+    };
+    for cap in [1 << 16, 1 << 20, 8 << 20] {
+        let budget = Budget {
+            max_memory: cap,
+            ..Budget::default()
+        };
+        let s = search(&judge, setup.region.root(), &budget, &Silent);
+        assert_eq!(s.stopped, Some(Stop::Memory));
+        assert!(s.tree.boxes.len() * BYTES_PER_BOX <= cap, "cap {cap}");
+        assert!(
+            s.tree.boxes.len() * BYTES_PER_BOX * 4 >= cap,
+            "cap {cap}: far below it"
+        );
+        assert!(!s.open_boxes().is_empty());
+    }
+}
