@@ -226,7 +226,10 @@ pub fn body_reach(
 /// past its end, along the end tangents (the body reaches past the ends).
 fn extension(path: &Path, before: f64, after: f64) -> Vec<Piece> {
     let first = path.segments[0].start;
-    let end = path.segments.last().expect("segments").end();
+    let last = path.segments.last().expect("segments");
+    let end = last.end();
+    // The end pose is the path's own evaluation, within its error bound.
+    let end_err = last.chain_err().max(path.segments[0].chain_err());
     let ray = |p: Pose, len: f64| [p.x + len * p.heading.cos(), p.y + len * p.heading.sin()];
     let piece = |a: [f64; 2], b: [f64; 2], h: f64, len: f64, s: [f64; 2], segment: usize| Piece {
         a,
@@ -236,7 +239,7 @@ fn extension(path: &Path, before: f64, after: f64) -> Vec<Piece> {
         len,
         kappa_mag: 0.0,
         kappa: Ivl::ZERO,
-        err: 1e-12 * (1.0 + a[0].abs() + a[1].abs() + len),
+        err: 1e-12 * (1.0 + a[0].abs() + a[1].abs() + len) + end_err,
         s,
         segment,
         corridor: None,
@@ -444,10 +447,16 @@ pub fn check(
             proj.residual
         ));
     }
-    // Widen by the projection's error (clfcert_input::path::PROJECTION_ERR explains the bound).
+    // Widen by the projection's error (clfcert_input::path::PROJECTION_ERR explains the
+    // bound) and twice the error of the path's own evaluation at the foot point (the audit
+    // evaluates it again), in position and in heading.
+    let seg = &path.segments[proj.segment];
+    let eval = 2.0 * seg.chain_err();
+    let foot = seg.pose((proj.s - seg.s0).clamp(0.0, seg.length)).heading;
+    let turn = 2e-12 * (1.0 + foot.abs());
     let (e, et) = (
-        PROJECTION_ERR,
-        PROJECTION_ERR.max(4.0 * proj.residual * kappa_path),
+        PROJECTION_ERR + eval,
+        PROJECTION_ERR.max(4.0 * proj.residual * kappa_path) + turn,
     );
     let sb = [
         [proj.state[0] - e, proj.state[0] + e],

@@ -5,7 +5,7 @@ use crate::eval::{ONE, Taylor, ZERO, pt, span, taylor};
 use crate::problem::{Fault, LeafFault, Place, Problem};
 use crate::sets::{Set, covers_square, meets, rebuild};
 use crate::smt::{SmtGoal, SmtReplay};
-use clfcert_cert::{Cover, Leaf, LinearController, Method, Params};
+use clfcert_cert::{Cover, Leaf, LinearController, Method, Params, Shard};
 use clfcert_input::network::Network;
 use inari::Interval;
 use rayon::prelude::*;
@@ -57,8 +57,9 @@ pub(crate) struct Checker<'a> {
     pub inv_l: Interval,
     /// The re-runner of z3 leaves, if the caller gave one.
     pub smt: Option<&'a dyn SmtReplay>,
-    /// A partial certificate (`certify --shard`): leaves of other parts are excused.
-    pub partial: bool,
+    /// A partial certificate (`certify --shard`): the initial boxes of the other parts are
+    /// `shard` leaves in its condition covers.
+    pub shard: Option<Shard>,
 }
 
 /// The result of checking one cover.
@@ -84,7 +85,7 @@ impl<'a> Checker<'a> {
         net: &'a Network,
         p: &'a Params,
         smt: Option<&'a dyn SmtReplay>,
-        partial: bool,
+        shard: Option<Shard>,
     ) -> Checker<'a> {
         Checker {
             net,
@@ -97,7 +98,7 @@ impl<'a> Checker<'a> {
             },
             inv_l: span(p.wheelbase.lo, p.wheelbase.hi).recip(),
             smt,
-            partial,
+            shard,
         }
     }
 
@@ -309,8 +310,8 @@ impl<'a> Checker<'a> {
                 (!self.above_cap(x, goal)).then_some(LeafFault::NotDisjoint)
             })),
             Method::Open => LeafCheck::Ok,
-            Method::Shard if self.partial => LeafCheck::Ok,
-            Method::Shard => LeafCheck::Fault(LeafFault::ShardInWhole),
+            // Checked against the initial cover in `cover`.
+            Method::Shard => LeafCheck::Ok,
             Method::Interval | Method::MeanValue => of(self.leaf(set, leaf, goal)),
             Method::Smt => self.smt_leaf(set, leaf, goal),
         }
@@ -347,14 +348,29 @@ impl<'a> Checker<'a> {
             ));
             return out;
         }
-        if let Err(why) = rebuild(cover) {
-            out.problems.push(Problem::new(at, Fault::Splits { why }));
-            return out;
-        }
+        // A condition's cover in a partial certificate follows the initial cover of the split
+        // proof; no other cover has a part of it left to another machine.
+        let sharded = self.shard.filter(|_| full_root);
+        let initial = sharded.map(|s| s.depth);
+        let owners = match rebuild(cover, initial) {
+            Ok(o) => o,
+            Err(why) => {
+                out.problems.push(Problem::new(at, Fault::Splits { why }));
+                return out;
+            }
+        };
         let results: Vec<LeafCheck> = cover
             .leaves
             .par_iter()
-            .map(|leaf| self.check_one(set, leaf, goal))
+            .zip(&owners)
+            .map(|(leaf, &(depth, owner))| match (leaf.by, sharded, owner) {
+                // Left to another part: exactly an initial box that part owns.
+                (Method::Shard, Some(sh), Some(i)) if depth == sh.depth && !sh.owns(i) => {
+                    LeafCheck::Ok
+                }
+                (Method::Shard, _, _) => LeafCheck::Fault(LeafFault::ShardInWhole),
+                _ => self.check_one(set, leaf, goal),
+            })
             .collect();
         for (index, res) in results.into_iter().enumerate() {
             let place = || Place::Leaf {

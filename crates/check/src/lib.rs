@@ -213,12 +213,7 @@ pub fn audit(cert: &Certificate, inputs: &Inputs) -> AuditReport {
     let bound = problems.iter().all(|p| !p.at.is_binding());
     let mut conditions = Vec::new();
     if bound {
-        let ch = Checker::new(
-            &inputs.model.network,
-            inputs.params,
-            inputs.smt,
-            cert.shard.is_some(),
-        );
+        let ch = Checker::new(&inputs.model.network, inputs.params, inputs.smt, cert.shard);
         let v0 = ch.value([ZERO, ZERO], false);
         if !(cert.v0[0] <= v0.inf() && v0.sup() <= cert.v0[1]) {
             problems.push(Problem::new(
@@ -234,6 +229,15 @@ pub fn audit(cert: &Certificate, inputs: &Inputs) -> AuditReport {
             .iter()
             .map(|c| conditions::condition(&ch, c, inputs.controller))
             .collect();
+        if cert.shard.is_some() && !cert.figures.is_empty() {
+            problems.push(Problem::new(
+                Place::Claim,
+                Fault::Proof {
+                    why: "a partial certificate (one shard of a split proof) carries no figures"
+                        .into(),
+                },
+            ));
+        }
         problems.extend(figures::check(&ch, cert));
         if let (Some(m), Some(path)) = (&cert.mission, inputs.path) {
             problems.extend(mission::check(&ch, cert, m, path));

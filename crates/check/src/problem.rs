@@ -56,7 +56,8 @@ pub enum LeafFault {
     },
     /// An `outside` leaf is not proved disjoint from the set.
     NotDisjoint,
-    /// A leaf left to another shard in a whole (not partial) certificate.
+    /// A leaf left to another shard that is not an initial box of another part of the
+    /// certificate's split proof (or any such leaf in a whole certificate, or in a figure).
     ShardInWhole,
     /// A leaf closed by z3 that does not re-check: the reason.
     Smt { reason: String },
@@ -213,9 +214,9 @@ impl fmt::Display for LeafFault {
                 )
             }
             LeafFault::NotDisjoint => f.write_str("not proved disjoint from the set"),
-            LeafFault::ShardInWhole => {
-                f.write_str("a leaf left to another shard in a whole certificate")
-            }
+            LeafFault::ShardInWhole => f.write_str(
+                "a leaf left to another shard that is not an initial box another part owns",
+            ),
             LeafFault::Smt { reason } => f.write_str(reason),
         }
     }

@@ -110,16 +110,32 @@ pub(crate) fn covers_square(b: &Box2, r: f64) -> bool {
 /// 0.5·lo + 0.5·hi, kept inside [lo, hi]. (Written here from the format's text; the prover
 /// has its own.)
 fn midpoint(lo: f64, hi: f64) -> f64 {
-    (0.5 * lo + 0.5 * hi).clamp(lo, hi)
+    (0.5 * lo + 0.5 * hi).max(lo).min(hi)
 }
 
 /// Rebuilds the leaf boxes from the root and the split string and compares them with the
-/// listed ones: the leaves then partition the root exactly.
-pub(crate) fn rebuild(cover: &Cover) -> Result<(), String> {
+/// listed ones: the leaves then partition the root exactly. Returns, for each leaf, its
+/// depth and the index (in pre-order) of the node at depth `initial` above or at it — its
+/// box of the initial cover of a split proof — or `None` for a leaf above that depth, or
+/// without a split proof (`initial` is `None`).
+pub(crate) fn rebuild(
+    cover: &Cover,
+    initial: Option<u32>,
+) -> Result<Vec<(u32, Option<usize>)>, String> {
+    let r = cover.root;
+    if !(r.d.lo <= r.d.hi && r.t.lo <= r.t.hi) {
+        return Err(format!("the root {r:?} has lo > hi"));
+    }
     let chars = cover.splits.as_bytes();
-    let (mut pos, mut leaf) = (0usize, 0usize);
-    let mut stack = vec![cover.root];
-    while let Some(b) = stack.pop() {
+    let (mut pos, mut leaf, mut boxes) = (0usize, 0usize, 0usize);
+    let mut owners = Vec::with_capacity(cover.leaves.len());
+    // (box, depth, the initial box it lies in)
+    let mut stack = vec![(r, 0u32, None::<usize>)];
+    while let Some((b, depth, mut owner)) = stack.pop() {
+        if Some(depth) == initial {
+            owner = Some(boxes);
+            boxes += 1;
+        }
         let Some(&c) = chars.get(pos) else {
             return Err("split string ends early".into());
         };
@@ -135,6 +151,7 @@ pub(crate) fn rebuild(cover: &Cover) -> Result<(), String> {
                         l.b, b
                     ));
                 }
+                owners.push((depth, owner));
                 leaf += 1;
             }
             b'd' | b't' => {
@@ -146,8 +163,14 @@ pub(crate) fn rebuild(cover: &Cover) -> Result<(), String> {
                     let m = midpoint(b.t.lo, b.t.hi);
                     (lo.t.hi, hi.t.lo) = (m, m);
                 }
-                stack.push(hi);
-                stack.push(lo);
+                if initial.is_some_and(|i| depth < i) && c != [b'd', b't'][depth as usize % 2] {
+                    return Err(format!(
+                        "the initial cover of a split proof alternates d and t, but depth {depth} splits {}",
+                        c as char
+                    ));
+                }
+                stack.push((hi, depth + 1, owner));
+                stack.push((lo, depth + 1, owner));
             }
             other => {
                 return Err(format!(
@@ -166,5 +189,5 @@ pub(crate) fn rebuild(cover: &Cover) -> Result<(), String> {
             cover.leaves.len()
         ));
     }
-    Ok(())
+    Ok(owners)
 }

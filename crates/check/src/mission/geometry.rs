@@ -145,6 +145,12 @@ fn extensions(path: &Path, before: f64, after: f64) -> Vec<Piece> {
     ]
 }
 
+/// A bound of the error of a binary64 heading of the path's evaluation (a few roundings of
+/// numbers of size |h|).
+pub(crate) fn heading_err(h: f64) -> f64 {
+    1e-12 * (1.0 + h)
+}
+
 /// A quadrilateral enclosing the funnel over a piece, grown by `grow`: its corners are the
 /// offset points a − right·n_a, b − right·n_b, b + left·n_b, a + left·n_a (n the unit
 /// normal). For an offset x the offset curve has curvature ≤ κ/(1 − wκ) and length
@@ -163,8 +169,9 @@ fn cell(p: &Piece, left: f64, right: f64) -> Option<Cell> {
     }
     let kp = pt(p.kmag) / (ONE - pt(wk));
     let lp = pt(p.len) * (ONE + pt(wk));
-    // Normals from binary64 headings are within 1e-15 of the true ones: 1e-14 (1 + w).
-    let err = pt(p.err) + pt(1e-14) * (ONE + pt(w));
+    // The binary64 headings are within 1e-12 (1 + |h|) of the true ones (HEADING_ERR); the
+    // corners at offset up to w move by w times that.
+    let err = pt(p.err) + pt(w) * pt(heading_err(p.ha.abs().max(p.hb.abs())));
     let grow = (kp * lp.sqr() * pt(0.125) + err).sup();
     let off = |q: [f64; 2], h: f64, x: f64| {
         let (s, c) = (pt(h).sin(), pt(h).cos());
@@ -321,17 +328,47 @@ fn cut_lines(pieces: &[Piece], h: f64) -> Vec<Piece> {
     out
 }
 
+/// Enclosures of the arc length along the path before each piece: entry i encloses the
+/// length of pieces 0..i, from upper bounds (`hi`) and from lower bounds (`lo`: the chord,
+/// less twice the ends' error) of each piece's length.
+struct Along {
+    hi: Vec<Interval>,
+    lo: Vec<Interval>,
+}
+
+impl Along {
+    fn of(pieces: &[Piece]) -> Along {
+        let (mut hi, mut lo) = (vec![pt(0.0)], vec![pt(0.0)]);
+        for p in pieces {
+            let chord = ((pt(p.b[0]) - pt(p.a[0])).sqr() + (pt(p.b[1]) - pt(p.a[1])).sqr()).sqrt();
+            let short = (chord - pt(2.0) * pt(p.err)).inf().max(0.0);
+            hi.push(hi[hi.len() - 1] + pt(p.len));
+            lo.push(lo[lo.len() - 1] + pt(short));
+        }
+        Along { hi, lo }
+    }
+
+    /// An upper bound of the separation along the path (the shorter way round a closed
+    /// one) of a point of piece i and a point of piece j > i.
+    fn far(&self, i: usize, j: usize, closed: bool) -> f64 {
+        let most = (self.hi[j + 1] - self.hi[i]).sup();
+        if !closed {
+            return most;
+        }
+        let total = self.hi[self.hi.len() - 1].sup();
+        let least = (self.lo[j] - self.lo[i + 1]).inf().max(0.0);
+        most.min((pt(total) - pt(least)).sup())
+            .min((pt(total) * pt(0.5)).sup())
+    }
+}
+
 /// Proves that a funnel of half-width `w` is narrower than the path's reach (docs/mission.md,
 /// "Well-posed"): w·κ_max < 1, and any two points of the path at least π/κ_max apart along
 /// it are more than 2w apart. Pairs are found through a grid of their pieces' boxes grown by
 /// w and the sagitta: two pieces whose grown boxes are disjoint are more than 2w apart, and
-/// two boxes that meet share a grid cell. `Err` names the first failure.
-pub(crate) fn within_reach(
-    pieces: &[Piece],
-    w: f64,
-    closed: bool,
-    total: f64,
-) -> Result<(), String> {
+/// two boxes that meet share a grid cell. Separations along the path are bounded from the
+/// pieces' length bounds, not from their nominal arc lengths. `Err` names the first failure.
+pub(crate) fn within_reach(pieces: &[Piece], w: f64, closed: bool) -> Result<(), String> {
     let kmax = pieces.iter().map(|p| p.kmag).fold(0.0, f64::max);
     if !((pt(w) * pt(kmax)).sup() < 1.0) {
         return Err(format!(
@@ -343,6 +380,15 @@ pub(crate) fn within_reach(
     }
     let sep = (pt(std::f64::consts::PI) / pt(kmax)).inf();
     let cut = cut_lines(pieces, sep / 8.0);
+    // Two points of one piece are less than its length apart along the path: neighbours,
+    // as long as every piece is shorter than the separation.
+    if let Some(p) = cut.iter().find(|p| !(p.len < sep)) {
+        return Err(format!(
+            "the piece at s = {:.3} m turns by pi or more (length {} at curvature up to {kmax})",
+            p.s[0], p.len
+        ));
+    }
+    let along = Along::of(&cut);
     let grown: Vec<[f64; 4]> = cut
         .iter()
         .map(|p| {
@@ -383,19 +429,6 @@ pub(crate) fn within_reach(
             }
         }
     }
-    // The largest arc-length separation of a point of p and a point of q, q after p along
-    // the path (the shorter way round a closed one): no pair at least `sep` apart is missed.
-    let far = |p: &Piece, q: &Piece| {
-        let (lo, hi) = ((q.s[0] - p.s[1]).max(0.0), q.s[1] - p.s[0]);
-        if !closed {
-            hi
-        } else if lo <= 0.5 * total && 0.5 * total <= hi {
-            0.5 * total
-        } else {
-            let f = |d: f64| d.min(total - d);
-            f(lo).max(f(hi))
-        }
-    };
     // Each cell lists its pieces in path order, so i < j below.
     for ids in grid.values() {
         for (k, &i) in ids.iter().enumerate() {
@@ -405,7 +438,7 @@ pub(crate) fn within_reach(
                     continue;
                 }
                 let (p, q) = (&cut[i as usize], &cut[j as usize]);
-                if far(p, q) < sep {
+                if along.far(i as usize, j as usize, closed) < sep {
                     continue;
                 }
                 let d = pt(chord_distance_lb(p, q)) - pt(p.sagitta()) - pt(q.sagitta());
@@ -432,7 +465,7 @@ pub(crate) fn clearances(
 ) -> Vec<String> {
     let mut reasons = Vec::new();
     let w = left.max(right);
-    if let Err(e) = within_reach(pieces, w, path.closed, path.length()) {
+    if let Err(e) = within_reach(pieces, w, path.closed) {
         reasons.push(format!("reach: {e}"));
     }
     // Obstacles, along the path and, for an open one, along its end extensions.

@@ -25,7 +25,7 @@ use crate::eval::{pt, span, taylor};
 use crate::figures::{dmax, prop1};
 use crate::problem::{Fault, Place, Problem};
 use crate::sets::boxi;
-use clfcert_cert::{Certificate, FigureCert, FigureClaim, MissionCert};
+use clfcert_cert::{Certificate, Claim, FigureCert, FigureClaim, MissionCert, Verdict};
 use clfcert_input::path::Path;
 use inari::Interval;
 
@@ -130,7 +130,7 @@ fn start_state(path: &Path, m: &MissionCert, kmax: f64) -> Result<[Interval; 2],
         .ok_or_else(|| format!("start_s = {s} is not on the path"))?;
     let u = (s - seg.s0).clamp(0.0, seg.length);
     let foot = seg.pose(u);
-    let (err, dh) = (seg.chain_err(), 1e-12 * (1.0 + foot.heading.abs()));
+    let (err, dh) = (seg.chain_err(), geometry::heading_err(foot.heading.abs()));
     let q = m.start_pose;
     let h = span(foot.heading - dh, foot.heading + dh);
     let (dx, dy) = (pt(q.x) - pt(foot.x), pt(q.y) - pt(foot.y));
@@ -149,7 +149,7 @@ fn start_state(path: &Path, m: &MissionCert, kmax: f64) -> Result<[Interval; 2],
         ));
     }
     let k = pt(kmax);
-    let e_d = (k * pt(delta) * (pt(r) + pt(2.0) * pt(delta)) + pt(err)).sup();
+    let e_d = (k * pt(delta) * (pt(r) + pt(2.0) * pt(delta))).sup();
     let e_t = (k * pt(delta)).sup();
     // θ_e = heading − h, wrapped into (−π, π].
     let raw = pt(q.heading) - h;
@@ -169,6 +169,20 @@ pub(crate) fn check(
     let mut problems = Vec::new();
     let mut bad = |why: String| problems.push(Problem::new(Place::Mission, Fault::Mission { why }));
     let figs = &cert.figures;
+    // Every guarantee of a mission rests on the invariance claim (decrease and roa certified,
+    // for the whole region): a certificate for less, or one shard of a split proof, carries
+    // no mission.
+    if !cert.claim.includes(&Claim::Invariance) || cert.verdict != Verdict::Certified {
+        bad(format!(
+            "a mission needs the invariance claim certified; the certificate claims {} with verdict {}",
+            cert.claim, cert.verdict
+        ));
+        return problems;
+    }
+    if cert.shard.is_some() {
+        bad("a partial certificate (one shard of a split proof) carries no mission".into());
+        return problems;
+    }
     if path.sha256 != m.path_sha256 {
         bad(format!(
             "path: the file's SHA-256 {} differs from the certificate's {} (a different or edited path)",
@@ -230,6 +244,13 @@ pub(crate) fn check(
     };
     let eps = match m.sampling {
         None => 0.0,
+        Some(s) if !(s.dt > 0.0 && s.dt.is_finite() && s.epsilon >= 0.0) => {
+            bad(format!(
+                "level: the sampling period {} s must be positive and finite and epsilon {} >= 0",
+                s.dt, s.epsilon
+            ));
+            return problems;
+        }
         Some(s) => {
             let kmax = kmag.max(ch.p.curvature.mag());
             match epsilon(ch, s.dt, kmax) {

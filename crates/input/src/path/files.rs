@@ -63,8 +63,10 @@ fn finite(x: f64) -> bool {
 
 /// Plausible ranges for a car's path (a unit mistake — millimetres for metres, degrees for
 /// radians — lands outside them): coordinates within 1000 km, segments up to 100 km,
-/// curvatures up to 100 1/m (radius ≥ 1 cm), angles up to 100 rad.
+/// curvatures up to 100 1/m (radius ≥ 1 cm), arc radii up to 1000 km (a larger one is a
+/// line), angles up to 100 rad.
 const MAX_COORD: f64 = 1e6;
+const MAX_RADIUS: f64 = 1e6;
 const MAX_LENGTH: f64 = 1e5;
 const MAX_CURVATURE: f64 = 100.0;
 const MAX_ANGLE: f64 = 100.0;
@@ -187,9 +189,9 @@ pub fn parse_toml(file: &FsPath, text: &str) -> Result<Loaded, InputError> {
         let (kind, length) = match *s.get_ref() {
             FileSegment::Line { length } => (Kind::Line, length),
             FileSegment::Arc { radius, angle } => {
-                if !(radius.is_finite() && radius.abs() >= 1.0 / MAX_CURVATURE) {
+                if !(radius.abs() >= 1.0 / MAX_CURVATURE && radius.abs() <= MAX_RADIUS) {
                     return Err(bad(format!(
-                        "radius must be finite with |radius| >= {} m (signed: > 0 turns left), got {radius}",
+                        "radius must satisfy {} m <= |radius| <= {MAX_RADIUS} m (signed: > 0 turns left; a larger radius is a line), got {radius}",
                         1.0 / MAX_CURVATURE
                     )));
                 }

@@ -173,12 +173,14 @@ impl Segment {
                 heading: p.heading,
             },
             Kind::Arc { radius } => {
+                // The chord 2R sin(φ/2) at the mid-angle h + φ/2: no cancellation for a
+                // large radius (R (sin(h + φ) − sin h) loses R·ulp).
                 let phi = u / radius;
-                let (s0, c0) = p.heading.sin_cos();
-                let (s1, c1) = (p.heading + phi).sin_cos();
+                let chord = 2.0 * radius * (0.5 * phi).sin();
+                let (s, c) = (p.heading + 0.5 * phi).sin_cos();
                 Pose {
-                    x: p.x + radius * (s1 - s0),
-                    y: p.y - radius * (c1 - c0),
+                    x: p.x + chord * c,
+                    y: p.y + chord * s,
                     heading: p.heading + phi,
                 }
             }
@@ -238,10 +240,12 @@ impl Segment {
         out
     }
 
-    /// A bound of the distance between each position of [`Segment::chain`] and the true
-    /// point of the segment at that arc length: the rounding of the evaluation (1e-13 of
-    /// the segment's scale) and, for a clothoid, the quadrature error ([`CLOTHOID_ERR`])
-    /// plus the rounding of each chained step.
+    /// A bound of the distance between each position of [`Segment::chain`] (and of
+    /// [`Segment::pose`]) and the true point of the segment at that arc length: the
+    /// rounding of the evaluation (1e-13 of the segment's scale; for an arc also the
+    /// rounding of the chord's direction, 1e-15 of the length per radian of heading) and,
+    /// for a clothoid, the quadrature error ([`CLOTHOID_ERR`]) plus the rounding of each
+    /// chained step.
     pub fn chain_err(&self) -> f64 {
         let scale = 1.0 + self.start.x.abs() + self.start.y.abs() + self.length;
         let round = 1e-13 * scale;
@@ -249,6 +253,10 @@ impl Segment {
             Kind::Clothoid { .. } => {
                 let n = (self.length / 0.05).ceil().max(1.0);
                 CLOTHOID_ERR + round + n * 1e-15 * scale
+            }
+            Kind::Arc { radius } => {
+                let turn = self.start.heading.abs() + self.length / radius.abs();
+                round + 1e-15 * (1.0 + turn) * self.length
             }
             _ => round,
         }

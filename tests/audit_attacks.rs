@@ -1,0 +1,287 @@
+//! Regression tests from an adversarial review of the independent checker: each was a
+//! tampered certificate that audited valid (or a valid one that it rejected, or a panic),
+//! and each must now be caught (or accepted, or an error).
+mod common;
+
+use clfcert::conditions::Setup;
+use clfcert::mission::{self, Base, Options};
+use clfcert_cert::{
+    Certificate, Claim, ConditionKind, Cover, Leaf, Method, Params, Proof, Shard, Verdict,
+};
+use clfcert_check::{AuditReport, Inputs, audit};
+use clfcert_input::path::files::{load, parse_toml};
+use clfcert_input::vehicle::load_vehicle;
+use std::path::Path;
+use std::sync::OnceLock;
+
+const CAR: &str = "certificates/paper_car.toml";
+const BODY: &str = "certificates/paper_car_body.toml";
+
+struct Fixture {
+    setup: Setup,
+    base: Base,
+}
+
+fn fixture(vehicle: &str) -> &'static Fixture {
+    static POINT: OnceLock<Fixture> = OnceLock::new();
+    static BODIED: OnceLock<Fixture> = OnceLock::new();
+    let cell = if vehicle == CAR { &POINT } else { &BODIED };
+    cell.get_or_init(|| {
+        let m = common::shipped("paper_car_2x6.json");
+        let p: Params = load_vehicle(&common::path(vehicle)).unwrap();
+        let setup = Setup::new(m.network.clone(), p, None);
+        let base = mission::base(&setup);
+        Fixture { setup, base }
+    })
+}
+
+fn certify_mission(
+    vehicle: &str,
+    path: &clfcert_input::path::Path,
+    car: Option<clfcert_cert::Pose>,
+    dt: Option<f64>,
+) -> Option<Certificate> {
+    let f = fixture(vehicle);
+    let m = common::shipped("paper_car_2x6.json");
+    let opts = Options {
+        dt,
+        ..Options::default()
+    };
+    mission::check(&f.setup, &f.base, path, car, &opts).certificate(&m, &f.setup, &f.base)
+}
+
+fn shipped_mission(
+    vehicle: &str,
+    file: &str,
+    dt: Option<f64>,
+) -> (Certificate, clfcert_input::path::Path) {
+    let l = load(&common::path(file)).unwrap();
+    let cert = certify_mission(vehicle, &l.path, l.car, dt).expect("a certified mission");
+    (cert, l.path)
+}
+
+fn check(vehicle: &str, cert: &Certificate, path: &clfcert_input::path::Path) -> AuditReport {
+    let f = fixture(vehicle);
+    let m = common::shipped("paper_car_2x6.json");
+    audit(
+        cert,
+        &Inputs::new(&m, &f.setup.params, None).with_path(path),
+    )
+}
+
+fn mentions(r: &AuditReport, what: &str) -> bool {
+    r.all_problems().any(|p| p.to_string().contains(what))
+}
+
+/// A `vehicle`-limit mission rests on the model's own decrease proof: with that condition
+/// deleted (and the claim edited to match) the mission section must not check.
+#[test]
+fn regression_vehicle_limit_mission_without_decrease_is_invalid() {
+    let (mut cert, path) = shipped_mission(CAR, "paths/straight.toml", None);
+    assert_eq!(cert.mission.as_ref().unwrap().limit.kind, "vehicle");
+    assert!(check(CAR, &cert, &path).valid);
+    cert.conditions
+        .retain(|c| c.name != ConditionKind::Decrease);
+    cert.claim = Claim::Conditions(vec![ConditionKind::Positivity, ConditionKind::Roa]);
+    let r = check(CAR, &cert, &path);
+    assert!(!r.valid && !r.claim_holds);
+    assert!(mentions(
+        &r,
+        "a mission needs the invariance claim certified"
+    ));
+}
+
+#[test]
+fn regression_mission_with_an_open_decrease_is_invalid() {
+    let (mut cert, path) = shipped_mission(CAR, "paths/straight.toml", None);
+    let c = cert
+        .conditions
+        .iter_mut()
+        .find(|c| c.name == ConditionKind::Decrease)
+        .unwrap();
+    c.verdict = Verdict::Inconclusive;
+    c.margin = None;
+    if let Proof::Cover { cover } = &mut c.proof {
+        for l in cover.leaves.iter_mut() {
+            l.by = Method::Open;
+            l.bound = None;
+        }
+    }
+    cert.verdict = Verdict::Inconclusive;
+    let r = check(CAR, &cert, &path);
+    assert!(!r.valid);
+    assert!(mentions(&r, "with verdict inconclusive"));
+}
+
+/// A negative sampling period gave a negative ε and let c_m fall below V at the start.
+#[test]
+fn regression_negative_sampling_period_is_invalid() {
+    let (mut cert, path) = shipped_mission(BODY, "paths/avoidance.toml", Some(0.00015));
+    assert!(check(BODY, &cert, &path).valid);
+    let s = cert.mission.as_mut().unwrap().sampling.as_mut().unwrap();
+    s.dt = -0.02;
+    s.epsilon = -0.0632;
+    let r = check(BODY, &cert, &path);
+    assert!(!r.valid);
+    assert!(mentions(&r, "must be positive and finite"));
+    let s = cert.mission.as_mut().unwrap().sampling.as_mut().unwrap();
+    (s.dt, s.epsilon) = (0.00015, -1e-9);
+    assert!(!check(BODY, &cert, &path).valid);
+}
+
+fn one_shard_leaf(root: clfcert_cert::Box2) -> Cover {
+    Cover {
+        root,
+        splits: ".".into(),
+        leaves: vec![Leaf {
+            b: root,
+            by: Method::Shard,
+            bound: None,
+            smt: vec![],
+        }],
+    }
+}
+
+/// In a partial certificate a `shard` leaf was excused anywhere, figures included.
+#[test]
+fn regression_shard_leaves_must_be_initial_boxes_of_other_parts() {
+    let (mut cert, path) = shipped_mission(CAR, "paths/straight.toml", None);
+    cert.shard = Some(Shard::new(1, 2));
+    let f = cert
+        .figures
+        .iter_mut()
+        .find(|f| f.name == "mission.d.max")
+        .unwrap();
+    let mut root = f.proofs[0].cover.root;
+    root.d.lo = 0.05;
+    f.proofs[0].cover = one_shard_leaf(root);
+    f.value = [0.0, 0.05];
+    cert.mission.as_mut().unwrap().left = 0.05;
+    for c in cert.conditions.iter_mut() {
+        if let Proof::Cover { cover } = &mut c.proof {
+            *cover = one_shard_leaf(cover.root);
+        }
+    }
+    let r = check(CAR, &cert, &path);
+    assert!(!r.valid && !r.claim_holds);
+    assert!(mentions(&r, "not an initial box another part owns"));
+    assert!(mentions(&r, "carries no figures"));
+    assert!(mentions(&r, "carries no mission"));
+}
+
+/// An honest partial certificate still audits valid; its shard leaves moved to a box the
+/// part owns do not.
+#[test]
+fn regression_an_honest_shard_audits_and_a_moved_shard_leaf_does_not() {
+    let m = common::shipped("paper_car_2x6.json");
+    let f = fixture(CAR);
+    let opts = clfcert::certify::Options {
+        shard: Some(Shard::new(2, 3)),
+        ..clfcert::certify::Options::new(Claim::Invariance)
+    };
+    let o = clfcert::certify::certify(&f.setup, &opts, &clfcert::bnb::Silent);
+    let cert = clfcert::certificate::build(&m, &f.setup, &o);
+    let inputs = Inputs::new(&m, &f.setup.params, None);
+    let r = audit(&cert, &inputs);
+    assert!(r.valid && r.partial && !r.claim_holds, "{:?}", r.problems);
+    // Close a shard leaf's neighbour owned by this part as if it were another part's.
+    let mut bad = cert.clone();
+    let Proof::Cover { cover } = &mut bad.conditions[0].proof else {
+        panic!("decrease has a cover")
+    };
+    let owned = cover
+        .leaves
+        .iter()
+        .position(|l| l.by.closes())
+        .expect("a closed leaf");
+    cover.leaves[owned].by = Method::Shard;
+    assert!(!audit(&bad, &inputs).valid);
+}
+
+/// Far from the origin the path's evaluation error exceeds the fixed 1e-7 widening of the
+/// start box; the checker counted it twice and rejected certificates the prover made. Both
+/// now account it, so the prover's certificate audits valid.
+#[test]
+fn regression_far_from_origin_start_box_is_accepted() {
+    for (name, text) in [
+        (
+            "line_far.toml",
+            "[start]\nx = 600000.0\ny = 0.0\nheading = 0.0\n[car]\nx = 600000.0\ny = 0.05\nheading = 0.1\n[[segment]]\ntype = \"line\"\nlength = 30.0\n",
+        ),
+        (
+            "clothoid_far.toml",
+            "[start]\nx = 3000.0\ny = 0.0\nheading = 0.0\n[car]\nx = 3000.0\ny = 0.05\nheading = 0.1\n[[segment]]\ntype = \"clothoid\"\nk0 = 0.0\nk1 = 0.002\nlength = 1000.0\n",
+        ),
+    ] {
+        let l = parse_toml(Path::new(name), text).unwrap();
+        assert!(
+            l.path.segments[0].chain_err() > 5e-8,
+            "{name}: not a far case"
+        );
+        let cert = certify_mission(CAR, &l.path, l.car, None).expect("certified by the prover");
+        let r = check(CAR, &cert, &l.path);
+        assert!(
+            r.valid,
+            "{name}: {:?}",
+            r.all_problems().collect::<Vec<_>>()
+        );
+    }
+}
+
+/// A figure's cover root with lo > hi (reachable through the library, not through JSON)
+/// made `audit` panic in the midpoint's clamp; it is a problem now.
+#[test]
+fn regression_figure_root_with_lo_above_hi_is_a_problem_not_a_panic() {
+    let (mut cert, path) = shipped_mission(CAR, "paths/straight.toml", None);
+    let f = cert
+        .figures
+        .iter_mut()
+        .find(|f| f.name == "mission.d.max")
+        .unwrap();
+    let r0 = &mut f.proofs[0].cover.root;
+    (r0.d.lo, r0.d.hi) = (r0.d.hi, r0.d.lo);
+    let r = check(CAR, &cert, &path);
+    assert!(!r.valid && mentions(&r, "has lo > hi"));
+}
+
+/// A large arc radius made R (sin(h + φ) − sin h) lose R·ulp, beyond the stated error of
+/// the path's evaluation. The chord form keeps it inside, and radii past 1000 km are refused.
+#[test]
+fn regression_large_radius_arc_positions_are_within_their_bound() {
+    use rug::Float;
+    let exact = |x0: f64, y0: f64, h: f64, r: f64, u: f64| {
+        let f = |x: f64| Float::with_val(256, x);
+        let phi = f(u) / f(r);
+        let (s0, c0) = (f(h).sin(), f(h).cos());
+        let hp = f(h) + &phi;
+        let x = f(x0) + f(r) * (hp.clone().sin() - s0);
+        let y = f(y0) - f(r) * (hp.cos() - c0);
+        (x.to_f64(), y.to_f64())
+    };
+    for (r, angle, h) in [
+        (1e6, 5e-4, 0.3),
+        (-1e6, 1e-3, -1.2),
+        (250.0, 3.0, 2.0),
+        (0.5, 5.0, 0.0),
+    ] {
+        let text = format!(
+            "[start]\nx = 1000.0\ny = -20.0\nheading = {h}\n[[segment]]\ntype = \"arc\"\nradius = {r}\nangle = {angle}\n"
+        );
+        let l = parse_toml(Path::new("arc.toml"), &text).unwrap();
+        let seg = &l.path.segments[0];
+        let err = seg.chain_err();
+        for (u, p) in seg.chain() {
+            let (x, y) = exact(1000.0, -20.0, h, r, u);
+            let e = (p.x - x).hypot(p.y - y);
+            assert!(
+                e <= err,
+                "R = {r}: at u = {u} the error {e} exceeds the bound {err}"
+            );
+        }
+    }
+    let text = "[start]\nx = 0.0\ny = 0.0\nheading = 0.0\n[[segment]]\ntype = \"arc\"\nradius = 1e9\nangle = 1e-4\n";
+    let e = parse_toml(Path::new("huge.toml"), text)
+        .err()
+        .expect("refused");
+    assert!(e.to_string().contains("a larger radius is a line"), "{e}");
+}
