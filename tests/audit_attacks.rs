@@ -3,36 +3,17 @@
 //! and each must now be caught (or accepted, or an error).
 mod common;
 
-use clfcert::conditions::Setup;
-use clfcert::mission::{self, Base, Options};
-use clfcert_cert::{
-    Certificate, Claim, ConditionKind, Cover, Leaf, Method, Params, Proof, Shard, Verdict,
-};
+use clfcert::mission::{self, Options};
+use clfcert_cert::{Certificate, Claim, ConditionKind, Cover, Leaf, Method, Proof, Shard, Verdict};
 use clfcert_check::{AuditReport, Inputs, audit};
 use clfcert_input::path::files::{load, parse_toml};
-use clfcert_input::vehicle::load_vehicle;
 use std::path::Path;
-use std::sync::OnceLock;
 
 const CAR: &str = "certificates/paper_car.toml";
 const BODY: &str = "certificates/paper_car_body.toml";
 
-struct Fixture {
-    setup: Setup,
-    base: Base,
-}
-
-fn fixture(vehicle: &str) -> &'static Fixture {
-    static POINT: OnceLock<Fixture> = OnceLock::new();
-    static BODIED: OnceLock<Fixture> = OnceLock::new();
-    let cell = if vehicle == CAR { &POINT } else { &BODIED };
-    cell.get_or_init(|| {
-        let m = common::shipped("paper_car_2x6.json");
-        let p: Params = load_vehicle(&common::path(vehicle)).unwrap();
-        let setup = Setup::new(m.network.clone(), p, None);
-        let base = mission::base(&setup);
-        Fixture { setup, base }
-    })
+fn fixture(vehicle: &str) -> &'static common::MissionBase {
+    common::mission_base(vehicle)
 }
 
 fn certify_mission(

@@ -8,16 +8,11 @@ use clfcert::conditions::level::{LevelJudge, Side};
 use clfcert::report::CertifyReport;
 use clfcert_cert::Verdict;
 use clfcert_core::region::ShapeOps;
-use std::process::Command;
 use std::time::{Duration, Instant};
 
 fn clfcert(args: &[&str]) -> (std::process::Output, Duration) {
     let t = Instant::now();
-    let o = Command::new(env!("CARGO_BIN_EXE_clfcert"))
-        .args(args)
-        .current_dir(common::root())
-        .output()
-        .unwrap();
+    let o = common::clfcert(args);
     (o, t.elapsed())
 }
 

@@ -10,15 +10,8 @@ use clfcert_check::{Fault, Inputs, Place, audit};
 use clfcert_input::certificate::load_certificate;
 use common::{path, shipped};
 use std::path::Path;
-use std::process::Command;
 
-fn clfcert(args: &[&str]) -> std::process::Output {
-    Command::new(env!("CARGO_BIN_EXE_clfcert"))
-        .args(args)
-        .current_dir(common::root())
-        .output()
-        .unwrap()
-}
+use common::clfcert;
 
 fn shipped_cert() -> (
     Certificate,

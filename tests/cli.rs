@@ -7,18 +7,12 @@ use clfcert_cert::verdict::Verdict;
 use clfcert_cert::{ConditionKind, sha256_hex};
 use clfcert_check::AuditReport;
 use common::path;
-use std::process::{Command, Output};
+use std::process::Output;
 
 const M6: &str = "certificates/paper_car_2x6.json";
 const CAR: &str = "certificates/paper_car.toml";
 
-fn clfcert(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_clfcert"))
-        .args(args)
-        .current_dir(common::root())
-        .output()
-        .unwrap()
-}
+use common::clfcert;
 
 fn code(o: &Output) -> i32 {
     o.status.code().unwrap()

@@ -3,16 +3,13 @@
 //! mission certificate's round trip through `audit --path`, and edits of it are caught.
 mod common;
 
-use clfcert::conditions::Setup;
 use clfcert::mission;
-use clfcert::mission::{Base, MissionVerdict, Options, Report};
-use clfcert_cert::{Certificate, Params};
+use clfcert::mission::{MissionVerdict, Options, Report};
+use clfcert_cert::Certificate;
 use clfcert_check::{AuditReport, Inputs, audit as audit_cert};
 use clfcert_input::path::files::load;
-use clfcert_input::vehicle::load_vehicle;
 use serde::Deserialize;
-use std::process::{Command, Output};
-use std::sync::OnceLock;
+use std::process::Output;
 
 const M6: &str = "certificates/paper_car_2x6.json";
 const CAR: &str = "certificates/paper_car.toml";
@@ -35,22 +32,8 @@ const EXPECTED: [(&str, MissionVerdict, MissionVerdict); 9] = {
     ]
 };
 
-struct Fixture {
-    setup: Setup,
-    base: Base,
-}
-
-fn fixture(vehicle: &str) -> &'static Fixture {
-    static POINT: OnceLock<Fixture> = OnceLock::new();
-    static BODIED: OnceLock<Fixture> = OnceLock::new();
-    let cell = if vehicle == CAR { &POINT } else { &BODIED };
-    cell.get_or_init(|| {
-        let m = common::shipped("paper_car_2x6.json");
-        let p: Params = load_vehicle(&common::path(vehicle)).unwrap();
-        let setup = Setup::new(m.network.clone(), p, None);
-        let base = mission::base(&setup);
-        Fixture { setup, base }
-    })
+fn fixture(vehicle: &str) -> &'static common::MissionBase {
+    common::mission_base(vehicle)
 }
 
 fn check(vehicle: &str, file: &str, opts: &Options) -> mission::Checked {
@@ -206,13 +189,7 @@ fn the_funnel_holds_in_closed_loop_simulation() {
 
 // ---- The binary.
 
-fn clfcert(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_clfcert"))
-        .args(args)
-        .current_dir(common::root())
-        .output()
-        .unwrap()
-}
+use common::clfcert;
 
 fn code(o: &Output) -> i32 {
     o.status.code().unwrap()

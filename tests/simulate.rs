@@ -12,7 +12,6 @@ use clfcert_input::path::files::parse_toml;
 use clfcert_input::vehicle::load_vehicle;
 use serde::Deserialize;
 use std::path::Path as FsPath;
-use std::process::Command;
 
 fn line(len: f64, obstacle: Option<[f64; 3]>) -> clfcert_input::path::Path {
     let mut t = format!(
@@ -276,13 +275,7 @@ struct ScenarioJson {
     rows: Vec<Row>,
 }
 
-fn clfcert(args: &[&str]) -> std::process::Output {
-    Command::new(env!("CARGO_BIN_EXE_clfcert"))
-        .args(args)
-        .current_dir(common::root())
-        .output()
-        .unwrap()
-}
+use common::clfcert;
 
 #[test]
 fn cli_prints_table1_as_typed_json_and_counts_unsafe_runs() {

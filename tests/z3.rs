@@ -319,13 +319,7 @@ fn soundness_campaign_with_z3_on_residual_boxes() {
     assert!(used_z3 >= 8, "the campaign must exercise z3");
 }
 
-fn clfcert(args: &[&str]) -> std::process::Output {
-    Command::new(env!("CARGO_BIN_EXE_clfcert"))
-        .args(args)
-        .current_dir(root())
-        .output()
-        .unwrap()
-}
+use common::clfcert;
 
 #[test]
 fn shards_merge_into_a_certificate_that_audits() {
@@ -427,4 +421,37 @@ fn shards_merge_into_a_certificate_that_audits() {
         String::from_utf8_lossy(&o.stdout),
         String::from_utf8_lossy(&o.stderr)
     );
+}
+
+/// A margin end decided by leaves z3 closed is the strict level itself: reported as open
+/// (`open_end`, `< 0 strict (z3)`), never as a closed 0.0; an interval-closed one is not.
+#[test]
+fn a_margin_end_z3_proved_strictly_is_reported_open() {
+    let run = |extra: &[&str]| {
+        let mut a = vec![
+            "certify",
+            "certificates/paper_car_2x6.json",
+            "--vehicle",
+            "certificates/paper_car.toml",
+            "--conditions",
+            "decrease",
+        ];
+        a.extend_from_slice(extra);
+        clfcert(&a)
+    };
+    let r_in = R_IN_Z3_CLOSES.to_string();
+    let o = run(&["--r-in", &r_in, "--json"]);
+    assert_eq!(o.status.code(), Some(0));
+    let r: clfcert::report::CertifyReport = serde_json::from_slice(&o.stdout).unwrap();
+    let d = &r.conditions[0];
+    assert!(d.z3.closed > 0);
+    assert_eq!(d.margin.unwrap()[1], 0.0);
+    assert_eq!(d.open_end, Some(clfcert::report::End::Hi));
+    let table = String::from_utf8_lossy(&run(&["--r-in", &r_in]).stdout).to_string();
+    assert!(table.contains("< 0 strict (z3)"), "{table}");
+    // Closed by intervals alone: a closed negative end, no flag.
+    let o = run(&["--json"]);
+    let r: clfcert::report::CertifyReport = serde_json::from_slice(&o.stdout).unwrap();
+    assert!(r.conditions[0].margin.unwrap()[1] < 0.0);
+    assert_eq!(r.conditions[0].open_end, None);
 }

@@ -14,6 +14,15 @@ pub fn root() -> PathBuf {
     PathBuf::from(env!("CARGO_MANIFEST_DIR"))
 }
 
+/// Runs the `clfcert` binary in the repository's root.
+pub fn clfcert(args: &[&str]) -> std::process::Output {
+    std::process::Command::new(env!("CARGO_BIN_EXE_clfcert"))
+        .args(args)
+        .current_dir(root())
+        .output()
+        .unwrap()
+}
+
 pub fn shipped(name: &str) -> Model {
     load_model(&root().join("certificates").join(name)).unwrap()
 }
@@ -237,4 +246,28 @@ pub fn mission_fixture(name: &str) -> MissionFx {
         params,
         path: l.path,
     }
+}
+
+/// The shipped 2-6-1's setup and mission base (decrease, positivity, roa, β*, β_in) for the
+/// vehicle file `vehicle` (a path under the repository), made once per test binary.
+pub struct MissionBase {
+    pub setup: Setup,
+    pub base: clfcert::mission::Base,
+}
+
+pub fn mission_base(vehicle: &str) -> &'static MissionBase {
+    use std::sync::{Mutex, OnceLock};
+    static ALL: OnceLock<Mutex<Vec<(String, &'static MissionBase)>>> = OnceLock::new();
+    let all = ALL.get_or_init(|| Mutex::new(Vec::new()));
+    let mut all = all.lock().unwrap();
+    if let Some((_, b)) = all.iter().find(|(v, _)| v == vehicle) {
+        return b;
+    }
+    let m = shipped("paper_car_2x6.json");
+    let p: Params = clfcert_input::vehicle::load_vehicle(&path(vehicle)).unwrap();
+    let setup = Setup::new(m.network.clone(), p, None);
+    let base = clfcert::mission::base(&setup);
+    let b: &'static MissionBase = Box::leak(Box::new(MissionBase { setup, base }));
+    all.push((vehicle.to_string(), b));
+    b
 }
