@@ -1,19 +1,28 @@
-/* A C integrator of the clfcert runtime monitor (include/clfcert.h).
+/* A C integrator of the clfcert runtime monitor (include/clfcert_monitor.h).
  *
- * Usage: monitor CERTIFICATE MODEL VEHICLE [PATH]
+ * Usage: monitor IMAGE CERTIFICATE MODEL PATH [KEY]            closed loop on the path
+ *        monitor IMAGE CERTIFICATE MODEL PATH [KEY] < LINES     with "replay" as a 6th word:
+ *        monitor IMAGE CERTIFICATE MODEL PATH KEY replay < LINES
  *
- * Builds a monitor from a (mission) certificate, then drives a kinematic error model of
- * the car for 4 s at 100 Hz with a faulty steering source that always proposes full left
- * lock; every command goes through clfcert_monitor_check and the decided steering is
- * applied. It also exercises the error paths (NULL arguments, a certificate that does
- * not exist) and prints one line per decision kind. Exit status 0 only when every call
- * behaved as the ABI documents and the monitor intervened.
+ * Builds a monitor from a monitor image (`clfcert monitor-image` writes it after a full
+ * audit) and the files it binds. The closed loop drives the kinematic error model of the
+ * car along the path for 4 s at 100 Hz, the path's curvature at the foot point read from
+ * the monitor (clfcert_monitor_path_curvature), with a steering source that proposes full
+ * left lock every other step and the curvature feedforward otherwise; every command goes
+ * through clfcert_monitor_check and the decided steering is applied. It also exercises the
+ * error paths (NULL arguments, a file that does not exist). Exit status 0 only when every
+ * call behaved as the ABI documents, the monitor intervened, and no Emergency was needed.
  *
- * Built and run by tests/ffi.rs:
- *   cc -std=c99 -Iinclude examples/monitor.c target/release/libclfcert.a -lz3 -lmpfr \
- *      -lgmp -lstdc++ -lpthread -ldl -lm
+ * "replay" reads lines "d theta speed kappa t u" from stdin and prints each decision
+ * (verdict reason proof steer, the steering with 17 digits): the same input gives the same
+ * lines on every platform (tests/ffi.rs compares x86-64 with aarch64 under qemu).
+ *
+ * Build (what tests/ffi.rs runs; the library needs nothing but libc and libm):
+ *   cargo build --release -p clfcert-monitor
+ *   cc -std=c99 -Iinclude examples/monitor.c target/release/libclfcert_monitor.a \
+ *      -lpthread -ldl -lm -o monitor
  */
-#include "clfcert.h"
+#include "clfcert_monitor.h"
 
 #include <math.h>
 #include <stdio.h>
@@ -34,24 +43,39 @@ static void print_error(const char *what, ClfcertStatus status) {
   fprintf(stderr, "%s: %s: %s\n", what, clfcert_status_name(status), buf);
 }
 
+static int replay(ClfcertMonitor *m) {
+  double d, theta, speed, kappa, t, u;
+  while (scanf("%lf %lf %lf %lf %lf %lf", &d, &theta, &speed, &kappa, &t, &u) == 6) {
+    ClfcertMeasurement meas = {d, theta, speed, kappa, t, 0.0, 0.0};
+    ClfcertDecision dec;
+    ClfcertStatus s = clfcert_monitor_check(m, &meas, u, &dec);
+    if (s != CLFCERT_STATUS_OK) {
+      print_error("clfcert_monitor_check", s);
+      return 1;
+    }
+    printf("%u %u %u %.17g\n", dec.verdict, dec.reason, dec.proof, dec.steer);
+  }
+  return 0;
+}
+
 int main(int argc, char **argv) {
-  if (argc < 4) {
-    fprintf(stderr, "usage: %s CERTIFICATE MODEL VEHICLE [PATH]\n", argv[0]);
+  if (argc < 5) {
+    fprintf(stderr, "usage: %s IMAGE CERTIFICATE MODEL PATH [KEY [replay]]\n", argv[0]);
     return 64;
   }
-  const char *path = argc > 4 ? argv[4] : NULL;
+  const char *key = argc > 5 ? argv[5] : NULL;
 
-  /* Error paths: NULL out, NULL certificate, a missing file. */
+  /* Error paths: NULL out, NULL image, a missing file. */
   ClfcertMonitor *m = NULL;
-  expect(clfcert_monitor_new(argv[1], argv[2], argv[3], path, NULL, NULL) ==
+  expect(clfcert_monitor_new(argv[1], argv[2], argv[3], argv[4], NULL, key, NULL) ==
              CLFCERT_STATUS_NULL_POINTER,
          "NULL out is refused");
-  expect(clfcert_monitor_new(NULL, argv[2], argv[3], path, NULL, &m) ==
+  expect(clfcert_monitor_new(NULL, argv[2], argv[3], argv[4], NULL, key, &m) ==
              CLFCERT_STATUS_NULL_POINTER && m == NULL,
-         "NULL certificate is refused and out is untouched");
-  ClfcertStatus s = clfcert_monitor_new("/nonexistent/cert.json", argv[2], argv[3],
-                                        path, NULL, &m);
-  expect(s == CLFCERT_STATUS_BAD_INPUT && m == NULL, "a missing certificate is BAD_INPUT");
+         "NULL image is refused and out is untouched");
+  ClfcertStatus s =
+      clfcert_monitor_new("/nonexistent/image.json", argv[2], argv[3], argv[4], NULL, key, &m);
+  expect(s == CLFCERT_STATUS_BAD_INPUT && m == NULL, "a missing image is BAD_INPUT");
   char msg[256];
   size_t n = clfcert_last_error(msg, sizeof msg);
   expect(n > 0 && strstr(msg, "nonexistent") != NULL, "the error names the file");
@@ -64,10 +88,15 @@ int main(int argc, char **argv) {
   expect(clfcert_last_error(tiny, 1) == n && tiny[0] == 0, "truncated to the NUL");
   expect(clfcert_last_error(NULL, 0) == n, "length without a buffer");
 
-  s = clfcert_monitor_new(argv[1], argv[2], argv[3], path, NULL, &m);
+  s = clfcert_monitor_new(argv[1], argv[2], argv[3], argv[4], NULL, key, &m);
   if (s != CLFCERT_STATUS_OK) {
     print_error("clfcert_monitor_new", s);
     return 1;
+  }
+  if (argc > 6 && strcmp(argv[6], "replay") == 0) {
+    int r = replay(m);
+    clfcert_monitor_free(m);
+    return r;
   }
   double level = 0.0;
   expect(clfcert_monitor_level(m, &level) == CLFCERT_STATUS_OK && level > 0.0,
@@ -75,15 +104,24 @@ int main(int argc, char **argv) {
   expect(clfcert_monitor_level(NULL, &level) == CLFCERT_STATUS_NULL_POINTER,
          "NULL handle is refused");
 
-  /* Closed loop: straight path, v = 0.5 m/s, L = 0.3 m, start on the path. */
+  /* Closed loop along the path: v = 0.5 m/s, L = 0.3 m, start near the path. */
   const double v = 0.5, wheelbase = 0.3, dt = 0.01, lock = 0.7853981633974483;
-  double d = 0.02, theta = 0.0, t = 0.0;
+  double arc = 0.0, d = 0.02, theta = 0.0, t = 0.0;
   int counts[3] = {0, 0, 0};
   for (int k = 0; k < 400; k++) {
-    ClfcertMeasurement meas = {d, theta, v, 0.0, t, 0.0, 0.0};
+    double kappa = 0.0;
+    s = clfcert_monitor_path_curvature(m, arc, &kappa);
+    if (s != CLFCERT_STATUS_OK) {
+      print_error("clfcert_monitor_path_curvature", s);
+      failures++;
+      break;
+    }
+    ClfcertMeasurement meas = {d, theta, v, kappa, t, 0.0, 0.0};
+    /* Full left lock every other step, else the curvature feedforward. */
+    double proposed = (k % 2 == 0) ? lock : atan(wheelbase * kappa);
     ClfcertDecision dec;
     memset(&dec, 0xff, sizeof dec);
-    s = clfcert_monitor_check(m, &meas, lock, &dec);
+    s = clfcert_monitor_check(m, &meas, proposed, &dec);
     if (s != CLFCERT_STATUS_OK) {
       print_error("clfcert_monitor_check", s);
       failures++;
@@ -92,23 +130,28 @@ int main(int argc, char **argv) {
     expect(dec.verdict <= 2, "verdict in range");
     counts[dec.verdict]++;
     expect(fabs(dec.steer) <= lock, "steering within the lock");
-    /* Integrate 10 substeps of the error dynamics on a straight path. */
+    /* 10 substeps of the error dynamics along the path, its curvature at the foot point. */
     for (int j = 0; j < 10; j++) {
-      double h = dt / 10.0;
-      double dd = v * sin(theta), dth = v * tan(dec.steer) / wheelbase;
+      double h = dt / 10.0, k_s = 0.0;
+      clfcert_monitor_path_curvature(m, arc, &k_s);
+      double along = v * cos(theta) / (1.0 - d * k_s);
+      double dd = v * sin(theta);
+      double dth = v * tan(dec.steer) / wheelbase - k_s * along;
+      arc += h * along;
       d += h * dd;
       theta += h * dth;
     }
     t += dt;
   }
-  printf("accept %d veto %d emergency %d final d %.4f theta %.4f level %.6f\n", counts[0],
-         counts[1], counts[2], d, theta, level);
-  expect(counts[1] + counts[2] > 0, "the faulty source is vetoed");
+  printf("accept %d veto %d emergency %d final s %.3f d %.4f theta %.4f level %.6f\n",
+         counts[0], counts[1], counts[2], arc, d, theta, level);
+  expect(counts[1] > 0, "the faulty steering is vetoed");
   expect(counts[0] > 0, "the monitor does not veto everything");
+  expect(counts[2] == 0, "no emergency on the curved path");
   expect(fabs(d) < 0.8 && fabs(theta) < 0.8, "the state stays in the region");
 
   /* NaN in, a decision out (emergency), never an error status. */
-  ClfcertMeasurement bad = {NAN, 0.0, v, 0.0, t + dt, 0.0, 0.0};
+  ClfcertMeasurement bad = {NAN, 0.0, v, 0.25, t + dt, 0.0, 0.0};
   ClfcertDecision dec;
   expect(clfcert_monitor_check(m, &bad, 0.0, &dec) == CLFCERT_STATUS_OK && dec.verdict == 2,
          "NaN measurement gives an emergency");
@@ -116,6 +159,9 @@ int main(int argc, char **argv) {
          "NULL measurement is refused");
   clfcert_last_error(msg, sizeof msg);
   expect(strstr(msg, "NULL") != NULL, "a NULL argument sets the message");
+  double k_nan = 0.0;
+  expect(clfcert_monitor_path_curvature(m, NAN, &k_nan) == CLFCERT_STATUS_BAD_INPUT,
+         "a NaN arc length is refused");
   expect(clfcert_monitor_reset(m) == CLFCERT_STATUS_OK, "reset");
   clfcert_monitor_free(m);
   clfcert_monitor_free(NULL);

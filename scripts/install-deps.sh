@@ -1,21 +1,31 @@
 #!/usr/bin/env bash
-# Installs the Debian packages clfcert's build needs; idempotent (installs only what is
-# missing, runs apt-get update only then). Uses sudo when not root.
+# Installs what clfcert's build and tests need; idempotent (installs only what is missing,
+# runs apt-get update only then). Uses sudo when not root.
 #   libgmp-dev libmpfr-dev : MPFR for inari's rigorous elementary functions (checker)
 #   libz3-dev              : the z3 SMT solver the prover links against
 #   gcc, libc6-dev         : C toolchain for the -sys crates and the monitor's C example
+#   gcc-aarch64-linux-gnu, libc6-dev-arm64-cross, qemu-user :
+#                            the monitor for the car's aarch64 boards, built and tested under
+#                            qemu (scripts/aarch64.sh), with Rust's aarch64 standard library
 set -euo pipefail
-packages=(libgmp-dev libmpfr-dev libz3-dev gcc libc6-dev)
+packages=(libgmp-dev libmpfr-dev libz3-dev gcc libc6-dev gcc-aarch64-linux-gnu libc6-dev-arm64-cross qemu-user)
 missing=()
 for p in "${packages[@]}"; do
   dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")
 done
 if [ ${#missing[@]} -eq 0 ]; then
   echo "install-deps: all of ${packages[*]} are installed"
-  exit 0
+else
+  sudo=""
+  if [ "$(id -u)" -ne 0 ]; then sudo="sudo"; fi
+  echo "install-deps: installing ${missing[*]}"
+  $sudo apt-get update -qq
+  DEBIAN_FRONTEND=noninteractive $sudo apt-get install -y -qq --no-install-recommends "${missing[@]}"
 fi
-sudo=""
-if [ "$(id -u)" -ne 0 ]; then sudo="sudo"; fi
-echo "install-deps: installing ${missing[*]}"
-$sudo apt-get update -qq
-DEBIAN_FRONTEND=noninteractive $sudo apt-get install -y -qq --no-install-recommends "${missing[@]}"
+# The Rust standard library for the monitor's cross target.
+if command -v rustup >/dev/null 2>&1; then
+  if ! rustup target list --installed | grep -qx aarch64-unknown-linux-gnu; then
+    echo "install-deps: adding the Rust target aarch64-unknown-linux-gnu"
+    rustup target add aarch64-unknown-linux-gnu
+  fi
+fi

@@ -90,3 +90,21 @@ fn the_portable_core_links_no_solver_and_no_mpfr() {
         ],
     );
 }
+
+#[test]
+fn the_monitor_links_no_solver_no_mpfr_and_no_checker() {
+    assert_none(
+        "clfcert-monitor",
+        &[
+            "clfcert",
+            "clfcert-check",
+            "inari",
+            "rug",
+            "gmp-mpfr-sys",
+            "z3",
+            "z3-sys",
+            "cc",
+        ],
+    );
+    assert!(tree("clfcert-monitor").contains("clfcert-core"));
+}

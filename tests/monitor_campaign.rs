@@ -15,7 +15,6 @@ mod common;
 use clfcert::conditions::Setup;
 use clfcert::controllers::{Build, Controller, Observation};
 use clfcert::mission::Options;
-use clfcert::monitor::{Config, Measurement, Monitor, Verdict};
 use clfcert::simulate::{Funnel, Rng, Scenario};
 use clfcert::{controllers, mission, simulate};
 use clfcert_cert::Params;
@@ -25,6 +24,7 @@ use clfcert_input::network::Network;
 use clfcert_input::path::files::load;
 use clfcert_input::path::track::Track;
 use clfcert_input::vehicle::load_vehicle;
+use clfcert_monitor::{Config, Measurement, Monitor, Verdict};
 use rayon::prelude::*;
 
 const DT: f64 = 0.01;
@@ -76,7 +76,8 @@ fn fx() -> Fx {
                 dt_max: 1.2 * DT,
                 ..Config::default()
             };
-            let monitor = Monitor::new(&cert, &model, &params, Some(&l.path), config).unwrap();
+            let monitor =
+                clfcert::monitor::build(&cert, &model, &params, Some(&l.path), config).unwrap();
             Mission {
                 name,
                 c_m,

@@ -1,41 +1,72 @@
-//! `clfcert monitor` as a process: the JSON-lines protocol deserialized into the typed
-//! structs of `clfcert::monitor::wire`, the log, the UDP mode and the refusals.
+//! `clfcert monitor` (a full audit, then the monitor) and `clfcert-monitor run` (the car's
+//! binary, from a monitor image) as processes: the JSON-lines protocol deserialized into the
+//! typed structs of `clfcert_monitor::wire`, the log, the authenticated UDP link (forged,
+//! replayed, reordered, foreign and flooding datagrams), and the refusals.
 mod common;
 
-use clfcert::monitor::wire::{ResetDone, Response};
-use clfcert::monitor::{Reason, Verdict};
+use clfcert_monitor::link::{ANSWER, REQUEST, open, seal};
+use clfcert_monitor::wire::{ResetDone, Response};
+use clfcert_monitor::{Reason, Verdict};
 use std::io::{BufRead, BufReader, Write};
-use std::process::{Command, Stdio};
+use std::net::UdpSocket;
+use std::path::PathBuf;
+use std::process::{Child, Command, Stdio};
+use std::time::Duration;
 
-fn base_args(cmd: &mut Command) -> &mut Command {
+fn data(p: &str) -> PathBuf {
+    common::path("crates/monitor/tests/data").join(p)
+}
+
+/// `clfcert monitor` on the circle mission of the monitor crate's fixture.
+fn monitor(extra: &[&str]) -> Command {
     let root = common::root();
+    let mut cmd = Command::new(env!("CARGO_BIN_EXE_clfcert"));
     cmd.arg("monitor")
         .arg("--certificate")
-        .arg(common::mission_certificate("straight.toml"))
+        .arg(data("circle.cert.json"))
         .arg("--model")
         .arg(root.join("certificates/paper_car_2x6.json"))
         .arg("--vehicle")
         .arg(root.join("certificates/paper_car.toml"))
         .arg("--path")
-        .arg(root.join("paths/straight.toml"))
+        .arg(root.join("paths/circle.toml"))
+        .args(extra);
+    cmd
 }
 
 fn req(d: f64, t: f64, u: f64) -> String {
-    format!(r#"{{"d":{d},"theta":0.0,"speed":0.5,"kappa":0.0,"t":{t},"err_d":0.001,"u":{u}}}"#)
+    format!(r#"{{"d":{d},"theta":0.0,"speed":0.5,"kappa":0.25,"t":{t},"err_d":0.001,"u":{u}}}"#)
+}
+
+fn run_lines(mut cmd: Command, input: &str) -> (Option<i32>, Vec<String>, String) {
+    let mut child = cmd
+        .stdin(Stdio::piped())
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    child
+        .stdin
+        .take()
+        .unwrap()
+        .write_all(input.as_bytes())
+        .unwrap();
+    let out = child.wait_with_output().unwrap();
+    let lines = String::from_utf8_lossy(&out.stdout)
+        .lines()
+        .map(str::to_string)
+        .collect();
+    (
+        out.status.code(),
+        lines,
+        String::from_utf8_lossy(&out.stderr).into(),
+    )
 }
 
 #[test]
 fn stdin_protocol_and_log() {
     let dir = tempfile::tempdir().unwrap();
     let log = dir.path().join("decisions.jsonl");
-    let mut child = base_args(&mut Command::new(env!("CARGO_BIN_EXE_clfcert")))
-        .arg("--log")
-        .arg(&log)
-        .stdin(Stdio::piped())
-        .stdout(Stdio::piped())
-        .stderr(Stdio::piped())
-        .spawn()
-        .unwrap();
     let input = [
         req(0.02, 0.0, 0.1),
         req(0.02, 0.01, 0.2),
@@ -44,23 +75,13 @@ fn stdin_protocol_and_log() {
         r#"{"reset": true}"#.to_string(),
         req(0.9, 0.03, 0.0), // outside the region
         r#"{"d":0.0,"theta":0.0,"speed":0.5,"t":0.04,"u":0.0}"#.to_string(), // no kappa
+        String::new(),       // an empty line is a request too: answered
     ]
-    .join("\n");
-    child
-        .stdin
-        .take()
-        .unwrap()
-        .write_all(input.as_bytes())
-        .unwrap();
-    let out = child.wait_with_output().unwrap();
-    assert_eq!(
-        out.status.code(),
-        Some(0),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
-    let lines: Vec<&str> = std::str::from_utf8(&out.stdout).unwrap().lines().collect();
-    assert_eq!(lines.len(), 7, "{lines:?}");
+    .join("\n")
+        + "\n";
+    let (code, lines, err) = run_lines(monitor(&["--log", log.to_str().unwrap()]), &input);
+    assert_eq!(code, Some(0), "{err}");
+    assert_eq!(lines.len(), 8, "{lines:?}");
     let r: Vec<Option<Response>> = lines.iter().map(|l| serde_json::from_str(l).ok()).collect();
     let get = |i: usize| {
         r[i].clone()
@@ -77,7 +98,7 @@ fn stdin_protocol_and_log() {
     );
     assert!(bad.error.is_some());
     assert_eq!(get(3).verdict, Verdict::Accept);
-    let reset: ResetDone = serde_json::from_str(lines[4]).unwrap();
+    let reset: ResetDone = serde_json::from_str(&lines[4]).unwrap();
     assert_eq!(
         reset,
         ResetDone {
@@ -85,22 +106,21 @@ fn stdin_protocol_and_log() {
             reset: true
         }
     );
-    let outside = get(5);
-    assert_eq!(outside.verdict, Verdict::Emergency);
-    assert_eq!(outside.reason, Reason::OutsideCertifiedSet);
-    let missing = get(6);
-    assert!(missing.error.unwrap().contains("kappa"));
+    assert_eq!(get(5).verdict, Verdict::Emergency);
+    assert_eq!(get(5).reason, Reason::OutsideCertifiedSet);
+    assert!(get(6).error.unwrap().contains("kappa"));
+    assert!(get(7).error.is_some() && get(7).seq == 8);
     // The log: a start line with the assumptions, then one line per request.
     let text = std::fs::read_to_string(&log).unwrap();
     let entries: Vec<serde_json::Value> = text
         .lines()
         .map(|l| serde_json::from_str(l).unwrap())
         .collect();
-    assert_eq!(entries.len(), 8);
+    assert_eq!(entries.len(), 9);
     assert_eq!(entries[0]["event"], "start");
     let s = &entries[0]["summary"];
     assert_eq!(s["config"]["latency_max"], 0.002);
-    assert!(s["level"].as_f64().unwrap() > 0.5);
+    assert!(s["level"].as_f64().unwrap() > 0.1);
     assert!(entries[1..].iter().all(|e| e["event"] == "decision"));
     assert_eq!(entries[3]["request"], "not json");
     assert_eq!(entries[2]["response"]["steer"], 0.2);
@@ -109,18 +129,18 @@ fn stdin_protocol_and_log() {
 /// Regression (review): invalid UTF-8 on stdin ended the process without an answer.
 #[test]
 fn invalid_utf8_and_huge_lines_are_answered() {
-    let mut child = base_args(&mut Command::new(env!("CARGO_BIN_EXE_clfcert")))
-        .stdin(Stdio::piped())
-        .stdout(Stdio::piped())
-        .stderr(Stdio::null())
-        .spawn()
-        .unwrap();
     let mut input = req(0.02, 0.0, 0.1).into_bytes();
     input.extend_from_slice(b"\n\xff\xfe\n");
     input.extend(std::iter::repeat_n(b'1', 100_000));
     input.push(b'\n');
     input.extend_from_slice(req(0.02, 0.01, 0.1).as_bytes());
     input.push(b'\n');
+    let mut child = monitor(&[])
+        .stdin(Stdio::piped())
+        .stdout(Stdio::piped())
+        .stderr(Stdio::null())
+        .spawn()
+        .unwrap();
     child.stdin.take().unwrap().write_all(&input).unwrap();
     let out = child.wait_with_output().unwrap();
     assert_eq!(out.status.code(), Some(0));
@@ -135,86 +155,236 @@ fn invalid_utf8_and_huge_lines_are_answered() {
     assert_eq!(r[3].seq, 4);
 }
 
+/// The car's binary, built from the image, answers the same lines as `clfcert monitor`
+/// built by a full audit.
 #[test]
-fn udp_mode_answers_on_loopback() {
-    let mut child = base_args(&mut Command::new(env!("CARGO_BIN_EXE_clfcert")))
-        .args(["--udp", "127.0.0.1:0"])
-        .stdin(Stdio::null())
-        .stdout(Stdio::null())
-        .stderr(Stdio::piped())
-        .spawn()
-        .unwrap();
+fn the_car_binary_from_the_image_decides_as_the_audited_monitor() {
+    let root = common::root();
+    let mut input = String::new();
+    for k in 0..60 {
+        // Now and then a measurement that jumps (an Emergency), and full lock (a veto, or an
+        // accept while the reach box stays in the set).
+        let d = if k % 11 == 10 {
+            0.2
+        } else {
+            0.01 * (k as f64 * 0.3).sin()
+        };
+        let u = if k % 7 == 6 { 0.785 } else { 0.06 };
+        input += &req(d, k as f64 * 0.01, u);
+        input.push('\n');
+    }
+    let (code, audited, err) = run_lines(monitor(&[]), &input);
+    assert_eq!(code, Some(0), "{err}");
+    let mut car = Command::new(common::monitor_binary());
+    car.arg("run")
+        .arg("--image")
+        .arg(data("circle.tagged.image.json"))
+        .arg("--certificate")
+        .arg(data("circle.cert.json"))
+        .arg("--model")
+        .arg(root.join("certificates/paper_car_2x6.json"))
+        .arg("--path")
+        .arg(root.join("paths/circle.toml"))
+        .arg("--key")
+        .arg(data("test.key"));
+    let (code, onboard, err) = run_lines(car, &input);
+    assert_eq!(code, Some(0), "{err}");
+    assert_eq!(audited.len(), 60);
+    assert_eq!(onboard, audited);
+    for kind in ["accept", "emergency"] {
+        assert!(
+            audited.iter().any(|l| l.contains(&format!("\"{kind}\""))),
+            "{kind}"
+        );
+    }
+}
+
+/// A monitor process on UDP for the peer `peer`, with the fixture's key; returns it and its
+/// address (the caller kills and waits for it).
+#[allow(clippy::zombie_processes)]
+fn udp_monitor(peer: std::net::SocketAddr) -> (Child, String) {
+    let key = data("test.key");
+    let mut child = monitor(&[
+        "--udp",
+        "127.0.0.1:0",
+        "--peer",
+        &peer.to_string(),
+        "--key",
+        key.to_str().unwrap(),
+    ])
+    .stdin(Stdio::null())
+    .stdout(Stdio::null())
+    .stderr(Stdio::piped())
+    .spawn()
+    .unwrap();
     let mut stderr = BufReader::new(child.stderr.take().unwrap());
-    let mut addr = None;
     for _ in 0..10 {
         let mut line = String::new();
         if stderr.read_line(&mut line).unwrap() == 0 {
             break;
         }
         if let Some(a) = line.trim().strip_prefix("clfcert monitor: listening on ") {
-            addr = Some(a.to_string());
-            break;
+            let addr = a.split(',').next().unwrap().to_string();
+            std::thread::spawn(move || for _ in stderr.lines() {});
+            return (child, addr);
         }
     }
-    let addr = addr.expect("the monitor prints its address");
-    let socket = std::net::UdpSocket::bind("127.0.0.1:0").unwrap();
-    socket
-        .set_read_timeout(Some(std::time::Duration::from_secs(20)))
-        .unwrap();
-    let mut buf = [0u8; 1024];
-    for (k, u) in [0.1, 0.0].into_iter().enumerate() {
-        socket
-            .send_to(req(0.01, k as f64 * 0.01, u).as_bytes(), &addr)
-            .unwrap();
-        let (n, _) = socket.recv_from(&mut buf).unwrap();
-        let r: Response = serde_json::from_slice(&buf[..n]).unwrap();
-        assert_eq!((r.seq, r.verdict), (k as u64 + 1, Verdict::Accept));
+    panic!("the monitor prints its address");
+}
+
+fn key() -> Vec<u8> {
+    clfcert_monitor::image::parse_key(&std::fs::read_to_string(data("test.key")).unwrap()).unwrap()
+}
+
+/// Receives until an answer: a tagged one (Ok) or a plain refusal (Err).
+fn answer(s: &UdpSocket) -> Result<(u64, Response), Response> {
+    let mut buf = vec![0u8; 70_000];
+    let (n, _) = s.recv_from(&mut buf).expect("an answer");
+    match open(&key(), ANSWER, &buf[..n]) {
+        Ok((seq, p)) => Ok((seq, serde_json::from_slice(p).unwrap())),
+        Err(_) => Err(serde_json::from_slice(&buf[..n]).expect("a plain refusal")),
     }
-    socket.send_to(b"shutdown", &addr).unwrap();
-    assert_eq!(child.wait().unwrap().code(), Some(0));
 }
 
 #[test]
-fn refuses_non_loopback_and_mismatched_certificates() {
-    let out = base_args(&mut Command::new(env!("CARGO_BIN_EXE_clfcert")))
-        .args(["--udp", "0.0.0.0:7400"])
-        .output()
+fn the_udp_link_serves_the_peer_and_refuses_everything_else() {
+    let s = UdpSocket::bind("127.0.0.1:0").unwrap();
+    s.set_read_timeout(Some(Duration::from_secs(20))).unwrap();
+    let (mut child, addr) = udp_monitor(s.local_addr().unwrap());
+    let k = key();
+    let send = |seq: u64, payload: &str| {
+        s.send_to(&seal(&k, REQUEST, seq, payload.as_bytes()), &addr)
+            .unwrap();
+    };
+    // Two good requests: tagged answers echoing the sequence numbers.
+    send(1, &req(0.01, 0.0, 0.06));
+    let (seq, r) = answer(&s).unwrap();
+    assert_eq!((seq, r.seq, r.verdict), (1, 1, Verdict::Accept));
+    send(2, &req(0.01, 0.01, 0.06));
+    assert_eq!(answer(&s).unwrap().1.verdict, Verdict::Accept);
+    let refused = |r: Result<(u64, Response), Response>, what: &str| {
+        let r = r.expect_err(what);
+        assert_eq!(
+            (r.verdict, r.reason),
+            (Verdict::Emergency, Reason::LinkRejected),
+            "{what}"
+        );
+        r.error.unwrap()
+    };
+    // Forged: another key; a NaN measurement that would end the induction if it were taken.
+    let forged = seal(&[1u8; 32], REQUEST, 3, req(f64::NAN, 0.02, 0.0).as_bytes());
+    s.send_to(&forged, &addr).unwrap();
+    assert!(refused(answer(&s), "forged").contains("tag"));
+    // Replayed: request 2 again.
+    send(2, &req(0.01, 0.01, 0.06));
+    assert!(refused(answer(&s), "replayed").contains("replayed"));
+    // `shutdown` is just a datagram that is not a request.
+    s.send_to(b"shutdown", &addr).unwrap();
+    refused(answer(&s), "shutdown");
+    // A foreign peer, with the right key even.
+    let other = UdpSocket::bind("127.0.0.1:0").unwrap();
+    other
+        .set_read_timeout(Some(Duration::from_secs(20)))
         .unwrap();
-    assert_eq!(out.status.code(), Some(64));
-    assert!(String::from_utf8_lossy(&out.stderr).contains("loopback"));
+    other
+        .send_to(
+            &seal(&k, REQUEST, 9, req(0.01, 0.02, 0.0).as_bytes()),
+            &addr,
+        )
+        .unwrap();
+    assert!(refused(answer(&other), "foreign").contains("not the configured peer"));
+    // Nothing of that changed the monitor: the next step continues the induction.
+    send(5, &req(0.01, 0.02, 0.06));
+    let (seq, r) = answer(&s).unwrap();
+    assert_eq!((seq, r.verdict), (5, Verdict::Accept), "{r:?}");
+    // Reordered: 4 after 5.
+    send(4, &req(0.01, 0.03, 0.06));
+    assert!(refused(answer(&s), "reordered").contains("out of order"));
+    // A flood of 10^5 bad datagrams, then a good one: answered correctly.
+    let junk = seal(&[2u8; 32], REQUEST, 1_000_000, b"{}");
+    for _ in 0..100_000 {
+        let _ = s.send_to(&junk, &addr);
+    }
+    s.set_read_timeout(Some(Duration::from_secs(2))).unwrap();
+    let mut good = None;
+    for seq in 6..206 {
+        send(seq, &req(0.01, 0.03, 0.06));
+        // Drain refusals until our answer (or a quiet socket: the kernel may drop datagrams
+        // under the flood, so send again with the next number).
+        loop {
+            let mut buf = vec![0u8; 70_000];
+            match s.recv_from(&mut buf) {
+                Ok((n, _)) => {
+                    if let Ok((q, p)) = open(&k, ANSWER, &buf[..n]) {
+                        good = Some((q, serde_json::from_slice::<Response>(p).unwrap()));
+                        break;
+                    }
+                }
+                Err(_) => break,
+            }
+        }
+        if good.is_some() {
+            break;
+        }
+    }
+    let (q, r) = good.expect("the good request is answered after the flood");
+    assert!(q >= 6);
+    assert_eq!(r.verdict, Verdict::Accept, "{r:?}");
+    // Still alive: no datagram stops it.
+    assert!(child.try_wait().unwrap().is_none());
+    child.kill().unwrap();
+    child.wait().unwrap();
+}
+
+#[test]
+fn refusals() {
+    let (code, _, err) = run_lines(
+        monitor(&["--udp", "0.0.0.0:7400", "--peer", "127.0.0.1:7401"]),
+        "",
+    );
+    assert_eq!(code, Some(64));
+    assert!(err.contains("loopback"), "{err}");
+    let (code, _, err) = run_lines(
+        monitor(&["--udp", "127.0.0.1:0", "--peer", "127.0.0.1:7401"]),
+        "",
+    );
+    assert_eq!(code, Some(64), "{err}");
+    assert!(err.contains("--key"), "{err}");
     // The 2-6-1 certificate against the 2-16-16-1 model: refused, nothing served.
     let root = common::root();
-    let out = Command::new(env!("CARGO_BIN_EXE_clfcert"))
-        .arg("monitor")
+    let mut cmd = Command::new(env!("CARGO_BIN_EXE_clfcert"));
+    cmd.arg("monitor")
         .arg("--certificate")
-        .arg(common::mission_certificate("straight.toml"))
+        .arg(data("circle.cert.json"))
         .arg("--model")
         .arg(root.join("certificates/paper_car_2x16x16.json"))
         .arg("--vehicle")
         .arg(root.join("certificates/paper_car.toml"))
         .arg("--path")
-        .arg(root.join("paths/straight.toml"))
-        .stdin(Stdio::null())
-        .output()
-        .unwrap();
-    assert_eq!(out.status.code(), Some(1));
-    let err = String::from_utf8_lossy(&out.stderr);
+        .arg(root.join("paths/circle.toml"));
+    let (code, out, err) = run_lines(cmd, "");
+    assert_eq!(code, Some(1));
     assert!(err.contains("refusing to start"), "{err}");
-    assert!(out.stdout.is_empty());
-    // A configuration that is not valid.
+    assert!(out.is_empty());
+    // A configuration value out of range: the key and the value are named.
     let dir = tempfile::tempdir().unwrap();
     let cfg = dir.path().join("m.toml");
-    std::fs::write(
-        &cfg,
-        "state_error = [0.005, -1.0]\nlatency_max = 0.002\ndt_max = 0.01\n",
-    )
-    .unwrap();
-    let out = base_args(&mut Command::new(env!("CARGO_BIN_EXE_clfcert")))
-        .arg("--config")
-        .arg(&cfg)
-        .stdin(Stdio::null())
-        .output()
-        .unwrap();
-    assert_eq!(out.status.code(), Some(65));
-    assert!(String::from_utf8_lossy(&out.stderr).contains("state_error"));
+    std::fs::write(&cfg, "state_error = [0.005, -1.0]\n").unwrap();
+    let (code, _, err) = run_lines(monitor(&["--config", cfg.to_str().unwrap()]), "");
+    assert_eq!(code, Some(65));
+    assert!(err.contains("state_error") && err.contains("-1"), "{err}");
+    // The car's binary: an image for other files refuses to start.
+    let mut car = Command::new(common::monitor_binary());
+    car.arg("run")
+        .arg("--image")
+        .arg(data("circle.image.json"))
+        .arg("--certificate")
+        .arg(data("circle.cert.json"))
+        .arg("--model")
+        .arg(root.join("certificates/paper_car_2x16x16.json"))
+        .arg("--path")
+        .arg(root.join("paths/circle.toml"));
+    let (code, _, err) = run_lines(car, "");
+    assert_eq!(code, Some(1));
+    assert!(err.contains("model"), "{err}");
 }

@@ -43,9 +43,12 @@ enum Command {
     Mission(mission::Args),
     /// Simulate controllers in closed loop on paths: the paper's Table 1.
     Simulate(simulate::Args),
-    /// Gate steering commands at runtime: JSON lines on stdin (or UDP on loopback) in,
-    /// decisions out, proved to keep the state in the certified set.
+    /// Gate steering commands at runtime: JSON lines on stdin (or authenticated UDP on
+    /// loopback) in, decisions out, proved to keep the state in the certified set.
     Monitor(monitor::Args),
+    /// Audit a certificate for the car and write the monitor image `clfcert-monitor` (and the
+    /// C library) builds the monitor from.
+    MonitorImage(monitor::ImageArgs),
     /// Learn a CLF with the prover in the loop and write a certified model.
     Train(train::Args),
     /// The CI gate: every model in a directory has a certified certificate that
@@ -77,6 +80,7 @@ pub fn main() -> i32 {
         Command::Merge(a) => merge::run(a),
         Command::Mission(a) => mission::run(a),
         Command::Monitor(a) => monitor::run(a),
+        Command::MonitorImage(a) => monitor::image(a),
         Command::Train(a) => train::run(a),
         Command::Gate(a) => gate::run(a),
         Command::Simulate(a) => simulate::run(a),

@@ -1,34 +1,29 @@
 //! `clfcert monitor --certificate C --model M --vehicle V [--path P] [--config F]
-//! [--udp ADDR] [--log FILE]`: the runtime monitor as a process, for a ROS 2 or other bridge.
+//! [--log FILE] [--udp ADDR --peer ADDR --key KEY]`: the runtime monitor as a process, built
+//! after a full audit of the certificate with the independent checker; and
+//! `clfcert monitor-image C --model M --vehicle V [--path P] [--config F] [--key KEY] -o IMAGE`:
+//! the same audit, and the image from which `clfcert-monitor` builds the monitor on the car.
 //!
-//! Protocol (one JSON object per line on stdin, or per datagram with `--udp`):
-//! a request in, a response out (`clfcert::monitor::wire`) (stdout, or a datagram to the sender). Requests are
-//! measurements with the proposed steering `u`, or `{"reset": true}`. A request that cannot
-//! be parsed is answered by the decision for a non-finite measurement (an Emergency, with
-//! `error` set) — the bridge never waits for an answer that does not come.
-//!
-//! The log (`--log`) is JSON lines: first `{"event":"start", "summary": …}` with the level
-//! guarded, the parameter ranges and the configured assumptions, then one line per request
-//! with the request and the decision. Each line is written with one `write` call before the
-//! answer is sent, so the log survives a crash of this process (not a power loss: no fsync).
-//! The UDP mode binds only loopback addresses.
+//! The protocol and the log are `clfcert_monitor::serve`'s; the UDP link is authenticated
+//! (`clfcert_monitor::link`): datagrams from the peer only, sequenced and tagged with the key.
 
 use super::inputs::{self, Inputs};
-use anyhow::Context;
 use clap::Args as ClapArgs;
+use clfcert::certificate::write_atomic;
 use clfcert::error::Error;
-use clfcert::monitor::wire::{Request, ResetDone, Response};
-use clfcert::monitor::{Config, Decision, Measurement, Monitor};
 use clfcert_cert::verdict::exit;
-use std::io::{BufRead, Write};
+use clfcert_input::error::InputError;
+use clfcert_monitor::image::{Files, parse_key};
+use clfcert_monitor::link::Link;
+use clfcert_monitor::serve::Server;
+use clfcert_monitor::{Config, Monitor};
+use std::io::Write;
 use std::net::{SocketAddr, UdpSocket};
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 
+/// The files a monitor is about.
 #[derive(ClapArgs)]
-pub struct Args {
-    /// The certificate to guard (for a mission: the mission certificate, with --path).
-    #[arg(long, value_name = "FILE")]
-    pub certificate: PathBuf,
+pub struct Sources {
     /// The model file the certificate is about.
     #[arg(long, value_name = "FILE")]
     pub model: PathBuf,
@@ -37,209 +32,185 @@ pub struct Args {
     /// The path file of a mission certificate.
     #[arg(long, value_name = "FILE")]
     pub path: Option<PathBuf>,
-    /// The monitor's assumptions (TOML; see docs/monitor.md). Default: 5 mm / 5 mrad
-    /// estimate error, 2 ms latency, 12 ms period.
+    /// The monitor's assumptions (TOML, docs/monitor.md; every key has a default). Default:
+    /// 5 mm / 5 mrad estimate error, 2 ms latency, 12 ms period.
     #[arg(long, value_name = "FILE")]
     pub config: Option<PathBuf>,
-    /// Serve UDP datagrams on this loopback address (e.g. 127.0.0.1:7400; port 0 picks
-    /// one, printed on stderr) instead of stdin/stdout.
-    #[arg(long, value_name = "ADDR")]
+    /// The key (hex, `clfcert-monitor keygen`) of the UDP link and the image's tag.
+    #[arg(long, value_name = "FILE")]
+    pub key: Option<PathBuf>,
+}
+
+#[derive(ClapArgs)]
+pub struct Args {
+    /// The certificate to guard (for a mission: the mission certificate, with --path).
+    #[arg(long, value_name = "FILE")]
+    pub certificate: PathBuf,
+    #[command(flatten)]
+    pub sources: Sources,
+    /// Serve UDP datagrams on this loopback address (e.g. 127.0.0.1:7400; port 0 picks one,
+    /// printed on stderr) instead of stdin/stdout; needs --peer and --key.
+    #[arg(long, value_name = "ADDR", requires_all = ["peer"])]
     pub udp: Option<SocketAddr>,
+    /// The only address whose datagrams are served (the car's controller).
+    #[arg(long, value_name = "ADDR", requires = "udp")]
+    pub peer: Option<SocketAddr>,
     /// Append-only decision log (JSON lines, flushed per line).
     #[arg(long, value_name = "FILE")]
     pub log: Option<PathBuf>,
 }
 
-struct Server {
-    monitor: Monitor,
-    log: Option<std::fs::File>,
-    seq: u64,
+#[derive(ClapArgs)]
+pub struct ImageArgs {
+    /// The certificate to audit (for a mission: the mission certificate, with --path).
+    pub certificate: PathBuf,
+    #[command(flatten)]
+    pub sources: Sources,
+    /// Where to write the image.
+    #[arg(short, long, value_name = "FILE")]
+    pub output: PathBuf,
 }
 
-impl Server {
-    fn handle(&mut self, line: &str) -> anyhow::Result<String> {
-        self.seq += 1;
-        let response = match Request::parse(line) {
-            Ok(Request::Reset) => {
-                self.monitor.reset();
-                serde_json::to_value(ResetDone {
-                    seq: self.seq,
-                    reset: true,
-                })?
-            }
-            Ok(Request::Check(w)) => {
-                let d = self.monitor.check(&w.measurement(), w.u);
-                serde_json::to_value(Response::new(self.seq, d, None))?
-            }
-            Err(e) => {
-                let d = self.not_understood();
-                serde_json::to_value(Response::new(self.seq, d, Some(e)))?
-            }
-        };
-        let out = response.to_string();
-        if let Some(f) = &mut self.log {
-            let request = serde_json::from_str::<serde_json::Value>(line)
-                .unwrap_or_else(|_| serde_json::Value::String(line.to_string()));
-            let entry = serde_json::json!({ "event": "decision", "request": request, "response": &response });
-            f.write_all(format!("{entry}\n").as_bytes())
-                .context("writing the log")?;
-        }
-        Ok(out)
-    }
+fn read(p: &Path) -> Result<Vec<u8>, InputError> {
+    std::fs::read(p).map_err(|e| InputError::whole(p, format!("cannot read: {e}")))
+}
 
-    /// A log line for an event other than a decision.
-    fn log_event(&mut self, event: &str, from: &str) -> anyhow::Result<()> {
-        if let Some(f) = &mut self.log {
-            let entry = serde_json::json!({ "event": event, "from": from });
-            f.write_all(format!("{entry}\n").as_bytes())
-                .context("writing the log")?;
-        }
-        Ok(())
-    }
-
-    /// The answer to a request that cannot be read: what a non-finite measurement gets.
-    fn not_understood(&mut self) -> Decision {
-        let nan = Measurement {
-            d: f64::NAN,
-            theta: f64::NAN,
-            speed: f64::NAN,
-            kappa: f64::NAN,
-            t: f64::NAN,
-            err_d: 0.0,
-            err_theta: 0.0,
-        };
-        self.monitor.check(&nan, 0.0)
-    }
+fn key(s: &Sources) -> Result<Option<Vec<u8>>, InputError> {
+    s.key
+        .as_deref()
+        .map(|k| {
+            let t = String::from_utf8(read(k)?).map_err(|_| InputError::whole(k, "not UTF-8"))?;
+            parse_key(&t).map_err(|e| InputError::whole(k, e))
+        })
+        .transpose()
 }
 
 pub fn run(a: Args) -> anyhow::Result<i32> {
-    if let Some(addr) = a.udp
-        && !addr.ip().is_loopback()
-    {
-        return Err(Error::Usage(format!(
-            "--udp {addr}: the monitor binds only loopback addresses (127.0.0.0/8, ::1)"
-        ))
-        .into());
+    for addr in a.udp.iter().chain(&a.peer) {
+        if !addr.ip().is_loopback() {
+            return Err(Error::Usage(format!(
+                "{addr}: the monitor talks to loopback addresses only (127.0.0.0/8, ::1)"
+            ))
+            .into());
+        }
+    }
+    let s = &a.sources;
+    let key = key(s)?;
+    if a.udp.is_some() && key.is_none() {
+        return Err(Error::Usage("--udp needs --key (the link's key)".into()).into());
     }
     let cert = clfcert_input::certificate::load_certificate(&a.certificate)?;
-    let model = inputs::model(&a.model)?;
-    let params = inputs::params(&a.inputs)?;
-    let config = match &a.config {
+    let model = inputs::model(&s.model)?;
+    let params = inputs::params(&s.inputs)?;
+    let config = match &s.config {
         Some(f) => Config::load(f)?,
         None => Config::default(),
     };
-    let path = a
+    let path = s
         .path
         .as_deref()
         .map(clfcert_input::path::files::load)
         .transpose()?
         .map(|l| l.path);
-    let monitor = match Monitor::new(&cert, &model, &params, path.as_ref(), config) {
-        Ok(m) => m,
-        Err(e) => {
-            eprintln!("clfcert monitor: refusing to start: {e}");
-            return Ok(exit::REFUTED);
-        }
-    };
-    let summary = serde_json::json!({
+    let monitor: Monitor =
+        match clfcert::monitor::build(&cert, &model, &params, path.as_ref(), config) {
+            Ok(m) => m,
+            Err(e) => {
+                eprintln!("clfcert monitor: refusing to start: {e}");
+                return Ok(exit::REFUTED);
+            }
+        };
+    let start = serde_json::json!({
         "event": "start",
         "certificate": a.certificate.display().to_string(),
-        "model": a.model.display().to_string(),
+        "model": s.model.display().to_string(),
         "summary": monitor.summary(),
     });
-    eprintln!("clfcert monitor: {summary}");
-    let log = match &a.log {
+    eprintln!("clfcert monitor: {start}");
+    let log: Option<Box<dyn Write + Send>> = match &a.log {
         Some(f) => {
             let mut file = std::fs::OpenOptions::new()
                 .create(true)
                 .append(true)
                 .open(f)
-                .with_context(|| format!("opening the log {}", f.display()))?;
-            file.write_all(format!("{summary}\n").as_bytes())?;
-            Some(file)
+                .map_err(|e| Error::Write {
+                    path: f.clone(),
+                    source: e,
+                })?;
+            file.write_all(format!("{start}\n").as_bytes())?;
+            Some(Box::new(file))
         }
         None => None,
     };
-    let mut server = Server {
-        monitor,
-        log,
-        seq: 0,
+    let mut server = Server::new(monitor, log);
+    match (a.udp, a.peer, key) {
+        (Some(addr), Some(peer), Some(key)) => {
+            let socket =
+                UdpSocket::bind(addr).map_err(|e| Error::Usage(format!("binding {addr}: {e}")))?;
+            eprintln!(
+                "clfcert monitor: listening on {}, for {peer}",
+                socket.local_addr()?
+            );
+            server.udp(&socket, &mut Link::new(key, peer))?;
+        }
+        _ => server.stdio(std::io::stdin().lock(), std::io::stdout().lock())?,
+    }
+    Ok(exit::OK)
+}
+
+pub fn image(a: ImageArgs) -> anyhow::Result<i32> {
+    let s = &a.sources;
+    let key = key(s)?;
+    let cert_bytes = read(&a.certificate)?;
+    let cert = clfcert_input::certificate::parse_certificate(
+        &a.certificate,
+        &String::from_utf8_lossy(&cert_bytes),
+    )?;
+    let model_bytes = read(&s.model)?;
+    let model = clfcert_input::model::parse_model(&s.model, &model_bytes)?;
+    let params = inputs::params(&s.inputs)?;
+    let path_bytes = s.path.as_deref().map(read).transpose()?;
+    let path = s
+        .path
+        .as_deref()
+        .map(clfcert_input::path::files::load)
+        .transpose()?
+        .map(|l| l.path);
+    let config_bytes = s.config.as_deref().map(read).transpose()?;
+    if let Some(f) = &s.config {
+        Config::load(f)?;
+    }
+    let files = Files {
+        certificate: &cert_bytes,
+        model: (&s.model, &model_bytes),
+        path: path_bytes.as_deref(),
+        config: config_bytes.as_deref(),
     };
-    match a.udp {
-        Some(addr) => serve_udp(&mut server, addr),
-        None => serve_stdio(&mut server),
-    }
-}
-
-/// The longest request read (a line or a datagram); longer ones are answered as unreadable.
-const MAX_REQUEST: usize = 64 * 1024;
-
-fn serve_stdio(server: &mut Server) -> anyhow::Result<i32> {
-    let stdin = std::io::stdin();
-    let mut input = stdin.lock();
-    let mut stdout = std::io::stdout().lock();
-    let mut buf = Vec::new();
-    loop {
-        buf.clear();
-        // Read one line, but never more than MAX_REQUEST + 1 bytes of it into memory.
-        let n = std::io::Read::take(&mut input, MAX_REQUEST as u64 + 1)
-            .read_until(b'\n', &mut buf)
-            .context("reading stdin")?;
-        if n == 0 {
-            return Ok(exit::OK);
+    match clfcert::monitor::image(
+        &cert,
+        &model,
+        &params,
+        path.as_ref(),
+        &files,
+        key.as_deref(),
+    ) {
+        Ok(img) => {
+            write_atomic(&a.output, img.to_json().as_bytes())?;
+            println!(
+                "monitor image written to {} ({}{})",
+                a.output.display(),
+                img.audit,
+                if img.tag.is_some() {
+                    "; tagged with the key"
+                } else {
+                    "; no key: not tagged"
+                }
+            );
+            Ok(exit::OK)
         }
-        let too_long = buf.len() > MAX_REQUEST && buf.last() != Some(&b'\n');
-        if too_long {
-            // Skip the rest of the line.
-            let mut rest = Vec::new();
-            input
-                .read_until(b'\n', &mut rest)
-                .context("reading stdin")?;
-        }
-        // Invalid UTF-8 is not valid JSON: answered as unreadable, never dropped.
-        let text = String::from_utf8_lossy(&buf);
-        let line = text.trim();
-        if line.is_empty() {
-            continue;
-        }
-        let out = if too_long {
-            server.handle("(a request longer than 64 KiB)")?
-        } else {
-            server.handle(line)?
-        };
-        writeln!(stdout, "{out}")?;
-        stdout.flush()?;
-    }
-}
-
-fn serve_udp(server: &mut Server, addr: SocketAddr) -> anyhow::Result<i32> {
-    let socket = UdpSocket::bind(addr).with_context(|| format!("binding {addr}"))?;
-    eprintln!("clfcert monitor: listening on {}", socket.local_addr()?);
-    let mut buf = vec![0u8; MAX_REQUEST + 1];
-    loop {
-        let (n, from) = match socket.recv_from(&mut buf) {
-            Ok(x) => x,
-            Err(e) => {
-                eprintln!("clfcert monitor: receiving: {e} (still serving)");
-                continue;
-            }
-        };
-        if !from.ip().is_loopback() {
-            continue;
-        }
-        let text = String::from_utf8_lossy(&buf[..n.min(MAX_REQUEST)]);
-        let line = text.trim();
-        if line == "shutdown" {
-            server.log_event("shutdown", &from.to_string())?;
-            return Ok(exit::OK);
-        }
-        let out = if n > MAX_REQUEST {
-            server.handle("(a datagram longer than 64 KiB)")?
-        } else {
-            server.handle(line)?
-        };
-        if let Err(e) = socket.send_to(out.as_bytes(), from) {
-            eprintln!("clfcert monitor: answering {from}: {e} (still serving)");
+        Err(e) => {
+            eprintln!("clfcert monitor-image: no image: {e}");
+            Ok(exit::REFUTED)
         }
     }
 }

@@ -14,6 +14,31 @@ pub fn root() -> PathBuf {
     PathBuf::from(env!("CARGO_MANIFEST_DIR"))
 }
 
+/// Builds a target of the monitor crate (`--bin clfcert-monitor`, `--lib`) in this test's
+/// profile (a no-op when it is current) and returns the profile's directory.
+pub fn build_monitor(target: &[&str]) -> PathBuf {
+    let exe = PathBuf::from(env!("CARGO_BIN_EXE_clfcert"));
+    let dir = exe.parent().unwrap().to_path_buf();
+    let mut args = vec!["build", "--quiet", "-p", "clfcert-monitor"];
+    args.extend_from_slice(target);
+    if dir.file_name().is_some_and(|n| n == "release") {
+        args.push("--release");
+    }
+    let cargo = std::env::var("CARGO").unwrap_or_else(|_| "cargo".into());
+    let status = std::process::Command::new(cargo)
+        .args(&args)
+        .current_dir(root())
+        .status()
+        .expect("running cargo build");
+    assert!(status.success(), "cargo {args:?} failed");
+    dir
+}
+
+/// The car's monitor binary, `clfcert-monitor`.
+pub fn monitor_binary() -> PathBuf {
+    build_monitor(&["--bin", "clfcert-monitor"]).join("clfcert-monitor")
+}
+
 /// Runs the `clfcert` binary in the repository's root.
 pub fn clfcert(args: &[&str]) -> std::process::Output {
     std::process::Command::new(env!("CARGO_BIN_EXE_clfcert"))

@@ -16,6 +16,7 @@ use clfcert_input::activation::Activation;
 
 /// σ(z), σ′(z), σ″(z) in plain binary64 (libm): for simulation and sampling only, never
 /// for a proof. At a kink it returns the right derivative.
+#[inline]
 pub fn eval_f64(act: Activation, z: f64) -> (f64, f64, f64) {
     match act {
         Activation::Identity => (z, 1.0, 0.0),
@@ -84,6 +85,7 @@ fn logistic_slope(s: Ivl) -> Ivl {
 }
 
 /// Enclosures of σ(z), σ′(z), σ″(z) for all z in `z` (Clarke-sound at kinks).
+#[inline]
 pub fn enclose(act: Activation, z: Ivl, order: Order) -> ActJet<Ivl> {
     let zero = Ivl::ZERO;
     match act {

@@ -196,10 +196,12 @@ impl Ivl {
     pub fn is_finite(self) -> bool {
         self.lo.is_finite() && self.hi.is_finite()
     }
+    #[inline]
     pub fn sin(self) -> Ivl {
         let (lo, hi) = crate::elementary::sin_interval(self.lo, self.hi);
         Ivl { lo, hi }
     }
+    #[inline]
     pub fn cos(self) -> Ivl {
         let (lo, hi) = crate::elementary::cos_interval(self.lo, self.hi);
         Ivl { lo, hi }

@@ -184,6 +184,7 @@ pub fn sin_cos(x: f64) -> Option<((f64, f64), (f64, f64))> {
 }
 
 /// Enclosure of sin over the interval [lo, hi] (lo ≤ hi).
+#[inline]
 pub fn sin_interval(lo: f64, hi: f64) -> (f64, f64) {
     match (sin_cos(lo), sin_cos(hi)) {
         (Some((a, _)), Some((b, _))) => {
@@ -203,6 +204,7 @@ pub fn sin_interval(lo: f64, hi: f64) -> (f64, f64) {
 }
 
 /// Enclosure of cos over the interval [lo, hi] (lo ≤ hi).
+#[inline]
 pub fn cos_interval(lo: f64, hi: f64) -> (f64, f64) {
     match (sin_cos(lo), sin_cos(hi)) {
         (Some((_, a)), Some((_, b))) => {
@@ -222,6 +224,7 @@ pub fn cos_interval(lo: f64, hi: f64) -> (f64, f64) {
 
 /// A lower bound of tan(x) for 0 < x < π/2, from the sin and cos enclosures.
 /// Returns 0 (a valid but useless bound) outside the tables' domain.
+#[inline]
 pub fn tan_lower(x: f64) -> f64 {
     match sin_cos(x) {
         Some(((sl, _), (_, ch))) if sl > 0.0 && ch > 0.0 => (sl / ch).next_down().max(0.0),
@@ -230,6 +233,7 @@ pub fn tan_lower(x: f64) -> f64 {
 }
 
 /// An upper bound of tan(x) for 0 ≤ x < π/2; +∞ when cos x cannot be bounded away from 0.
+#[inline]
 pub fn tan_upper(x: f64) -> f64 {
     match sin_cos(x) {
         Some(((_, sh), (cl, _))) if cl > 0.0 => (sh / cl).next_up(),
@@ -238,6 +242,7 @@ pub fn tan_upper(x: f64) -> f64 {
 }
 
 /// Enclosure of tan over [lo, hi] ⊂ (−π/2, π/2) (tan is increasing there).
+#[inline]
 pub fn tan_interval(lo: f64, hi: f64) -> (f64, f64) {
     let low = |x: f64| {
         if x >= 0.0 {
@@ -259,6 +264,7 @@ pub fn tan_interval(lo: f64, hi: f64) -> (f64, f64) {
 /// Checks the arithmetic these enclosures assume: binary64 with round-to-nearest-even and
 /// gradual underflow (no flush-to-zero). The operands pass through `black_box` so the
 /// compiler cannot fold them.
+#[inline]
 pub fn arithmetic_is_ieee() -> bool {
     use std::hint::black_box;
     let one = black_box(1.0f64);

@@ -155,3 +155,74 @@ fn nan_and_infinity_are_enclosed_soundly() {
 fn this_machine_has_ieee_arithmetic() {
     assert!(arithmetic_is_ieee());
 }
+
+/// The test vectors the monitor's tests check on every target (its aarch64 run included):
+/// points and, for each, the binary64 numbers just below and above the exact value (MPFR at
+/// 256 bits), one line each: `function x [y] down up`, numbers as the hex of their bits.
+/// This test fails when the committed file differs from what MPFR gives here; run it with
+/// `CLFCERT_BLESS=1` to write the file again.
+#[test]
+fn the_monitor_test_vectors_are_current() {
+    let bits = |x: f64| format!("{:016x}", x.to_bits());
+    let bracket = |e: &Float| {
+        let down = e.to_f64_round(rug::float::Round::Down);
+        let up = e.to_f64_round(rug::float::Round::Up);
+        format!("{} {}", bits(down), bits(up))
+    };
+    let mut out = String::from(
+        "# clfcert-monitor test vectors: function x [y] down up (binary64 bits in hex); \
+         written by clfcert-core's the_monitor_test_vectors_are_current\n",
+    );
+    let mut unary = |f: &str, xs: Vec<f64>| {
+        for x in xs {
+            let e = match f {
+                "tan" => Float::with_val(PREC, x).tan(),
+                _ => exact(f, x),
+            };
+            out.push_str(&format!("{f} {} {}\n", bits(x), bracket(&e)));
+        }
+    };
+    for f in ["tanh", "softplus", "logistic"] {
+        let mut xs = points(11, 250, -40.0, 40.0);
+        xs.extend(points(12, 50, -1e-3, 1e-3));
+        xs.extend([0.0, 19.0, 36.0, -36.0, (7.0 + 0.5) / 64.0]);
+        unary(f, xs);
+    }
+    for f in ["sin", "cos"] {
+        let mut xs = points(13, 250, -4.0, 4.0);
+        xs.extend([0.0, PI_2_LO, PI_LO, -PI_HI, 4.0]);
+        unary(f, xs);
+    }
+    unary("tan", points(14, 250, -1.5, 1.5));
+    let pairs = points(15, 400, -1e3, 1e3);
+    for w in pairs.chunks(2) {
+        let (a, b) = (Float::with_val(PREC, w[0]), Float::with_val(PREC, w[1]));
+        for (op, e) in [
+            ("add", Float::with_val(PREC, &a + &b)),
+            ("sub", Float::with_val(PREC, &a - &b)),
+            ("mul", Float::with_val(PREC, &a * &b)),
+            ("div", Float::with_val(PREC, &a / &b)),
+        ] {
+            out.push_str(&format!(
+                "{op} {} {} {}\n",
+                bits(w[0]),
+                bits(w[1]),
+                bracket(&e)
+            ));
+        }
+        let s = Float::with_val(PREC, w[0].abs()).sqrt();
+        out.push_str(&format!("sqrt {} {}\n", bits(w[0].abs()), bracket(&s)));
+    }
+    let file = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("../monitor/tests/data/enclosures.txt");
+    if std::env::var_os("CLFCERT_BLESS").is_some() {
+        std::fs::create_dir_all(file.parent().unwrap()).unwrap();
+        std::fs::write(&file, &out).unwrap();
+    }
+    let committed = std::fs::read_to_string(&file).unwrap_or_default();
+    assert!(
+        committed == out,
+        "{} is stale: run CLFCERT_BLESS=1 cargo test -p clfcert-core",
+        file.display()
+    );
+}

@@ -2,7 +2,7 @@
 //! and emergency decisions (this test binary's allocator counts every allocation).
 mod common;
 
-use clfcert::monitor::{Config, Measurement, Monitor, Verdict};
+use clfcert_monitor::{Measurement, Verdict};
 use std::alloc::{GlobalAlloc, Layout, System};
 use std::sync::atomic::{AtomicUsize, Ordering};
 
@@ -22,13 +22,7 @@ static A: Counting = Counting;
 
 #[test]
 fn check_never_allocates() {
-    let common::MissionFx {
-        cert,
-        model,
-        params,
-        path,
-    } = common::mission_fixture("circle.toml");
-    let mut m = Monitor::new(&cert, &model, &params, Some(&path), Config::default()).unwrap();
+    let mut m = common::from_image();
     let mut seen = [0usize; 3];
     let mut decisions = [None; 64];
     // Warm up once (nothing is lazily allocated, but make the point explicit).

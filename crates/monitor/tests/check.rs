@@ -1,44 +1,13 @@
 //! The runtime monitor: states inside, on the boundary and outside S_{c_m}; a command that
-//! would cross the boundary within the step; non-finite, stale and jumping measurements;
-//! certificates that do not match.
+//! would cross the boundary within the step; non-finite, stale and jumping measurements.
+//! The circle mission (c_m = β_in: the car starts near the path), built from its image.
 mod common;
 
-use clfcert::monitor::{Config, Measurement, Monitor, MonitorError, Proof, Reason, Verdict};
-use clfcert_core::network::Evaluate;
-use std::sync::OnceLock;
-
-/// A mission certificate for the circle (c_m = β_in: the car starts near the path).
-fn fx() -> &'static common::MissionFx {
-    static F: OnceLock<common::MissionFx> = OnceLock::new();
-    F.get_or_init(|| common::mission_fixture("circle.toml"))
-}
+use clfcert_monitor::{Config, Monitor, Proof, Reason, Verdict};
+use common::{fx, meas, v};
 
 fn monitor() -> Monitor {
-    let f = fx();
-    Monitor::new(
-        &f.cert,
-        &f.model,
-        &f.params,
-        Some(&f.path),
-        Config::default(),
-    )
-    .unwrap()
-}
-
-fn meas(d: f64, theta: f64, t: f64) -> Measurement {
-    Measurement {
-        d,
-        theta,
-        speed: 0.5,
-        kappa: 0.25,
-        t,
-        err_d: 0.0,
-        err_theta: 0.0,
-    }
-}
-
-fn v(d: f64, t: f64) -> f64 {
-    fx().model.network.value_f64([d, t])
+    common::from_image()
 }
 
 /// The d > 0 where V(d, 0) crosses `level` (bisection on [0, 0.8]).
@@ -72,12 +41,11 @@ fn inside_the_set_a_good_command_is_accepted() {
 /// bound and the step's reach), the same command is accepted by the level proof.
 #[test]
 fn on_the_boundary_nothing_is_accepted_without_induction() {
-    let f = fx();
     let config = Config {
         state_error: [1e-4, 1e-4],
         ..Config::default()
     };
-    let mk = || Monitor::new(&f.cert, &f.model, &f.params, Some(&f.path), config).unwrap();
+    let mk = || common::with(config);
     let mut m = mk();
     let c = m.level;
     let b = crossing(c);
@@ -98,7 +66,7 @@ fn on_the_boundary_nothing_is_accepted_without_induction() {
 #[test]
 fn regression_a_command_beyond_the_limit_is_vetoed_to_the_clamped_one() {
     let mut m = monitor();
-    let lim = fx().params.max_steer;
+    let lim = fx().cert.parameters.max_steer;
     let d = m.check(&meas(0.0, 0.0, 0.0), 0.0);
     assert_eq!(d.verdict, Verdict::Accept);
     let d = m.check(&meas(0.0, 0.0, 0.01), lim + 0.5);
@@ -217,27 +185,4 @@ fn non_finite_stale_and_jumping_measurements() {
     let mut m = monitor();
     m.check(&meas(0.0, 0.0, 1.0), 0.07);
     assert_eq!(m.check(&meas(0.0, 0.0, 1.5), 0.07).verdict, Verdict::Accept);
-}
-
-#[test]
-fn a_certificate_that_does_not_match_is_refused() {
-    let f = fx();
-    let other = common::shipped("paper_car_2x16x16.json");
-    let e = Monitor::new(&f.cert, &other, &f.params, Some(&f.path), Config::default());
-    assert!(matches!(e, Err(MonitorError::InvalidCertificate(ref s)) if s.contains("SHA-256")));
-    // Without the path of a mission certificate.
-    let e = Monitor::new(&f.cert, &f.model, &f.params, None, Config::default());
-    assert!(matches!(e, Err(MonitorError::InvalidCertificate(_))));
-    // An edited level.
-    let mut c = f.cert.clone();
-    c.mission.as_mut().unwrap().c_m = 0.6;
-    let e = Monitor::new(&c, &f.model, &f.params, Some(&f.path), Config::default());
-    assert!(matches!(e, Err(MonitorError::InvalidCertificate(_))));
-    // A bad configuration.
-    let cfg = Config {
-        dt_max: -1.0,
-        ..Config::default()
-    };
-    let e = Monitor::new(&f.cert, &f.model, &f.params, Some(&f.path), cfg);
-    assert!(matches!(e, Err(MonitorError::Config(_))));
 }

@@ -2,10 +2,17 @@
 //! when a proof over the coming step keeps the state in the certified set S_{c_m}
 //! (docs/math.md, "Sampled control: what the runtime monitor proves"; docs/monitor.md).
 //!
-//! Built once from a certificate that re-verifies (for a mission: the mission certificate,
-//! so the level guarded is the c_m the obstacle clearance was computed for), it holds the
-//! level, the parameter ranges the certificate was proved for and the configured
-//! assumptions; nothing in [`Monitor::check`] can widen them.
+//! This crate is what runs on the car: the check, its construction, the process loop and
+//! the C ABI (`include/clfcert_monitor.h`), on the portable arithmetic of `clfcert-core`.
+//! It links no solver, no MPFR/GMP and no C++, and allocates nothing after construction.
+//!
+//! A monitor is built from a certificate that a full audit found valid (for a mission: the
+//! mission certificate, so the level guarded is the c_m the obstacle clearance was computed
+//! for): either by `clfcert monitor`, which runs the independent checker itself, or here
+//! from a [monitor image](image) that `clfcert monitor-image` writes after that audit and
+//! that binds the model, the certificate, the path and the configuration by SHA-256 (and,
+//! with a key, an HMAC tag). It holds the level, the parameter ranges the certificate was
+//! proved for and the configured assumptions; nothing in [`Monitor::check`] can widen them.
 //!
 //! Each check proves, for the proposed steering u, with T = latency + dt_max, the steering
 //! set U = hull(previous command, u) (what can act during the step: the previous command
@@ -20,25 +27,26 @@
 //!    proof covers this instant).
 //!
 //! All arithmetic is [`Ivl`] (round to nearest, one ulp outward) with the elementary
-//! enclosures of [`crate::elementary`] built from + − × only: sound on any IEEE binary64
+//! enclosures of `clfcert_core::elementary` built from + − × only: sound on any IEEE binary64
 //! platform without flush-to-zero, which [`Monitor::new`] checks. No inari, no libm in the
 //! proof. `check` allocates nothing and does bounded work: at most 1 + 31 proofs of at most
 //! `PICARD` iterations.
 
 pub mod config;
 pub mod ffi;
+pub mod guard;
+pub mod image;
+pub mod link;
+pub mod serve;
 pub mod wire;
 
 pub use config::Config;
+pub use guard::Guard;
 
-use clfcert_cert::{Certificate, Claim, Params};
-use clfcert_check::{Inputs, audit};
 use clfcert_core::activation::Order;
 use clfcert_core::arith::{Ivl, Portable};
 use clfcert_core::network::{Evaluate, Workspace};
-use clfcert_input::model::Model;
 use clfcert_input::network::Network;
-use clfcert_input::path::Path;
 use serde::{Deserialize, Serialize};
 use thiserror::Error;
 
@@ -53,6 +61,12 @@ pub enum MonitorError {
     Arithmetic,
     #[error("configuration: {0}")]
     Config(String),
+    /// A file could not be read or parsed.
+    #[error("{0}")]
+    Input(String),
+    /// The monitor image does not bind these files, or its tag is wrong.
+    #[error("the monitor image does not match: {0}")]
+    Image(String),
 }
 
 /// A measurement: the estimated error state, its hard error bound, speed, curvature and
@@ -109,6 +123,9 @@ pub enum Reason {
     /// The thread's floating-point environment is no longer IEEE round-to-nearest with
     /// subnormals (checked on every call).
     ArithmeticFault = 10,
+    /// A datagram the authenticated link refused (wrong peer, framing, tag, replay or
+    /// order): answered unauthenticated, nothing changed.
+    LinkRejected = 11,
 }
 
 /// How an accepted (or fallback) command was proved.
@@ -160,6 +177,8 @@ pub struct Monitor {
     /// The guarded level c_m.
     pub level: f64,
     level_from: &'static str,
+    r_out: f64,
+    /// r_out², rounded down.
     r_out2: f64,
     kappa: Ivl,
     kappa_mag: f64,
@@ -168,6 +187,8 @@ pub struct Monitor {
     max_steer: f64,
     pub config: Config,
     grid: [f64; CANDIDATES],
+    /// tan of the grid's angles (the portable enclosures' midpoints: the same everywhere).
+    tans: [f64; CANDIDATES],
     costs: [(f64, usize); CANDIDATES],
     prev: Option<Prev>,
     /// The best certified steering known (kept through an Emergency).
@@ -188,88 +209,35 @@ pub struct Summary {
 }
 
 impl Monitor {
-    /// Builds a monitor from a certificate, which must re-verify (every proof is replayed
-    /// by the independent checker) against this model, vehicle and — for a mission
-    /// certificate — path.
-    pub fn new(
-        cert: &Certificate,
-        model: &Model,
-        params: &Params,
-        path: Option<&Path>,
-        config: Config,
-    ) -> Result<Monitor, MonitorError> {
+    /// Builds a monitor for `network` guarding what `guard` states (taken from a certificate
+    /// a full audit found valid), under the assumptions `config`.
+    pub fn new(network: Network, guard: Guard, config: Config) -> Result<Monitor, MonitorError> {
         if !clfcert_core::elementary::arithmetic_is_ieee() {
             return Err(MonitorError::Arithmetic);
         }
         config.validate().map_err(MonitorError::Config)?;
-        let inputs = Inputs {
-            model,
-            params,
-            controller: model.controller,
-            path,
-            smt: None,
-        };
-        let report = audit(cert, &inputs);
-        if !report.claim_holds || !cert.claim.includes(&Claim::Invariance) {
-            let mut why: Vec<String> = report.all_problems().map(|p| p.to_string()).collect();
-            if !cert.claim.includes(&Claim::Invariance) {
-                why.push(format!(
-                    "the certificate's claim {} does not include invariance",
-                    cert.claim
-                ));
-            }
-            if report.mission_unchecked {
-                why.push("a mission certificate needs its path file".into());
-            }
-            if report.smt_unchecked > 0 {
-                why.push(format!(
-                    "{} leaves closed by z3 cannot be re-checked here",
-                    report.smt_unchecked
-                ));
-            }
-            if why.is_empty() {
-                why.push(format!("verdict {}", cert.verdict));
-            }
-            return Err(MonitorError::InvalidCertificate(why.join("; ")));
-        }
-        let (level, kappa, level_from) = match &cert.mission {
-            Some(m) => (
-                m.c_m,
-                Ivl::new(m.curvature[0], m.curvature[1]),
-                "the mission's c_m",
-            ),
-            None => {
-                let bs = cert.figures.iter().find(|f| f.name == "beta_star").ok_or_else(|| {
-                    MonitorError::NoLevel(
-                        "no mission section and no beta_star figure (use a mission certificate or `analyze --certificate`)".into(),
-                    )
-                })?;
-                (
-                    bs.value[0].next_down(),
-                    Ivl::new(params.curvature.lo, params.curvature.hi),
-                    "below beta_star's lower end (no mission)",
-                )
-            }
-        };
-        // The κ range must be covered by the certificate's proofs: for a mission its limit
-        // covers the path's enclosure; otherwise the vehicle file's range is the one proved.
-        let max_steer = params.max_steer;
+        let max_steer = guard.max_steer;
         let grid = std::array::from_fn(|i| {
             (-max_steer + 2.0 * max_steer * i as f64 / (CANDIDATES - 1) as f64)
                 .clamp(-max_steer, max_steer)
         });
-        let net = model.network.clone();
-        let ws = Workspace::new(&net, Ivl::ZERO);
+        let ws = Workspace::new(&network, Ivl::ZERO);
+        let tans = grid.map(|u: f64| {
+            let (lo, hi) = clfcert_core::elementary::tan_interval(u, u);
+            0.5 * lo + 0.5 * hi
+        });
         Ok(Monitor {
             ws,
-            net,
-            level,
-            level_from,
-            r_out2: Ivl::point(params.r_out).sqr().lo,
-            kappa,
-            kappa_mag: kappa.mag(),
-            speed: Ivl::new(params.speed.lo, params.speed.hi),
-            wheelbase: Ivl::new(params.wheelbase.lo, params.wheelbase.hi),
+            tans,
+            net: network,
+            level: guard.level,
+            level_from: guard.level_from,
+            r_out: guard.r_out,
+            r_out2: Ivl::point(guard.r_out).sqr().lo,
+            kappa: guard.kappa,
+            kappa_mag: guard.kappa.mag(),
+            speed: guard.speed,
+            wheelbase: guard.wheelbase,
             max_steer,
             config,
             grid,
@@ -288,7 +256,7 @@ impl Monitor {
             wheelbase: [self.wheelbase.lo, self.wheelbase.hi],
             curvature: [self.kappa.lo, self.kappa.hi],
             max_steer: self.max_steer,
-            r_out: self.r_out2.sqrt(),
+            r_out: self.r_out,
             config: self.config,
         }
     }
@@ -610,11 +578,15 @@ impl Monitor {
     ) -> Decision {
         let dt = self.config.dt_max;
         let (l, v) = (self.wheelbase.mid(), m.speed);
-        let drift = m.kappa * m.theta.cos() / (1.0 - m.d * m.kappa);
-        let d1 = m.d + dt * v * m.theta.sin();
+        // The ordering is a heuristic (every candidate is proved before it is used), computed
+        // with the portable enclosures' midpoints rather than libm, so that it is the same
+        // on every platform: the same measurements give the same decisions everywhere.
+        let th = Ivl::point(m.theta);
+        let drift = m.kappa * th.cos().mid() / (1.0 - m.d * m.kappa);
+        let d1 = m.d + dt * v * th.sin().mid();
         for i in 0..CANDIDATES {
             let u = self.grid[i];
-            let t1 = m.theta + dt * v * (u.tan() / l - drift);
+            let t1 = m.theta + dt * v * (self.tans[i] / l - drift);
             let vx = self
                 .net
                 .eval(

@@ -1,13 +1,10 @@
-//! `cargo bench --bench monitor`: the distribution of one `Monitor::check` for the shipped
-//! 2-6-1 (mission certificate of the circle; full two-phase proof with the reach box) on a
-//! closed-loop trajectory, and the allocations made by the checks (a counting allocator).
-//! Targets: median < 1 µs, 99.9th percentile < 5 µs, 0 allocations.
-use clfcert::conditions::Setup;
-use clfcert::mission;
-use clfcert::mission::Options;
-use clfcert::monitor::{Config, Measurement, Monitor, Verdict};
-use clfcert_input::path::files::load;
-use clfcert_input::vehicle::load_vehicle;
+//! `cargo bench -p clfcert-monitor --bench check`: the distribution of one `Monitor::check`
+//! for the shipped 2-6-1 (the circle mission, built from its monitor image: the full
+//! two-phase proof with the reach box) on a closed-loop trajectory, and the allocations made
+//! by the checks (a counting allocator). Targets on x86-64: median < 1 µs, 99.9th percentile
+//! < 5 µs, 0 allocations. `scripts/aarch64.sh` also runs it under qemu-aarch64 (for
+//! information: emulated time says little about a real board).
+use clfcert_monitor::{Measurement, Monitor, Verdict};
 use std::alloc::{GlobalAlloc, Layout, System};
 use std::path::Path;
 use std::sync::atomic::{AtomicUsize, Ordering};
@@ -28,18 +25,21 @@ unsafe impl GlobalAlloc for Counting {
 static A: Counting = Counting;
 
 fn main() {
-    let root = Path::new(env!("CARGO_MANIFEST_DIR"));
-    let model =
-        clfcert_input::model::load_model(&root.join("certificates/paper_car_2x6.json")).unwrap();
-    let params = load_vehicle(&root.join("certificates/paper_car.toml")).unwrap();
-    let setup = Setup::new(model.network.clone(), params.clone(), model.controller);
-    let base = mission::base(&setup);
-    let l = load(&root.join("paths/circle.toml")).unwrap();
-    let c = mission::check(&setup, &base, &l.path, l.car, &Options::default());
-    let cert = c
-        .certificate(&model, &setup, &base)
-        .expect("certified mission");
-    let base = Monitor::new(&cert, &model, &params, Some(&l.path), Config::default()).unwrap();
+    let here = Path::new(env!("CARGO_MANIFEST_DIR"));
+    let (data, repo) = (here.join("tests/data"), here.join("../.."));
+    let base = Monitor::load_image(
+        &data.join("circle.image.json"),
+        &data.join("circle.cert.json"),
+        &repo.join("certificates/paper_car_2x6.json"),
+        Some(&repo.join("paths/circle.toml")),
+        None,
+        None,
+    )
+    .unwrap();
+    let n = std::env::var("CLFCERT_BENCH_CALLS")
+        .ok()
+        .and_then(|s| s.parse().ok())
+        .unwrap_or(200_000);
     // A good controller (every command accepted), then a hard-left source (most vetoed: the
     // fallback's candidates are proved in cost order until one holds).
     let good = |x: [f64; 2]| (0.0748 - 0.8 * x[0] - 1.2 * x[1]).clamp(-0.78, 0.78);
@@ -50,16 +50,15 @@ fn main() {
     ] {
         let mut m = base.clone();
         m.reset();
-        run(&mut m, name, source);
+        run(&mut m, name, source, n);
     }
 }
 
 /// A closed loop: Frenet model, 10 ms steps, `source` proposing; prints the distribution of
 /// the check's time per verdict and the allocations.
-fn run(m: &mut Monitor, name: &str, source: &dyn Fn([f64; 2]) -> f64) {
+fn run(m: &mut Monitor, name: &str, source: &dyn Fn([f64; 2]) -> f64, n: usize) {
     let (v, len, k) = (0.5, 0.3, 0.25);
     let mut x = [-0.1f64, 0.2f64];
-    let n = 200_000;
     let mut times: [Vec<f64>; 3] = [
         Vec::with_capacity(n),
         Vec::with_capacity(n),
