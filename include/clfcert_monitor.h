@@ -49,6 +49,14 @@ enum ClfcertStatus
    * The monitor has no path (it was built without a path file).
    */
   CLFCERT_STATUS_NO_PATH = 9,
+  /**
+   * A new session was asked for with the current session's id.
+   */
+  CLFCERT_STATUS_SESSION_REUSED = 10,
+  /**
+   * An arc length beyond an end of the mission's open path.
+   */
+  CLFCERT_STATUS_OFF_PATH = 11,
 };
 #ifndef __cplusplus
 #if __STDC_VERSION__ >= 202311L
@@ -86,17 +94,32 @@ typedef struct ClfcertMeasurement {
    */
   double err_d;
   double err_theta;
+  /**
+   * Bound on the speed's error (m/s).
+   */
+  double err_speed;
+  /**
+   * The measured steering angle (rad), NaN without a steering sensor, and its error bound.
+   */
+  double steer;
+  double err_steer;
+  /**
+   * The `command` number of the last decision the drive controller applied (0: no echo).
+   */
+  uint64_t applied;
 } ClfcertMeasurement;
 
 /**
  * A decision: `verdict` 0 accept, 1 veto, 2 emergency; `reason` and `proof` as in
- * `clfcert::monitor::{Reason, Proof}`; `steer` the steering to apply (rad).
+ * `clfcert_monitor::{Reason, Proof}`; `steer` the steering to apply (rad); `command` its
+ * sequence number, to echo in `applied` once applied (0 for an emergency).
  */
 typedef struct ClfcertDecision {
   uint32_t verdict;
   uint32_t reason;
   uint32_t proof;
   double steer;
+  uint64_t command;
 } ClfcertDecision;
 
 #ifdef __cplusplus
@@ -107,8 +130,9 @@ extern "C" {
  * Builds a monitor from a monitor image (`clfcert monitor-image` writes it after a full
  * audit) and the files it binds: the certificate, the model, the path (a mission
  * certificate; else NULL), the configuration (NULL: the default one, which must be the one
- * audited) and the image key (NULL: the image's tag is not checked). On success `*out`
- * receives the handle.
+ * audited) and the audit station's public image key (NULL: the image's signature is not
+ * checked). On success `*out` receives the handle. On an error the status and
+ * [`clfcert_last_error`] name the first problem, in argument order.
  *
  * # Safety
  * The string arguments are NULL or NUL-terminated; `out` is NULL or valid for a write.
@@ -118,12 +142,13 @@ ClfcertStatus clfcert_monitor_new(const char *image,
                                   const char *model,
                                   const char *path,
                                   const char *config,
-                                  const char *key,
+                                  const char *image_key,
                                   struct ClfcertMonitor **out);
 
 /**
  * The path's curvature (1/m) at arc length `s` (m; on a closed path taken round the lap),
- * written to `*out`: what a measurement's `kappa` is at the foot point `s`.
+ * written to `*out`: what a measurement's `kappa` is at the foot point `s`. On an open path
+ * an `s` outside [0, length] is `CLFCERT_STATUS_OFF_PATH` (nothing written).
  *
  * # Safety
  * `monitor` is NULL or a live handle; `out` NULL or valid for a write.
@@ -137,7 +162,8 @@ ClfcertStatus clfcert_monitor_path_curvature(const struct ClfcertMonitor *monito
  * to `*out`. Allocation-free.
  *
  * # Safety
- * `monitor` is NULL or a live handle from [`clfcert_monitor_new`], not used concurrently;
+ * `monitor` is NULL or a live handle from [`clfcert_monitor_new`], not used concurrently
+ * (by any call of this ABI);
  * `measurement` is NULL or valid for a read, `out` NULL or valid for a write.
  */
 ClfcertStatus clfcert_monitor_check(struct ClfcertMonitor *monitor,
@@ -146,12 +172,23 @@ ClfcertStatus clfcert_monitor_check(struct ClfcertMonitor *monitor,
                                     struct ClfcertDecision *out);
 
 /**
- * Forgets the previous step (after a stop or a restart).
+ * Forgets the previous step and a latched emergency, within the session: time still
+ * never goes back (see [`clfcert_monitor_new_session`] for a clock that starts again).
  *
  * # Safety
  * `monitor` is NULL or a live handle.
  */
 ClfcertStatus clfcert_monitor_reset(struct ClfcertMonitor *monitor);
+
+/**
+ * Starts a new session `id` (which must differ from the current one: a replayed session
+ * start is refused with `CLFCERT_STATUS_SESSION_REUSED`): a reset that also forgets the
+ * time of the last measurement.
+ *
+ * # Safety
+ * `monitor` is NULL or a live handle.
+ */
+ClfcertStatus clfcert_monitor_new_session(struct ClfcertMonitor *monitor, uint64_t id);
 
 /**
  * The guarded level c_m, written to `*out`.

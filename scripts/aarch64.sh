@@ -10,7 +10,7 @@ cd "$(dirname "$0")/.."
 target=aarch64-unknown-linux-gnu
 sysroot=/usr/aarch64-linux-gnu
 data=crates/monitor/tests/data
-files=("$data/circle.tagged.image.json" "$data/circle.cert.json" certificates/paper_car_2x6.json paths/circle.toml "$data/test.key")
+files=("$data/circle.signed.image.json" "$data/circle.cert.json" certificates/paper_car_2x6.json paths/circle.toml "$data/test.image.pub")
 
 cargo build --release -p clfcert-monitor --target "$target"
 cargo test --release -p clfcert-monitor --target "$target"

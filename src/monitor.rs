@@ -9,6 +9,7 @@ use clfcert_input::model::Model;
 use clfcert_input::path::Path;
 use clfcert_monitor::image::{Files, Image};
 use clfcert_monitor::{Config, Guard, Monitor, MonitorError};
+use ed25519_dalek::SigningKey;
 
 /// Audits `cert` fully (every leaf, every figure, the mission section against `path`) and
 /// requires it to hold the invariance claim; returns what the audit found, in words.
@@ -71,22 +72,23 @@ pub fn build(
 }
 
 /// The monitor image of `cert` after a full audit: it binds the certificate, the model, the
-/// path and the configuration by the SHA-256 of `files`, and is tagged under `key` if one is
-/// given. The configuration is parsed and must be valid.
+/// path and the configuration by the SHA-256 of `files` and the network parsed from the
+/// model, and is signed with the station's `key` if one is given. The configuration is
+/// parsed and must be valid.
 pub fn image(
     cert: &Certificate,
     model: &Model,
     params: &Params,
     path: Option<&Path>,
     files: &Files,
-    key: Option<&[u8]>,
+    key: Option<&SigningKey>,
 ) -> Result<Image, MonitorError> {
     let audit = audit_for_monitor(cert, model, params, path)?;
-    // The car will build exactly this monitor: it must build here too.
-    let mut img = Image::new(audit, files);
+    let mut img = Image::new(audit, files, model.network.digest());
     if let Some(k) = key {
         img.sign(k);
     }
-    Monitor::from_image(&img, files, key)?;
+    // The car will build exactly this monitor: it must build here too.
+    Monitor::from_image(&img, files, key.map(|k| k.verifying_key()).as_ref())?;
     Ok(img)
 }

@@ -24,8 +24,10 @@ fn certify_mission(
 ) -> Option<Certificate> {
     let f = fixture(vehicle);
     let m = common::shipped("paper_car_2x6.json");
+    // The checker's attacks: no monitor start (the straight start leaves it no room).
     let opts = Options {
         dt,
+        monitor: None,
         ..Options::default()
     };
     mission::check(&f.setup, &f.base, path, car, &opts).certificate(&m, &f.setup, &f.base)

@@ -56,11 +56,11 @@ fn c_example_compiles_links_with_libc_only_and_runs_on_a_curved_mission() {
         }
     }
     let out = Command::new(&exe)
-        .arg(data("circle.tagged.image.json"))
+        .arg(data("circle.signed.image.json"))
         .arg(data("circle.cert.json"))
         .arg(root.join("certificates/paper_car_2x6.json"))
         .arg(root.join("paths/circle.toml"))
-        .arg(data("test.key"))
+        .arg(data("test.image.pub"))
         .output()
         .unwrap();
     let stdout = String::from_utf8_lossy(&out.stdout);

@@ -15,22 +15,33 @@ const M6: &str = "certificates/paper_car_2x6.json";
 const CAR: &str = "certificates/paper_car.toml";
 const BODY: &str = "certificates/paper_car_body.toml";
 
-/// The expected verdicts: (path, point car, car with its body). The straight path's cone
-/// is placed 5 cm outside the point car's funnel, as in the paper: the body hits it.
-const EXPECTED: [(&str, MissionVerdict, MissionVerdict); 9] = {
+/// The expected verdicts: (path, point car, car with its body), with the runtime monitor's
+/// default configuration (c_m covers the monitor's first step), and for the point car with
+/// no monitor. The straight path's start is the paper's, at the edge of the region of
+/// attraction: the monitor's first step from it does not fit below β* (rejected), and
+/// without a monitor its cone is 5 cm outside the point car's funnel, as in the paper.
+const EXPECTED: [(&str, MissionVerdict, MissionVerdict, MissionVerdict); 9] = {
     use MissionVerdict::{Certified as C, Rejected as R};
     [
-        ("paths/straight.toml", C, R),
-        ("paths/circle.toml", C, C),
-        ("paths/avoidance.toml", C, C),
-        ("paths/waypoints_s_curve.csv", C, C),
-        ("paths/track_oval.csv", C, C),
-        ("paths/reject_tight_curve.toml", R, R),
-        ("paths/reject_obstacle.toml", R, R),
-        ("paths/reject_start.toml", R, R),
-        ("paths/reject_track_narrow.csv", R, R),
+        ("paths/straight.toml", R, R, C),
+        ("paths/circle.toml", C, C, C),
+        ("paths/avoidance.toml", C, C, C),
+        ("paths/waypoints_s_curve.csv", C, C, C),
+        ("paths/track_oval.csv", C, C, C),
+        ("paths/reject_tight_curve.toml", R, R, R),
+        ("paths/reject_obstacle.toml", R, R, R),
+        ("paths/reject_start.toml", R, R, R),
+        ("paths/reject_track_narrow.csv", R, R, R),
     ]
 };
+
+/// No runtime monitor: c_m is max(V(x0), β_in).
+fn no_monitor() -> Options {
+    Options {
+        monitor: None,
+        ..Options::default()
+    }
+}
 
 fn fixture(vehicle: &str) -> &'static common::MissionBase {
     common::mission_base(vehicle)
@@ -54,9 +65,13 @@ fn every_shipped_path_gets_its_expected_verdict() {
         seen += 1;
     }
     assert_eq!(seen, EXPECTED.len());
-    for (file, point, body) in EXPECTED {
-        for (vehicle, want) in [(CAR, point), (BODY, body)] {
-            let c = check(vehicle, file, &Options::default());
+    for (file, point, body, bare) in EXPECTED {
+        for (vehicle, want, opts) in [
+            (CAR, point, Options::default()),
+            (BODY, body, Options::default()),
+            (CAR, bare, no_monitor()),
+        ] {
+            let c = check(vehicle, file, &opts);
             let r = &c.report;
             assert_eq!(r.verdict, want, "{file} with {vehicle}: {:?}", r.reasons);
             assert_eq!(r.reasons.is_empty(), want == MissionVerdict::Certified);
@@ -84,8 +99,9 @@ fn rejections_name_their_reason() {
     assert!(why("paths/reject_obstacle.toml").contains("obstacle 1"));
     assert!(why("paths/reject_start.toml").contains("region of attraction"));
     assert!(why("paths/reject_track_narrow.csv").contains("corridor"));
+    assert!(why("paths/straight.toml").contains("the monitor's first step"));
     assert!(
-        check(BODY, "paths/straight.toml", &Options::default())
+        check(BODY, "paths/straight.toml", &no_monitor())
             .report
             .reasons
             .join(" ")
@@ -97,7 +113,7 @@ fn rejections_name_their_reason() {
 /// funnel is almost the maximal ROA; its d-range is the certified deviation.
 #[test]
 fn straight_funnel_is_the_level_set_of_the_start() {
-    let r = check(CAR, "paths/straight.toml", &Options::default()).report;
+    let r = check(CAR, "paths/straight.toml", &no_monitor()).report;
     let f = r.funnel.unwrap();
     assert!(f.c0[0] <= f.c_m && f.c_m < f.beta_star && f.c_m > f.beta_in);
     let [lo, hi] = f.deviation.outer;

@@ -60,7 +60,20 @@ fn fx() -> Fx {
         .into_iter()
         .map(|name| {
             let l = load(&common::path(&format!("paths/{name}.toml"))).unwrap();
-            let c = mission::check(&setup, &base, &l.path, l.car, &Options::default());
+            let config = Config {
+                state_error: [BOUND, BOUND],
+                latency_max: 0.001,
+                dt_max: 1.2 * DT,
+                ..Config::default()
+            };
+            // The straight scenario's start (the paper's, at the edge of the region of
+            // attraction) leaves no room for the monitor's first step: its funnel is the
+            // level set of the start, and the runs start well inside it.
+            let opts = Options {
+                monitor: (name != "straight").then_some(config),
+                ..Options::default()
+            };
+            let c = mission::check(&setup, &base, &l.path, l.car, &opts);
             let funnel = c
                 .report
                 .funnel
@@ -70,12 +83,6 @@ fn fx() -> Fx {
                 .certificate(&model, &setup, &base)
                 .expect("mission certified");
             let c_m = cert.mission.as_ref().expect("mission certified").c_m;
-            let config = Config {
-                state_error: [BOUND, BOUND],
-                latency_max: 0.001,
-                dt_max: 1.2 * DT,
-                ..Config::default()
-            };
             let monitor =
                 clfcert::monitor::build(&cert, &model, &params, Some(&l.path), config).unwrap();
             Mission {
@@ -187,7 +194,7 @@ struct Tally {
     over_bound: bool,
     start_emergency: bool,
     /// Emergencies by reason (the `Reason` numbers).
-    why: [usize; 11],
+    why: [usize; 16],
 }
 
 /// The source, the monitor (or none) and the judge, as one controller of the simulator.
@@ -230,13 +237,9 @@ impl Controller for Harness<'_> {
             return u;
         };
         let mut m = Measurement {
-            d: noisy.d,
-            theta: noisy.theta,
-            speed: obs.speed,
-            kappa: obs.kappa,
-            t: self.t,
             err_d: BOUND,
             err_theta: BOUND,
+            ..Measurement::new(noisy.d, noisy.theta, obs.speed, obs.kappa, self.t)
         };
         if self.source.fault == Fault::Delayed && self.noise.uniform() < 0.002 {
             if let Some(old) = self.last {
@@ -274,7 +277,7 @@ struct Outcome {
     accept: usize,
     veto: usize,
     emergency: usize,
-    why: [usize; 11],
+    why: [usize; 16],
 }
 
 impl Outcome {

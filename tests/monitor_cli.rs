@@ -71,7 +71,7 @@ fn stdin_protocol_and_log() {
         req(0.02, 0.0, 0.1),
         req(0.02, 0.01, 0.2),
         "not json".to_string(),
-        req(0.02, 0.02, 0.1), // after the emergency: starts over
+        req(0.02, 0.02, 0.1), // after the emergency: latched until a reset
         r#"{"reset": true}"#.to_string(),
         req(0.9, 0.03, 0.0), // outside the region
         r#"{"d":0.0,"theta":0.0,"speed":0.5,"t":0.04,"u":0.0}"#.to_string(), // no kappa
@@ -97,13 +97,18 @@ fn stdin_protocol_and_log() {
         (Verdict::Emergency, Reason::NonFiniteInput)
     );
     assert!(bad.error.is_some());
-    assert_eq!(get(3).verdict, Verdict::Accept);
+    assert_eq!(
+        (get(3).verdict, get(3).reason),
+        (Verdict::Emergency, Reason::Latched)
+    );
     let reset: ResetDone = serde_json::from_str(&lines[4]).unwrap();
     assert_eq!(
         reset,
         ResetDone {
             seq: 5,
-            reset: true
+            reset: true,
+            session: 0,
+            error: None,
         }
     );
     assert_eq!(get(5).verdict, Verdict::Emergency);
@@ -124,6 +129,42 @@ fn stdin_protocol_and_log() {
     assert!(entries[1..].iter().all(|e| e["event"] == "decision"));
     assert_eq!(entries[3]["request"], "not json");
     assert_eq!(entries[2]["response"]["steer"], 0.2);
+}
+
+/// Regression (campaign): after a reset an older timestamp was accepted (a replay after a
+/// reconnect went unnoticed), and the integrator had to latch an Emergency itself. A reset
+/// keeps the clock; only a new session id lets it start again, and a session id is used once.
+#[test]
+fn regression_a_reset_keeps_the_clock_and_a_session_id_is_used_once() {
+    let input = [
+        req(0.02, 5.0, 0.1),
+        r#"{"reset": true}"#.to_string(),
+        req(0.02, 1.0, 0.1), // older than before the reset: a replay
+        r#"{"reset": true}"#.to_string(),
+        r#"{"reset": true, "session": 0}"#.to_string(), // the current session's id
+        r#"{"reset": true, "session": 7}"#.to_string(),
+        req(0.02, 1.0, 0.1), // a new session: the clock starts again
+        r#"{"reset": true, "session": 7}"#.to_string(),
+    ]
+    .join("\n")
+        + "\n";
+    let (code, lines, err) = run_lines(monitor(&[]), &input);
+    assert_eq!(code, Some(0), "{err}");
+    assert_eq!(lines.len(), 8, "{lines:?}");
+    let r = |i: usize| serde_json::from_str::<Response>(&lines[i]).unwrap();
+    let done = |i: usize| serde_json::from_str::<ResetDone>(&lines[i]).unwrap();
+    assert_eq!(r(0).verdict, Verdict::Accept);
+    assert!(r(0).command > 0);
+    assert_eq!(
+        (r(2).verdict, r(2).reason),
+        (Verdict::Emergency, Reason::StaleMeasurement)
+    );
+    assert!(done(3).reset && done(3).session == 0);
+    let refused = done(4);
+    assert!(!refused.reset && refused.error.unwrap().contains("new id"));
+    assert!(done(5).reset && done(5).session == 7);
+    assert_eq!(r(6).verdict, Verdict::Accept, "{}", lines[6]);
+    assert!(!done(7).reset && done(7).session == 7);
 }
 
 /// Regression (review): invalid UTF-8 on stdin ended the process without an answer.
@@ -178,15 +219,15 @@ fn the_car_binary_from_the_image_decides_as_the_audited_monitor() {
     let mut car = Command::new(common::monitor_binary());
     car.arg("run")
         .arg("--image")
-        .arg(data("circle.tagged.image.json"))
+        .arg(data("circle.signed.image.json"))
         .arg("--certificate")
         .arg(data("circle.cert.json"))
         .arg("--model")
         .arg(root.join("certificates/paper_car_2x6.json"))
         .arg("--path")
         .arg(root.join("paths/circle.toml"))
-        .arg("--key")
-        .arg(data("test.key"));
+        .arg("--image-key")
+        .arg(data("test.image.pub"));
     let (code, onboard, err) = run_lines(car, &input);
     assert_eq!(code, Some(0), "{err}");
     assert_eq!(audited.len(), 60);
@@ -199,24 +240,27 @@ fn the_car_binary_from_the_image_decides_as_the_audited_monitor() {
     }
 }
 
-/// A monitor process on UDP for the peer `peer`, with the fixture's key; returns it and its
-/// address (the caller kills and waits for it).
+/// A monitor process on UDP for the peer `peer`, with the fixture's link key (and `extra`
+/// arguments); returns it and its address (the caller kills and waits for it).
 #[allow(clippy::zombie_processes)]
-fn udp_monitor(peer: std::net::SocketAddr) -> (Child, String) {
+fn udp_monitor(peer: std::net::SocketAddr, extra: &[&str]) -> (Child, String) {
     let key = data("test.key");
-    let mut child = monitor(&[
+    let peer = peer.to_string();
+    let mut args = vec![
         "--udp",
         "127.0.0.1:0",
         "--peer",
-        &peer.to_string(),
-        "--key",
+        peer.as_str(),
+        "--link-key",
         key.to_str().unwrap(),
-    ])
-    .stdin(Stdio::null())
-    .stdout(Stdio::null())
-    .stderr(Stdio::piped())
-    .spawn()
-    .unwrap();
+    ];
+    args.extend_from_slice(extra);
+    let mut child = monitor(&args)
+        .stdin(Stdio::null())
+        .stdout(Stdio::null())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
     let mut stderr = BufReader::new(child.stderr.take().unwrap());
     for _ in 0..10 {
         let mut line = String::new();
@@ -233,7 +277,13 @@ fn udp_monitor(peer: std::net::SocketAddr) -> (Child, String) {
 }
 
 fn key() -> Vec<u8> {
-    clfcert_monitor::image::parse_key(&std::fs::read_to_string(data("test.key")).unwrap()).unwrap()
+    clfcert_monitor::keys::link_key(&std::fs::read_to_string(data("test.key")).unwrap()).unwrap()
+}
+
+/// Sequence numbers as a controller makes them: its clock in nanoseconds (the monitor's
+/// floor is its clock when it started, before this).
+fn clock_seq() -> u64 {
+    clfcert_monitor::link::Link::clock_floor()
 }
 
 /// Receives until an answer: a tagged one (Ok) or a plain refusal (Err).
@@ -250,16 +300,22 @@ fn answer(s: &UdpSocket) -> Result<(u64, Response), Response> {
 fn the_udp_link_serves_the_peer_and_refuses_everything_else() {
     let s = UdpSocket::bind("127.0.0.1:0").unwrap();
     s.set_read_timeout(Some(Duration::from_secs(20))).unwrap();
-    let (mut child, addr) = udp_monitor(s.local_addr().unwrap());
+    let dir = tempfile::tempdir().unwrap();
+    let log = dir.path().join("log.jsonl");
+    let (mut child, addr) = udp_monitor(s.local_addr().unwrap(), &["--log", log.to_str().unwrap()]);
     let k = key();
+    let base = clock_seq();
     let send = |seq: u64, payload: &str| {
-        s.send_to(&seal(&k, REQUEST, seq, payload.as_bytes()), &addr)
+        s.send_to(&seal(&k, REQUEST, base + seq, payload.as_bytes()), &addr)
             .unwrap();
     };
     // Two good requests: tagged answers echoing the sequence numbers.
     send(1, &req(0.01, 0.0, 0.06));
     let (seq, r) = answer(&s).unwrap();
-    assert_eq!((seq, r.seq, r.verdict), (1, 1, Verdict::Accept));
+    assert_eq!(
+        (seq, r.seq, r.verdict),
+        (base + 1, base + 1, Verdict::Accept)
+    );
     send(2, &req(0.01, 0.01, 0.06));
     assert_eq!(answer(&s).unwrap().1.verdict, Verdict::Accept);
     let refused = |r: Result<(u64, Response), Response>, what: &str| {
@@ -272,7 +328,12 @@ fn the_udp_link_serves_the_peer_and_refuses_everything_else() {
         r.error.unwrap()
     };
     // Forged: another key; a NaN measurement that would end the induction if it were taken.
-    let forged = seal(&[1u8; 32], REQUEST, 3, req(f64::NAN, 0.02, 0.0).as_bytes());
+    let forged = seal(
+        &[1u8; 32],
+        REQUEST,
+        base + 3,
+        req(f64::NAN, 0.02, 0.0).as_bytes(),
+    );
     s.send_to(&forged, &addr).unwrap();
     assert!(refused(answer(&s), "forged").contains("tag"));
     // Replayed: request 2 again.
@@ -281,32 +342,29 @@ fn the_udp_link_serves_the_peer_and_refuses_everything_else() {
     // `shutdown` is just a datagram that is not a request.
     s.send_to(b"shutdown", &addr).unwrap();
     refused(answer(&s), "shutdown");
-    // A foreign peer, with the right key even.
-    let other = UdpSocket::bind("127.0.0.1:0").unwrap();
-    other
-        .set_read_timeout(Some(Duration::from_secs(20)))
-        .unwrap();
-    other
-        .send_to(
-            &seal(&k, REQUEST, 9, req(0.01, 0.02, 0.0).as_bytes()),
-            &addr,
-        )
-        .unwrap();
-    assert!(refused(answer(&other), "foreign").contains("not the configured peer"));
+    // Recorded before the monitor started (a small number): refused.
+    s.send_to(
+        &seal(&k, REQUEST, 7, req(0.01, 0.02, 0.06).as_bytes()),
+        &addr,
+    )
+    .unwrap();
+    assert!(refused(answer(&s), "recorded").contains("out of order"));
     // Nothing of that changed the monitor: the next step continues the induction.
     send(5, &req(0.01, 0.02, 0.06));
     let (seq, r) = answer(&s).unwrap();
-    assert_eq!((seq, r.verdict), (5, Verdict::Accept), "{r:?}");
+    assert_eq!((seq, r.verdict), (base + 5, Verdict::Accept), "{r:?}");
     // Reordered: 4 after 5.
     send(4, &req(0.01, 0.03, 0.06));
     assert!(refused(answer(&s), "reordered").contains("out of order"));
-    // A flood of 10^5 bad datagrams, then a good one: answered correctly.
-    let junk = seal(&[2u8; 32], REQUEST, 1_000_000, b"{}");
+    // A flood of 10^5 bad datagrams from the peer's address, then a good one: answered
+    // correctly (the refusals are answered 20 a second at most).
+    let junk = seal(&[2u8; 32], REQUEST, base + 1_000_000, b"{}");
     for _ in 0..100_000 {
         let _ = s.send_to(&junk, &addr);
     }
     s.set_read_timeout(Some(Duration::from_secs(2))).unwrap();
     let mut good = None;
+    let mut refusals = 0;
     for seq in 6..206 {
         send(seq, &req(0.01, 0.03, 0.06));
         // Drain refusals until our answer (or a quiet socket: the kernel may drop datagrams
@@ -319,6 +377,7 @@ fn the_udp_link_serves_the_peer_and_refuses_everything_else() {
                         good = Some((q, serde_json::from_slice::<Response>(p).unwrap()));
                         break;
                     }
+                    refusals += 1;
                 }
                 Err(_) => break,
             }
@@ -328,9 +387,48 @@ fn the_udp_link_serves_the_peer_and_refuses_everything_else() {
         }
     }
     let (q, r) = good.expect("the good request is answered after the flood");
-    assert!(q >= 6);
+    assert!(q >= base + 6);
     assert_eq!(r.verdict, Verdict::Accept, "{r:?}");
+    assert!(
+        refusals <= 200,
+        "{refusals} refusals answered during the flood"
+    );
     // Still alive: no datagram stops it.
+    assert!(child.try_wait().unwrap().is_none());
+    child.kill().unwrap();
+    child.wait().unwrap();
+    // The flood is in the log as a few summaries, not 10^5 lines.
+    let text = std::fs::read_to_string(&log).unwrap();
+    let lines = text.lines().count();
+    assert!(lines < 100, "{lines} log lines");
+    assert!(text.contains("\"event\":\"refused\""), "{text}");
+}
+
+/// Regression (review): refusals were answered to any sender, so one spoofed datagram made
+/// two monitors bounce refusals for ever (124,318 a second each) and every junk datagram was
+/// a log line. A sender that is not the peer now gets no answer at all.
+#[test]
+fn regression_a_foreign_sender_gets_no_answer() {
+    let s = UdpSocket::bind("127.0.0.1:0").unwrap();
+    let (mut child, addr) = udp_monitor(s.local_addr().unwrap(), &[]);
+    let other = UdpSocket::bind("127.0.0.1:0").unwrap();
+    other
+        .set_read_timeout(Some(Duration::from_millis(500)))
+        .unwrap();
+    // With the right key even.
+    let d = seal(
+        &key(),
+        REQUEST,
+        clock_seq(),
+        req(0.01, 0.02, 0.0).as_bytes(),
+    );
+    other.send_to(&d, &addr).unwrap();
+    other.send_to(b"junk", &addr).unwrap();
+    let mut buf = [0u8; 1024];
+    assert!(
+        other.recv_from(&mut buf).is_err(),
+        "a foreign sender got an answer"
+    );
     assert!(child.try_wait().unwrap().is_none());
     child.kill().unwrap();
     child.wait().unwrap();
@@ -338,8 +436,17 @@ fn the_udp_link_serves_the_peer_and_refuses_everything_else() {
 
 #[test]
 fn refusals() {
+    let key = data("test.key");
+    let key = key.to_str().unwrap();
     let (code, _, err) = run_lines(
-        monitor(&["--udp", "0.0.0.0:7400", "--peer", "127.0.0.1:7401"]),
+        monitor(&[
+            "--udp",
+            "0.0.0.0:7400",
+            "--peer",
+            "127.0.0.1:7401",
+            "--link-key",
+            key,
+        ]),
         "",
     );
     assert_eq!(code, Some(64));
@@ -349,7 +456,7 @@ fn refusals() {
         "",
     );
     assert_eq!(code, Some(64), "{err}");
-    assert!(err.contains("--key"), "{err}");
+    assert!(err.contains("--link-key"), "{err}");
     // The 2-6-1 certificate against the 2-16-16-1 model: refused, nothing served.
     let root = common::root();
     let mut cmd = Command::new(env!("CARGO_BIN_EXE_clfcert"));

@@ -42,17 +42,17 @@ fn the_monitor_fixture_is_current() {
             out.to_str().unwrap(),
         ];
         if let Some(k) = key {
-            args.extend(["--key", k]);
+            args.extend(["--signing-key", k]);
         }
         let o = clfcert(&args);
         assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
         out
     };
-    let key = data.join("test.key");
+    let key = data.join("test.image.key");
     let made = [
         cert.clone(),
         image("circle.image.json", None),
-        image("circle.tagged.image.json", Some(key.to_str().unwrap())),
+        image("circle.signed.image.json", Some(key.to_str().unwrap())),
     ];
     for f in made {
         let name = f.file_name().unwrap();

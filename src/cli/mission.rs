@@ -1,5 +1,5 @@
 //! `clfcert mission PATH... --model M --vehicle V [--start x,y,heading] [--dt S] [--json]
-//! [--plot FILE|DIR] [--certificate FILE|DIR]`.
+//! [--plot FILE|DIR] [--certificate FILE|DIR] [--monitor-config FILE | --no-monitor]`.
 //!
 //! Exit status: the worst verdict of the missions — 0 all certified, 1 one rejected,
 //! 2 one inconclusive (and none rejected); 65 on an unreadable model, vehicle or path file
@@ -52,6 +52,14 @@ pub struct Args {
     /// FILE for one path, else a directory (`<path stem>.mission.json`).
     #[arg(long, value_name = "FILE|DIR")]
     pub certificate: Option<PathBuf>,
+    /// The runtime monitor's configuration (TOML, as for `clfcert monitor --config`): c_m is
+    /// chosen so that the monitor's first check at the start passes (default: the monitor's
+    /// default configuration).
+    #[arg(long, value_name = "FILE", conflicts_with = "no_monitor")]
+    pub monitor_config: Option<PathBuf>,
+    /// No runtime monitor will run: c_m need not cover the monitor's first step.
+    #[arg(long)]
+    pub no_monitor: bool,
     #[arg(long)]
     pub threads: Option<usize>,
 }
@@ -229,6 +237,11 @@ pub fn run(a: Args) -> anyhow::Result<i32> {
     let params = inputs::params(&a.inputs)?;
     let controller = inputs::controller(&model, &a.inputs.overrides)?;
     let start = a.start.as_deref().map(parse_pose).transpose()?;
+    let monitor = match (&a.monitor_config, a.no_monitor) {
+        (_, true) => None,
+        (Some(f), false) => Some(clfcert_monitor::Config::load(f)?),
+        (None, false) => Some(clfcert_monitor::Config::default()),
+    };
     if !(a.tol > 0.0 && a.tol < 0.5) || a.dt.is_some_and(|d| !(d > 0.0 && d < 1.0)) {
         return Err(Error::Usage("--tol must be in (0, 0.5) and --dt in (0, 1) s".into()).into());
     }
@@ -268,6 +281,7 @@ pub fn run(a: Args) -> anyhow::Result<i32> {
         start,
         dt: a.dt,
         tol: a.tol,
+        monitor,
     };
     let pool = rayon::ThreadPoolBuilder::new()
         .num_threads(a.threads.unwrap_or(0))

@@ -1,11 +1,13 @@
 //! `clfcert monitor --certificate C --model M --vehicle V [--path P] [--config F]
-//! [--log FILE] [--udp ADDR --peer ADDR --key KEY]`: the runtime monitor as a process, built
-//! after a full audit of the certificate with the independent checker; and
-//! `clfcert monitor-image C --model M --vehicle V [--path P] [--config F] [--key KEY] -o IMAGE`:
-//! the same audit, and the image from which `clfcert-monitor` builds the monitor on the car.
+//! [--log FILE] [--udp ADDR --peer ADDR --link-key KEY]`: the runtime monitor as a process,
+//! built after a full audit of the certificate with the independent checker; and
+//! `clfcert monitor-image C --model M --vehicle V [--path P] [--config F]
+//! [--signing-key SECRET] -o IMAGE`: the same audit, and the image from which
+//! `clfcert-monitor` builds the monitor on the car, signed with the station's Ed25519 key.
 //!
 //! The protocol and the log are `clfcert_monitor::serve`'s; the UDP link is authenticated
-//! (`clfcert_monitor::link`): datagrams from the peer only, sequenced and tagged with the key.
+//! (`clfcert_monitor::link`): datagrams from the peer only, sequenced by the sender's clock
+//! and tagged with the link key.
 
 use super::inputs::{self, Inputs};
 use clap::Args as ClapArgs;
@@ -13,7 +15,8 @@ use clfcert::certificate::write_atomic;
 use clfcert::error::Error;
 use clfcert_cert::verdict::exit;
 use clfcert_input::error::InputError;
-use clfcert_monitor::image::{Files, parse_key};
+use clfcert_monitor::image::Files;
+use clfcert_monitor::keys;
 use clfcert_monitor::link::Link;
 use clfcert_monitor::serve::Server;
 use clfcert_monitor::{Config, Monitor};
@@ -36,9 +39,6 @@ pub struct Sources {
     /// 5 mm / 5 mrad estimate error, 2 ms latency, 12 ms period.
     #[arg(long, value_name = "FILE")]
     pub config: Option<PathBuf>,
-    /// The key (hex, `clfcert-monitor keygen`) of the UDP link and the image's tag.
-    #[arg(long, value_name = "FILE")]
-    pub key: Option<PathBuf>,
 }
 
 #[derive(ClapArgs)]
@@ -49,12 +49,15 @@ pub struct Args {
     #[command(flatten)]
     pub sources: Sources,
     /// Serve UDP datagrams on this loopback address (e.g. 127.0.0.1:7400; port 0 picks one,
-    /// printed on stderr) instead of stdin/stdout; needs --peer and --key.
-    #[arg(long, value_name = "ADDR", requires_all = ["peer"])]
+    /// printed on stderr) instead of stdin/stdout; needs --peer and --link-key.
+    #[arg(long, value_name = "ADDR", requires_all = ["peer", "link_key"])]
     pub udp: Option<SocketAddr>,
     /// The only address whose datagrams are served (the car's controller).
     #[arg(long, value_name = "ADDR", requires = "udp")]
     pub peer: Option<SocketAddr>,
+    /// The link key (hex, `clfcert-monitor keygen link`), shared with the controller.
+    #[arg(long, value_name = "FILE", requires = "udp")]
+    pub link_key: Option<PathBuf>,
     /// Append-only decision log (JSON lines, flushed per line).
     #[arg(long, value_name = "FILE")]
     pub log: Option<PathBuf>,
@@ -66,6 +69,10 @@ pub struct ImageArgs {
     pub certificate: PathBuf,
     #[command(flatten)]
     pub sources: Sources,
+    /// The audit station's Ed25519 signing key (hex, `clfcert-monitor keygen image`): the
+    /// image is signed, and a car given the public key accepts only signed images.
+    #[arg(long, value_name = "FILE")]
+    pub signing_key: Option<PathBuf>,
     /// Where to write the image.
     #[arg(short, long, value_name = "FILE")]
     pub output: PathBuf,
@@ -75,14 +82,16 @@ fn read(p: &Path) -> Result<Vec<u8>, InputError> {
     std::fs::read(p).map_err(|e| InputError::whole(p, format!("cannot read: {e}")))
 }
 
-fn key(s: &Sources) -> Result<Option<Vec<u8>>, InputError> {
-    s.key
-        .as_deref()
-        .map(|k| {
-            let t = String::from_utf8(read(k)?).map_err(|_| InputError::whole(k, "not UTF-8"))?;
-            parse_key(&t).map_err(|e| InputError::whole(k, e))
-        })
-        .transpose()
+/// A key file, parsed with `parse`.
+fn key<K>(
+    file: Option<&Path>,
+    parse: fn(&str) -> Result<K, String>,
+) -> Result<Option<K>, InputError> {
+    file.map(|k| {
+        let t = String::from_utf8(read(k)?).map_err(|_| InputError::whole(k, "not UTF-8"))?;
+        parse(&t).map_err(|e| InputError::whole(k, e))
+    })
+    .transpose()
 }
 
 pub fn run(a: Args) -> anyhow::Result<i32> {
@@ -95,10 +104,7 @@ pub fn run(a: Args) -> anyhow::Result<i32> {
         }
     }
     let s = &a.sources;
-    let key = key(s)?;
-    if a.udp.is_some() && key.is_none() {
-        return Err(Error::Usage("--udp needs --key (the link's key)".into()).into());
-    }
+    let key = key(a.link_key.as_deref(), keys::link_key)?;
     let cert = clfcert_input::certificate::load_certificate(&a.certificate)?;
     let model = inputs::model(&s.model)?;
     let params = inputs::params(&s.inputs)?;
@@ -145,13 +151,15 @@ pub fn run(a: Args) -> anyhow::Result<i32> {
     let mut server = Server::new(monitor, log);
     match (a.udp, a.peer, key) {
         (Some(addr), Some(peer), Some(key)) => {
+            // The floor before the address is announced: a peer that reads it numbers above.
+            let floor = Link::clock_floor();
             let socket =
                 UdpSocket::bind(addr).map_err(|e| Error::Usage(format!("binding {addr}: {e}")))?;
             eprintln!(
                 "clfcert monitor: listening on {}, for {peer}",
                 socket.local_addr()?
             );
-            server.udp(&socket, &mut Link::new(key, peer))?;
+            server.udp(&socket, &mut Link::new(key, peer, floor))?;
         }
         _ => server.stdio(std::io::stdin().lock(), std::io::stdout().lock())?,
     }
@@ -160,7 +168,7 @@ pub fn run(a: Args) -> anyhow::Result<i32> {
 
 pub fn image(a: ImageArgs) -> anyhow::Result<i32> {
     let s = &a.sources;
-    let key = key(s)?;
+    let key = key(a.signing_key.as_deref(), keys::signing_key)?;
     let cert_bytes = read(&a.certificate)?;
     let cert = clfcert_input::certificate::parse_certificate(
         &a.certificate,
@@ -186,24 +194,17 @@ pub fn image(a: ImageArgs) -> anyhow::Result<i32> {
         path: path_bytes.as_deref(),
         config: config_bytes.as_deref(),
     };
-    match clfcert::monitor::image(
-        &cert,
-        &model,
-        &params,
-        path.as_ref(),
-        &files,
-        key.as_deref(),
-    ) {
+    match clfcert::monitor::image(&cert, &model, &params, path.as_ref(), &files, key.as_ref()) {
         Ok(img) => {
             write_atomic(&a.output, img.to_json().as_bytes())?;
             println!(
                 "monitor image written to {} ({}{})",
                 a.output.display(),
                 img.audit,
-                if img.tag.is_some() {
-                    "; tagged with the key"
+                if img.signature.is_some() {
+                    "; signed"
                 } else {
-                    "; no key: not tagged"
+                    "; no signing key: not signed"
                 }
             );
             Ok(exit::OK)

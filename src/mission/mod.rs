@@ -44,14 +44,20 @@ pub struct Options {
     /// A sampling period (s): the funnel level then includes the proved ε of one step.
     pub dt: Option<f64>,
     pub tol: f64,
+    /// The runtime monitor's configuration (None: no monitor runs): c_m is then chosen so
+    /// that the monitor's first check at the start passes (`clfcert_monitor::start_step`).
+    pub monitor: Option<clfcert_monitor::Config>,
 }
 
 impl Default for Options {
+    /// No start override, no sampling period, tolerance 1e-3, the monitor's default
+    /// configuration.
     fn default() -> Self {
         Options {
             start: None,
             dt: None,
             tol: 1e-3,
+            monitor: Some(clfcert_monitor::Config::default()),
         }
     }
 }
@@ -93,6 +99,9 @@ pub struct Funnel {
     pub c_m: f64,
     /// V(x0) enclosed, β_in (upper), ε (for `dt`), β* (lower).
     pub c0: [f64; 2],
+    /// The level the runtime monitor's first step from the start needs (upper; None: no
+    /// monitor configuration given).
+    pub monitor_start: Option<f64>,
     pub beta_in: f64,
     pub epsilon: Option<f64>,
     pub beta_star: f64,
@@ -560,10 +569,33 @@ pub fn check(
     if opts.dt.is_some() && eps.is_none() {
         reasons.push("the sampling margin epsilon could not be bounded".into());
     }
-    let c_m = (iv(c0[1].max(bi), c0[1].max(bi)) + iv(eps.unwrap_or(0.0), eps.unwrap_or(0.0))).sup();
+    let first = opts.monitor.as_ref().map(|config| {
+        let plant = clfcert_monitor::Plant::new(
+            kappa,
+            p.speed.into(),
+            p.wheelbase.into(),
+            p.max_steer,
+            p.r_out,
+        );
+        clfcert_monitor::start_step(&setup.net, &plant, config, [sbox.d.into(), sbox.t.into()])
+            .map(|s| s.level)
+    });
+    if first == Some(None) {
+        reasons.push("the runtime monitor's first step from the start (the start box widened by twice the monitor's state_error, latency_max + dt_max under any steering) leaves the Lyapunov region or cannot be enclosed".into());
+    }
+    let monitor_start = first.flatten();
+    let need = c0[1]
+        .max(bi)
+        .max(monitor_start.unwrap_or(f64::NEG_INFINITY));
+    let c_m = (iv(need, need) + iv(eps.unwrap_or(0.0), eps.unwrap_or(0.0))).sup();
     if reasons.is_empty() && c_m >= bs {
         reasons.push(format!(
-            "the funnel level max(V(x0), beta_in){} <= {c_m:.6} is not below beta* >= {bs:.6}",
+            "the funnel level max(V(x0), beta_in{}){} <= {c_m:.6} is not below beta* >= {bs:.6}",
+            if monitor_start.is_some() {
+                ", the monitor's first step"
+            } else {
+                ""
+            },
             if eps.is_some() { " + epsilon" } else { "" }
         ));
     }
@@ -661,6 +693,7 @@ pub fn check(
     report.funnel = Some(Funnel {
         c_m,
         c0,
+        monitor_start,
         beta_in: bi,
         epsilon: eps,
         beta_star: bs,

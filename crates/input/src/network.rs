@@ -135,6 +135,30 @@ impl Network {
         &self.layers
     }
 
+    /// SHA-256 (hex) of the network as parsed: per layer its sizes, activation (name and
+    /// parameter) and the bits of every weight and bias, in order. Two files that parse to
+    /// the same network have the same digest, whatever their format; a file that two
+    /// parsers read differently does not.
+    pub fn digest(&self) -> String {
+        let mut bytes = Vec::new();
+        for l in &self.layers {
+            bytes.extend_from_slice(&(l.inputs as u64).to_le_bytes());
+            bytes.extend_from_slice(&(l.outputs as u64).to_le_bytes());
+            let name = l.activation.name().as_bytes();
+            bytes.extend_from_slice(&(name.len() as u64).to_le_bytes());
+            bytes.extend_from_slice(name);
+            let alpha = match l.activation {
+                Activation::LeakyRelu { alpha } => alpha,
+                _ => 0.0,
+            };
+            bytes.extend_from_slice(&alpha.to_bits().to_le_bytes());
+            for x in l.weight.iter().chain(&l.bias) {
+                bytes.extend_from_slice(&x.to_bits().to_le_bytes());
+            }
+        }
+        clfcert_cert::sha256_hex(&bytes)
+    }
+
     /// The widest layer (workspace size).
     pub fn max_width(&self) -> usize {
         self.layers

@@ -67,15 +67,7 @@ fn run(m: &mut Monitor, name: &str, source: &dyn Fn([f64; 2]) -> f64, n: usize) 
     let before = ALLOCS.load(Ordering::Relaxed);
     for i in 0..n {
         let t = i as f64 * 0.01;
-        let meas = Measurement {
-            d: x[0],
-            theta: x[1],
-            speed: v,
-            kappa: k,
-            t,
-            err_d: 0.0,
-            err_theta: 0.0,
-        };
+        let meas = Measurement::new(x[0], x[1], v, k, t);
         let u = source(x);
         let t0 = Instant::now();
         let d = m.check(&meas, u);

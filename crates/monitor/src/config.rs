@@ -9,6 +9,11 @@
 //!                                # steering ramps, anywhere between the angles acting and the command
 //! delta_s = 1e-6                 # default: strict-progress margin of proof (b)
 //! kv = 0.0003                    # default: control cost of the fallback ordering (Algorithm 1's K_v)
+//! speed_error = 0.0              # default, m/s: hard bound on |v̂ − v| (a measurement may state a larger one)
+//! steer_error = 0.0              # default, rad: hard bound on the steering sensor's error
+//! kappa_tolerance = 1e-6         # default, 1/m: how far a measured curvature may lie outside the
+//!                                # certified range before it is taken for a different path
+//! latch_emergency = true         # default: after an Emergency accept nothing until a reset
 //! ```
 //!
 //! Every key may be left out (its default, as above, applies): a file holding only
@@ -27,6 +32,10 @@ pub struct Config {
     pub servo_rate: Option<f64>,
     pub delta_s: f64,
     pub kv: f64,
+    pub speed_error: f64,
+    pub steer_error: f64,
+    pub kappa_tolerance: f64,
+    pub latch_emergency: bool,
 }
 
 impl Default for Config {
@@ -39,6 +48,10 @@ impl Default for Config {
             servo_rate: None,
             delta_s: 1e-6,
             kv: 3e-4,
+            speed_error: 0.0,
+            steer_error: 0.0,
+            kappa_tolerance: 1e-6,
+            latch_emergency: true,
         }
     }
 }
@@ -98,6 +111,19 @@ impl Config {
         if !ok(self.kv) {
             return err("kv", self.kv.to_string(), "a finite cost >= 0");
         }
+        for (key, x, must) in [
+            ("speed_error", self.speed_error, "a finite bound >= 0 m/s"),
+            ("steer_error", self.steer_error, "a finite bound >= 0 rad"),
+            (
+                "kappa_tolerance",
+                self.kappa_tolerance,
+                "a finite tolerance >= 0 1/m",
+            ),
+        ] {
+            if !ok(x) {
+                return err(key, x.to_string(), must);
+            }
+        }
         Ok(())
     }
 
@@ -153,6 +179,15 @@ mod tests {
             ),
             ([0.005, 0.005], 0.002, 0.012, None, 1e-6, 3e-4)
         );
+        assert_eq!(
+            (
+                d.speed_error,
+                d.steer_error,
+                d.kappa_tolerance,
+                d.latch_emergency
+            ),
+            (0.0, 0.0, 1e-6, true)
+        );
     }
 
     #[test]
@@ -167,6 +202,9 @@ mod tests {
             ("state_error = [0.1, -0.2]", "state_error", "[0.1, -0.2]"),
             ("delta_s = 0.0", "delta_s", "0"),
             ("kv = -3.0", "kv", "-3"),
+            ("speed_error = -0.1", "speed_error", "-0.1"),
+            ("steer_error = inf", "steer_error", "inf"),
+            ("kappa_tolerance = -1e-3", "kappa_tolerance", "-0.001"),
         ] {
             let e = Config::parse(p, text).unwrap_err().to_string();
             assert!(e.contains(key) && e.contains(value), "{text}: {e}");

@@ -4,9 +4,10 @@
 //! Conventions (rustls-ffi's): every function returns a [`ClfcertStatus`]; pointers are
 //! checked for NULL; outputs are written only on success; no panic crosses the boundary
 //! (each body runs under `catch_unwind`, a panic becomes `CLFCERT_STATUS_PANIC`); the
-//! monitor handle is opaque and freed with [`clfcert_monitor_free`]. `check` does not
-//! allocate. On an error the message is kept per thread for
-//! [`clfcert_last_error`].
+//! monitor handle is opaque and freed with [`clfcert_monitor_free`]; after a caught panic
+//! every later call on it answers `CLFCERT_STATUS_PANIC`. A handle is used by one thread at
+//! a time (no call of this ABI on it may overlap another). `check` does not allocate. On an
+//! error the message is kept per thread for [`clfcert_last_error`].
 
 use super::{Decision, Measurement, Monitor, MonitorError};
 use std::borrow::Cow;
@@ -38,6 +39,10 @@ pub enum ClfcertStatus {
     Panic = 8,
     /// The monitor has no path (it was built without a path file).
     NoPath = 9,
+    /// A new session was asked for with the current session's id.
+    SessionReused = 10,
+    /// An arc length beyond an end of the mission's open path.
+    OffPath = 11,
 }
 
 /// A measurement (see `clfcert::monitor::Measurement`).
@@ -55,10 +60,18 @@ pub struct ClfcertMeasurement {
     /// Bound on the estimate's error in d and θ.
     pub err_d: f64,
     pub err_theta: f64,
+    /// Bound on the speed's error (m/s).
+    pub err_speed: f64,
+    /// The measured steering angle (rad), NaN without a steering sensor, and its error bound.
+    pub steer: f64,
+    pub err_steer: f64,
+    /// The `command` number of the last decision the drive controller applied (0: no echo).
+    pub applied: u64,
 }
 
 /// A decision: `verdict` 0 accept, 1 veto, 2 emergency; `reason` and `proof` as in
-/// `clfcert::monitor::{Reason, Proof}`; `steer` the steering to apply (rad).
+/// `clfcert_monitor::{Reason, Proof}`; `steer` the steering to apply (rad); `command` its
+/// sequence number, to echo in `applied` once applied (0 for an emergency).
 #[repr(C)]
 #[derive(Clone, Copy, Debug)]
 pub struct ClfcertDecision {
@@ -66,6 +79,7 @@ pub struct ClfcertDecision {
     pub reason: u32,
     pub proof: u32,
     pub steer: f64,
+    pub command: u64,
 }
 
 /// The opaque monitor handle.
@@ -85,7 +99,12 @@ thread_local! {
 
 fn fail(status: ClfcertStatus, message: impl Into<Cow<'static, str>>) -> ClfcertStatus {
     let m = message.into();
-    LAST_ERROR.with(|e| *e.borrow_mut() = m);
+    // `try_with`: during a thread's teardown the message is dropped, never a panic.
+    let _ = LAST_ERROR.try_with(|e| {
+        if let Ok(mut e) = e.try_borrow_mut() {
+            *e = m;
+        }
+    });
     status
 }
 
@@ -126,6 +145,25 @@ unsafe fn guard_handle(
     }
 }
 
+/// `guard` for a read-only call on a handle: a poisoned handle answers `Panic`.
+///
+/// # Safety
+/// `monitor` is non-NULL and a live handle.
+unsafe fn guard_ref(
+    monitor: *const ClfcertMonitor,
+    f: impl FnOnce(&ClfcertMonitor) -> ClfcertStatus,
+) -> ClfcertStatus {
+    // SAFETY: the caller's contract.
+    let h = unsafe { &*monitor };
+    if h.poisoned {
+        return fail(
+            ClfcertStatus::Panic,
+            "this handle is unusable: an earlier call on it panicked",
+        );
+    }
+    guard(|| f(h))
+}
+
 /// A path argument; `Ok(None)` for NULL when `optional`.
 unsafe fn path_arg<'a>(
     p: *const c_char,
@@ -161,8 +199,9 @@ unsafe fn path_arg<'a>(
 /// Builds a monitor from a monitor image (`clfcert monitor-image` writes it after a full
 /// audit) and the files it binds: the certificate, the model, the path (a mission
 /// certificate; else NULL), the configuration (NULL: the default one, which must be the one
-/// audited) and the image key (NULL: the image's tag is not checked). On success `*out`
-/// receives the handle.
+/// audited) and the audit station's public image key (NULL: the image's signature is not
+/// checked). On success `*out` receives the handle. On an error the status and
+/// [`clfcert_last_error`] name the first problem, in argument order.
 ///
 /// # Safety
 /// The string arguments are NULL or NUL-terminated; `out` is NULL or valid for a write.
@@ -173,35 +212,31 @@ pub unsafe extern "C" fn clfcert_monitor_new(
     model: *const c_char,
     path: *const c_char,
     config: *const c_char,
-    key: *const c_char,
+    image_key: *const c_char,
     out: *mut *mut ClfcertMonitor,
 ) -> ClfcertStatus {
     guard(|| {
         if out.is_null() {
             return fail(ClfcertStatus::NullPointer, "out is NULL");
         }
-        // One argument after the other: the status and the message name the first problem.
-        let arg = |p, what, optional| unsafe { path_arg(p, what, optional) };
-        let required = |p, what| match arg(p, what, false) {
-            Ok(Some(x)) => Ok(x),
-            Ok(None) => Err(ClfcertStatus::NullPointer),
-            Err(s) => Err(s),
+        // One argument after the other: the first problem is the one reported.
+        let args = || -> Result<_, ClfcertStatus> {
+            // SAFETY: each is NULL or NUL-terminated (the contract).
+            let arg = |p, what, optional| unsafe { path_arg(p, what, optional) };
+            let required =
+                |p, what| arg(p, what, false).map(|x| x.expect("a required path is not None"));
+            Ok((
+                required(image, "image")?,
+                required(certificate, "certificate")?,
+                required(model, "model")?,
+                arg(path, "path", true)?,
+                arg(config, "config", true)?,
+                arg(image_key, "image_key", true)?,
+            ))
         };
-        let (i, c, m) = match (
-            required(image, "image"),
-            required(certificate, "certificate"),
-            required(model, "model"),
-        ) {
-            (Ok(i), Ok(c), Ok(m)) => (i, c, m),
-            (Err(s), _, _) | (_, Err(s), _) | (_, _, Err(s)) => return s,
-        };
-        let (p, cfg, k) = match (
-            arg(path, "path", true),
-            arg(config, "config", true),
-            arg(key, "key", true),
-        ) {
-            (Ok(p), Ok(c), Ok(k)) => (p, c, k),
-            (Err(s), _, _) | (_, Err(s), _) | (_, _, Err(s)) => return s,
+        let (i, c, m, p, cfg, k) = match args() {
+            Ok(a) => a,
+            Err(s) => return s,
         };
         let parsed = match p.map(clfcert_input::path::files::load).transpose() {
             Ok(x) => x.map(|l| l.path),
@@ -235,7 +270,8 @@ pub unsafe extern "C" fn clfcert_monitor_new(
 }
 
 /// The path's curvature (1/m) at arc length `s` (m; on a closed path taken round the lap),
-/// written to `*out`: what a measurement's `kappa` is at the foot point `s`.
+/// written to `*out`: what a measurement's `kappa` is at the foot point `s`. On an open path
+/// an `s` outside [0, length] is `CLFCERT_STATUS_OFF_PATH` (nothing written).
 ///
 /// # Safety
 /// `monitor` is NULL or a live handle; `out` NULL or valid for a write.
@@ -251,9 +287,8 @@ pub unsafe extern "C" fn clfcert_monitor_path_curvature(
             "clfcert_monitor_path_curvature: monitor or out is NULL",
         );
     }
-    guard(|| {
-        // SAFETY: a live handle by the contract.
-        let Some(p) = (unsafe { &(*monitor).path }) else {
+    let run = |h: &ClfcertMonitor| {
+        let Some(p) = &h.path else {
             return fail(
                 ClfcertStatus::NoPath,
                 "the monitor was built without a path",
@@ -265,8 +300,13 @@ pub unsafe extern "C" fn clfcert_monitor_path_curvature(
         let len = p.length();
         let s = if p.closed {
             s.rem_euclid(len)
+        } else if (0.0..=len).contains(&s) {
+            s
         } else {
-            s.clamp(0.0, len)
+            return fail(
+                ClfcertStatus::OffPath,
+                "the arc length is beyond an end of the open path: the mission's guarantee ends there",
+            );
         };
         let seg = p
             .segments
@@ -276,14 +316,17 @@ pub unsafe extern "C" fn clfcert_monitor_path_curvature(
         // SAFETY: valid for a write by the contract.
         unsafe { *out = seg.curvature((s - seg.s0).clamp(0.0, seg.length)) };
         ClfcertStatus::Ok
-    })
+    };
+    // SAFETY: non-NULL, and a live handle by the contract.
+    unsafe { guard_ref(monitor, run) }
 }
 
 /// Gates the proposed steering `proposed` (rad) for `measurement`; the decision is written
 /// to `*out`. Allocation-free.
 ///
 /// # Safety
-/// `monitor` is NULL or a live handle from [`clfcert_monitor_new`], not used concurrently;
+/// `monitor` is NULL or a live handle from [`clfcert_monitor_new`], not used concurrently
+/// (by any call of this ABI);
 /// `measurement` is NULL or valid for a read, `out` NULL or valid for a write.
 #[unsafe(no_mangle)]
 pub unsafe extern "C" fn clfcert_monitor_check(
@@ -310,6 +353,10 @@ pub unsafe extern "C" fn clfcert_monitor_check(
             t: x.t,
             err_d: x.err_d,
             err_theta: x.err_theta,
+            err_speed: x.err_speed,
+            steer: x.steer,
+            err_steer: x.err_steer,
+            applied: x.applied,
         };
         let d: Decision = m.check(&meas, proposed);
         // SAFETY: `out` is non-NULL and valid for a write.
@@ -319,6 +366,7 @@ pub unsafe extern "C" fn clfcert_monitor_check(
                 reason: d.reason as u32,
                 proof: d.proof as u32,
                 steer: d.steer,
+                command: d.command,
             }
         };
         ClfcertStatus::Ok
@@ -327,7 +375,8 @@ pub unsafe extern "C" fn clfcert_monitor_check(
     unsafe { guard_handle(monitor, run) }
 }
 
-/// Forgets the previous step (after a stop or a restart).
+/// Forgets the previous step and a latched emergency, within the session: time still
+/// never goes back (see [`clfcert_monitor_new_session`] for a clock that starts again).
 ///
 /// # Safety
 /// `monitor` is NULL or a live handle.
@@ -348,6 +397,32 @@ pub unsafe extern "C" fn clfcert_monitor_reset(monitor: *mut ClfcertMonitor) -> 
     }
 }
 
+/// Starts a new session `id` (which must differ from the current one: a replayed session
+/// start is refused with `CLFCERT_STATUS_SESSION_REUSED`): a reset that also forgets the
+/// time of the last measurement.
+///
+/// # Safety
+/// `monitor` is NULL or a live handle.
+#[unsafe(no_mangle)]
+pub unsafe extern "C" fn clfcert_monitor_new_session(
+    monitor: *mut ClfcertMonitor,
+    id: u64,
+) -> ClfcertStatus {
+    if monitor.is_null() {
+        return fail(
+            ClfcertStatus::NullPointer,
+            "clfcert_monitor_new_session: monitor is NULL",
+        );
+    }
+    // SAFETY: a live handle by the contract.
+    unsafe {
+        guard_handle(monitor, |h| match h.inner.new_session(id) {
+            Ok(()) => ClfcertStatus::Ok,
+            Err(e) => fail(ClfcertStatus::SessionReused, e.to_string()),
+        })
+    }
+}
+
 /// The guarded level c_m, written to `*out`.
 ///
 /// # Safety
@@ -363,11 +438,13 @@ pub unsafe extern "C" fn clfcert_monitor_level(
             "clfcert_monitor_level: monitor or out is NULL",
         );
     }
-    guard(|| {
-        // SAFETY: valid by the contract.
-        unsafe { *out = (*monitor).inner.level };
+    let run = |h: &ClfcertMonitor| {
+        // SAFETY: valid for a write by the contract.
+        unsafe { *out = h.inner.level };
         ClfcertStatus::Ok
-    })
+    };
+    // SAFETY: non-NULL, and a live handle by the contract.
+    unsafe { guard_ref(monitor, run) }
 }
 
 /// Frees a handle (NULL is ignored).
@@ -427,7 +504,119 @@ pub extern "C" fn clfcert_status_name(status: u32) -> *const c_char {
         7 => c"bad_config",
         8 => c"panic",
         9 => c"no_path",
+        10 => c"session_reused",
+        11 => c"off_path",
         _ => c"unknown",
     };
     s.as_ptr()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use std::ffi::CString;
+
+    fn repo(p: &str) -> CString {
+        let root = concat!(env!("CARGO_MANIFEST_DIR"), "/../../");
+        CString::new(format!("{root}{p}")).unwrap()
+    }
+
+    fn last_error() -> String {
+        let mut buf = [0 as c_char; 512];
+        // SAFETY: a valid buffer of its length.
+        unsafe { clfcert_last_error(buf.as_mut_ptr(), buf.len()) };
+        // SAFETY: NUL-terminated by clfcert_last_error.
+        unsafe { CStr::from_ptr(buf.as_ptr()) }
+            .to_string_lossy()
+            .into_owned()
+    }
+
+    /// The circle fixture's monitor, with `path` as its path (for the curvature calls).
+    fn handle(path: &str) -> *mut ClfcertMonitor {
+        let data = |f: &str| repo(&format!("crates/monitor/tests/data/{f}"));
+        let mut out = std::ptr::null_mut();
+        // SAFETY: valid strings and a valid out pointer.
+        let s = unsafe {
+            clfcert_monitor_new(
+                data("circle.image.json").as_ptr(),
+                data("circle.cert.json").as_ptr(),
+                repo("certificates/paper_car_2x6.json").as_ptr(),
+                repo("paths/circle.toml").as_ptr(),
+                std::ptr::null(),
+                std::ptr::null(),
+                &mut out,
+            )
+        };
+        assert_eq!(s, ClfcertStatus::Ok, "{}", last_error());
+        let p = clfcert_input::path::files::load(Path::new(repo(path).to_str().unwrap()));
+        // SAFETY: a live handle just made.
+        unsafe { (*out).path = Some(p.unwrap().path) };
+        out
+    }
+
+    /// Regression (review): with two NULL arguments the status was about the first and the
+    /// message about the last.
+    #[test]
+    fn regression_new_names_the_first_null_argument() {
+        let mut out = std::ptr::null_mut();
+        // SAFETY: NULL strings are allowed; `out` is valid.
+        let s = unsafe {
+            clfcert_monitor_new(
+                std::ptr::null(),
+                std::ptr::null(),
+                std::ptr::null(),
+                std::ptr::null(),
+                std::ptr::null(),
+                std::ptr::null(),
+                &mut out,
+            )
+        };
+        assert_eq!(s, ClfcertStatus::NullPointer);
+        assert_eq!(last_error(), "image is NULL");
+        assert!(out.is_null());
+    }
+
+    /// Regression (review): beyond an end of an open path the curvature was clamped to the
+    /// end's and answered Ok, hiding that the car had run past the mission.
+    #[test]
+    fn regression_curvature_beyond_an_open_path_is_off_path() {
+        let h = handle("paths/avoidance.toml");
+        let mut k = f64::NAN;
+        for s in [-1000.0, -1e-9, 1e6] {
+            // SAFETY: a live handle and a valid out pointer.
+            let st = unsafe { clfcert_monitor_path_curvature(h, s, &mut k) };
+            assert_eq!(st, ClfcertStatus::OffPath, "s = {s}");
+            assert!(k.is_nan(), "nothing written");
+        }
+        // SAFETY: as above.
+        assert_eq!(
+            unsafe { clfcert_monitor_path_curvature(h, 1.0, &mut k) },
+            ClfcertStatus::Ok
+        );
+        assert!(k.is_finite());
+        // SAFETY: a live handle, not used afterwards.
+        unsafe { clfcert_monitor_free(h) };
+    }
+
+    /// Regression (review): a poisoned handle still answered Ok for the level and the
+    /// curvature.
+    #[test]
+    fn regression_a_poisoned_handle_answers_panic_everywhere() {
+        let h = handle("paths/circle.toml");
+        // SAFETY: a live handle.
+        unsafe { (*h).poisoned = true };
+        let mut x = 0.0;
+        // SAFETY: a live handle and valid out pointers.
+        unsafe {
+            assert_eq!(clfcert_monitor_level(h, &mut x), ClfcertStatus::Panic);
+            assert_eq!(
+                clfcert_monitor_path_curvature(h, 1.0, &mut x),
+                ClfcertStatus::Panic
+            );
+            assert_eq!(clfcert_monitor_reset(h), ClfcertStatus::Panic);
+            assert_eq!(clfcert_monitor_new_session(h, 3), ClfcertStatus::Panic);
+            clfcert_monitor_free(h);
+        }
+        assert_eq!(x, 0.0);
+    }
 }

@@ -19,6 +19,8 @@ pub struct Guard {
     pub wheelbase: Ivl,
     pub max_steer: f64,
     pub r_out: f64,
+    /// A mission's start box (d, θ), widened by the projection's error.
+    pub start: Option<[Ivl; 2]>,
 }
 
 impl Guard {
@@ -76,6 +78,10 @@ impl Guard {
             wheelbase: p.wheelbase.into(),
             max_steer: p.max_steer,
             r_out: p.r_out,
+            start: cert
+                .mission
+                .as_ref()
+                .map(|m| [m.start_state.d.into(), m.start_state.t.into()]),
         })
     }
 }

@@ -2,30 +2,38 @@
 //! certificate, so that the car can build a monitor without the checker (which needs MPFR).
 //!
 //! ```json
-//! {"format": "clfcert-monitor-image", "format_version": 1, "tool": "clfcert 0.1.0",
+//! {"format": "clfcert-monitor-image", "format_version": 2, "tool": "clfcert 0.1.0",
 //!  "audit": "valid: the claim invariance holds; mission section re-verified",
-//!  "certificate_sha256": "…", "model_sha256": "…", "path_sha256": "…", "config_sha256": "…",
-//!  "tag": "…"}
+//!  "certificate_sha256": "…", "model_sha256": "…", "network_sha256": "…",
+//!  "path_sha256": "…", "config_sha256": "…", "signature": "…"}
 //! ```
 //!
 //! It binds, by the SHA-256 of their bytes, the certificate, the model file, the path file
 //! (a mission certificate) and the monitor configuration (absent: the default one) that were
-//! audited together. On the car [`Monitor::from_image`] re-hashes the files it is given and
-//! refuses any difference, then takes what it guards from the certificate itself
-//! ([`Guard::from_audited`]). With a key, the image carries an HMAC-SHA256 `tag` over its
-//! other fields (their JSON in this order, without `tag`), and a monitor given the key
-//! refuses an image without a valid tag: only a holder of the key (the audit station) can
-//! make an image the car accepts.
+//! audited together, and by [`Network::digest`] the network the audit station parsed from
+//! the model file (so that a file two parsers could read differently is refused). On the car
+//! [`Monitor::from_image`] re-hashes the files it is given and refuses any difference, then
+//! takes what it guards from the certificate itself ([`Guard::from_audited`]).
+//!
+//! With the station's Ed25519 signing key the image carries a `signature` over
+//! `"clfcert monitor image v2\n"` followed by its other fields (their JSON in this order,
+//! without `signature`); a monitor given the public key refuses an image without a valid
+//! signature. The car holds only the public key: nothing on the car, and no holder of the
+//! link key, can make an image it accepts.
+//!
+//! [`Network::digest`]: clfcert_input::network::Network::digest
 
+use crate::keys::{from_hex, hex};
 use crate::{Config, Guard, Monitor, MonitorError};
 use clfcert_cert::{Certificate, sha256_hex};
-use hmac::{Hmac, KeyInit, Mac};
+use ed25519_dalek::{Signature, Signer, SigningKey, VerifyingKey};
 use serde::{Deserialize, Serialize};
-use sha2::Sha256;
 use std::path::Path;
 
 pub const IMAGE_FORMAT: &str = "clfcert-monitor-image";
-pub const IMAGE_VERSION: u32 = 1;
+pub const IMAGE_VERSION: u32 = 2;
+/// What the signature covers before the body: no other message of the project starts so.
+const DOMAIN: &[u8] = b"clfcert monitor image v2\n";
 
 /// A monitor image.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -39,14 +47,18 @@ pub struct Image {
     pub audit: String,
     pub certificate_sha256: String,
     pub model_sha256: String,
+    /// The network parsed from the model file ([`Network::digest`]).
+    ///
+    /// [`Network::digest`]: clfcert_input::network::Network::digest
+    pub network_sha256: String,
     #[serde(default)]
     pub path_sha256: Option<String>,
     /// None: the monitor's default configuration was audited.
     #[serde(default)]
     pub config_sha256: Option<String>,
-    /// HMAC-SHA256 (hex) of [`Image::body`] under the image key.
+    /// Ed25519 signature (hex) of [`DOMAIN`] + [`Image::body`].
     #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub tag: Option<String>,
+    pub signature: Option<String>,
 }
 
 /// The files an image is checked against on the car, as their bytes.
@@ -59,56 +71,10 @@ pub struct Files<'a> {
     pub config: Option<&'a [u8]>,
 }
 
-/// Hex digits of bytes.
-pub fn hex(bytes: &[u8]) -> String {
-    bytes.iter().map(|b| format!("{b:02x}")).collect()
-}
-
-/// The key of an image or a link: a file holding at least 32 bytes as hex digits
-/// (whitespace ignored), as `clfcert-monitor keygen` writes it.
-pub fn parse_key(text: &str) -> Result<Vec<u8>, String> {
-    let digits: String = text.chars().filter(|c| !c.is_ascii_whitespace()).collect();
-    let key = from_hex(&digits).ok_or("a key is hex digits only, two per byte")?;
-    if key.len() < 32 {
-        return Err(format!(
-            "a key is at least 32 bytes, this one has {}",
-            key.len()
-        ));
-    }
-    Ok(key)
-}
-
-/// Bytes from hex digits (two per byte); `None` for anything else.
-pub fn from_hex(t: &str) -> Option<Vec<u8>> {
-    if t.len() % 2 != 0 {
-        return None;
-    }
-    (0..t.len() / 2)
-        .map(|i| u8::from_str_radix(t.get(2 * i..2 * i + 2)?, 16).ok())
-        .collect()
-}
-
-/// HMAC-SHA256 of `parts` (concatenated) under `key`.
-pub fn tag(key: &[u8], parts: &[&[u8]]) -> [u8; 32] {
-    let mut mac = <Hmac<Sha256> as KeyInit>::new_from_slice(key).expect("any key length");
-    for p in parts {
-        mac.update(p);
-    }
-    mac.finalize().into_bytes().into()
-}
-
-/// Whether `t` is the HMAC-SHA256 of `parts` under `key` (in constant time).
-pub fn verify(key: &[u8], parts: &[&[u8]], t: &[u8]) -> bool {
-    let mut mac = <Hmac<Sha256> as KeyInit>::new_from_slice(key).expect("any key length");
-    for p in parts {
-        mac.update(p);
-    }
-    mac.verify_slice(t).is_ok()
-}
-
 impl Image {
-    /// The image of an audited certificate and its files (their bytes).
-    pub fn new(audit: String, files: &Files) -> Image {
+    /// The image of an audited certificate and its files (their bytes), with the digest of
+    /// the network the station parsed.
+    pub fn new(audit: String, files: &Files, network_sha256: String) -> Image {
         Image {
             format: IMAGE_FORMAT.into(),
             format_version: IMAGE_VERSION,
@@ -116,24 +82,42 @@ impl Image {
             audit,
             certificate_sha256: sha256_hex(files.certificate),
             model_sha256: sha256_hex(files.model.1),
+            network_sha256,
             path_sha256: files.path.map(sha256_hex),
             config_sha256: files.config.map(sha256_hex),
-            tag: None,
+            signature: None,
         }
     }
 
-    /// The text the tag authenticates: the image's JSON without the tag.
+    /// The text the signature covers (after [`DOMAIN`]): the image's JSON without it.
     pub fn body(&self) -> String {
-        let untagged = Image {
-            tag: None,
+        let unsigned = Image {
+            signature: None,
             ..self.clone()
         };
-        serde_json::to_string(&untagged).expect("an image serializes")
+        serde_json::to_string(&unsigned).expect("an image serializes")
     }
 
-    /// Adds the tag under `key`.
-    pub fn sign(&mut self, key: &[u8]) {
-        self.tag = Some(hex(&tag(key, &[self.body().as_bytes()])));
+    fn message(&self) -> Vec<u8> {
+        [DOMAIN, self.body().as_bytes()].concat()
+    }
+
+    /// Signs the image with the station's key.
+    pub fn sign(&mut self, key: &SigningKey) {
+        self.signature = Some(hex(&key.sign(&self.message()).to_bytes()));
+    }
+
+    /// Whether the image carries a valid signature under `key` (strict Ed25519).
+    pub fn verify(&self, key: &VerifyingKey) -> bool {
+        let sig = self
+            .signature
+            .as_deref()
+            .and_then(from_hex)
+            .and_then(|b| <[u8; 64]>::try_from(b.as_slice()).ok());
+        sig.is_some_and(|s| {
+            key.verify_strict(&self.message(), &Signature::from_bytes(&s))
+                .is_ok()
+        })
     }
 
     pub fn to_json(&self) -> String {
@@ -154,19 +138,16 @@ impl Image {
         Ok(i)
     }
 
-    /// Checks that the image binds exactly these files and, with a key, that its tag is
-    /// right; returns the certificate.
-    pub fn check(&self, files: &Files, key: Option<&[u8]>) -> Result<Certificate, MonitorError> {
+    /// Checks that the image binds exactly these files and, with a public key, that its
+    /// signature is right; returns the certificate.
+    pub fn check(
+        &self,
+        files: &Files,
+        key: Option<&VerifyingKey>,
+    ) -> Result<Certificate, MonitorError> {
         let bad = |m: String| Err(MonitorError::Image(m));
-        if let Some(key) = key {
-            let ok = self
-                .tag
-                .as_deref()
-                .and_then(from_hex)
-                .is_some_and(|t| verify(key, &[self.body().as_bytes()], &t));
-            if !ok {
-                return bad("its tag is missing or not made with this key".into());
-            }
+        if key.is_some_and(|k| !self.verify(k)) {
+            return bad("its signature is missing or not made with this key's pair".into());
         }
         let same = |what: &str, want: &Option<String>, got: Option<&[u8]>| match (want, got) {
             (None, None) => Ok(()),
@@ -209,11 +190,16 @@ impl Monitor {
     pub fn from_image(
         image: &Image,
         files: &Files,
-        key: Option<&[u8]>,
+        key: Option<&VerifyingKey>,
     ) -> Result<Monitor, MonitorError> {
         let cert = image.check(files, key)?;
         let model = clfcert_input::model::parse_model(files.model.0, files.model.1)
             .map_err(|e| MonitorError::Input(e.to_string()))?;
+        if model.network.digest() != image.network_sha256 {
+            return Err(MonitorError::Image(
+                "the model file parses to another network than the one audited".into(),
+            ));
+        }
         let config = match files.config {
             None => Config::default(),
             Some(b) => {
@@ -227,7 +213,8 @@ impl Monitor {
     }
 
     /// [`Monitor::from_image`] from files: the image, the certificate, the model, the path
-    /// (a mission), the configuration and the key file (each optional one may be absent).
+    /// (a mission), the configuration and the image's public key file (each optional one may
+    /// be absent).
     pub fn load_image(
         image: &Path,
         certificate: &Path,
@@ -250,7 +237,7 @@ impl Monitor {
                 let t = String::from_utf8(read(k)?)
                     .map_err(|_| MonitorError::Input(format!("{}: not UTF-8", k.display())))?;
                 Some(
-                    parse_key(&t)
+                    crate::keys::verifying_key(&t)
                         .map_err(|e| MonitorError::Input(format!("{}: {e}", k.display())))?,
                 )
             }
@@ -264,6 +251,6 @@ impl Monitor {
             path: p.as_deref(),
             config: g.as_deref(),
         };
-        Monitor::from_image(&img, &files, key.as_deref())
+        Monitor::from_image(&img, &files, key.as_ref())
     }
 }

@@ -6,13 +6,20 @@
 //! answer sent back as a request fails its tag) and echo the request's sequence number.
 //!
 //! The monitor accepts a datagram only from the configured peer address, with the request
-//! magic, a valid tag, and a sequence number above every one accepted before (so a replayed
-//! or reordered datagram is refused). A refused datagram changes nothing: the monitor's state
-//! is untouched, a log line says why, and the sender gets a plain (unframed, untagged) JSON
-//! answer with verdict `emergency` and reason `link_rejected`, which a peer that checks tags
-//! ignores. No datagram stops the monitor.
+//! magic, a valid tag, and a sequence number above every one accepted before and above the
+//! link's floor (so a replayed or reordered datagram is refused). The sequence number is the
+//! sender's wall clock (`CLOCK_REALTIME`) in nanoseconds at sending, strictly increasing, and
+//! `clfcert-monitor` sets the floor to its own clock when it starts: so a controller that
+//! restarts goes on without a handshake, a lost answer is retried under a new number, and
+//! datagrams recorded before the monitor (re)started are refused. If the clock steps back,
+//! the link refuses until the controller's clock passes the last number accepted (fail-safe:
+//! no answer, no command). A refused datagram changes nothing: the monitor's state is
+//! untouched, the log counts it, and only the configured peer gets a plain (unframed,
+//! untagged) JSON answer with verdict `emergency` and reason `link_rejected`, which a peer
+//! that checks tags ignores (see [`crate::serve`] for the rate limits). No datagram stops
+//! the monitor.
 
-use crate::image::{tag, verify};
+use crate::keys::{tag, verify};
 use std::net::SocketAddr;
 
 pub const REQUEST: &[u8; 4] = b"CLFQ";
@@ -42,7 +49,8 @@ pub enum Refused {
     Tag { seq: u64 },
     /// Sequence number `seq` was accepted already (`seq` = the last).
     Replay { seq: u64 },
-    /// Sequence number `seq` is older than the last accepted, `last`.
+    /// Sequence number `seq` is older than the last accepted, or not above the link's
+    /// floor: `last`.
     Reordered { seq: u64, last: u64 },
 }
 
@@ -88,16 +96,27 @@ pub fn open<'a>(key: &[u8], magic: &[u8; 4], d: &'a [u8]) -> Result<(u64, &'a [u
 pub struct Link {
     key: Vec<u8>,
     peer: SocketAddr,
-    last: Option<u64>,
+    /// The last sequence number accepted, or the floor.
+    last: u64,
+    accepted: bool,
 }
 
 impl Link {
-    pub fn new(key: Vec<u8>, peer: SocketAddr) -> Link {
+    /// A link with `peer` under `key`, accepting sequence numbers above `floor`.
+    pub fn new(key: Vec<u8>, peer: SocketAddr, floor: u64) -> Link {
         Link {
             key,
             peer,
-            last: None,
+            last: floor,
+            accepted: false,
         }
+    }
+
+    /// The floor for a link that starts now: the wall clock in nanoseconds.
+    pub fn clock_floor() -> u64 {
+        std::time::SystemTime::now()
+            .duration_since(std::time::UNIX_EPOCH)
+            .map_or(0, |d| u64::try_from(d.as_nanos()).unwrap_or(u64::MAX))
     }
 
     /// Checks a datagram from `from`; only an accepted one advances the sequence.
@@ -110,12 +129,15 @@ impl Link {
             return Err(Refused::Peer(from));
         }
         let (seq, payload) = open(&self.key, REQUEST, d)?;
-        match self.last {
-            Some(last) if seq == last => return Err(Refused::Replay { seq }),
-            Some(last) if seq < last => return Err(Refused::Reordered { seq, last }),
-            _ => {}
+        let last = self.last;
+        if seq == last && self.accepted {
+            return Err(Refused::Replay { seq });
         }
-        self.last = Some(seq);
+        if seq <= last {
+            return Err(Refused::Reordered { seq, last });
+        }
+        self.last = seq;
+        self.accepted = true;
         Ok((seq, payload))
     }
 
@@ -132,7 +154,7 @@ mod tests {
     fn link() -> (Link, SocketAddr, Vec<u8>) {
         let key = vec![7u8; 32];
         let peer: SocketAddr = "127.0.0.1:4000".parse().unwrap();
-        (Link::new(key.clone(), peer), peer, key)
+        (Link::new(key.clone(), peer, 0), peer, key)
     }
 
     #[test]
@@ -163,5 +185,32 @@ mod tests {
         assert_eq!(l.accept(peer, b"shutdown"), Err(Refused::Framing));
         // None of the refusals advanced the sequence.
         assert!(l.accept(peer, &seal(&key, REQUEST, 4, b"w")).is_ok());
+    }
+
+    /// Regression (review): after a monitor restart the link accepted recorded datagrams
+    /// again; with the floor at the start's clock they are refused, and a controller that
+    /// restarts its clock-based numbering goes on.
+    #[test]
+    fn regression_the_floor_refuses_what_was_recorded_before_the_start() {
+        let key = vec![7u8; 32];
+        let peer: SocketAddr = "127.0.0.1:4000".parse().unwrap();
+        let recorded = seal(&key, REQUEST, 1_000, b"{}");
+        let mut l = Link::new(key.clone(), peer, 5_000);
+        assert_eq!(
+            l.accept(peer, &recorded),
+            Err(Refused::Reordered {
+                seq: 1_000,
+                last: 5_000
+            })
+        );
+        assert_eq!(
+            l.accept(peer, &seal(&key, REQUEST, 5_000, b"{}")),
+            Err(Refused::Reordered {
+                seq: 5_000,
+                last: 5_000
+            })
+        );
+        assert!(l.accept(peer, &seal(&key, REQUEST, 5_001, b"{}")).is_ok());
+        assert!(Link::clock_floor() > 1_700_000_000_000_000_000);
     }
 }

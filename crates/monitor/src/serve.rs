@@ -3,29 +3,105 @@
 //! Two transports: lines on standard input answered on standard output (a local pipe from a
 //! bridge process), and datagrams on a loopback UDP socket over the authenticated link
 //! ([`crate::link`]). Every request gets exactly one answer; a request that cannot be read
-//! is answered by the decision for a non-finite measurement (an Emergency, with `error`
-//! set), so a bridge never waits for an answer that does not come.
+//! (not JSON, not a request, empty, longer than [`MAX_REQUEST`]) is answered by the decision
+//! for a non-finite measurement (an Emergency, with `error` set), so a bridge never waits
+//! for an answer that does not come.
 //!
 //! The log is JSON lines: first `{"event":"start", …}` (written by the caller), then one line
-//! per request with the request and the decision, and one per refused datagram. Each line is
-//! written with one `write` call before the answer is sent, so the log survives a crash of
-//! the process (not a power loss: there is no fsync).
+//! per request with the request and the decision, each written with one `write` call before
+//! the answer is sent, so the log survives a crash of the process (not a power loss: there
+//! is no fsync). When a decision cannot be logged, the answer is still sent and then serving
+//! ends with the error (the process exits 74): a monitor does not run on without its record.
+//!
+//! Refused datagrams are not logged one by one (a flood must not fill the disk): the first
+//! refusal and then at most one summary per [`REFUSAL_LOG_PERIOD`] give their counts by
+//! kind, and a failed write of such a line is ignored. Only the configured peer gets an
+//! answer to a refused datagram, at most [`REFUSAL_ANSWERS`] a second; any other sender gets
+//! none (so two monitors cannot bounce refusals, and a spoofed source gains nothing).
 
 use crate::link::{Link, Refused};
 use crate::wire::{Request, ResetDone, Response};
 use crate::{Decision, Measurement, Monitor, Proof, Reason, Verdict};
 use std::io::{self, BufRead, Read, Write};
 use std::net::UdpSocket;
+use std::time::{Duration, Instant};
 
 /// The longest request read (a line or a datagram's payload); longer ones are answered as
 /// unreadable.
 pub const MAX_REQUEST: usize = 64 * 1024;
+/// How often refusals are summarised in the log, at most.
+pub const REFUSAL_LOG_PERIOD: Duration = Duration::from_secs(1);
+/// Answers to refused datagrams from the peer, at most, per second.
+pub const REFUSAL_ANSWERS: u32 = 20;
 
 pub struct Server {
     pub monitor: Monitor,
     log: Option<Box<dyn Write + Send>>,
     /// Requests answered (stdin: the answers' `seq`).
     count: u64,
+}
+
+/// The refusals seen since the last summary, by kind.
+#[derive(Default)]
+struct Refusals {
+    peer: u64,
+    framing: u64,
+    tag: u64,
+    replay: u64,
+    reordered: u64,
+    logged: Option<Instant>,
+    /// Answers sent in the current second, and when it began.
+    answers: (u32, Option<Instant>),
+}
+
+impl Refusals {
+    fn count(&mut self, why: &Refused) {
+        *match why {
+            Refused::Peer(_) => &mut self.peer,
+            Refused::Framing => &mut self.framing,
+            Refused::Tag { .. } => &mut self.tag,
+            Refused::Replay { .. } => &mut self.replay,
+            Refused::Reordered { .. } => &mut self.reordered,
+        } += 1;
+    }
+
+    /// The summary to log now, if one is due.
+    fn summary(&mut self, last: &Refused, now: Instant) -> Option<serde_json::Value> {
+        if self
+            .logged
+            .is_some_and(|t| now.duration_since(t) < REFUSAL_LOG_PERIOD)
+        {
+            return None;
+        }
+        self.logged = Some(now);
+        let v = serde_json::json!({
+            "event": "refused",
+            "last": last.to_string(),
+            "counts": {"peer": self.peer, "framing": self.framing, "tag": self.tag,
+                       "replay": self.replay, "reordered": self.reordered},
+        });
+        *self = Refusals {
+            logged: self.logged,
+            answers: self.answers,
+            ..Refusals::default()
+        };
+        Some(v)
+    }
+
+    /// Whether another answer to a refused datagram may be sent now.
+    fn may_answer(&mut self, now: Instant) -> bool {
+        let (n, since) = &mut self.answers;
+        if since.is_none_or(|t| now.duration_since(t) >= Duration::from_secs(1)) {
+            *n = 0;
+            *since = Some(now);
+        }
+        if *n < REFUSAL_ANSWERS {
+            *n += 1;
+            true
+        } else {
+            false
+        }
+    }
 }
 
 impl Server {
@@ -37,20 +113,33 @@ impl Server {
         }
     }
 
-    fn log(&mut self, entry: serde_json::Value) -> io::Result<()> {
+    fn log(&mut self, entry: &serde_json::Value) -> io::Result<()> {
         match &mut self.log {
             Some(f) => f.write_all(format!("{entry}\n").as_bytes()),
             None => Ok(()),
         }
     }
 
-    /// Answers one request, numbered `seq` in the answer, and logs both.
-    pub fn handle(&mut self, seq: u64, line: &str) -> io::Result<String> {
+    /// Answers one request (`line`, or `Err(why)` for one that could not be read), numbered
+    /// `seq` in the answer, and logs both: the answer, and whether the log line was written.
+    pub fn handle(&mut self, seq: u64, line: Result<&str, &str>) -> (String, io::Result<()>) {
         self.count += 1;
-        let response = match Request::parse(line) {
-            Ok(Request::Reset) => {
-                self.monitor.reset();
-                serde_json::to_value(ResetDone { seq, reset: true })
+        let parsed = line.map_err(str::to_string).and_then(Request::parse);
+        let response = match parsed {
+            Ok(Request::Reset(session)) => {
+                let done = match session {
+                    None => {
+                        self.monitor.reset();
+                        Ok(())
+                    }
+                    Some(id) => self.monitor.new_session(id),
+                };
+                serde_json::to_value(ResetDone {
+                    seq,
+                    reset: done.is_ok(),
+                    session: self.monitor.session(),
+                    error: done.err().map(|e| e.to_string()),
+                })
             }
             Ok(Request::Check(w)) => {
                 let d = self.monitor.check(&w.measurement(), w.u);
@@ -62,25 +151,20 @@ impl Server {
             }
         }
         .expect("answers serialize");
-        let request = serde_json::from_str::<serde_json::Value>(line)
-            .unwrap_or_else(|_| serde_json::Value::String(line.to_string()));
-        self.log(
-            serde_json::json!({ "event": "decision", "request": request, "response": &response }),
-        )?;
-        Ok(response.to_string())
+        let request = match line {
+            Ok(l) => serde_json::from_str::<serde_json::Value>(l)
+                .unwrap_or_else(|_| serde_json::Value::String(l.to_string())),
+            Err(why) => serde_json::Value::String(format!("({why})")),
+        };
+        let logged = self.log(
+            &serde_json::json!({ "event": "decision", "request": request, "response": &response }),
+        );
+        (response.to_string(), logged)
     }
 
     /// The answer to a request that cannot be read: what a non-finite measurement gets.
     fn not_understood(&mut self) -> Decision {
-        let nan = Measurement {
-            d: f64::NAN,
-            theta: f64::NAN,
-            speed: f64::NAN,
-            kappa: f64::NAN,
-            t: f64::NAN,
-            err_d: 0.0,
-            err_theta: 0.0,
-        };
+        let nan = Measurement::new(f64::NAN, f64::NAN, f64::NAN, f64::NAN, f64::NAN);
         self.monitor.check(&nan, 0.0)
     }
 
@@ -89,41 +173,36 @@ impl Server {
         let mut buf = Vec::new();
         loop {
             buf.clear();
-            // One line, but never more than MAX_REQUEST + 1 bytes of it in memory.
-            let n = (&mut input)
-                .take(MAX_REQUEST as u64 + 1)
-                .read_until(b'\n', &mut buf)?;
+            let (n, whole) = read_line(&mut input, &mut buf)?;
             if n == 0 {
                 return Ok(());
             }
-            let too_long = buf.len() > MAX_REQUEST && buf.last() != Some(&b'\n');
-            if too_long {
-                let mut rest = Vec::new();
-                input.read_until(b'\n', &mut rest)?;
-            }
             // Invalid UTF-8 is not valid JSON: answered as unreadable, never dropped.
             let text = String::from_utf8_lossy(&buf);
-            let line = if too_long {
-                "(a request longer than 64 KiB)"
+            let line = if whole {
+                Ok(text.trim())
             } else {
-                text.trim()
+                Err("a request longer than 64 KiB")
             };
-            let out = self.handle(self.count + 1, line)?;
+            let (out, logged) = self.handle(self.count + 1, line);
             writeln!(output, "{out}")?;
             output.flush()?;
+            logged?;
         }
     }
 
-    /// Serves datagrams on `socket` over `link`, for ever (the process ends on a signal).
+    /// Serves datagrams on `socket` over `link`, for ever (the process ends on a signal, or
+    /// when a decision cannot be logged).
     pub fn udp(&mut self, socket: &UdpSocket, link: &mut Link) -> io::Result<()> {
         let mut buf = vec![0u8; MAX_REQUEST + crate::link::OVERHEAD + 1];
+        let mut refusals = Refusals::default();
         loop {
             let (n, from) = match socket.recv_from(&mut buf) {
                 Ok(x) => x,
                 Err(e) => {
-                    self.log(
-                        serde_json::json!({"event": "receive_error", "error": e.to_string()}),
-                    )?;
+                    let _ = self.log(
+                        &serde_json::json!({"event": "receive_error", "error": e.to_string()}),
+                    );
                     continue;
                 }
             };
@@ -132,21 +211,50 @@ impl Server {
                 Ok((seq, payload)) => {
                     let text = String::from_utf8_lossy(payload);
                     let line = if payload.len() > MAX_REQUEST {
-                        "(a request longer than 64 KiB)"
+                        Err("a request longer than 64 KiB")
                     } else {
-                        text.trim()
+                        Ok(text.trim())
                     };
-                    let out = self.handle(seq, line)?;
+                    let (out, logged) = self.handle(seq, line);
                     let _ = socket.send_to(&link.answer(seq, out.as_bytes()), from);
+                    logged?;
                 }
                 Err(why) => {
-                    self.log(serde_json::json!({
-                        "event": "refused",
-                        "from": from.to_string(),
-                        "why": why.to_string(),
-                    }))?;
-                    let _ = socket.send_to(refusal(&why).as_bytes(), from);
+                    refusals.count(&why);
+                    let now = Instant::now();
+                    if let Some(entry) = refusals.summary(&why, now) {
+                        let _ = self.log(&entry);
+                    }
+                    // Only the peer hears of it, and not faster than REFUSAL_ANSWERS a second.
+                    if !matches!(why, Refused::Peer(_)) && refusals.may_answer(now) {
+                        let _ = socket.send_to(refusal(&why).as_bytes(), from);
+                    }
                 }
+            }
+        }
+    }
+}
+
+/// Reads one line into `buf`, keeping at most [`MAX_REQUEST`] + 1 bytes of it: the bytes
+/// read and whether the line was whole (the rest of a longer one is discarded in chunks).
+fn read_line<R: BufRead>(input: &mut R, buf: &mut Vec<u8>) -> io::Result<(usize, bool)> {
+    let n = Read::take(&mut *input, MAX_REQUEST as u64 + 1).read_until(b'\n', buf)?;
+    if n <= MAX_REQUEST || buf.last() == Some(&b'\n') {
+        return Ok((n, true));
+    }
+    loop {
+        let chunk = input.fill_buf()?;
+        if chunk.is_empty() {
+            return Ok((n, false));
+        }
+        match chunk.iter().position(|&b| b == b'\n') {
+            Some(i) => {
+                input.consume(i + 1);
+                return Ok((n, false));
+            }
+            None => {
+                let len = chunk.len();
+                input.consume(len);
             }
         }
     }
@@ -160,7 +268,31 @@ pub fn refusal(why: &Refused) -> String {
         reason: Reason::LinkRejected,
         steer: 0.0,
         proof: Proof::None,
+        command: 0,
     };
     serde_json::to_string(&Response::new(why.seq(), d, Some(why.to_string())))
         .expect("answers serialize")
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Regression (review): the rest of an overlong line was read whole into memory.
+    #[test]
+    fn regression_an_overlong_line_is_discarded_in_chunks() {
+        let mut text = vec![b'x'; 3 * MAX_REQUEST];
+        text.extend_from_slice(b"\nnext\n");
+        // A reader with a small buffer: the discard goes chunk by chunk.
+        let mut input = io::BufReader::with_capacity(4096, &text[..]);
+        let mut buf = Vec::new();
+        assert_eq!(
+            read_line(&mut input, &mut buf).unwrap(),
+            (MAX_REQUEST + 1, false)
+        );
+        assert!(buf.len() <= MAX_REQUEST + 1);
+        buf.clear();
+        assert_eq!(read_line(&mut input, &mut buf).unwrap(), (5, true));
+        assert_eq!(buf, b"next\n");
+    }
 }

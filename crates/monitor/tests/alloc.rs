@@ -26,37 +26,22 @@ fn check_never_allocates() {
     let mut seen = [0usize; 3];
     let mut decisions = [None; 64];
     // Warm up once (nothing is lazily allocated, but make the point explicit).
-    let _ = m.check(
-        &Measurement {
-            d: 0.0,
-            theta: 0.0,
-            speed: 0.5,
-            kappa: 0.25,
-            t: -1.0,
-            err_d: 0.0,
-            err_theta: 0.0,
-        },
-        0.0,
-    );
+    let _ = m.check(&Measurement::new(0.0, 0.0, 0.5, 0.25, -1.0), 0.0);
     m.reset();
     let before = ALLOCS.load(Ordering::SeqCst);
     let mut x = [0.0f64, 0.1f64];
     for k in 0..400usize {
-        let meas = Measurement {
-            d: x[0],
-            // A NaN measurement now and then (emergencies).
-            theta: if k % 97 == 96 { f64::NAN } else { x[1] },
-            speed: 0.5,
-            kappa: 0.25,
-            t: k as f64 * 0.01,
-            err_d: 0.0,
-            err_theta: 0.0,
-        };
+        // A NaN measurement now and then (emergencies).
+        let theta = if k % 97 == 96 { f64::NAN } else { x[1] };
+        let meas = Measurement::new(x[0], theta, 0.5, 0.25, k as f64 * 0.01);
         // Hard left always (accepts, then vetoes), a NaN proposal now and then (a veto).
         let u = if k % 89 == 88 { f64::NAN } else { 0.785 };
         let d = m.check(&meas, u);
         seen[d.verdict as usize] += 1;
         decisions[k % 64] = Some(d);
+        if d.verdict == Verdict::Emergency {
+            m.reset(); // an Emergency latches
+        }
         for _ in 0..100 {
             let h = 1e-4;
             let dd = 0.5 * x[1].sin();

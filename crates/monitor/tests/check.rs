@@ -143,6 +143,10 @@ fn non_finite_stale_and_jumping_measurements() {
             (d.verdict, d.reason),
             (Verdict::Emergency, Reason::NonFiniteInput)
         );
+        // The Emergency latches until a reset.
+        let d = m.check(&meas(0.0, 0.0, 0.0), 0.0);
+        assert_eq!((d.verdict, d.reason), (Verdict::Emergency, Reason::Latched));
+        m.reset();
     }
     // A non-finite proposal for a sound measurement: a certified fallback.
     for (k, bad) in [f64::NAN, f64::INFINITY, f64::NEG_INFINITY]
@@ -177,7 +181,8 @@ fn non_finite_stale_and_jumping_measurements() {
     let mut x = meas(0.0, 0.0, 0.0);
     x.speed = 0.8;
     assert_eq!(m.check(&x, 0.0).reason, Reason::SpeedOutOfRange);
-    let mut x = meas(0.0, 0.0, 0.0);
+    m.reset();
+    let mut x = meas(0.0, 0.0, 0.1);
     x.kappa = 0.4;
     assert_eq!(m.check(&x, 0.0).reason, Reason::CurvatureOutOfRange);
     // A measurement too late for the previous proof: no induction, but V ≤ c_m well inside
@@ -185,4 +190,80 @@ fn non_finite_stale_and_jumping_measurements() {
     let mut m = monitor();
     m.check(&meas(0.0, 0.0, 1.0), 0.07);
     assert_eq!(m.check(&meas(0.0, 0.0, 1.5), 0.07).verdict, Verdict::Accept);
+}
+
+/// Regression (campaign): stepping t by exactly dt_max (12 ms) ended 528 of 600 runs in
+/// `stale_measurement`; times made by repeated addition now keep the induction, and a gap a
+/// little longer than dt_max still loses it.
+#[test]
+fn regression_a_period_of_exactly_dt_max_keeps_the_induction() {
+    let mut m = monitor();
+    let dt = m.config.dt_max;
+    let mut t = 3.0;
+    for k in 0..600 {
+        let d = m.check(&meas(0.0, 0.0, t), 0.0747);
+        assert_eq!(d.verdict, Verdict::Accept, "step {k}: {d:?}");
+        t += dt;
+    }
+    // 1e-6 s late: no induction, but V ≤ c_m well inside still proves the step...
+    let d = m.check(&meas(0.0, 0.0, t - dt + dt * 1.0001), 0.0747);
+    assert_eq!(d.verdict, Verdict::Accept, "{d:?}");
+}
+
+/// The speed and curvature as the car sees them: a measured speed must lie in the certified
+/// range with its error bound; the curvature may be off the certified one by float noise
+/// (`kappa_tolerance`), never more.
+#[test]
+fn speed_error_and_curvature_tolerance() {
+    // The circle's certificate is for v = 0.5 exactly.
+    let mut m = monitor();
+    let mut x = meas(0.0, 0.0, 0.0);
+    x.speed = 0.5000000001;
+    assert_eq!(m.check(&x, 0.0).reason, Reason::SpeedOutOfRange);
+    let mut m = monitor();
+    let mut x = meas(0.0, 0.0, 0.0);
+    x.err_speed = 0.01; // a true 0.51 reported as 0.5: refused, not silently accepted
+    assert_eq!(m.check(&x, 0.0).reason, Reason::SpeedOutOfRange);
+    let mut m = common::with(Config {
+        speed_error: 0.01,
+        ..Config::default()
+    });
+    assert_eq!(
+        m.check(&meas(0.0, 0.0, 0.0), 0.0).reason,
+        Reason::SpeedOutOfRange
+    );
+    // κ = 0.2500001 on the circle (κ = 0.25): within the tolerance; 0.2501 is another path.
+    let mut m = monitor();
+    let mut x = meas(0.0, 0.0, 0.0);
+    x.kappa = 0.2500001;
+    assert_eq!(m.check(&x, 0.07).verdict, Verdict::Accept);
+    let mut m = monitor();
+    x.kappa = 0.2501;
+    assert_eq!(m.check(&x, 0.07).reason, Reason::CurvatureOutOfRange);
+}
+
+/// A certified speed interval: a measured speed inside it with its error is accepted. (The
+/// guard is made up for the test of the speed check: the fixture is certified for v = 0.5.)
+#[test]
+fn a_certified_speed_interval_admits_measured_speeds_with_their_error() {
+    let f = fx();
+    let guard = clfcert_monitor::Guard {
+        speed: clfcert_core::arith::Ivl::new(0.45, 0.55),
+        ..f.guard
+    };
+    let config = Config {
+        speed_error: 0.02,
+        ..Config::default()
+    };
+    let mk = || Monitor::new(f.network.clone(), guard, config).unwrap();
+    let at = |v: f64| {
+        let mut x = meas(0.0, 0.0, 0.0);
+        x.speed = v;
+        mk().check(&x, 0.0).reason
+    };
+    assert_ne!(at(0.50), Reason::SpeedOutOfRange);
+    assert_ne!(at(0.475), Reason::SpeedOutOfRange);
+    assert_ne!(at(0.525), Reason::SpeedOutOfRange);
+    assert_eq!(at(0.46), Reason::SpeedOutOfRange);
+    assert_eq!(at(0.54), Reason::SpeedOutOfRange);
 }

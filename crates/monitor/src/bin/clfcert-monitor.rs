@@ -3,15 +3,23 @@
 //!
 //! ```text
 //! clfcert-monitor run --image IMAGE --certificate CERT --model MODEL [--path PATH]
-//!                     [--config MONITOR.toml] [--key KEY] [--log FILE]
-//!                     [--udp 127.0.0.1:PORT --peer 127.0.0.1:PORT]
-//! clfcert-monitor keygen KEY
+//!                     [--config MONITOR.toml] [--image-key PUBLIC] [--log FILE]
+//!                     [--udp 127.0.0.1:PORT --peer 127.0.0.1:PORT --link-key KEY]
+//! clfcert-monitor keygen link KEY
+//! clfcert-monitor keygen image SECRET PUBLIC
 //! ```
 //!
 //! `run` serves JSON lines on stdin (answers on stdout) or, with `--udp`, datagrams over the
-//! authenticated link from `--peer` only (which needs `--key`). Exit status: 0 at the end of
-//! the input, 1 when the image does not match the files (it refuses to start), 64 for bad
-//! arguments, 65 for unreadable files, 70 for an output that cannot be written.
+//! authenticated link from `--peer` only, under the link key. With `--image-key` (the audit
+//! station's public key) the image must carry a valid signature. `keygen link` writes a
+//! random link key (for the controller and the monitor), `keygen image` an Ed25519 pair (the
+//! secret stays at the audit station, for `clfcert monitor-image --signing-key`; the public
+//! one goes on the car). Keys are written with mode 0600 and never overwrite a file.
+//!
+//! Exit status: 0 at the end of the input; 1 when the image does not match the files (it
+//! refuses to start); 64 bad arguments; 65 an unreadable or invalid file; 71 no randomness,
+//! or the socket cannot be bound; 73 a key or the log cannot be created; 74 an answer or a
+//! log line cannot be written while serving.
 
 use clfcert_monitor::link::Link;
 use clfcert_monitor::serve::Server;
@@ -21,8 +29,10 @@ use std::net::{SocketAddr, UdpSocket};
 use std::path::PathBuf;
 
 const USAGE: &str = "usage: clfcert-monitor run --image IMAGE --certificate CERT --model MODEL \
-[--path PATH] [--config FILE] [--key KEY] [--log FILE] [--udp ADDR --peer ADDR]\n       \
-clfcert-monitor keygen KEY";
+[--path PATH] [--config FILE] [--image-key PUBLIC] [--log FILE] \
+[--udp ADDR --peer ADDR --link-key KEY]\n       \
+clfcert-monitor keygen link KEY\n       \
+clfcert-monitor keygen image SECRET PUBLIC";
 
 #[derive(Default)]
 struct Args {
@@ -31,7 +41,8 @@ struct Args {
     model: Option<PathBuf>,
     path: Option<PathBuf>,
     config: Option<PathBuf>,
-    key: Option<PathBuf>,
+    image_key: Option<PathBuf>,
+    link_key: Option<PathBuf>,
     log: Option<PathBuf>,
     udp: Option<SocketAddr>,
     peer: Option<SocketAddr>,
@@ -63,7 +74,8 @@ fn parse(args: &[String]) -> Result<Args, String> {
             "--model" => a.model = Some(value()?.into()),
             "--path" => a.path = Some(value()?.into()),
             "--config" => a.config = Some(value()?.into()),
-            "--key" => a.key = Some(value()?.into()),
+            "--image-key" => a.image_key = Some(value()?.into()),
+            "--link-key" => a.link_key = Some(value()?.into()),
             "--log" => a.log = Some(value()?.into()),
             "--udp" => a.udp = Some(addr(value()?, "--udp")?),
             "--peer" => a.peer = Some(addr(value()?, "--peer")?),
@@ -73,28 +85,32 @@ fn parse(args: &[String]) -> Result<Args, String> {
     if a.image.is_none() || a.certificate.is_none() || a.model.is_none() {
         return Err("--image, --certificate and --model are needed".into());
     }
-    if a.udp.is_some() && (a.peer.is_none() || a.key.is_none()) {
+    if a.udp.is_some() && (a.peer.is_none() || a.link_key.is_none()) {
         return Err(
-            "--udp needs --peer (the one address served) and --key (the link's key)".into(),
+            "--udp needs --peer (the one address served) and --link-key (the link's key)".into(),
         );
     }
-    if a.udp.is_none() && a.peer.is_some() {
-        return Err("--peer goes with --udp".into());
+    if a.udp.is_none() && (a.peer.is_some() || a.link_key.is_some()) {
+        return Err("--peer and --link-key go with --udp".into());
     }
     Ok(a)
 }
 
-fn keygen(file: &str) -> i32 {
+fn random32() -> Result<[u8; 32], i32> {
     let mut key = [0u8; 32];
     let got = std::fs::File::open("/dev/urandom").and_then(|mut f| {
         use std::io::Read;
         f.read_exact(&mut key)
     });
-    if let Err(e) = got {
+    got.map(|()| key).map_err(|e| {
         eprintln!("clfcert-monitor: no randomness from /dev/urandom: {e}");
-        return 70;
-    }
-    let text = clfcert_monitor::image::hex(&key) + "\n";
+        71
+    })
+}
+
+/// Writes a new key file (mode 0600, never over an existing file).
+fn write_key(file: &str, bytes: &[u8]) -> Result<(), i32> {
+    let text = clfcert_monitor::keys::hex(bytes) + "\n";
     let mut o = std::fs::OpenOptions::new();
     o.write(true).create_new(true);
     #[cfg(unix)]
@@ -102,30 +118,50 @@ fn keygen(file: &str) -> i32 {
         use std::os::unix::fs::OpenOptionsExt;
         o.mode(0o600);
     }
-    match o.open(file).and_then(|mut f| f.write_all(text.as_bytes())) {
-        Ok(()) => 0,
-        Err(e) => {
+    o.open(file)
+        .and_then(|mut f| f.write_all(text.as_bytes()))
+        .map_err(|e| {
             eprintln!(
                 "clfcert-monitor: cannot create {file}: {e} (an existing key is never overwritten)"
             );
             73
+        })
+}
+
+fn keygen(args: &[String]) -> i32 {
+    let done = match args {
+        [kind, file] if kind == "link" => random32().and_then(|k| write_key(file, &k)),
+        [kind, secret, public] if kind == "image" => random32().and_then(|seed| {
+            let sk = ed25519_dalek::SigningKey::from_bytes(&seed);
+            write_key(secret, &seed)?;
+            write_key(public, sk.verifying_key().as_bytes())
+        }),
+        _ => {
+            eprintln!("{USAGE}");
+            Err(64)
         }
-    }
+    };
+    done.err().unwrap_or(0)
+}
+
+fn read_key<K>(file: &std::path::Path, parse: fn(&str) -> Result<K, String>) -> Result<K, i32> {
+    std::fs::read_to_string(file)
+        .map_err(|e| e.to_string())
+        .and_then(|t| parse(&t))
+        .map_err(|e| {
+            eprintln!("clfcert-monitor: {}: {e}", file.display());
+            65
+        })
 }
 
 fn run(a: Args) -> i32 {
-    let key_bytes = match &a.key {
-        None => None,
-        Some(k) => match std::fs::read_to_string(k)
-            .map_err(|e| e.to_string())
-            .and_then(|t| clfcert_monitor::image::parse_key(&t))
-        {
-            Ok(k) => Some(k),
-            Err(e) => {
-                eprintln!("clfcert-monitor: {}: {e}", k.display());
-                return 65;
-            }
-        },
+    let link_key = match a
+        .link_key
+        .as_deref()
+        .map(|k| read_key(k, clfcert_monitor::keys::link_key))
+    {
+        Some(Err(code)) => return code,
+        other => other.map(|k| k.expect("checked")),
     };
     let monitor = match Monitor::load_image(
         a.image.as_deref().expect("checked"),
@@ -133,7 +169,7 @@ fn run(a: Args) -> i32 {
         a.model.as_deref().expect("checked"),
         a.path.as_deref(),
         a.config.as_deref(),
-        a.key.as_deref(),
+        a.image_key.as_deref(),
     ) {
         Ok(m) => m,
         Err(MonitorError::Input(e)) => {
@@ -167,17 +203,19 @@ fn run(a: Args) -> i32 {
         },
     };
     let mut server = Server::new(monitor, log);
-    let served = match (a.udp, a.peer, key_bytes) {
+    let served = match (a.udp, a.peer, link_key) {
         (Some(addr), Some(peer), Some(key)) => match UdpSocket::bind(addr) {
             Ok(socket) => {
+                // The floor before the address is announced: a peer that reads it numbers above.
+                let floor = Link::clock_floor();
                 if let Ok(local) = socket.local_addr() {
                     eprintln!("clfcert-monitor: listening on {local}, for {peer}");
                 }
-                server.udp(&socket, &mut Link::new(key, peer))
+                server.udp(&socket, &mut Link::new(key, peer, floor))
             }
             Err(e) => {
                 eprintln!("clfcert-monitor: cannot bind {addr}: {e}");
-                return 70;
+                return 71;
             }
         },
         _ => server.stdio(std::io::stdin().lock(), std::io::stdout().lock()),
@@ -186,7 +224,7 @@ fn run(a: Args) -> i32 {
         Ok(()) => 0,
         Err(e) => {
             eprintln!("clfcert-monitor: {e}");
-            70
+            74
         }
     }
 }
@@ -201,7 +239,7 @@ fn main() {
                 64
             }
         },
-        Some("keygen") if args.len() == 2 => keygen(&args[1]),
+        Some("keygen") => keygen(&args[1..]),
         Some("--help" | "-h" | "help") => {
             println!("{USAGE}");
             0

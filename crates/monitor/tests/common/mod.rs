@@ -69,15 +69,7 @@ pub fn with(config: Config) -> Monitor {
 }
 
 pub fn meas(d: f64, theta: f64, t: f64) -> Measurement {
-    Measurement {
-        d,
-        theta,
-        speed: 0.5,
-        kappa: 0.25,
-        t,
-        err_d: 0.0,
-        err_theta: 0.0,
-    }
+    Measurement::new(d, theta, 0.5, 0.25, t)
 }
 
 /// V at a point (binary64).
