@@ -181,7 +181,7 @@ ClfcertStatus clfcert_monitor_check(struct ClfcertMonitor *monitor,
 ClfcertStatus clfcert_monitor_reset(struct ClfcertMonitor *monitor);
 
 /**
- * Starts a new session `id` (which must differ from the current one: a replayed session
+ * Starts a new session `id` (which must be above the current one: a replayed session
  * start is refused with `CLFCERT_STATUS_SESSION_REUSED`): a reset that also forgets the
  * time of the last measurement.
  *

@@ -7,6 +7,7 @@
 #   gcc-aarch64-linux-gnu, libc6-dev-arm64-cross, qemu-user :
 #                            the monitor for the car's aarch64 boards, built and tested under
 #                            qemu (scripts/aarch64.sh), with Rust's aarch64 standard library
+#   python3-venv (if python3 has no venv) : the Python package's tests
 set -euo pipefail
 packages=(libgmp-dev libmpfr-dev libz3-dev gcc libc6-dev gcc-aarch64-linux-gnu libc6-dev-arm64-cross qemu-user)
 missing=()
@@ -21,6 +22,15 @@ else
   echo "install-deps: installing ${missing[*]}"
   $sudo apt-get update -qq
   DEBIAN_FRONTEND=noninteractive $sudo apt-get install -y -qq --no-install-recommends "${missing[@]}"
+fi
+# Python's venv for the Python package's tests (scripts/python-tests.sh): Debian splits it
+# out of python3.
+if command -v python3 >/dev/null 2>&1 && ! python3 -c 'import venv, ensurepip' 2>/dev/null; then
+  sudo=""
+  if [ "$(id -u)" -ne 0 ]; then sudo="sudo"; fi
+  echo "install-deps: installing python3-venv"
+  $sudo apt-get update -qq
+  DEBIAN_FRONTEND=noninteractive $sudo apt-get install -y -qq --no-install-recommends python3-venv
 fi
 # The Rust standard library for the monitor's cross target.
 if command -v rustup >/dev/null 2>&1; then

@@ -53,6 +53,9 @@ pub struct Budget {
     /// Wall-clock deadline.
     #[serde(skip)]
     pub deadline: Option<Instant>,
+    /// Set from another thread to stop early, as at the deadline ([`Stop::Interrupted`]).
+    #[serde(skip)]
+    pub cancel: crate::cancel::Cancel,
     /// The memory the search tree may take, in bytes ([`BYTES_PER_BOX`] per box kept and
     /// [`BYTES_PER_JUDGED`] per box of the level being judged): a level that would exceed
     /// it is judged only in part and the rest stays open ([`Stop::Memory`]).
@@ -77,12 +80,25 @@ impl Default for Budget {
             max_boxes: 20_000_000,
             min_width: 1e-6,
             deadline: None,
+            cancel: crate::cancel::Cancel::default(),
             max_memory: DEFAULT_MAX_MEMORY,
         }
     }
 }
 
 impl Budget {
+    /// Why the search must stop now, if it must: the deadline passed or the run was
+    /// cancelled.
+    pub fn expired(&self) -> Option<Stop> {
+        if self.cancel.is_set() {
+            Some(Stop::Interrupted)
+        } else if self.deadline.is_some_and(|d| Instant::now() >= d) {
+            Some(Stop::Timeout)
+        } else {
+            None
+        }
+    }
+
     /// How many boxes of a level of `frontier` boxes may be judged with `tree` boxes kept:
     /// each judged box may add two boxes to the tree.
     fn room_in_memory(&self, tree: usize, frontier: usize) -> usize {
@@ -101,6 +117,8 @@ pub enum Stop {
     MinWidth,
     /// The memory cap (`--max-memory`) was reached.
     Memory,
+    /// The run was cancelled (Ctrl-C in Python).
+    Interrupted,
 }
 
 /// A node of the search tree.
@@ -357,14 +375,10 @@ pub fn search_part<J: Judge>(
     let mut cex = None;
     while !frontier.is_empty() {
         progress.level(boxes, frontier.len());
-        let timed_out = budget.deadline.is_some_and(|d| Instant::now() >= d);
+        let expired = budget.expired();
         let room = budget.max_boxes.saturating_sub(boxes);
-        if timed_out || room == 0 {
-            stopped = Some(if timed_out {
-                Stop::Timeout
-            } else {
-                Stop::MaxBoxes
-            });
+        if expired.is_some() || room == 0 {
+            stopped = Some(expired.unwrap_or(Stop::MaxBoxes));
             break; // the frontier stays open
         }
         let fits = budget.room_in_memory(tree.boxes.len(), frontier.len());
@@ -380,13 +394,12 @@ pub fn search_part<J: Judge>(
                 Stop::MaxBoxes
             });
         }
-        let deadline = budget.deadline;
         let verdicts: Vec<Option<Judgement>> = frontier[..take]
             .par_iter()
             .map_init(
                 || judge.workspace(),
                 |ws, &i| {
-                    if deadline.is_some_and(|d| Instant::now() >= d) {
+                    if budget.expired().is_some() {
                         None
                     } else {
                         Some(judge.judge(&tree.boxes[i as usize], ws))
@@ -400,7 +413,7 @@ pub fn search_part<J: Judge>(
             let i = i as usize;
             let node = match v {
                 None => {
-                    stopped = Some(Stop::Timeout);
+                    stopped = Some(budget.expired().unwrap_or(Stop::Timeout));
                     Node::Leaf {
                         by: Method::Open,
                         bound: f64::NAN,

@@ -182,6 +182,7 @@ fn cover<J: bnb::Judge + Residual>(
 ) -> Search {
     let z = Z3Options {
         deadline: opts.budget.deadline,
+        cancel: opts.budget.cancel,
         ..opts.z3.unwrap_or_default()
     };
     let search = match opts.engine {

@@ -8,6 +8,7 @@
 //! which depends on none of this crate).
 pub mod analyze;
 pub mod bnb;
+pub mod cancel;
 pub mod certificate;
 pub mod certify;
 pub mod conditions;

@@ -32,6 +32,9 @@ pub struct Z3Options {
     /// The run's deadline: no query is sent after it, and each gets at most the time left.
     #[serde(skip)]
     pub deadline: Option<Instant>,
+    /// Set to stop: no query is sent after it.
+    #[serde(skip)]
+    pub cancel: crate::cancel::Cancel,
 }
 
 impl Default for Z3Options {
@@ -40,6 +43,7 @@ impl Default for Z3Options {
             timeout_ms: 5_000,
             depth: 3,
             deadline: None,
+            cancel: crate::cancel::Cancel::default(),
         }
     }
 }
@@ -48,6 +52,9 @@ impl Z3Options {
     /// The time-out of the next query: the per-query one, cut to the time left before the
     /// deadline; `None` once the deadline has passed.
     fn query_timeout(&self) -> Option<u32> {
+        if self.cancel.is_set() {
+            return None;
+        }
         let Some(d) = self.deadline else {
             return Some(self.timeout_ms);
         };

@@ -108,3 +108,23 @@ fn the_monitor_links_no_solver_no_mpfr_and_no_checker() {
     );
     assert!(tree("clfcert-monitor").contains("clfcert-core"));
 }
+
+/// The Python package is a leaf of the graph: no crate of the workspace depends on it, and
+/// PyO3 enters nowhere else.
+#[test]
+fn the_python_bindings_are_a_leaf() {
+    for package in [
+        "clfcert",
+        "clfcert-check",
+        "clfcert-monitor",
+        "clfcert-core",
+        "clfcert-input",
+        "clfcert-cert",
+    ] {
+        assert_none(package, &["clfcert-py", "pyo3", "numpy"]);
+    }
+    let py = tree("clfcert-py");
+    for needed in ["clfcert", "clfcert-check", "clfcert-monitor", "pyo3"] {
+        assert!(py.contains(needed), "clfcert-py should use {needed}");
+    }
+}

@@ -145,3 +145,41 @@ fn the_memory_cap_bounds_the_search_tree() {
         assert!(!s.open_boxes().is_empty());
     }
 }
+
+/// A cancelled run (Python's Ctrl-C) stops as at a deadline: soon, inconclusive, with the
+/// searches marked interrupted — never certified.
+#[test]
+fn a_cancelled_run_stops_soon_and_is_inconclusive() {
+    use clfcert::cancel::CancelGuard;
+    use clfcert::certify::{Options, certify};
+    let m = common::shipped("paper_car_2x64x64.json");
+    let p = clfcert_input::vehicle::load_vehicle(&common::path("certificates/paper_car.toml"))
+        .unwrap();
+    let setup = Setup::new(m.network.clone(), p, None);
+    let guard = CancelGuard::new();
+    let opts = Options {
+        budget: Budget {
+            cancel: guard.token(),
+            ..Budget::default()
+        },
+        ..Options::new(clfcert_cert::Claim::Invariance)
+    };
+    let t0 = Instant::now();
+    let outcome = std::thread::scope(|s| {
+        let run = s.spawn(|| certify(&setup, &opts, &Silent));
+        std::thread::sleep(Duration::from_millis(100));
+        guard.cancel();
+        run.join().unwrap()
+    });
+    let took = t0.elapsed();
+    assert_eq!(outcome.verdict, Verdict::Inconclusive);
+    assert!(
+        outcome
+            .conditions
+            .iter()
+            .any(|c| c.stopped == Some(Stop::Interrupted)),
+        "{:?}",
+        outcome.conditions.iter().map(|c| c.stopped).collect::<Vec<_>>()
+    );
+    assert!(took < Duration::from_secs(2), "{took:?}");
+}

@@ -55,7 +55,7 @@ fn fx() -> Fx {
     let model = common::shipped("paper_car_2x6.json");
     let params = load_vehicle(&common::path("certificates/paper_car.toml")).unwrap();
     let setup = Setup::new(model.network.clone(), params.clone(), model.controller);
-    let base = mission::base(&setup);
+    let base = mission::base(&setup, Default::default());
     let missions = ["straight", "circle", "avoidance"]
         .into_iter()
         .map(|name| {

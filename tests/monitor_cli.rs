@@ -161,7 +161,7 @@ fn regression_a_reset_keeps_the_clock_and_a_session_id_is_used_once() {
     );
     assert!(done(3).reset && done(3).session == 0);
     let refused = done(4);
-    assert!(!refused.reset && refused.error.unwrap().contains("new id"));
+    assert!(!refused.reset && refused.error.unwrap().contains("session ids increase"));
     assert!(done(5).reset && done(5).session == 7);
     assert_eq!(r(6).verdict, Verdict::Accept, "{}", lines[6]);
     assert!(!done(7).reset && done(7).session == 7);

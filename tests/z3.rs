@@ -157,7 +157,7 @@ fn decide(net: &Network, conds: &[ConditionKind]) -> clfcert::certify::Outcome {
         z3: Some(Z3Options {
             timeout_ms: 5_000,
             depth: 1,
-            deadline: None,
+            ..Z3Options::default()
         }),
         ..Options::new(conds.to_vec())
     };

@@ -116,12 +116,13 @@ pub fn run(a: Args) -> anyhow::Result<i32> {
             .timeout
             .map(|t| Instant::now() + Duration::from_secs_f64(t)),
         max_memory: a.max_memory.saturating_mul(1 << 20),
+        ..Budget::default()
     };
     let setup = Setup::new(model.network.clone(), params.clone(), controller);
     let z3 = (!a.no_z3).then_some(Z3Options {
         timeout_ms: a.z3_timeout,
         depth: a.z3_depth,
-        deadline: None,
+        ..Z3Options::default()
     });
     if a.engine == "z3" && a.no_z3 {
         return Err(usage("--engine z3 and --no-z3 contradict each other"));

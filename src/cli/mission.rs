@@ -282,11 +282,12 @@ pub fn run(a: Args) -> anyhow::Result<i32> {
         dt: a.dt,
         tol: a.tol,
         monitor,
+        ..Options::default()
     };
     let pool = rayon::ThreadPoolBuilder::new()
         .num_threads(a.threads.unwrap_or(0))
         .build()?;
-    let base = pool.install(|| mission::base(&setup));
+    let base = pool.install(|| mission::base(&setup, Default::default()));
     let checked: Vec<Checked> = loaded
         .iter()
         .map(|l| pool.install(|| mission::check(&setup, &base, &l.path, l.car, &opts)))

@@ -163,7 +163,7 @@ pub fn run(a: Args) -> anyhow::Result<i32> {
         .build()?;
     // The certified funnel (maximal ROA) and u_req, once for the model.
     let (funnel, tan_u_req) = pool.install(|| {
-        let base = mission::base(&setup);
+        let base = mission::base(&setup, Default::default());
         let ok = base.outcome.get(ConditionKind::Decrease).map(|c| c.verdict)
             == Some(Verdict::Certified);
         let opts = AnalyzeOptions::default();

@@ -47,6 +47,7 @@ fn stop(s: Stop) -> &'static str {
         Stop::Timeout => "--timeout reached",
         Stop::MinWidth => "--min-width reached",
         Stop::Memory => "--max-memory reached",
+        Stop::Interrupted => "interrupted",
     }
 }
 

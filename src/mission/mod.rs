@@ -21,7 +21,8 @@
 pub mod plot;
 
 use crate::analyze::{Analyzer, Extent, Options as AnalyzeOptions};
-use crate::bnb::Silent;
+use crate::bnb::{Budget, Silent};
+use crate::cancel::Cancel;
 use crate::certify::{Options as CertifyOptions, Outcome, certify};
 use crate::conditions::{Setup, Ws, jet};
 use crate::interval::iv;
@@ -47,6 +48,8 @@ pub struct Options {
     /// The runtime monitor's configuration (None: no monitor runs): c_m is then chosen so
     /// that the monitor's first check at the start passes (`clfcert_monitor::start_step`).
     pub monitor: Option<clfcert_monitor::Config>,
+    /// Stops the check early (its proofs are then inconclusive).
+    pub cancel: Cancel,
 }
 
 impl Default for Options {
@@ -58,6 +61,7 @@ impl Default for Options {
             dt: None,
             tol: 1e-3,
             monitor: Some(clfcert_monitor::Config::default()),
+            cancel: Cancel::default(),
         }
     }
 }
@@ -70,10 +74,25 @@ pub struct Base {
     pub figures: Vec<FigureCert>,
 }
 
-/// Proves the invariance claim (decrease, positivity, roa) and computes β*, β_in.
-pub fn base(setup: &Setup) -> Base {
-    let outcome = certify(setup, &CertifyOptions::new(Claim::Invariance), &Silent);
-    let opts = AnalyzeOptions::default();
+/// Proves the invariance claim (decrease, positivity, roa) and computes β*, β_in; `cancel`
+/// stops it early (Python's Ctrl-C; the results are then inconclusive).
+pub fn base(setup: &Setup, cancel: Cancel) -> Base {
+    let d = AnalyzeOptions::default();
+    let opts = AnalyzeOptions {
+        budget: Budget { cancel, ..d.budget },
+        ..d
+    };
+    let outcome = certify(
+        setup,
+        &CertifyOptions {
+            budget: Budget {
+                cancel,
+                ..Budget::default()
+            },
+            ..CertifyOptions::new(Claim::Invariance)
+        },
+        &Silent,
+    );
     let mut a = Analyzer::new(setup, &opts);
     let bs = a.beta_star().map(|f| f.value[0]);
     let bi = a.beta_in().map(|f| f.value[1]);
@@ -558,9 +577,14 @@ pub fn check(
         ));
     }
     let mut figures = Vec::new();
+    let d = AnalyzeOptions::default();
     let aopts = AnalyzeOptions {
         tol: opts.tol,
-        ..AnalyzeOptions::default()
+        budget: Budget {
+            cancel: opts.cancel,
+            ..d.budget
+        },
+        ..d
     };
     let mut a = Analyzer::new(setup, &aopts);
     let eps = opts

@@ -259,7 +259,7 @@ pub fn mission_fixture(name: &str) -> MissionFx {
     let params =
         clfcert_input::vehicle::load_vehicle(&path("certificates/paper_car.toml")).unwrap();
     let setup = Setup::new(model.network.clone(), params.clone(), model.controller);
-    let base = mission::base(&setup);
+    let base = mission::base(&setup, Default::default());
     let l = clfcert_input::path::files::load(&root().join("paths").join(name)).unwrap();
     let c = mission::check(&setup, &base, &l.path, l.car, &mission::Options::default());
     let cert = c
@@ -291,7 +291,7 @@ pub fn mission_base(vehicle: &str) -> &'static MissionBase {
     let m = shipped("paper_car_2x6.json");
     let p: Params = clfcert_input::vehicle::load_vehicle(&path(vehicle)).unwrap();
     let setup = Setup::new(m.network.clone(), p, None);
-    let base = clfcert::mission::base(&setup);
+    let base = clfcert::mission::base(&setup, Default::default());
     let b: &'static MissionBase = Box::leak(Box::new(MissionBase { setup, base }));
     all.push((vehicle.to_string(), b));
     b

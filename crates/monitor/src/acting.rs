@@ -151,19 +151,28 @@ impl History {
         if applied > self.last_seq || applied < self.applied {
             return Err(Broken::OutOfOrder);
         }
-        // A newer command that should have taken effect by now, and has not.
+        // A newer command that should have taken effect by now, and has not (the unknown
+        // entries of Emergencies carry no number the controller could echo: not counted).
         if self
             .newest()
-            .any(|c| c.seq > applied && Self::effective(c, t, latency))
+            .any(|c| c.seq > applied && !c.u.is_nan() && Self::effective(c, t, latency))
         {
             return Err(Broken::LatencyExceeded);
         }
         self.applied = applied;
-        Ok(self
-            .newest()
-            .find(|c| c.seq == applied)
-            .filter(|c| !c.u.is_nan())
-            .map(|c| Ivl::point(c.u)))
+        // The echoed command is in force, unless an Emergency came after it: the integrator
+        // may have steered as it saw fit since, with nothing to echo.
+        let mut pinned = None;
+        for c in self.newest() {
+            if c.seq == applied {
+                pinned = (!c.u.is_nan()).then(|| Ivl::point(c.u));
+                break;
+            }
+            if c.u.is_nan() {
+                break;
+            }
+        }
+        Ok(pinned)
     }
 }
 

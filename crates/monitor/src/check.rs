@@ -16,6 +16,9 @@ struct Context {
     acting: Ivl,
     /// The angles that may act before the new command does (acting now, or pending).
     before: Ivl,
+    /// The commands that may be in force now or take effect later (the servo's targets
+    /// until the next command, with the new one added).
+    targets: Ivl,
     /// The previous step's proof covers this instant.
     induction: bool,
     /// A previous proof exists but the gap exceeds its horizon: the period was missed.
@@ -33,6 +36,10 @@ impl Monitor {
             return self.emergency(Reason::ArithmeticFault, None);
         }
         if self.latched {
+            // Time still goes on: a measurement answered now cannot be replayed after a reset.
+            if m.t.is_finite() && self.last_t.is_none_or(|last| m.t > last) {
+                self.last_t = Some(m.t);
+            }
             return self.stop(Reason::Latched);
         }
         if let Some(r) = self.implausible(m) {
@@ -49,13 +56,13 @@ impl Monitor {
         }
         let clamped = u.clamp(-self.plant.max_steer, self.plant.max_steer);
         match self.prove_step(&ctx, clamped) {
-            Some((r, proof)) => {
+            Some(proved) => {
                 let (verdict, reason) = if clamped == u {
                     (Verdict::Accept, Reason::None)
                 } else {
                     (Verdict::Veto, Reason::SteeringOutOfRange)
                 };
-                self.accept(m.t, clamped, ctx.acting, r, proof, verdict, reason)
+                self.accept(&ctx, m.t, clamped, proved, verdict, reason)
             }
             None => {
                 let why = if ctx.late {
@@ -133,12 +140,9 @@ impl Monitor {
         let mut acting = match (self.config.servo_rate, gap) {
             (None, _) => in_force,
             // The servo moved from where it was towards the commands in force since then.
-            (Some(rate), Some((p, g))) => {
-                let to = self.history.in_force(p.t, lat).unwrap_or(full);
-                servo(p.acting, to, rate, g.minus_lower(0.0))
-                    .meet(full)
-                    .unwrap_or(full)
-            }
+            (Some(rate), Some((p, g))) => servo(p.acting, p.targets, rate, g.minus_lower(0.0))
+                .meet(full)
+                .unwrap_or(full),
             (Some(_), None) => full,
         };
         if m.steer.is_finite() {
@@ -185,6 +189,7 @@ impl Monitor {
             b,
             acting,
             before,
+            targets: pending.map_or(in_force, |p| p.hull(in_force)),
             induction,
             late,
         })
@@ -199,6 +204,7 @@ impl Monitor {
             self.prev = Some(Step {
                 t,
                 acting: self.full_range(),
+                targets: self.full_range(),
                 reach: None,
             });
         } else if let Some(p) = &mut self.prev {
@@ -221,14 +227,12 @@ impl Monitor {
         }
     }
 
-    #[allow(clippy::too_many_arguments)]
     fn accept(
         &mut self,
+        ctx: &Context,
         t: f64,
         u: f64,
-        acting: Ivl,
-        r: [Ivl; 2],
-        proof: Proof,
+        (r, proof): ([Ivl; 2], Proof),
         verdict: Verdict,
         reason: Reason,
     ) -> Decision {
@@ -236,7 +240,8 @@ impl Monitor {
         self.last_t = Some(t);
         self.prev = Some(Step {
             t,
-            acting,
+            acting: ctx.acting,
+            targets: ctx.targets.hull(Ivl::point(u)),
             reach: Some(r),
         });
         self.best = u;
@@ -274,8 +279,8 @@ impl Monitor {
         self.costs.sort_unstable_by(|a, b| a.0.total_cmp(&b.0));
         for k in 0..CANDIDATES {
             let u = self.grid[self.costs[k].1];
-            if let Some((r, proof)) = self.prove_step(ctx, u) {
-                return self.accept(m.t, u, ctx.acting, r, proof, Verdict::Veto, why);
+            if let Some(proved) = self.prove_step(ctx, u) {
+                return self.accept(ctx, m.t, u, proved, Verdict::Veto, why);
             }
         }
         let at = [Ivl::point(m.d), Ivl::point(m.theta)];

@@ -397,7 +397,7 @@ pub unsafe extern "C" fn clfcert_monitor_reset(monitor: *mut ClfcertMonitor) -> 
     }
 }
 
-/// Starts a new session `id` (which must differ from the current one: a replayed session
+/// Starts a new session `id` (which must be above the current one: a replayed session
 /// start is refused with `CLFCERT_STATUS_SESSION_REUSED`): a reset that also forgets the
 /// time of the last measurement.
 ///

@@ -10,21 +10,23 @@
 //! mission certificate, so the level guarded is the c_m the obstacle clearance was computed
 //! for): either by `clfcert monitor`, which runs the independent checker itself, or here
 //! from a [monitor image](image) that `clfcert monitor-image` writes after that audit and
-//! that binds the model, the certificate, the path and the configuration by SHA-256 (and,
-//! with a key, an HMAC tag). It holds the level, the parameter ranges the certificate was
-//! proved for and the configured assumptions; nothing in [`Monitor::check`] can widen them.
+//! that binds the model, the network as parsed, the certificate, the path and the
+//! configuration by SHA-256 (and, with the station's key, an Ed25519 signature). It holds
+//! the level, the parameter ranges the certificate was proved for and the configured
+//! assumptions; nothing in [`Monitor::check`] can widen them.
 //!
-//! Each check proves, for the proposed steering u, with T = latency + dt_max, the steering
-//! set U (what can act during the step: the angles that may be acting now, the commands that
-//! may still take effect, u, any servo ramp in between; [`acting`]), the certified speed,
-//! wheelbase and curvature ranges P:
-//! 1. a reach box R with B + [0, T]·F(R, U, P) ⊆ R (first-order Picard enclosure; B the
-//!    measurement box, F the interval extension of the Frenet dynamics), so the state stays
-//!    in R during the step;
+//! Each check ([`check`](Monitor::check), docs/monitor.md "The proof of one step") works out
+//! which steering angles may act ([`acting`]: the commands issued, their latency and order,
+//! the servo, the steering sensor and the echo), then proves for the proposed command u, over
+//! the certified speed, wheelbase and curvature ranges P, two phases: until u takes effect
+//! (at most `latency_max`) any of those angles or u, then u (with a servo, still the hull) up
+//! to the period's horizon ([`time::horizon`]):
+//! 1. reach boxes R_a, R_b by first-order Picard enclosures (B the measurement box, F the
+//!    interval extension of the Frenet dynamics), so the state stays in R = R_a ∪ R_b;
 //! 2. R ⊂ {‖x‖ < r_out} and |d|·κ_max < 1 on R;
-//! 3. (a) V ≤ c_m on R, or (b) ∇V·f ≤ −δ_s on R × U × P together with the induction
-//!    hypothesis that the state at the measurement lies in S_{c_m} (the previous step's
-//!    proof covers this instant).
+//! 3. per phase (a) V ≤ c_m on its box, or (b) ∇V·f ≤ −δ_s on it with V ≤ c_m at the phase's
+//!    start (for the first phase the induction hypothesis: the previous step's proof covers
+//!    this instant).
 //!
 //! All arithmetic is [`Ivl`] (round to nearest, one ulp outward) with the elementary
 //! enclosures of `clfcert_core::elementary` built from + − × only: sound on any IEEE binary64
@@ -201,6 +203,52 @@ pub struct Decision {
     pub command: u64,
 }
 
+impl Verdict {
+    /// The wire name (`"accept"`, `"veto"`, `"emergency"`).
+    pub fn as_str(self) -> &'static str {
+        match self {
+            Verdict::Accept => "accept",
+            Verdict::Veto => "veto",
+            Verdict::Emergency => "emergency",
+        }
+    }
+}
+
+impl Reason {
+    /// The wire name (`"none"`, `"would_leave"`, …).
+    pub fn as_str(self) -> &'static str {
+        match self {
+            Reason::None => "none",
+            Reason::OutsideCertifiedSet => "outside_certified_set",
+            Reason::WouldLeave => "would_leave",
+            Reason::SpeedOutOfRange => "speed_out_of_range",
+            Reason::CurvatureOutOfRange => "curvature_out_of_range",
+            Reason::NonFiniteInput => "non_finite_input",
+            Reason::StaleMeasurement => "stale_measurement",
+            Reason::MeasurementJump => "measurement_jump",
+            Reason::NoCertifiedInput => "no_certified_input",
+            Reason::SteeringOutOfRange => "steering_out_of_range",
+            Reason::ArithmeticFault => "arithmetic_fault",
+            Reason::LinkRejected => "link_rejected",
+            Reason::Latched => "latched",
+            Reason::SteeringFeedback => "steering_feedback",
+            Reason::OutOfOrder => "out_of_order",
+            Reason::LatencyExceeded => "latency_exceeded",
+        }
+    }
+}
+
+impl Proof {
+    /// The wire name (`"none"`, `"level"`, `"decrease"`).
+    pub fn as_str(self) -> &'static str {
+        match self {
+            Proof::None => "none",
+            Proof::Level => "level",
+            Proof::Decrease => "decrease",
+        }
+    }
+}
+
 /// The number of fallback candidates (docs/math.md's Algorithm 1 grid).
 pub const CANDIDATES: usize = 31;
 /// Picard iterations per reach box.
@@ -213,6 +261,9 @@ pub const PICARD: usize = 4;
 pub(crate) struct Step {
     pub t: f64,
     pub acting: Ivl,
+    /// The commands that may be in force from `t` until the next command is issued: the
+    /// one in force at `t`, the pending ones and the new one (the servo's targets).
+    pub targets: Ivl,
     pub reach: Option<[Ivl; 2]>,
 }
 
@@ -347,11 +398,15 @@ impl Monitor {
     }
 
     /// Starts a new session `id` (the clock of the measurements may start again, e.g. after
-    /// the car's computer restarted): a [`Monitor::reset`] that also forgets the time. The id
-    /// must differ from the current one, so that a replayed session start is refused.
+    /// the car's computer restarted): a [`Monitor::reset`] that also forgets the time. Ids
+    /// increase: `id` must be above the current one, so that a replayed session start (of
+    /// this session or an earlier one) is refused.
     pub fn new_session(&mut self, id: u64) -> Result<(), SessionError> {
-        if id == self.session {
-            return Err(SessionError(id));
+        if id <= self.session {
+            return Err(SessionError {
+                id,
+                current: self.session,
+            });
         }
         self.reset();
         self.session = id;
@@ -365,7 +420,10 @@ impl Monitor {
     }
 }
 
-/// A new session with the id of the current one.
+/// A new session whose id is not above the current one's.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Error)]
-#[error("session {0} is the current session: a new session needs a new id")]
-pub struct SessionError(pub u64);
+#[error("session {id} is not above the current session {current}: session ids increase")]
+pub struct SessionError {
+    pub id: u64,
+    pub current: u64,
+}

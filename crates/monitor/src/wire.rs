@@ -2,7 +2,7 @@
 //!
 //! A request is a measurement with the proposed steering `u`, or a reset: `{"reset": true}`
 //! (within the session: time still never goes back) or `{"reset": true, "session": N}` (a new
-//! session N, which must differ from the current one; the clock may start again). The answer
+//! session N, which must be above the current one; the clock may start again). The answer
 //! to a measurement is a [`Response`], to a reset a [`ResetDone`]. Enum values are snake_case
 //! strings (`"accept"`, `"would_leave"`, `"level"`, …) named as in [`Verdict`], [`Reason`] and
 //! [`Proof`]. Unknown keys, duplicate keys and missing required keys are errors.
@@ -186,6 +186,39 @@ impl Response {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// The names of `as_str` are the wire's (serde's) names.
+    #[test]
+    fn as_str_names_are_the_wire_names() {
+        use Reason::*;
+        let wire = |v: serde_json::Value| v.as_str().unwrap().to_string();
+        for r in [
+            None,
+            OutsideCertifiedSet,
+            WouldLeave,
+            SpeedOutOfRange,
+            CurvatureOutOfRange,
+            NonFiniteInput,
+            StaleMeasurement,
+            MeasurementJump,
+            NoCertifiedInput,
+            SteeringOutOfRange,
+            ArithmeticFault,
+            LinkRejected,
+            Latched,
+            SteeringFeedback,
+            OutOfOrder,
+            LatencyExceeded,
+        ] {
+            assert_eq!(wire(serde_json::to_value(r).unwrap()), r.as_str());
+        }
+        for v in [Verdict::Accept, Verdict::Veto, Verdict::Emergency] {
+            assert_eq!(wire(serde_json::to_value(v).unwrap()), v.as_str());
+        }
+        for p in [Proof::None, Proof::Level, Proof::Decrease] {
+            assert_eq!(wire(serde_json::to_value(p).unwrap()), p.as_str());
+        }
+    }
 
     /// Regression (campaign): duplicate keys were taken silently (the last one won).
     #[test]

@@ -137,14 +137,17 @@ fn a_command_that_would_cross_within_the_step_is_vetoed() {
 #[test]
 fn non_finite_stale_and_jumping_measurements() {
     let mut m = monitor();
-    for bad in [f64::NAN, f64::INFINITY, f64::NEG_INFINITY] {
+    for (i, bad) in [f64::NAN, f64::INFINITY, f64::NEG_INFINITY]
+        .into_iter()
+        .enumerate()
+    {
         let d = m.check(&meas(bad, 0.0, 0.0), 0.0);
         assert_eq!(
             (d.verdict, d.reason),
             (Verdict::Emergency, Reason::NonFiniteInput)
         );
         // The Emergency latches until a reset.
-        let d = m.check(&meas(0.0, 0.0, 0.0), 0.0);
+        let d = m.check(&meas(0.0, 0.0, i as f64 * 0.01 - 1.0), 0.0);
         assert_eq!((d.verdict, d.reason), (Verdict::Emergency, Reason::Latched));
         m.reset();
     }
