@@ -128,3 +128,17 @@ fn the_python_bindings_are_a_leaf() {
         assert!(py.contains(needed), "clfcert-py should use {needed}");
     }
 }
+
+#[test]
+fn the_report_is_written_from_the_checker_never_from_the_prover() {
+    assert_none(
+        "clfcert-report",
+        &[
+            "clfcert", "z3", "z3-sys", "clarabel", "nalgebra", "plotters",
+        ],
+    );
+    let deps = tree("clfcert-report");
+    for needed in ["clfcert-cert", "clfcert-check"] {
+        assert!(deps.contains(needed), "the report should use {needed}");
+    }
+}

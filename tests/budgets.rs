@@ -153,8 +153,8 @@ fn a_cancelled_run_stops_soon_and_is_inconclusive() {
     use clfcert::cancel::CancelGuard;
     use clfcert::certify::{Options, certify};
     let m = common::shipped("paper_car_2x64x64.json");
-    let p = clfcert_input::vehicle::load_vehicle(&common::path("certificates/paper_car.toml"))
-        .unwrap();
+    let p =
+        clfcert_input::vehicle::load_vehicle(&common::path("certificates/paper_car.toml")).unwrap();
     let setup = Setup::new(m.network.clone(), p, None);
     let guard = CancelGuard::new();
     let opts = Options {
@@ -179,7 +179,11 @@ fn a_cancelled_run_stops_soon_and_is_inconclusive() {
             .iter()
             .any(|c| c.stopped == Some(Stop::Interrupted)),
         "{:?}",
-        outcome.conditions.iter().map(|c| c.stopped).collect::<Vec<_>>()
+        outcome
+            .conditions
+            .iter()
+            .map(|c| c.stopped)
+            .collect::<Vec<_>>()
     );
     assert!(took < Duration::from_secs(2), "{took:?}");
 }

@@ -10,6 +10,7 @@ use clfcert_core::arith::F64;
 use clfcert_core::network::{Evaluate, Workspace};
 use clfcert_core::region::BoxOps;
 use clfcert_input::network::Network;
+use clfcert_report::levels::Grid;
 use plotters::prelude::*;
 use std::path::{Path, PathBuf};
 
@@ -20,48 +21,6 @@ fn err(path: &Path) -> impl Fn(String) -> Error + '_ {
         path: path.to_path_buf(),
         source: std::io::Error::other(e),
     }
-}
-
-/// Marching squares on a grid of V: the segments of the contour V = level.
-fn contour(net: &Network, r: f64, n: usize, level: f64) -> Vec<[(f64, f64); 2]> {
-    let mut ws = Workspace::new(net, 0.0);
-    let h = 2.0 * r / n as f64;
-    let at = |i: usize| -r + h * i as f64;
-    let mut g = vec![vec![0.0; n + 1]; n + 1];
-    for (i, row) in g.iter_mut().enumerate() {
-        for (k, v) in row.iter_mut().enumerate() {
-            *v = net.eval(&mut F64, [at(i), at(k)], Order::Value, &mut ws).v - level;
-        }
-    }
-    let mut segs = Vec::new();
-    let lerp = |a: (f64, f64, f64), b: (f64, f64, f64)| {
-        let t = a.2 / (a.2 - b.2);
-        (a.0 + t * (b.0 - a.0), a.1 + t * (b.1 - a.1))
-    };
-    for i in 0..n {
-        for k in 0..n {
-            let c = [
-                (at(i), at(k), g[i][k]),
-                (at(i + 1), at(k), g[i + 1][k]),
-                (at(i + 1), at(k + 1), g[i + 1][k + 1]),
-                (at(i), at(k + 1), g[i][k + 1]),
-            ];
-            let mut pts = Vec::new();
-            for e in 0..4 {
-                let (a, b) = (c[e], c[(e + 1) % 4]);
-                if (a.2 < 0.0) != (b.2 < 0.0) {
-                    pts.push(lerp(a, b));
-                }
-            }
-            if pts.len() >= 2 {
-                segs.push([pts[0], pts[1]]);
-            }
-            if pts.len() == 4 {
-                segs.push([pts[2], pts[3]]);
-            }
-        }
-    }
-    segs
 }
 
 fn circle(r: f64) -> Vec<(f64, f64)> {
@@ -244,8 +203,9 @@ fn levels_figure(path: &Path, a: &Analysis, net: &Network) -> Res<()> {
             ));
         }
     }
+    let grid = Grid::new(net, r, 160);
     for (level, color, label) in contours {
-        let segs = contour(net, r, 160, level);
+        let segs = grid.contour(level);
         let mut first = true;
         for s in segs {
             let series = chart

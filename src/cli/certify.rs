@@ -30,6 +30,10 @@ pub struct Args {
     /// Write a JUnit XML report to FILE.
     #[arg(long, value_name = "FILE")]
     pub junit: Option<PathBuf>,
+    /// Also write the reviewer's report (HTML) of the certificate, after re-auditing it with
+    /// the independent checker (needs --certificate: the report names the file it checked).
+    #[arg(long, value_name = "FILE", requires = "certificate")]
+    pub report: Option<PathBuf>,
     /// The claim to certify: `invariance` (decrease, positivity, roa: what analyze,
     /// mission and the monitor rely on) or `closed_loop` (invariance and the two controller
     /// conditions for the linear law) [default: closed_loop when a controller is given,
@@ -177,6 +181,25 @@ pub fn run(a: Args) -> anyhow::Result<i32> {
     if let Some(path) = &a.certificate {
         let cert = clfcert::certificate::build(&model, &setup, &outcome);
         write_atomic(path, cert.to_json().as_bytes())?;
+        if let Some(out) = &a.report {
+            let req = super::report::Request {
+                certificate_file: path,
+                model_file: &a.model,
+                model: &model,
+                params: &params,
+                controller,
+                inputs: &a.inputs,
+                path_file: None,
+                path: None,
+                monitor: None,
+                z3_timeout: a.z3_timeout.max(20_000),
+            };
+            let audit = super::report::write(&cert, &req, out)?;
+            if !a.quiet && !a.json {
+                let b = clfcert_report::banner::banner(&cert, &audit);
+                println!("report: {} ({})", out.display(), b.title);
+            }
+        }
     }
     let report = CertifyReport::new(
         &outcome,

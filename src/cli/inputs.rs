@@ -42,6 +42,30 @@ pub struct Overrides {
     pub no_controller: bool,
 }
 
+impl Overrides {
+    /// The flags again, as a command line states them (for the re-check command a report
+    /// prints).
+    pub fn args(&self) -> Vec<String> {
+        let mut v = Vec::new();
+        let mut flag = |name: &str, value: Option<String>| {
+            if let Some(x) = value {
+                v.push(format!("--{name}={x}"));
+            }
+        };
+        flag("speed", self.speed.clone());
+        flag("wheelbase", self.wheelbase.clone());
+        flag("max-steer", self.max_steer.map(|x| x.to_string()));
+        flag("r-in", self.r_in.map(|x| x.to_string()));
+        flag("r-out", self.r_out.map(|x| x.to_string()));
+        flag("curvature", self.curvature.clone());
+        flag("controller", self.controller.clone());
+        if self.no_controller {
+            v.push("--no-controller".into());
+        }
+        v
+    }
+}
+
 #[derive(ClapArgs, Clone, Debug)]
 pub struct Inputs {
     /// The vehicle file (TOML: [vehicle], [region], [path]).

@@ -60,6 +60,11 @@ pub struct Args {
     /// No runtime monitor will run: c_m need not cover the monitor's first step.
     #[arg(long)]
     pub no_monitor: bool,
+    /// Also write the reviewer's report (HTML) of the mission certificate, after re-auditing
+    /// it with the independent checker: one path only, with --certificate FILE (a mission
+    /// that is not certified has no certificate, and so no report).
+    #[arg(long, value_name = "FILE", requires = "certificate")]
+    pub report: Option<PathBuf>,
     #[arg(long)]
     pub threads: Option<usize>,
 }
@@ -252,6 +257,9 @@ pub fn run(a: Args) -> anyhow::Result<i32> {
         .map(|p| load(p))
         .collect::<Result<Vec<_>, InputError>>()?;
     let many = loaded.len() > 1;
+    if many && a.report.is_some() {
+        return Err(Error::Usage("--report takes one path file".into()).into());
+    }
     let mut stems: Vec<String> = loaded
         .iter()
         .map(|l| {
@@ -293,6 +301,7 @@ pub fn run(a: Args) -> anyhow::Result<i32> {
         .map(|l| pool.install(|| mission::check(&setup, &base, &l.path, l.car, &opts)))
         .collect();
     let mut written = Vec::new();
+    let mut reported = None;
     for ((c, l), stem) in checked.iter().zip(&loaded).zip(&stems) {
         if let Some(p) = &a.plot {
             let file = target(p, many, stem, ".svg");
@@ -305,6 +314,25 @@ pub fn run(a: Args) -> anyhow::Result<i32> {
             let file = target(dir, many, stem, ".mission.json");
             write_atomic(&file, cert.to_json().as_bytes())?;
             written.push(file.display().to_string());
+            if let Some(out) = &a.report {
+                let req = super::report::Request {
+                    certificate_file: &file,
+                    model_file: &a.model,
+                    model: &model,
+                    params: &setup.params,
+                    controller,
+                    inputs: &a.inputs,
+                    path_file: Some(&l.path.file),
+                    path: Some(&l.path),
+                    monitor: opts.monitor,
+                    z3_timeout: 20_000,
+                };
+                let audit = super::report::write(&cert, &req, out)?;
+                reported = Some((
+                    out.clone(),
+                    clfcert_report::banner::banner(&cert, &audit).title,
+                ));
+            }
         }
     }
     let reports: Vec<Report> = checked.into_iter().map(|c| c.report).collect();
@@ -327,6 +355,11 @@ pub fn run(a: Args) -> anyhow::Result<i32> {
         }
         if a.certificate.is_some() && written.len() < reports.len() {
             println!("(no certificate for a mission that is not certified)");
+        }
+        match &reported {
+            Some((out, title)) => println!("report: {} ({title})", out.display()),
+            None if a.report.is_some() => println!("(no report: the mission is not certified)"),
+            None => {}
         }
     }
     Ok(worst.exit_code())

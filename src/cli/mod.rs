@@ -10,6 +10,7 @@ mod merge;
 mod mission;
 mod monitor;
 mod progress;
+mod report;
 mod simulate;
 mod tables;
 mod train;
@@ -54,6 +55,9 @@ enum Command {
     /// The CI gate: every model in a directory has a certified certificate that
     /// re-verifies against the current files (DIR/manifest.toml).
     Gate(gate::Args),
+    /// Write the reviewer's report of a certificate: one self-contained HTML file, written
+    /// after a full re-audit by the independent checker.
+    Report(report::Args),
     /// Join the partial certificates of a proof split with `certify --shard K/N`.
     Merge(merge::Args),
 }
@@ -78,6 +82,7 @@ pub fn main() -> i32 {
         Command::Audit(a) => audit::run(a),
         Command::Analyze(a) => analyze::run(a),
         Command::Merge(a) => merge::run(a),
+        Command::Report(a) => report::run(a),
         Command::Mission(a) => mission::run(a),
         Command::Monitor(a) => monitor::run(a),
         Command::MonitorImage(a) => monitor::image(a),

@@ -24,6 +24,9 @@ pub struct ConditionAudit {
     /// Which leaves those are.
     pub smt_unchecked_leaves: Vec<Place>,
     pub problems: Vec<Problem>,
+    /// The time the re-check took (s).
+    #[serde(default)]
+    pub seconds: f64,
 }
 
 impl ConditionAudit {
@@ -60,6 +63,7 @@ pub(crate) fn condition(
         smt_unchecked: 0,
         smt_unchecked_leaves: vec![],
         problems: vec![],
+        seconds: 0.0,
     };
     match &cc.counterexample {
         Some(cex) => {

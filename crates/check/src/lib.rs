@@ -227,7 +227,12 @@ pub fn audit(cert: &Certificate, inputs: &Inputs) -> AuditReport {
         conditions = cert
             .conditions
             .iter()
-            .map(|c| conditions::condition(&ch, c, inputs.controller))
+            .map(|c| {
+                let t = std::time::Instant::now();
+                let mut a = conditions::condition(&ch, c, inputs.controller);
+                a.seconds = t.elapsed().as_secs_f64();
+                a
+            })
             .collect();
         if cert.shard.is_some() && !cert.figures.is_empty() {
             problems.push(Problem::new(
