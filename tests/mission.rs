@@ -507,3 +507,205 @@ fn edited_mission_certificates_are_caught() {
     );
     assert!(!r.valid && r.problems.iter().any(|p| p.to_string().contains("SHA-256")));
 }
+
+// ---- Tracks: every offence, small plots, input limits.
+
+#[test]
+fn every_offence_is_a_section_ordered_by_severity() {
+    // A curve too tight for the limit and two circles in the funnel, one larger than the
+    // other: three sections, the worst first, each with its range, worst place and excess.
+    let dir = tempfile::tempdir().unwrap();
+    let file = dir.path().join("offences.toml");
+    std::fs::write(
+        &file,
+        "[start]\nx = 0.0\ny = 0.0\nheading = 0.0\n\
+         [[segment]]\ntype = \"line\"\nlength = 4.0\n\
+         [[segment]]\ntype = \"arc\"\nradius = 0.4\nangle = 1.0\n\
+         [[segment]]\ntype = \"line\"\nlength = 4.0\n\
+         [[obstacle]]\ntype = \"circle\"\ncenter = [1.0, 0.1]\nradius = 0.15\n\
+         [[obstacle]]\ntype = \"circle\"\ncenter = [2.5, 0.3]\nradius = 0.05\n",
+    )
+    .unwrap();
+    let f = file.to_str().unwrap();
+    let o = clfcert(&["mission", f, "--model", M6, "--vehicle", BODY, "--json"]);
+    assert_eq!(code(&o), 1, "{}", stderr(&o));
+    let r = &missions(&o).missions[0];
+    let checks: Vec<&str> = r.offences.iter().map(|x| x.check.as_str()).collect();
+    for c in ["curvature", "obstacle 1", "obstacle 2"] {
+        assert_eq!(
+            checks.iter().filter(|x| **x == c).count(),
+            1,
+            "{c}: {checks:?}"
+        );
+    }
+    let excess: Vec<f64> = r.offences.iter().map(|x| x.excess.unwrap()).collect();
+    assert!(excess.windows(2).all(|w| w[0] >= w[1]), "{excess:?}");
+    assert!(excess.iter().all(|e| *e >= 0.0));
+    let ob = |n: &str| r.offences.iter().find(|x| x.check == n).unwrap();
+    // The larger circle reaches deeper into the funnel (both centres lie in it).
+    assert!(ob("obstacle 1").excess > ob("obstacle 2").excess);
+    let k = ob("curvature");
+    assert!(
+        k.s[0] >= 4.0 - 1e-9 && k.s[1] <= 4.4 + 1e-9 && k.pieces > 1,
+        "{k:?}"
+    );
+    assert!((k.excess.unwrap() - (2.5 - r.curvature.limit.as_ref().unwrap().value)).abs() < 1e-6);
+    // The table names all three, worst first.
+    let o = clfcert(&["mission", f, "--model", M6, "--vehicle", BODY]);
+    let text = String::from_utf8_lossy(&o.stdout);
+    assert_eq!(text.matches(" at s in [").count(), 3, "{text}");
+}
+
+#[test]
+fn the_plot_of_a_400_m_track_is_small_and_marks_every_offence() {
+    let dir = tempfile::tempdir().unwrap();
+    let svg = dir.path().join("t.svg");
+    let o = clfcert(&[
+        "mission",
+        "tests/data/track_400m.csv",
+        "--model",
+        "certificates/trained_2x6.json",
+        "--vehicle",
+        "certificates/trained_2x6.toml",
+        "--plot",
+        svg.to_str().unwrap(),
+    ]);
+    assert_eq!(code(&o), 0, "{}", stderr(&o));
+    let text = std::fs::read_to_string(&svg).unwrap();
+    assert!(text.len() < 200_000, "{} bytes", text.len());
+    for part in [
+        "fig-funnel",
+        "fig-curvature",
+        "track edges",
+        "<style>",
+        "start pose",
+    ] {
+        assert!(text.contains(part), "{part}");
+    }
+    assert!(
+        !text
+            .replace("http://www.w3.org/2000/svg", "")
+            .contains("http")
+    );
+    // A rejected mission: one mark per offending section.
+    let narrow = dir.path().join("n.svg");
+    let o = clfcert(&[
+        "mission",
+        "paths/reject_track_narrow.csv",
+        "--model",
+        M6,
+        "--vehicle",
+        BODY,
+        "--plot",
+        narrow.to_str().unwrap(),
+        "--json",
+    ]);
+    let n = missions(&o).missions[0].offences.len();
+    let text = std::fs::read_to_string(&narrow).unwrap();
+    assert!(n >= 1);
+    assert_eq!(text.matches("r=\"6\"><title>").count(), n);
+}
+
+#[test]
+fn paths_beyond_the_input_limits_are_refused_by_name() {
+    use clfcert_input::path::files::{MAX_PATH_LENGTH, MAX_POINTS, parse_csv};
+    let many: String = (0..=MAX_POINTS)
+        .map(|i| {
+            let a = i as f64 * 2.0 * std::f64::consts::PI / (MAX_POINTS + 1) as f64;
+            format!("{},{}\n", 100.0 * a.cos(), 100.0 * a.sin())
+        })
+        .collect();
+    let e = parse_csv(std::path::Path::new("big.csv"), &many)
+        .err()
+        .unwrap()
+        .to_string();
+    assert!(e.contains(&format!("at most {MAX_POINTS}")), "{e}");
+    let long = "[start]\nx = 0.0\ny = 0.0\nheading = 0.0\n[[segment]]\ntype = \"line\"\nlength = 90000.0\n";
+    let e = clfcert_input::path::files::parse_toml(std::path::Path::new("long.toml"), long)
+        .err()
+        .unwrap()
+        .to_string();
+    assert!(e.contains(&format!("at most {MAX_PATH_LENGTH} m")), "{e}");
+}
+
+#[test]
+fn analyze_at_the_funnel_level_reproduces_the_missions_limit() {
+    // The mission prints the analyze command for its direct limit; run it: the same
+    // certified number, to the bit.
+    let o = clfcert(&[
+        "mission",
+        "paths/circle.toml",
+        "--model",
+        M6,
+        "--vehicle",
+        CAR,
+    ]);
+    assert_eq!(code(&o), 0, "{}", stderr(&o));
+    let text = String::from_utf8_lossy(&o.stdout).into_owned();
+    let cmd = text
+        .lines()
+        .find_map(|l| {
+            l.trim()
+                .strip_prefix("the limit is reproduced by: clfcert ")
+        })
+        .unwrap_or_else(|| panic!("no reproduce line:\n{text}"));
+    let mut args: Vec<&str> = cmd.split(' ').collect();
+    args.push("--json");
+    let a = clfcert(&args);
+    assert_eq!(code(&a), 0, "{}", stderr(&a));
+    let analysis: serde_json::Value = serde_json::from_slice(&a.stdout).unwrap();
+    let o = clfcert(&[
+        "mission",
+        "paths/circle.toml",
+        "--model",
+        M6,
+        "--vehicle",
+        CAR,
+        "--json",
+    ]);
+    let r = &missions(&o).missions[0];
+    let limit = r.curvature.limit.as_ref().unwrap();
+    assert_eq!(limit.kind, "direct");
+    let level = &analysis["level"];
+    assert_eq!(level["c"].as_f64().unwrap(), r.funnel.as_ref().unwrap().c_m);
+    assert_eq!(level["direct"][0].as_f64().unwrap(), limit.value, "{level}");
+    assert_eq!(
+        level["d"]["outer"][1].as_f64().unwrap(),
+        r.funnel.as_ref().unwrap().deviation.outer[1]
+    );
+}
+
+#[test]
+fn a_recorded_curvature_below_the_splines_own_is_caught() {
+    // The record is 0.5 % above the spline's maximum on the oval; one just below the sampled
+    // maximum must fail the checker's subdivision, one with the prover's margin pass it.
+    let f = fixture(BODY);
+    let m = common::shipped("paper_car_2x6.json");
+    let l = load(&common::path("paths/track_oval.csv")).unwrap();
+    let c = mission::check(&f.setup, &f.base, &l.path, l.car, &Options::default());
+    let cert = c
+        .certificate(&m, &f.setup, &f.base)
+        .expect("certified mission");
+    let audit = |cert: &Certificate| {
+        audit_cert(
+            cert,
+            &Inputs::new(&m, &f.setup.params, None).with_path(&l.path),
+        )
+    };
+    assert!(audit(&cert).valid, "{:?}", audit(&cert).problems);
+    let track = clfcert_input::path::track::Track::new(&l.path);
+    let sampled = (0..=20_000)
+        .map(|i| track.at(track.length() * i as f64 / 20_000.0).1)
+        .fold(f64::NEG_INFINITY, f64::max);
+    let mut e = cert.clone();
+    e.mission.as_mut().unwrap().curvature[1] = sampled * 0.999;
+    let r = audit(&e);
+    assert!(!r.valid, "a record below the spline's maximum was accepted");
+    assert!(
+        r.problems
+            .iter()
+            .any(|p| p.to_string().contains("curvature")),
+        "{:?}",
+        r.problems
+    );
+}

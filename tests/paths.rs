@@ -268,6 +268,138 @@ fn the_bottleneck_sees_a_hairpin() {
     assert!(b <= 2.0 + 1e-9 && b > 1.9, "{b}");
 }
 
+/// The closest approach of points at least `sep` apart along the path, from dense
+/// samples (an upper bound of the true bottleneck, up to the sampling).
+fn sampled_bottleneck(p: &Path, sep: f64) -> f64 {
+    let track = clfcert_input::path::track::Track::new(p);
+    let len = track.length();
+    let n = 1500;
+    let pts: Vec<(f64, [f64; 2])> = (0..=n)
+        .map(|i| {
+            let s = len * i as f64 / n as f64;
+            (s, track.at(s).0.pos())
+        })
+        .collect();
+    let mut best = f64::INFINITY;
+    for (i, (s1, a)) in pts.iter().enumerate() {
+        for (s2, b) in &pts[i + 1..] {
+            let d = s2 - s1;
+            let d = if p.closed { d.min(len - d) } else { d };
+            if d >= sep {
+                best = best.min((a[0] - b[0]).hypot(a[1] - b[1]));
+            }
+        }
+    }
+    best
+}
+
+#[test]
+fn the_tree_bottleneck_is_sound_and_no_looser_than_all_pairs() {
+    // Regression: the all-pairs search took 15 s on an 800-point 400 m track.
+    use clfcert_core::path::geometry::{bottleneck, bottleneck_all_pairs};
+    let root = FsPath::new(env!("CARGO_MANIFEST_DIR"));
+    let mut checked = 0;
+    for name in [
+        "paths/circle.toml",
+        "paths/avoidance.toml",
+        "paths/reject_tight_curve.toml",
+        "paths/track_oval.csv",
+        "paths/waypoints_s_curve.csv",
+        "paths/reject_track_narrow.csv",
+    ] {
+        let p = clfcert_input::path::files::load(&root.join(name))
+            .unwrap()
+            .path;
+        let pieces = clfcert_core::path::pieces(&p);
+        for sep in [0.5, 2.0, 0.3 * p.length()] {
+            let tree = bottleneck(&pieces, sep, p.length(), p.closed);
+            let all = bottleneck_all_pairs(&pieces, sep, p.length(), p.closed);
+            let sampled = sampled_bottleneck(&p, sep);
+            assert!(
+                all <= tree,
+                "{name} sep {sep}: tree {tree} below all pairs {all}"
+            );
+            assert!(
+                tree <= sampled + 1e-9,
+                "{name} sep {sep}: tree {tree} above the sampled {sampled}"
+            );
+            // As tight as all pairs, up to the sagitta slack of pruned pairs.
+            assert!(
+                tree - all <= 1e-3 * (1.0 + all.abs()) || all == tree,
+                "{name}: {tree} vs {all}"
+            );
+            checked += 1;
+        }
+    }
+    assert_eq!(checked, 18);
+}
+
+/// The extremes of the path's own curvature over 10⁵ samples by arc length.
+fn sampled_curvature(p: &Path) -> (f64, f64) {
+    let len = p.length();
+    let (mut lo, mut hi) = (f64::INFINITY, f64::NEG_INFINITY);
+    for i in 0..=100_000 {
+        let s = len * i as f64 / 100_000.0;
+        let k = p.segments.partition_point(|g| g.s0 <= s).saturating_sub(1);
+        let g = &p.segments[k];
+        let c = g.curvature((s - g.s0).clamp(0.0, g.length));
+        lo = lo.min(c);
+        hi = hi.max(c);
+    }
+    (lo, hi)
+}
+
+#[test]
+fn the_recorded_curvature_is_within_one_percent_of_the_paths_own() {
+    // Regression: the natural interval extension over a 5 cm spline piece overestimated the
+    // curvature by 15-25 % (a track was rejected for that slack alone).
+    let root = FsPath::new(env!("CARGO_MANIFEST_DIR"));
+    let clothoids = toml(
+        "[start]\nx = 0.0\ny = 0.0\nheading = 0.0\n\
+         [[segment]]\ntype = \"line\"\nlength = 2.0\n\
+         [[segment]]\ntype = \"clothoid\"\nk0 = 0.0\nk1 = 1.2\nlength = 2.0\n\
+         [[segment]]\ntype = \"arc\"\nradius = 0.8333333333333334\nangle = 1.0\n\
+         [[segment]]\ntype = \"clothoid\"\nk0 = 1.2\nk1 = -0.5\nlength = 3.0\n\
+         [[segment]]\ntype = \"line\"\nlength = 2.0\n",
+    );
+    let mut paths = vec![("clothoids".to_string(), clothoids)];
+    for name in [
+        "paths/track_oval.csv",
+        "paths/waypoints_s_curve.csv",
+        "paths/reject_track_narrow.csv",
+        "tests/data/track_400m.csv",
+    ] {
+        paths.push((
+            name.into(),
+            clfcert_input::path::files::load(&root.join(name))
+                .unwrap()
+                .path,
+        ));
+    }
+    for (name, p) in paths {
+        let pieces = clfcert_core::path::pieces(&p);
+        let k = clfcert::mission::recorded_curvature(&p, &pieces);
+        let (lo, hi) = sampled_curvature(&p);
+        let top = lo.abs().max(hi.abs());
+        assert!(
+            k.lo <= lo && hi <= k.hi,
+            "{name}: [{}, {}] misses the samples [{lo}, {hi}]",
+            k.lo,
+            k.hi
+        );
+        assert!(
+            k.mag() <= 1.01 * top,
+            "{name}: {} is more than 1 % above the samples' {top}",
+            k.mag()
+        );
+        eprintln!(
+            "{name}: recorded |kappa| <= {} vs sampled {top} (+{:.3} %)",
+            k.mag(),
+            100.0 * (k.mag() / top - 1.0)
+        );
+    }
+}
+
 // ---- Path files: bad input names the file and the line.
 
 fn err_toml(text: &str) -> String {

@@ -184,11 +184,14 @@ def analyze(
     dt: float = 150e-6,
     tol: float = 1e-3,
     direct: bool = True,
+    level: Optional[float] = None,
     controller: Controller = None,
     timeout: Optional[float] = None,
     threads: Optional[int] = None,
 ) -> AnalyzeResult:
-    """The certified figures (u_req, curvature limits, beta*, beta_in, the ROA, ...)."""
+    """The certified figures (u_req, curvature limits, beta*, beta_in, the ROA, ...);
+    with ``level`` C also the extents of S_C and the direct curvature limit on it (what a
+    mission with funnel level c_m = C uses)."""
 
 class MissionResult:
     verdict: Literal["certified", "rejected", "inconclusive"]

@@ -95,7 +95,7 @@ impl AnalyzeResult {
 
 /// The certified figures of `model` for `vehicle`.
 #[pyfunction]
-#[pyo3(signature = (model, vehicle, *, start = None, dt = 150e-6, tol = 1e-3, direct = true, controller = None, timeout = None, threads = None))]
+#[pyo3(signature = (model, vehicle, *, start = None, dt = 150e-6, tol = 1e-3, direct = true, level = None, controller = None, timeout = None, threads = None))]
 #[allow(clippy::too_many_arguments)]
 pub fn analyze(
     py: Python<'_>,
@@ -105,10 +105,14 @@ pub fn analyze(
     dt: f64,
     tol: f64,
     direct: bool,
+    level: Option<f64>,
     controller: Option<&Bound<'_, PyAny>>,
     timeout: Option<f64>,
     threads: Option<usize>,
 ) -> PyResult<AnalyzeResult> {
+    if level.is_some_and(|c| !c.is_finite()) {
+        return Err(errors::argument("level", "expected a finite level"));
+    }
     if !(tol > 0.0 && tol < 0.5 && dt > 0.0 && dt.is_finite()) {
         return Err(errors::usage("tol must be in (0, 0.5) and dt positive"));
     }
@@ -125,6 +129,7 @@ pub fn analyze(
             dt,
             tol,
             direct,
+            level,
             claim: clfcert::certify::default_claim(ctl.is_some()),
             budget: Budget {
                 cancel,

@@ -137,6 +137,16 @@ def test_analyze_gives_the_figures_as_enclosures(m6, car, clfcert_bin):
     assert clfcert.audit(a.certificate, m6, car).valid
 
 
+def test_analyze_at_a_level_reproduces_the_missions_limit(m6, car):
+    r = clfcert.mission(repo("paths/circle.toml"), m6, car)
+    c_m = r.report["funnel"]["c_m"]
+    a = clfcert.analyze(m6, car, level=c_m)
+    assert a.analysis["level"]["c"] == c_m
+    assert a.figures["curvature.direct.level"].lo == r.report["curvature"]["limit"]["value"]
+    with pytest.raises(clfcert.InputError):
+        clfcert.analyze(m6, car, level=float("nan"))
+
+
 def test_missions_certified_rejected_and_audited(m6, car, tmp_path):
     circle = repo("paths/circle.toml")
     r = clfcert.mission(circle, m6, car)

@@ -53,3 +53,43 @@ pub fn bisect(
         steps,
     }
 }
+
+/// As [`bisect`] from `safe` = 0 up, until the bracket is within `rel` of the value proved
+/// (a tolerance that depends on nothing but the statement, so that any caller proving the
+/// same statement gets the same bracket: `analyze --level c_m` reproduces a mission's limit).
+pub fn bisect_relative(
+    unsafe_: f64,
+    rel: f64,
+    mut prove: impl FnMut(f64) -> Option<Search>,
+) -> Bracket {
+    let mut steps = 1;
+    let mut proved = prove(0.0).map(|s| (0.0, s));
+    if proved.is_none() {
+        return Bracket {
+            proved: None,
+            unproved: 0.0,
+            steps,
+        };
+    }
+    let (mut a, mut b) = (0.0f64, unsafe_);
+    // Down to `rel` of the value proved, or 1e-6 of the range when nothing above 0 is.
+    while (b - a) > rel * a && (b - a) > 1e-6 * unsafe_ && steps < 64 {
+        let m = 0.5 * a + 0.5 * b;
+        if m == a || m == b {
+            break;
+        }
+        steps += 1;
+        match prove(m) {
+            Some(s) => {
+                a = m;
+                proved = Some((m, s));
+            }
+            None => b = m,
+        }
+    }
+    Bracket {
+        proved,
+        unproved: b,
+        steps,
+    }
+}

@@ -37,6 +37,9 @@ pub struct Options {
     pub tol: f64,
     /// Compute the direct curvature limits (the slowest figure).
     pub direct: bool,
+    /// A level C in [β_in, β*): the extents of S_C and the direct curvature limit on
+    /// S_C ∩ A (what a mission with funnel level c_m = C uses; `analyze --level`).
+    pub level: Option<f64>,
     pub budget: Budget,
     /// The claim of the base run (its conditions are proved and go into the certificate);
     /// the figures need decrease and roa, which every named claim includes.
@@ -51,6 +54,7 @@ impl Default for Options {
             dt: 150e-6,
             tol: 1e-3,
             direct: true,
+            level: None,
             budget: Budget {
                 max_boxes: 2_000_000,
                 min_width: 1e-6,
@@ -159,6 +163,19 @@ pub struct FromStart {
     pub theta: Option<Extent>,
 }
 
+/// The figures at a given level C (`analyze --level C`): the mission's funnel figures for
+/// c_m = C, so a mission's curvature limit can be reproduced.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct AtLevel {
+    pub c: f64,
+    pub d: Extent,
+    pub theta: Extent,
+    /// max |d| over S_C (from the outer extents).
+    pub d_max: f64,
+    /// The direct curvature limit on S_C ∩ A: [proved, not proved] (strict: |κ| < proved).
+    pub direct: Option<[f64; 2]>,
+}
+
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct Steady {
     /// Continuous time: the d-range of S_{β_in}.
@@ -197,6 +214,8 @@ pub struct Analysis {
     /// Time to enter the inner disc from S_c for the minimising input (sound: upper), s.
     pub convergence_time_s: Option<Figure>,
     pub steady_state_deviation: Option<Steady>,
+    /// The figures at `--level C`.
+    pub level: Option<AtLevel>,
     pub notes: Vec<String>,
     /// Proofs (searches) made.
     pub proofs: usize,
@@ -267,6 +286,7 @@ pub fn analyze(setup: &Setup, opts: &Options) -> Analyzed {
         on_path_theta: None,
         convergence_time_s: None,
         steady_state_deviation: None,
+        level: None,
         notes: vec![],
         proofs: 0,
         seconds: 0.0,
@@ -332,6 +352,25 @@ pub fn analyze(setup: &Setup, opts: &Options) -> Analyzed {
         });
         if let Some(x0) = opts.start {
             out.from_start = Some(a.from_start(x0, &bi, &bs));
+        }
+        if let Some(c) = opts.level {
+            if bi.value[1] <= c && c < bs.value[0] {
+                let (d, theta) = a.extents("level", c, c);
+                let d_max = d.outer[0].abs().max(d.outer[1].abs());
+                let direct = a.direct_limit("level", Some(c), d_max);
+                out.level = Some(AtLevel {
+                    c,
+                    d,
+                    theta,
+                    d_max,
+                    direct,
+                });
+            } else {
+                notes.push(format!(
+                    "--level {c}: not in [beta_in, beta*) = [{}, {}): no figures at it",
+                    bi.value[1], bs.value[0]
+                ));
+            }
         }
         out.roa = Some(roa);
     } else if let Some(x0) = opts.start {
@@ -410,7 +449,7 @@ fn fill_limits(
     ];
     let direct = opts
         .direct
-        .then(|| a.direct_limit(if on_a { "A" } else { "roa" }, cap, d_max, exact[0]))
+        .then(|| a.direct_limit(if on_a { "A" } else { "roa" }, cap, d_max))
         .flatten();
     if on_a {
         cl.gap.a = Some(gap);

@@ -790,19 +790,14 @@ impl<'a> Analyzer<'a> {
         }
     }
 
-    /// The direct curvature limit: [largest k proved, smallest k not proved].
+    /// The direct curvature limit: [largest k proved, smallest k not proved], bisected to
+    /// the relative tolerance (so the same statement always gets the same bracket).
     /// `region` names the figure: `curvature.direct.{region}`.
-    pub fn direct_limit(
-        &mut self,
-        region: &str,
-        cap: Option<f64>,
-        d_max: f64,
-        guess: f64,
-    ) -> Option<[f64; 2]> {
+    pub fn direct_limit(&mut self, region: &str, cap: Option<f64>, d_max: f64) -> Option<[f64; 2]> {
         let kmax = (1.0 / d_max) * (1.0 - 1e-9);
-        let tol = self.tol(guess.max(1e-3));
+        let rel = self.opts.tol;
         let kap = |k: f64| if k == 0.0 { vec![0.0] } else { vec![-k, k] };
-        let br = bisect(0.0, kmax, tol, |k| {
+        let br = super::bisect::bisect_relative(kmax, rel, |k| {
             self.decrease_proof(None, kap(k), 0.0, cap)
         });
         let (k, search) = br.proved?;

@@ -28,6 +28,11 @@ pub struct Args {
     /// Skip the direct curvature limits (the slowest figures).
     #[arg(long)]
     pub no_direct: bool,
+    /// A level C in [beta_in, beta*): the extents of S_C and the direct curvature limit on
+    /// S_C ∩ A, as a mission with funnel level c_m = C computes them (`mission` prints the
+    /// command that reproduces its limit).
+    #[arg(long, value_name = "C")]
+    pub level: Option<f64>,
     /// Print one JSON object on stdout.
     #[arg(long)]
     pub json: bool,
@@ -124,6 +129,16 @@ pub fn human(a: &Analysis) -> String {
         show(&c.exact.roa),
         show(&c.direct.roa)
     );
+    if let Some(l) = &a.level {
+        s += &format!(
+            "  on S_C ∩ A at --level C = {:?} (d_max = {}; d {}, theta {}):  direct {}\n",
+            l.c,
+            num(l.d_max),
+            ext(&Some(l.d)),
+            ext(&Some(l.theta)),
+            show(&l.direct)
+        );
+    }
     if let Some(r) = &a.roa {
         s += &format!(
             "maximal ROA S_c, c = {}: d {}; theta {}; paving {} inside / {} boundary boxes\n",
@@ -200,6 +215,9 @@ pub fn run(a: Args) -> anyhow::Result<i32> {
             }
         }
     };
+    if a.level.is_some_and(|c| !c.is_finite()) {
+        return Err(Error::Usage("--level must be a finite number".into()).into());
+    }
     if !(a.tol > 0.0 && a.tol < 0.5 && a.dt > 0.0 && a.dt.is_finite()) {
         return Err(Error::Usage("--tol must be in (0, 0.5) and --dt positive".into()).into());
     }
@@ -209,6 +227,7 @@ pub fn run(a: Args) -> anyhow::Result<i32> {
         dt: a.dt,
         tol: a.tol,
         direct: !a.no_direct,
+        level: a.level,
         claim: clfcert::certify::default_claim(controller.is_some()),
         ..Options::default()
     };

@@ -166,7 +166,7 @@ fn row(r: &Report) -> Row {
 }
 
 /// The human report: one table, then each mission's reasons, warnings and guarantee.
-pub fn human(reports: &[Report]) -> String {
+pub fn human(reports: &[Report], reproduce: &dyn Fn(f64) -> String) -> String {
     let rows: Vec<Row> = reports.iter().map(row).collect();
     let mut s = format!("{}\n", Table::new(rows).with(Style::sharp()));
     for r in reports {
@@ -179,13 +179,20 @@ pub fn human(reports: &[Report]) -> String {
         }
         for o in r.offences.iter().take(8) {
             s += &format!(
-                "  at s in [{:.3}, {:.3}] m near ({:.3}, {:.3}): {}\n",
-                o.s[0], o.s[1], o.at[0], o.at[1], o.what
+                "  {} at s in [{:.3}, {:.3}] m ({} piece{}), worst near ({:.3}, {:.3}): {}\n",
+                o.check,
+                o.s[0],
+                o.s[1],
+                o.pieces,
+                if o.pieces == 1 { "" } else { "s" },
+                o.at[0],
+                o.at[1],
+                o.what
             );
         }
         if r.offences.len() > 8 {
             s += &format!(
-                "  ... {} more places (see --json or --plot)\n",
+                "  ... {} more sections, ordered by severity (all in --json and marked in --plot)\n",
                 r.offences.len() - 8
             );
         }
@@ -202,6 +209,9 @@ pub fn human(reports: &[Report]) -> String {
                     l.kind,
                     l.controller
                 );
+                if l.kind == "direct" {
+                    s += &format!("  the limit is reproduced by: {}\n", reproduce(f.c_m));
+                }
             }
             s += &format!(
                 "  funnel S_c_m: c_m = {} (V(x0) in {}, beta_in <= {}{}), beta* >= {}; theta {}\n",
@@ -295,17 +305,29 @@ pub fn run(a: Args) -> anyhow::Result<i32> {
     let pool = rayon::ThreadPoolBuilder::new()
         .num_threads(a.threads.unwrap_or(0))
         .build()?;
+    let bar = super::progress::Bar::new(a.json);
+    bar.phase("the model's certificate and figures");
     let base = pool.install(|| mission::base(&setup, Default::default()));
     let checked: Vec<Checked> = loaded
         .iter()
-        .map(|l| pool.install(|| mission::check(&setup, &base, &l.path, l.car, &opts)))
+        .enumerate()
+        .map(|(i, l)| {
+            bar.phase(&format!(
+                "mission {} of {}: {} (limit, funnel, geometry)",
+                i + 1,
+                loaded.len(),
+                l.path.file.display()
+            ));
+            pool.install(|| mission::check(&setup, &base, &l.path, l.car, &opts))
+        })
         .collect();
+    bar.finish();
     let mut written = Vec::new();
     let mut reported = None;
     for ((c, l), stem) in checked.iter().zip(&loaded).zip(&stems) {
         if let Some(p) = &a.plot {
             let file = target(p, many, stem, ".svg");
-            mission::plot::write(&file, &l.path, &c.report)?;
+            mission::plot::write(&file, &l.path, &c.report, &setup.params)?;
             if !a.json {
                 println!("figure: {}", file.display());
             }
@@ -349,7 +371,21 @@ pub fn run(a: Args) -> anyhow::Result<i32> {
         };
         println!("{}", serde_json::to_string_pretty(&out)?);
     } else {
-        print!("{}", human(&reports));
+        let mut cmd = format!(
+            "clfcert analyze {} --vehicle {}",
+            a.model.display(),
+            a.inputs.vehicle.display()
+        );
+        for o in a.inputs.overrides.args() {
+            cmd += &format!(" {o}");
+        }
+        if a.tol != 1e-3 {
+            cmd += &format!(" --tol {}", a.tol);
+        }
+        print!(
+            "{}",
+            human(&reports, &|c_m| format!("{cmd} --level {c_m:?}"))
+        );
         for w in &written {
             println!("certificate: {w}");
         }

@@ -4,7 +4,8 @@
 use clfcert::bnb::Progress;
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 use std::io::IsTerminal;
-use std::sync::Mutex;
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::{Arc, Mutex};
 use std::time::{Duration, Instant};
 
 pub struct Bar {
@@ -12,6 +13,7 @@ pub struct Bar {
     start: Instant,
     shown: Mutex<bool>,
     what: Mutex<String>,
+    done: Arc<AtomicBool>,
 }
 
 impl Bar {
@@ -23,11 +25,24 @@ impl Bar {
             );
             b
         });
+        let done = Arc::new(AtomicBool::new(false));
+        // Shown after a second even when no phase or level reports in between.
+        if let Some(b) = bar.clone() {
+            let done = done.clone();
+            std::thread::spawn(move || {
+                std::thread::sleep(Duration::from_secs(1));
+                if !done.load(Ordering::SeqCst) {
+                    b.set_draw_target(ProgressDrawTarget::stderr());
+                    b.enable_steady_tick(Duration::from_millis(120));
+                }
+            });
+        }
         Bar {
             bar,
             start: Instant::now(),
             shown: Mutex::new(false),
             what: Mutex::new(String::new()),
+            done,
         }
     }
 
@@ -44,7 +59,13 @@ impl Bar {
         b.set_message(msg(&what));
     }
 
+    /// Names the phase of a run (shown with a spinner once the run passes a second).
+    pub fn phase(&self, msg: &str) {
+        self.say(|_| msg.to_string());
+    }
+
     pub fn finish(&self) {
+        self.done.store(true, Ordering::SeqCst);
         if let Some(b) = &self.bar {
             b.finish_and_clear();
         }

@@ -176,13 +176,97 @@ impl MissionVerdict {
     }
 }
 
-/// A place where the mission fails.
+/// A section of the path where the mission fails one check: consecutive pieces failing the
+/// same check are one section, reported with its worst place.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct Offence {
-    /// Arc-length range of the path piece.
+    /// Arc-length range of the section [s0, s1] (m).
     pub s: [f64; 2],
+    /// The worst place of the section (world frame).
     pub at: [f64; 2],
+    /// Which check: `curvature`, `corridor` or `obstacle N`.
+    pub check: String,
+    /// The worst place, in words: its value and the bound it breaks.
     pub what: String,
+    /// By how much the worst place breaks its bound (1/m for curvature, m otherwise);
+    /// `None` where the check does not measure (a polygon obstacle is separated or not).
+    pub excess: Option<f64>,
+    /// How many path pieces the section spans.
+    pub pieces: usize,
+}
+
+impl Offence {
+    /// One failing piece.
+    fn piece(q: &Piece, check: &str, what: String, excess: Option<f64>) -> Offence {
+        Offence {
+            s: q.s,
+            at: q.a,
+            check: check.into(),
+            what,
+            excess,
+            pieces: 1,
+        }
+    }
+}
+
+/// The path's curvature as a mission records it: the hull of the pieces' enclosures, the
+/// spline pieces' hull widened by 1e-6 of its magnitude (and 1e-12) so that the checker,
+/// subdividing its own enclosures, can prove the spline's curvature strictly inside it
+/// (docs/mission.md, "Curvature"). Lines, arcs and clothoids are exact and not widened.
+pub fn recorded_curvature(path: &Path, pieces: &[Piece]) -> Ivl {
+    let empty = Ivl::new(f64::INFINITY, f64::NEG_INFINITY);
+    let hull = |a: Ivl, k: Ivl| Ivl::new(a.lo.min(k.lo), a.hi.max(k.hi));
+    let spline = |q: &&Piece| {
+        matches!(
+            path.segments[q.segment].kind,
+            clfcert_input::path::Kind::Cubic { .. }
+        )
+    };
+    let exact = pieces
+        .iter()
+        .filter(|q| !spline(q))
+        .fold(empty, |a, q| hull(a, q.kappa));
+    let k = pieces
+        .iter()
+        .filter(spline)
+        .fold(empty, |a, q| hull(a, q.kappa));
+    if !(k.lo.is_finite() && k.hi.is_finite()) {
+        return hull(exact, k);
+    }
+    let w = (iv(k.mag(), k.mag()) * iv(1e-6, 1e-6)).sup() + 1e-12;
+    let widened = Ivl::new(
+        (iv(k.lo, k.lo) - iv(w, w)).inf(),
+        (iv(k.hi, k.hi) + iv(w, w)).sup(),
+    );
+    hull(exact, widened)
+}
+
+/// Joins consecutive failing pieces of the same check into sections (each with its worst
+/// place), then orders them by severity: the largest excess first, unmeasured last.
+pub fn sections(mut raw: Vec<Offence>) -> Vec<Offence> {
+    raw.sort_by(|a, b| a.check.cmp(&b.check).then(a.s[0].total_cmp(&b.s[0])));
+    let mut out: Vec<Offence> = Vec::new();
+    for o in raw {
+        if let Some(last) = out.last_mut() {
+            if last.check == o.check && o.s[0] <= last.s[1] + 1e-9 {
+                last.s[1] = last.s[1].max(o.s[1]);
+                last.pieces += o.pieces;
+                if o.excess.unwrap_or(f64::NEG_INFINITY) > last.excess.unwrap_or(f64::NEG_INFINITY)
+                {
+                    last.at = o.at;
+                    last.what = o.what;
+                    last.excess = o.excess;
+                }
+                continue;
+            }
+        }
+        out.push(o);
+    }
+    out.sort_by(|a, b| {
+        let key = |o: &Offence| o.excess.unwrap_or(f64::NEG_INFINITY);
+        key(b).total_cmp(&key(a)).then(a.s[0].total_cmp(&b.s[0]))
+    });
+    out
 }
 
 /// The result of one mission.
@@ -305,16 +389,17 @@ pub struct Clearances {
 }
 
 /// Checks a funnel of half-widths `left`, `right` (m, the body included) around `path`.
+/// `kappa_max`: the bound of |κ| the mission records (the checker bounds the reach with it).
 pub fn clearances(
     path: &Path,
     pieces: &[Piece],
     p: &clfcert_cert::Params,
     left: f64,
     right: f64,
+    kappa_max: f64,
 ) -> Clearances {
     let mut reasons = Vec::new();
     let mut offences = Vec::new();
-    let kappa_max = pieces.iter().map(|q| q.kappa_mag).fold(0.0, f64::max);
     let min_radius = if kappa_max > 0.0 {
         (iv(1.0, 1.0) / iv(kappa_max, kappa_max)).inf()
     } else {
@@ -370,11 +455,38 @@ pub fn clearances(
             };
             if hit {
                 ok = false;
-                offences.push(Offence {
-                    s: q.s,
-                    at: q.a,
-                    what: format!("obstacle {} in the funnel", i + 1),
-                });
+                let (excess, what) = match (o, r) {
+                    (Obstacle::Circle { center, radius }, Some(r)) => {
+                        let d = (iv(r.distance_lb(*center), r.distance_lb(*center))
+                            - iv(*radius, *radius))
+                        .inf();
+                        (
+                            Some(-d),
+                            format!(
+                                "obstacle {} may reach {:.4} m into the funnel (its clearance must be > 0)",
+                                i + 1,
+                                -d
+                            ),
+                        )
+                    }
+                    (_, None) => (
+                        None,
+                        format!(
+                            "obstacle {}: the funnel reaches the centre of curvature here",
+                            i + 1
+                        ),
+                    ),
+                    _ => (
+                        None,
+                        format!("obstacle {} not separated from the funnel", i + 1),
+                    ),
+                };
+                offences.push(Offence::piece(
+                    q,
+                    &format!("obstacle {}", i + 1),
+                    what,
+                    excess,
+                ));
             }
         }
         if !ok {
@@ -401,7 +513,13 @@ pub fn clearances(
             if let Some((wr, wl)) = q.corridor {
                 if !(left < wl && right < wr) {
                     ok = false;
-                    offences.push(Offence { s: q.s, at: q.a, what: format!("funnel [-{right:.3}, {left:.3}] m leaves the track [-{wr:.3}, {wl:.3}] m") });
+                    let excess = (left - wl).max(right - wr).max(0.0);
+                    offences.push(Offence::piece(
+                        q,
+                        "corridor",
+                        format!("funnel [-{right:.3}, {left:.3}] m leaves the track [-{wr:.3}, {wl:.3}] m by {excess:.4} m"),
+                        Some(excess),
+                    ));
                 }
             }
         }
@@ -502,12 +620,8 @@ pub fn check(
     let sbox = Box2::new(sb[0][0], sb[0][1], sb[1][0], sb[1][1]);
     let in_disc = sbox.norm2().hi <= Ivl::point(p.r_out).sqr().lo;
     let pieces = clfcert_core::path::pieces(path);
-    let kappa = pieces
-        .iter()
-        .fold(Ivl::new(f64::INFINITY, f64::NEG_INFINITY), |a, q| {
-            Ivl::new(a.lo.min(q.kappa.lo), a.hi.max(q.kappa.hi))
-        });
-    let kappa_max = pieces.iter().map(|q| q.kappa_mag).fold(0.0, f64::max);
+    let kappa = recorded_curvature(path, &pieces);
+    let kappa_max = kappa.mag();
     let mut report = Report {
         path: path.name.clone(),
         path_file: path.file.to_string_lossy().into_owned(),
@@ -637,9 +751,9 @@ pub fn check(
             cert: None,
         };
     }
-    // The funnel: S_{c_m} and its extents.
-    // Inner points need V below the true level, which is at least V(x0) ≥ c0[0].
-    let (dev, th) = a.extents("mission", c_m, c0[0]);
+    // The funnel: S_{c_m} and its extents (inner ends: attained by points of S_{c_m}), as
+    // `analyze --level c_m` computes them, so that the limit below can be reproduced.
+    let (dev, th) = a.extents("mission", c_m, c_m);
     let d_max = dev.outer[0].abs().max(dev.outer[1].abs());
     // The curvature limit on S_{c_m} ∩ A.
     let path_mag = kappa.mag();
@@ -650,12 +764,7 @@ pub fn check(
             value: p.curvature.mag(),
             controller: "any input achieving D < 0 (e.g. the pointwise minimiser)".into(),
         })
-    } else if let Some([k, _]) = a.direct_limit(
-        "mission",
-        Some(c_m),
-        d_max,
-        path_mag.clamp(1e-3, 1.0 / d_max),
-    ) {
+    } else if let Some([k, _]) = a.direct_limit("mission", Some(c_m), d_max) {
         Some(Limit { kind: "direct".into(), value: k, controller: "any input achieving D < 0 for the path's curvature (e.g. the pointwise minimiser); no feedforward needed".into() })
     } else {
         a.u_req(Some(c_m)).map(|u| {
@@ -678,9 +787,6 @@ pub fn check(
         ok: kappa_ok,
     };
     if !kappa_ok {
-        let at = pieces
-            .iter()
-            .find(|q| limit.as_ref().is_none_or(|l| q.kappa_mag >= l.value));
         reasons.push(format!(
             "the path's curvature reaches {path_mag:.4} 1/m, not below the certified limit {}",
             limit
@@ -690,12 +796,19 @@ pub fn check(
                     l.value, l.kind
                 ))
         ));
-        if let Some(q) = at {
-            report.offences.push(Offence {
-                s: q.s,
-                at: q.a,
-                what: format!("curvature {:.4} 1/m", q.kappa_mag),
-            });
+        for q in &pieces {
+            let bound = limit.as_ref().map_or(0.0, |l| l.value);
+            if limit.is_none() || q.kappa_mag >= bound {
+                report.offences.push(Offence::piece(
+                    q,
+                    "curvature",
+                    format!(
+                        "curvature up to {:.4} 1/m, not below the limit {bound:.4} 1/m",
+                        q.kappa_mag
+                    ),
+                    Some(q.kappa_mag - bound),
+                ));
+            }
         }
     }
     // Widths with the footprint.
@@ -727,15 +840,14 @@ pub fn check(
         left,
         right,
     });
-    let g = clearances(path, &pieces, p, left, right);
+    let g = clearances(path, &pieces, p, left, right, kappa_max);
     report.reach = Some(g.reach);
     report.end_extension = g.end_extension;
     report.obstacles = g.obstacles;
     report.corridor_ok = g.corridor_ok;
     report.offences.extend(g.offences);
+    report.offences = sections(std::mem::take(&mut report.offences));
     reasons.extend(g.reasons);
-    // Keep the offences short: the first 50.
-    report.offences.truncate(50);
     report.verdict = if reasons.is_empty() {
         MissionVerdict::Certified
     } else {

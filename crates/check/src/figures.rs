@@ -6,9 +6,9 @@
 //! | `beta_in` | V < b on the inner disc | value[1] ≥ b |
 //! | `beta_star` | V > b on the outer circle | value[0] ≤ b |
 //! | `u_req.tan`, `u_req.tan.roa` | D̃ < 0 with authority t/L_max, κ = 0 (on S_c ∩ A, c < β*) | value[1] ≥ t |
-//! | `curvature.direct.A`, `.roa`, `.mission` | D̃ < 0 for κ = ±k (on S_c ∩ A), k·d_max < 1 with d_max from the set's extents | value[0] ≤ k |
+//! | `curvature.direct.A`, `.roa`, `.mission`, `.level` | D̃ < 0 for κ = ±k (on S_c ∩ A), k·d_max < 1 with d_max from the set's extents | value[0] ≤ k |
 //! | `curvature.paper.*`, `.exact.*` | none: Prop. 1 recomputed from the u_req figure | value[0] ≤ formula |
-//! | `{roa,start,steady,steady_sampled,mission}.{d,theta}.{max,min}` | V > c on D_out ∩ {x ≥ b} (resp. ≤), c < β* | value[1] ≥ b (resp. value[0] ≤ b) |
+//! | `{roa,start,steady,steady_sampled,mission,level}.{d,theta}.{max,min}` | V > c on D_out ∩ {x ≥ b} (resp. ≤), c < β* | value[1] ≥ b (resp. value[0] ≤ b) |
 //! | `on_path.theta.max`, `.min` | V < β* on the segment {0} × [0, θ] (resp. [θ, 0]) | value[0] ≤ θ (resp. value[1] ≥ θ) |
 //! | `convergence_time_s` | V > m on A; D̃ < −δ on S_c ∩ A, c < β* | value[1] ≥ (c − m)/(v_lo δ) |
 //!
@@ -203,7 +203,10 @@ pub(crate) fn check(ch: &Checker, cert: &Certificate) -> Vec<Problem> {
                 }
             }
             (
-                "curvature.direct.A" | "curvature.direct.roa" | "curvature.direct.mission",
+                "curvature.direct.A"
+                | "curvature.direct.roa"
+                | "curvature.direct.mission"
+                | "curvature.direct.level",
                 [
                     FigureClaim::Decrease {
                         tan_steer: None,
@@ -273,14 +276,16 @@ pub(crate) fn check(ch: &Checker, cert: &Certificate) -> Vec<Problem> {
                 ],
             ) if matches!(
                 head,
-                "roa" | "start" | "steady" | "steady_sampled" | "mission"
+                "roa" | "start" | "steady" | "steady_sampled" | "mission" | "level"
             ) && *r == r_out =>
             {
                 let coord = parts.next().unwrap_or("");
                 let side = parts.next().unwrap_or("");
                 let level_ok = below_star(*level)
-                    && (!matches!(head, "steady" | "steady_sampled" | "start" | "mission")
-                        || beta_in.is_some_and(|b| *level >= b));
+                    && (!matches!(
+                        head,
+                        "steady" | "steady_sampled" | "start" | "mission" | "level"
+                    ) || beta_in.is_some_and(|b| *level >= b));
                 let b = root.expect("proof");
                 let (lo, hi) = if coord == "d" { (b.d, b.t) } else { (b.t, b.d) };
                 let others = hi.lo <= -r_out && hi.hi >= r_out;

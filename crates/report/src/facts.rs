@@ -116,6 +116,7 @@ pub fn meaning(name: &str) -> (String, &'static str) {
         "A" => "on all of the Lyapunov region A",
         "roa" => "on the region of attraction S_c ∩ A",
         "mission" => "on the mission's funnel S_{c_m} ∩ A",
+        "level" => "on S_C ∩ A at the level C of analyze --level",
         _ => "on the stated set",
     };
     let parts: Vec<&str> = name.split('.').collect();
@@ -123,6 +124,7 @@ pub fn meaning(name: &str) -> (String, &'static str) {
         "roa" => "the maximal region of attraction S_c (c just below β*)",
         "start" => "the invariant set from the start state (the certified maximum deviation)",
         "mission" => "the mission's funnel S_{c_m}",
+        "level" => "the set S_C at the level C of analyze --level",
         "steady" => "the steady-state set S_{β_in} (continuous time)",
         "steady_sampled" => "the steady-state set S_{β_in + ε} under sampled control",
         _ => "the set",

@@ -4,7 +4,7 @@
 //! (drawing only).
 
 use crate::facts::Levels;
-use crate::svg::{Frame, legend, path};
+use crate::svg::{Frame, path};
 use clfcert_core::activation::Order;
 use clfcert_core::arith::F64;
 use clfcert_core::network::{Evaluate, Workspace};
@@ -100,13 +100,12 @@ fn circle(f: &Frame, r: f64) -> String {
     }))
 }
 
-/// The figure (an `<svg>` and its legend).
+/// The figure (an `<svg>` with its legend).
 pub fn figure(net: &Network, lv: &Levels) -> String {
     let r = lv.r_out;
     let f = Frame::new((-r, r), (-r, r), 560.0, 520.0);
     let grid = Grid::new(net, r, 160);
-    let mut s = f.open("fig-levels", "Level sets of V over the outer disc");
-    s += &f.clip("levels");
+    let mut s = f.clip("levels");
     s += &f.axes("d_e (m)", "θ_e (rad)");
     s += "<g clip-path=\"url(#clip-levels)\">";
     // Faint contours for the shape of V.
@@ -163,6 +162,11 @@ pub fn figure(net: &Network, lv: &Levels) -> String {
         let names: Vec<&str> = lv.counterexamples.iter().map(|c| c.1.as_str()).collect();
         items.push(("m-cex", format!("counterexamples ({})", names.join(", "))));
     }
-    s += "</g></svg>";
-    s + &legend(&items)
+    s += "</g>";
+    f.figure(
+        "fig-levels",
+        "Level sets of V over the outer disc",
+        &s,
+        &items,
+    )
 }

@@ -58,6 +58,9 @@ pub struct Subject<'a> {
 
 const CSS: &str = include_str!("report.css");
 
+/// The figures' stylesheet (in the report's `<style>`, and inside a standalone SVG).
+pub const FIGURE_CSS: &str = include_str!("figure.css");
+
 /// The report's own content-security policy: the browser loads nothing for it (no script,
 /// font, image or style from anywhere; inline styles only).
 pub const CSP: &str = "default-src 'none'; style-src 'unsafe-inline'; img-src data:";
@@ -83,7 +86,7 @@ pub fn render(s: &Subject) -> String {
     body += &assumptions::section(s);
     body += &spec::appendix();
     format!(
-        "<!DOCTYPE html>\n<html lang=\"en\"><head><meta charset=\"utf-8\"><meta http-equiv=\"Content-Security-Policy\" content=\"{CSP}\"><meta name=\"viewport\" content=\"width=device-width, initial-scale=1\"><title>{}</title><style>{CSS}</style></head><body><main>{body}</main><footer>Written by {} on {}. Self-contained: nothing outside this file is loaded.</footer></body></html>\n",
+        "<!DOCTYPE html>\n<html lang=\"en\"><head><meta charset=\"utf-8\"><meta http-equiv=\"Content-Security-Policy\" content=\"{CSP}\"><meta name=\"viewport\" content=\"width=device-width, initial-scale=1\"><title>{}</title><style>{CSS}{FIGURE_CSS}</style></head><body><main>{body}</main><footer>Written by {} on {}. Self-contained: nothing outside this file is loaded.</footer></body></html>\n",
         esc(&title),
         esc(&s.tool),
         esc(&s.date)
@@ -97,6 +100,7 @@ fn drawings(s: &Subject) -> String {
     out += &levels::figure(s.network, &facts::Levels::of(s.cert));
     out += "<figcaption>V's level sets over the outer disc: the certified levels, the region of attraction's certified extents and the start. Contours are drawn from V in binary64 on a 161 × 161 grid; the certified values are in the tables.</figcaption></figure>";
     if let (Some(m), Some(path)) = (&s.cert.mission, s.path) {
+        let m = &track::MissionView::of(m, &s.cert.parameters);
         out += "<figure>";
         out += &track::funnel(path, m);
         out += "<figcaption>The funnel along the path: where the car's body can be while the state stays in S_c_m, with the track edges and obstacles.</figcaption></figure><figure>";

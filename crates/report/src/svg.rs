@@ -78,16 +78,6 @@ impl Frame {
         d
     }
 
-    /// The opening tag of the figure's `<svg>`, with an accessible title.
-    pub fn open(&self, id: &str, title: &str) -> String {
-        format!(
-            "<svg class=\"fig\" id=\"{id}\" xmlns=\"http://www.w3.org/2000/svg\" viewBox=\"0 0 {w} {h}\" width=\"{w}\" height=\"{h}\" role=\"img\" aria-label=\"{t}\"><title>{t}</title>",
-            w = self.w,
-            h = self.h,
-            t = esc(title)
-        )
-    }
-
     /// The frame, the ticks with their labels and the axis names.
     pub fn axes(&self, xlabel: &str, ylabel: &str) -> String {
         let (x0, y0) = (self.pad[0], self.pad[2]);
@@ -170,17 +160,65 @@ pub fn ticks(a: f64, b: f64) -> Vec<f64> {
     (first..=last).map(|i| i as f64 * step).collect()
 }
 
-/// An HTML legend: (css class of the swatch, text).
-pub fn legend(items: &[(&str, String)]) -> String {
-    let mut s = String::from("<ul class=\"legend\">");
-    for (class, text) in items {
-        let _ = write!(
-            s,
-            "<li><span class=\"sw {class}\"></span>{}</li>",
-            esc(text)
-        );
+/// Height of one legend row (px).
+const ROW: f64 = 18.0;
+
+/// The legend's swatch for a class: a short line, or a dot / square for the filled ones.
+fn swatch(class: &str, x: f64, y: f64) -> String {
+    match class {
+        "m-start" | "m-offence" => format!(
+            "<circle class=\"{class}\" cx=\"{:.1}\" cy=\"{y:.1}\" r=\"5\"/>",
+            x + 11.0
+        ),
+        "obstacle" | "band" | "offence-band" => format!(
+            "<rect class=\"{class}\" x=\"{:.1}\" y=\"{:.1}\" width=\"14\" height=\"10\"/>",
+            x + 4.0,
+            y - 5.0
+        ),
+        "m-cex" => format!(
+            "<path class=\"{class}\" d=\"M{:.1} {:.1}l10 10m0 -10l-10 10\"/>",
+            x + 6.0,
+            y - 5.0
+        ),
+        _ => format!("<path class=\"{class}\" d=\"M{x:.1} {y:.1}h22\"/>"),
     }
-    s + "</ul>"
+}
+
+impl Frame {
+    /// The whole figure: an `<svg>` of the frame's size plus a legend below the plot area
+    /// (two columns; it never covers the drawing), holding `body`.
+    pub fn figure(&self, id: &str, title: &str, body: &str, items: &[(&str, String)]) -> String {
+        // Two columns when every entry fits in one (12 px text, ~6.5 px a character).
+        let cols = if items
+            .iter()
+            .all(|(_, t)| t.chars().count() as f64 * 6.5 + 36.0 < self.w / 2.0)
+        {
+            2
+        } else {
+            1
+        };
+        let rows = items.len().div_ceil(cols);
+        let h = self.h + 8.0 + ROW * rows as f64;
+        let mut s = format!(
+            "<svg class=\"fig\" id=\"{id}\" xmlns=\"http://www.w3.org/2000/svg\" viewBox=\"0 0 {w} {h}\" width=\"{w}\" height=\"{h}\" role=\"img\" aria-label=\"{t}\"><title>{t}</title>{body}<g class=\"legend\">",
+            w = self.w,
+            t = esc(title)
+        );
+        let col = (self.w - 8.0) / cols as f64;
+        for (k, (class, text)) in items.iter().enumerate() {
+            let x = 8.0 + col * (k % cols) as f64;
+            let y = self.h + 8.0 + ROW * (k / cols) as f64 + ROW / 2.0;
+            s += &swatch(class, x, y);
+            let _ = write!(
+                s,
+                "<text x=\"{:.1}\" y=\"{:.1}\">{}</text>",
+                x + 28.0,
+                y + 4.0,
+                esc(text)
+            );
+        }
+        s + "</g></svg>"
+    }
 }
 
 /// Ramer–Douglas–Peucker on pixel coordinates: the points of `pts` needed to draw it within

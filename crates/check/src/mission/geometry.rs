@@ -20,8 +20,7 @@ pub(crate) struct Piece {
     pub hb: f64,
     /// Upper bound of the arc length.
     pub len: f64,
-    /// Enclosure of κ on the piece, and an upper bound of |κ|.
-    pub kappa: Interval,
+    /// An upper bound of |κ| on the piece (capped by the certificate's proved record).
     pub kmag: f64,
     /// Bound of the ends' error.
     pub err: f64,
@@ -73,6 +72,45 @@ fn bounds(seg: &Segment, u0: f64, u1: f64) -> (f64, Interval) {
     }
 }
 
+/// Proves that the path's curvature lies in [lo, hi] (the certificate's record): each
+/// piece's enclosure, and for a spline piece the enclosures over halves of its parameter
+/// span (binary64 midpoints, so they cover it exactly), down to 40 halvings, until each is
+/// inside. `Err` names the first place where it is not.
+pub(crate) fn curvature_inside(path: &Path, lo: f64, hi: f64) -> Result<(), String> {
+    let inside = |k: Interval| !k.is_empty() && lo <= k.inf() && k.sup() <= hi;
+    for seg in &path.segments {
+        for w in seg.chain().windows(2) {
+            let (u0, u1) = (w[0].0, w[1].0);
+            let (_, k) = bounds(seg, u0, u1);
+            if inside(k) {
+                continue;
+            }
+            let fail = || {
+                Err(format!(
+                    "the curvature near s = {:.3} m is not proved inside the recorded [{lo}, {hi}]",
+                    seg.s0 + u0
+                ))
+            };
+            let Kind::Cubic { x, y } = &seg.kind else {
+                return fail();
+            };
+            let mut stack = vec![(u0 / seg.length, u1 / seg.length, 0u32)];
+            while let Some((a, b, depth)) = stack.pop() {
+                if inside(cubic(x, y, span(a, b)).0) {
+                    continue;
+                }
+                let m = 0.5 * a + 0.5 * b;
+                if depth >= 40 || !(a < m && m < b) {
+                    return fail();
+                }
+                stack.push((a, m, depth + 1));
+                stack.push((m, b, depth + 1));
+            }
+        }
+    }
+    Ok(())
+}
+
 /// The pieces of the path, each between two cuts of a segment.
 pub(crate) fn pieces(path: &Path) -> Vec<Piece> {
     let mut out = Vec::new();
@@ -93,7 +131,6 @@ pub(crate) fn pieces(path: &Path) -> Vec<Piece> {
                 ha: p0.heading,
                 hb: p1.heading,
                 len: if len.is_nan() { f64::INFINITY } else { len },
-                kappa,
                 kmag: if kmag.is_nan() { f64::INFINITY } else { kmag },
                 err,
                 s: [seg.s0 + u0, seg.s0 + u1],
@@ -119,7 +156,6 @@ fn extensions(path: &Path, before: f64, after: f64) -> Vec<Piece> {
         ha: h,
         hb: h,
         len,
-        kappa: pt(0.0),
         kmag: 0.0,
         // The ray's far end is computed in binary64: within a few ulps of its true place.
         err: 1e-12 * (1.0 + a[0].abs() + a[1].abs() + len)

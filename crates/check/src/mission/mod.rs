@@ -190,13 +190,23 @@ pub(crate) fn check(
         ));
         return problems;
     }
-    let pieces = geometry::pieces(path);
-    let (klo, khi) = pieces
-        .iter()
-        .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), q| {
-            (a.min(q.kappa.inf()), b.max(q.kappa.sup()))
-        });
-    let kmag = pieces.iter().map(|q| q.kmag).fold(0.0, f64::max);
+    let mut pieces = geometry::pieces(path);
+    // The path's curvature: proved inside the recorded range (subdividing the checker's own
+    // enclosures), which then bounds it everywhere below, as the prover used it.
+    let (klo, khi) = (m.curvature[0], m.curvature[1]);
+    let kmag = match geometry::curvature_inside(path, klo, khi) {
+        Ok(()) => {
+            let rec = klo.abs().max(khi.abs());
+            for q in &mut pieces {
+                q.kmag = q.kmag.min(rec);
+            }
+            pieces.iter().map(|q| q.kmag).fold(0.0, f64::max)
+        }
+        Err(e) => {
+            bad(format!("curvature: {e}"));
+            pieces.iter().map(|q| q.kmag).fold(0.0, f64::max)
+        }
+    };
     // The start.
     let b = &m.start_state;
     match start_state(path, m, kmag) {
@@ -226,13 +236,6 @@ pub(crate) fn check(
             m.c0[1],
             v.inf(),
             v.sup()
-        ));
-    }
-    // The path's curvature.
-    if !(m.curvature[0] <= klo && khi <= m.curvature[1]) {
-        bad(format!(
-            "curvature: the path's curvature [{klo}, {khi}] is not inside the recorded [{}, {}]",
-            m.curvature[0], m.curvature[1]
         ));
     }
     // The level.

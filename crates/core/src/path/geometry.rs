@@ -190,12 +190,50 @@ pub fn segment_distance_lb(a: [f64; 2], b: [f64; 2], c: [f64; 2], d: [f64; 2]) -
 /// A lower bound of the path's bottleneck: the closest approach of two of its points whose
 /// arc-length separation is at least `sep` (along the path, the shorter way round for a
 /// closed path). +∞ when no two pieces are that far apart.
+///
+/// A dual-tree search over a bounding-volume tree of the pieces in path order
+/// ([`Tree`]): a pair of nodes is skipped when no two of their points can be `sep` apart
+/// along the path, or when their boxes (each piece's chord box grown by its sagitta, which
+/// holds every point of the piece) are at least the best bound found so far apart, so
+/// every pair skipped has a true distance ≥ the result. O(n log n) on tracks; the
+/// quadratic all-pairs form is kept as the test oracle ([`bottleneck_all_pairs`]).
 pub fn bottleneck(pieces: &[Piece], sep: f64, total: f64, closed: bool) -> f64 {
-    // Pairs of pieces are kept when some of their points may be `sep` apart, so a long
-    // piece would pair with its own neighbours: straight pieces are cut to at most sep/8
-    // first (the pairs then kept are at least sep − sep/4 apart along the path, which only
-    // lowers the bound).
-    let h = sep / 8.0;
+    let pieces = cut_lines(pieces, sep / 8.0);
+    if pieces.len() < 2 {
+        return f64::INFINITY;
+    }
+    let tree = Tree::new(&pieces);
+    let mut search = Search {
+        tree: &tree,
+        pieces: &pieces,
+        sep,
+        total,
+        closed,
+        best: f64::INFINITY,
+    };
+    search.same(0);
+    search.best
+}
+
+/// The same bound by all pairs of pieces (quadratic; the oracle of the tree search).
+pub fn bottleneck_all_pairs(pieces: &[Piece], sep: f64, total: f64, closed: bool) -> f64 {
+    let pieces = cut_lines(pieces, sep / 8.0);
+    let mut best = f64::INFINITY;
+    for (i, p) in pieces.iter().enumerate() {
+        for q in &pieces[i + 1..] {
+            if far(p.s, q.s, total, closed) >= sep {
+                best = best.min(pair(p, q));
+            }
+        }
+    }
+    best
+}
+
+/// Pairs of pieces are kept when some of their points may be `sep` apart, so a long piece
+/// would pair with its own neighbours: straight pieces are cut to at most `h` = sep/8 first
+/// (the pairs then kept are at least sep − sep/4 apart along the path, which only lowers
+/// the bound).
+fn cut_lines(pieces: &[Piece], h: f64) -> Vec<Piece> {
     let mut cut = Vec::with_capacity(pieces.len());
     for p in pieces {
         if p.kappa_mag == 0.0 && p.len > h {
@@ -223,28 +261,162 @@ pub fn bottleneck(pieces: &[Piece], sep: f64, total: f64, closed: bool) -> f64 {
             cut.push(*p);
         }
     }
-    let pieces = &cut[..];
-    let mut best = f64::INFINITY;
-    for (i, p) in pieces.iter().enumerate() {
-        for q in &pieces[i + 1..] {
-            // The largest separation of two points of the pieces (so no pair at ≥ sep is
-            // missed): Δ ranges over [q.s0 − p.s1, q.s1 − p.s0]; on a closed path the
-            // separation is min(Δ, T − Δ), largest at Δ = T/2 or at the end nearest it.
-            let (dlo, dhi) = ((q.s[0] - p.s[1]).max(0.0), q.s[1] - p.s[0]);
-            let far = if !closed {
-                dhi
-            } else if dlo <= 0.5 * total && 0.5 * total <= dhi {
-                0.5 * total
+    cut
+}
+
+/// The largest separation along the path of a point with arc length in `a` and one in `b`
+/// (b after a): Δ ranges over [b₀ − a₁, b₁ − a₀]; on a closed path the separation is
+/// min(Δ, T − Δ), largest at Δ = T/2 or at the end nearest it. An upper bound for every
+/// pair of points of the two ranges, so `far < sep` rules the whole pair out.
+fn far(a: [f64; 2], b: [f64; 2], total: f64, closed: bool) -> f64 {
+    let (dlo, dhi) = ((b[0] - a[1]).max(0.0), b[1] - a[0]);
+    if !closed {
+        dhi
+    } else if dlo <= 0.5 * total && 0.5 * total <= dhi {
+        0.5 * total
+    } else {
+        let f = |d: f64| d.min(total - d);
+        f(dlo).max(f(dhi))
+    }
+}
+
+/// The bound for two pieces: their chords' distance less both sagittas.
+fn pair(p: &Piece, q: &Piece) -> f64 {
+    (segment_distance_lb(p.a, p.b, q.a, q.b) - p.sagitta() - q.sagitta()).max(0.0)
+}
+
+/// A node of the tree: the pieces `lo..hi` (in path order), the box holding all their
+/// points, and the range of their arc lengths.
+struct Node {
+    lo: usize,
+    hi: usize,
+    bbox: [f64; 4],
+    s: [f64; 2],
+    kids: Option<(usize, usize)>,
+}
+
+/// A bounding-volume tree over the pieces, split at the middle index (so every node is a
+/// stretch of the path).
+struct Tree {
+    nodes: Vec<Node>,
+}
+
+impl Tree {
+    fn new(pieces: &[Piece]) -> Tree {
+        let mut t = Tree {
+            nodes: Vec::with_capacity(2 * pieces.len()),
+        };
+        t.build(pieces, 0, pieces.len());
+        t
+    }
+
+    fn build(&mut self, pieces: &[Piece], lo: usize, hi: usize) -> usize {
+        let at = self.nodes.len();
+        self.nodes.push(Node {
+            lo,
+            hi,
+            bbox: [0.0; 4],
+            s: [0.0; 2],
+            kids: None,
+        });
+        let (bbox, s) = if hi - lo == 1 {
+            let p = &pieces[lo];
+            let g = p.sagitta();
+            // Outward: the box of the chord's ends grown by the sagitta, rounded up.
+            let bbox = [
+                (iv(p.a[0].min(p.b[0])) - iv(g)).lo,
+                (iv(p.a[0].max(p.b[0])) + iv(g)).hi,
+                (iv(p.a[1].min(p.b[1])) - iv(g)).lo,
+                (iv(p.a[1].max(p.b[1])) + iv(g)).hi,
+            ];
+            (bbox, [p.s[0].min(p.s[1]), p.s[0].max(p.s[1])])
+        } else {
+            let mid = lo + (hi - lo) / 2;
+            let (l, r) = (self.build(pieces, lo, mid), self.build(pieces, mid, hi));
+            self.nodes[at].kids = Some((l, r));
+            let (a, b) = (&self.nodes[l], &self.nodes[r]);
+            (
+                [
+                    a.bbox[0].min(b.bbox[0]),
+                    a.bbox[1].max(b.bbox[1]),
+                    a.bbox[2].min(b.bbox[2]),
+                    a.bbox[3].max(b.bbox[3]),
+                ],
+                [a.s[0].min(b.s[0]), a.s[1].max(b.s[1])],
+            )
+        };
+        self.nodes[at].bbox = bbox;
+        self.nodes[at].s = s;
+        at
+    }
+
+    /// A lower bound of the distance between any point of node i and any of node j.
+    fn gap(&self, i: usize, j: usize) -> f64 {
+        let (a, b) = (&self.nodes[i].bbox, &self.nodes[j].bbox);
+        let side = |lo1: f64, hi1: f64, lo2: f64, hi2: f64| {
+            if hi1 < lo2 {
+                (iv(lo2) - iv(hi1)).lo.max(0.0)
+            } else if hi2 < lo1 {
+                (iv(lo1) - iv(hi2)).lo.max(0.0)
             } else {
-                let f = |d: f64| d.min(total - d);
-                f(dlo).max(f(dhi))
-            };
-            if far < sep {
-                continue;
+                0.0
             }
-            let d = segment_distance_lb(p.a, p.b, q.a, q.b) - p.sagitta() - q.sagitta();
-            best = best.min(d.max(0.0));
+        };
+        let (dx, dy) = (side(a[0], a[1], b[0], b[1]), side(a[2], a[3], b[2], b[3]));
+        (iv(dx).sqr() + iv(dy).sqr()).sqrt().lo.max(0.0)
+    }
+}
+
+struct Search<'a> {
+    tree: &'a Tree,
+    pieces: &'a [Piece],
+    sep: f64,
+    total: f64,
+    closed: bool,
+    best: f64,
+}
+
+impl Search<'_> {
+    /// Every pair of pieces within node i.
+    fn same(&mut self, i: usize) {
+        if let Some((l, r)) = self.tree.nodes[i].kids {
+            self.same(l);
+            self.same(r);
+            self.cross(l, r);
         }
     }
-    best
+
+    /// Every pair of a piece of node i with one of node j (i's pieces before j's).
+    fn cross(&mut self, i: usize, j: usize) {
+        let (a, b) = (&self.tree.nodes[i], &self.tree.nodes[j]);
+        if far(a.s, b.s, self.total, self.closed) < self.sep || self.tree.gap(i, j) >= self.best {
+            return;
+        }
+        match (a.kids, b.kids) {
+            (None, None) => {
+                let d = pair(&self.pieces[a.lo], &self.pieces[b.lo]);
+                self.best = self.best.min(d);
+            }
+            (ka, kb) => {
+                // Split the larger node; visit the nearer pair first (a good bound early
+                // prunes more).
+                let split_a = match (ka, kb) {
+                    (Some(_), None) => true,
+                    (None, _) => false,
+                    (Some(_), Some(_)) => a.hi - a.lo >= b.hi - b.lo,
+                };
+                let mut pairs = match (split_a, ka, kb) {
+                    (true, Some((l, r)), _) => [(l, j), (r, j)],
+                    (false, _, Some((l, r))) => [(i, l), (i, r)],
+                    _ => unreachable!("an inner node is split"),
+                };
+                if self.tree.gap(pairs[1].0, pairs[1].1) < self.tree.gap(pairs[0].0, pairs[0].1) {
+                    pairs.swap(0, 1);
+                }
+                for (x, y) in pairs {
+                    self.cross(x, y);
+                }
+            }
+        }
+    }
 }

@@ -109,24 +109,67 @@ fn bounds(seg: &Segment, u0: f64, u1: f64) -> (f64, Ivl) {
     }
 }
 
-/// Rigorous bounds of the arc length and of κ of the cubic over t ∈ [t0, t1].
+/// Rigorous bounds of the arc length and of κ of the cubic over t ∈ [t0, t1]. The κ
+/// enclosure is the hull of enclosures over sub-spans (bisected at binary64 midpoints, so
+/// they cover [t0, t1] exactly), refined until its ends are within 0.5 % of the largest
+/// |κ| sampled on the piece: the natural extension over a whole piece overestimates κ by
+/// 15–25 % on F1TENTH splines (the dependency of x′y″ − y′x″ on |r′|³).
 fn cubic_bounds(x: &[f64; 4], y: &[f64; 4], t0: f64, t1: f64) -> (f64, Ivl) {
     let t = Ivl::new(t0, t1);
+    let speed = (d1_exact(x, t).sqr() + d1_exact(y, t).sqr()).sqrt();
+    let len = (speed * (Ivl::point(t1) - Ivl::point(t0))).hi;
+    if !len.is_finite() {
+        return (len.max(0.0), Ivl::ENTIRE);
+    }
+    (len, refined_kappa(x, y, t0, t1))
+}
+
+/// κ of the cubic over t, enclosed (ENTIRE where the parametrisation may stop).
+fn kappa_over(x: &[f64; 4], y: &[f64; 4], t: Ivl) -> Ivl {
     let (xd, yd) = (d1_exact(x, t), d1_exact(y, t));
     let (xdd, ydd) = (d2_exact(x, t), d2_exact(y, t));
     let speed = (xd.sqr() + yd.sqr()).sqrt();
-    let len = (speed * (Ivl::point(t1) - Ivl::point(t0))).hi;
-    let num = xd * ydd - yd * xdd;
     let den = speed.sqr() * speed;
-    if !(den.lo > 0.0) || !len.is_finite() {
-        // The parametrisation may stop (a cusp): no curvature bound.
-        return (len.max(0.0), Ivl::ENTIRE);
+    if !(den.lo > 0.0) {
+        return Ivl::ENTIRE; // a cusp: no curvature bound
     }
-    let k = num / den;
+    let k = (xd * ydd - yd * xdd) / den;
     if k.lo.is_nan() || k.hi.is_nan() {
-        return (len, Ivl::ENTIRE);
+        Ivl::ENTIRE
+    } else {
+        k
     }
-    (len, k)
+}
+
+/// The refinement of [`cubic_bounds`]: a span is accepted when its enclosure lies within
+/// 0.5 % of the sampled extremes (the samples are enclosures at single t, so every accepted
+/// end is within 0.5 % of a value κ takes, up to rounding), or at depth 12.
+fn refined_kappa(x: &[f64; 4], y: &[f64; 4], t0: f64, t1: f64) -> Ivl {
+    let at = |t: f64| kappa_over(x, y, Ivl::point(t));
+    let (mut smin, mut smax) = (f64::INFINITY, f64::NEG_INFINITY);
+    for t in [t0, 0.5 * t0 + 0.5 * t1, t1] {
+        let k = at(t);
+        smin = smin.min(k.lo);
+        smax = smax.max(k.hi);
+    }
+    let mut hull: Option<Ivl> = None;
+    let mut stack = vec![(t0, t1, 0u32)];
+    while let Some((a, b, depth)) = stack.pop() {
+        let k = kappa_over(x, y, Ivl::new(a, b));
+        let m = 0.5 * a + 0.5 * b;
+        let km = at(m);
+        smin = smin.min(km.lo);
+        smax = smax.max(km.hi);
+        let slack = 0.005 * smin.abs().max(smax.abs()).max(1e-9);
+        let tight = k.lo >= smin - slack && k.hi <= smax + slack;
+        if tight || depth >= 12 || !(a < m && m < b) || (!k.lo.is_finite() && depth >= 6) {
+            hull = Some(hull.map_or(k, |h| Ivl::new(h.lo.min(k.lo), h.hi.max(k.hi))));
+        } else {
+            stack.push((a, m, depth + 1));
+            stack.push((m, b, depth + 1));
+        }
+    }
+    hull.unwrap_or(Ivl::ENTIRE)
 }
 
 /// x′(t) = c1 + 2c2 t + 3c3 t² enclosed over the interval t.

@@ -72,6 +72,12 @@ const MAX_CURVATURE: f64 = 100.0;
 const MAX_ANGLE: f64 = 100.0;
 /// Clothoids (transition curves) up to 1 km: their positions are integrated numerically.
 const MAX_CLOTHOID: f64 = 1000.0;
+/// The input limits of a path (docs/formats.md, "Limits"): beyond them a file is refused
+/// with a message naming the limit, so no mission runs unboundedly long.
+pub const MAX_POINTS: usize = 100_000;
+pub const MAX_SEGMENTS: usize = 100_000;
+pub const MAX_OBSTACLES: usize = 1_000;
+pub const MAX_PATH_LENGTH: f64 = 20_000.0;
 
 /// Checks that a polygon is convex with ≥ 3 vertices; returns it counter-clockwise.
 fn convex(v: &[[f64; 2]]) -> Result<Vec<[f64; 2]>, String> {
@@ -182,6 +188,26 @@ pub fn parse_toml(file: &FsPath, text: &str) -> Result<Loaded, InputError> {
     if f.segment.is_empty() {
         return Err(InputError::at(file, "segment", "the path has no segments"));
     }
+    if f.segment.len() > MAX_SEGMENTS {
+        return Err(InputError::at(
+            file,
+            "segment",
+            format!(
+                "{} segments: at most {MAX_SEGMENTS} are accepted",
+                f.segment.len()
+            ),
+        ));
+    }
+    if f.obstacle.len() > MAX_OBSTACLES {
+        return Err(InputError::at(
+            file,
+            "obstacle",
+            format!(
+                "{} obstacles: at most {MAX_OBSTACLES} are accepted",
+                f.obstacle.len()
+            ),
+        ));
+    }
     let mut kinds = Vec::new();
     for (i, s) in f.segment.iter().enumerate() {
         let where_ = format!("{}: segment {}", at(s.span()), i + 1);
@@ -257,6 +283,7 @@ pub fn parse_toml(file: &FsPath, text: &str) -> Result<Loaded, InputError> {
         ));
     }
     path.closed = closed;
+    too_long(file, &path)?;
     super::simple::check_simple(&path).map_err(|e| InputError::whole(file, e))?;
     Ok(Loaded { path, car })
 }
@@ -335,6 +362,13 @@ pub fn parse_csv(file: &FsPath, text: &str) -> Result<Loaded, InputError> {
             }
         }
         pts.push([nums[0], nums[1]]);
+        if pts.len() > MAX_POINTS {
+            return Err(InputError::at(
+                file,
+                format!("line {ln}"),
+                format!("more than {MAX_POINTS} points: at most {MAX_POINTS} are accepted"),
+            ));
+        }
     }
     if pts.len() < 3 {
         return Err(InputError::whole(
@@ -402,8 +436,21 @@ pub fn parse_csv(file: &FsPath, text: &str) -> Result<Loaded, InputError> {
         obstacles: vec![],
         corridor,
     };
+    too_long(file, &path)?;
     super::simple::check_simple(&path).map_err(|e| InputError::whole(file, e))?;
     Ok(Loaded { path, car: None })
+}
+
+/// Refuses a path longer than [`MAX_PATH_LENGTH`].
+fn too_long(file: &FsPath, path: &Path) -> Result<(), InputError> {
+    let len = path.length();
+    if len > MAX_PATH_LENGTH {
+        return Err(InputError::whole(
+            file,
+            format!("the path is {len:.0} m long: at most {MAX_PATH_LENGTH} m are accepted"),
+        ));
+    }
+    Ok(())
 }
 
 /// Reads a path file (TOML, or CSV by extension).

@@ -26,17 +26,30 @@ fn chords(path: &Path) -> Vec<Chord> {
 }
 
 /// Input check: a path must not cross itself (chords of pieces that are not neighbours
-/// along the path must not meet). Float test: an input error, not a proof.
+/// along the path must not meet). Float test: an input error, not a proof. A sweep over the
+/// chords sorted by their least x: only chords whose x-ranges overlap are compared
+/// (O(n log n) on tracks; it was all pairs, 2·10⁸ tests at 20,000 chords).
 pub(crate) fn check_simple(path: &Path) -> Result<(), String> {
     let pieces = chords(path);
     let n = pieces.len();
-    if n > 20_000 {
-        return Ok(()); // checked through the bottleneck instead
-    }
     let total = path.length();
-    for i in 0..n {
-        for j in i + 2..n {
-            if path.closed && i == 0 && j == n - 1 {
+    let xr = |c: &Chord| (c.a[0].min(c.b[0]), c.a[0].max(c.b[0]));
+    let yr = |c: &Chord| (c.a[1].min(c.b[1]), c.a[1].max(c.b[1]));
+    let mut order: Vec<usize> = (0..n).collect();
+    order.sort_by(|&i, &j| xr(&pieces[i]).0.total_cmp(&xr(&pieces[j]).0));
+    for (k, &i) in order.iter().enumerate() {
+        let (x1, y1) = (xr(&pieces[i]), yr(&pieces[i]));
+        for &j in &order[k + 1..] {
+            let x2 = xr(&pieces[j]);
+            if x2.0 > x1.1 {
+                break;
+            }
+            let y2 = yr(&pieces[j]);
+            if y2.0 > y1.1 || y1.0 > y2.1 {
+                continue;
+            }
+            let (i, j) = (i.min(j), i.max(j));
+            if j < i + 2 || (path.closed && i == 0 && j == n - 1) {
                 continue;
             }
             let (p, q) = (&pieces[i], &pieces[j]);
