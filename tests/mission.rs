@@ -709,3 +709,53 @@ fn a_recorded_curvature_below_the_splines_own_is_caught() {
         r.problems
     );
 }
+
+#[test]
+fn the_pruned_obstacle_search_reports_the_clearance_of_all_cells() {
+    // Circles around the 4 m circle path at several distances: the tree search's clearance
+    // is a lower bound no smaller than the all-cells minimum and within 1 mm of it.
+    let text = std::fs::read_to_string(common::path("paths/circle.toml")).unwrap();
+    let mut extra = String::new();
+    for (x, y, r) in [
+        (0.0, 4.0, 0.5),
+        (5.2, 4.0, 0.3),
+        (0.0, -0.7, 0.2),
+        (-3.1, 7.3, 0.1),
+        (0.0, 9.0, 0.4),
+    ] {
+        extra += &format!("\n[[obstacle]]\ntype = \"circle\"\ncenter = [{x}, {y}]\nradius = {r}\n");
+    }
+    let dir = tempfile::tempdir().unwrap();
+    let file = dir.path().join("circle_obstacles.toml");
+    std::fs::write(&file, text + &extra).unwrap();
+    let o = clfcert(&[
+        "mission",
+        file.to_str().unwrap(),
+        "--model",
+        M6,
+        "--vehicle",
+        BODY,
+        "--json",
+    ]);
+    let r = &missions(&o).missions[0];
+    let f = r.funnel.as_ref().expect("a funnel");
+    let l = load(&file).unwrap();
+    let pieces = clfcert_core::path::pieces(&l.path);
+    for (i, ob) in l.path.obstacles.iter().enumerate() {
+        let clfcert_input::path::Obstacle::Circle { center, radius } = ob else {
+            unreachable!()
+        };
+        let all = pieces
+            .iter()
+            .filter_map(|q| clfcert_core::path::geometry::Cell::of(q, f.left, f.right))
+            .map(|c| c.distance_lb(*center) - radius)
+            .fold(f64::INFINITY, f64::min);
+        let got = r.obstacles[i].clearance.unwrap();
+        assert!(
+            all - 1e-12 <= got && got <= all + 1e-3,
+            "obstacle {}: {got} vs all cells {all}",
+            i + 1
+        );
+    }
+    assert!(r.obstacles.iter().any(|o| o.ok) && r.obstacles.iter().any(|o| !o.ok));
+}

@@ -32,7 +32,7 @@ use clfcert_cert::{
 };
 use clfcert_core::arith::Ivl;
 use clfcert_core::path::Piece;
-use clfcert_core::path::geometry::{Cell, bottleneck};
+use clfcert_core::path::geometry::{Cell, Tree, bottleneck};
 use clfcert_core::region::BoxOps;
 use clfcert_input::path::{Obstacle, PROJECTION_ERR, PROJECTION_RESIDUAL, Path, Projection};
 use serde::{Deserialize, Serialize};
@@ -437,56 +437,99 @@ pub fn clearances(
     // A piece whose cell is `None` (the funnel reaches its centre of curvature) is never
     // proved clear; the reach check has rejected the mission already.
     let cells: Vec<Option<Cell>> = all.iter().map(|q| Cell::of(q, left, right)).collect();
+    // The cells in a bounding-volume tree: an obstacle is compared only with the cells whose
+    // boxes it may reach (a circle: nearer than the best clearance so far or touching; a
+    // polygon: boxes that meet its box), so a track costs O(log n) per obstacle and hit.
+    let idx: Vec<usize> = (0..all.len()).filter(|&i| cells[i].is_some()).collect();
+    let boxes: Vec<[f64; 4]> = idx
+        .iter()
+        .map(|&i| cells[i].expect("a cell").bbox())
+        .collect();
+    let srange: Vec<[f64; 2]> = idx.iter().map(|&i| all[i].s).collect();
+    let tree = Tree::new(&boxes, &srange);
+    let no_cell: Vec<usize> = (0..all.len()).filter(|&i| cells[i].is_none()).collect();
     let mut obstacles = Vec::new();
     for (i, o) in path.obstacles.iter().enumerate() {
         let mut clearance: Option<f64> = None;
         let mut ok = true;
-        for (q, r) in all.iter().zip(&cells) {
-            let hit = match (o, r) {
-                (_, None) => true,
-                (Obstacle::Circle { center, radius }, Some(r)) => {
-                    let d = (iv(r.distance_lb(*center), r.distance_lb(*center))
-                        - iv(*radius, *radius))
-                    .inf();
-                    clearance = Some(clearance.map_or(d, |c: f64| c.min(d)));
-                    !(d > 0.0)
-                }
-                (Obstacle::Polygon { vertices }, Some(r)) => !r.misses_polygon(vertices),
-            };
-            if hit {
-                ok = false;
-                let (excess, what) = match (o, r) {
-                    (Obstacle::Circle { center, radius }, Some(r)) => {
+        let mut hit_at = |q: &Piece, excess: Option<f64>, what: String, ok: &mut bool| {
+            *ok = false;
+            offences.push(Offence::piece(
+                q,
+                &format!("obstacle {}", i + 1),
+                what,
+                excess,
+            ));
+        };
+        for &k in &no_cell {
+            let what = format!(
+                "obstacle {}: the funnel reaches the centre of curvature here",
+                i + 1
+            );
+            hit_at(&all[k], None, what, &mut ok);
+        }
+        match o {
+            Obstacle::Circle { center, radius } => {
+                let best = std::cell::Cell::new(f64::INFINITY);
+                let mut found = Vec::new();
+                tree.search(
+                    &mut |b| {
+                        let lb = (iv(Tree::point_gap(b, *center), Tree::point_gap(b, *center))
+                            - iv(*radius, *radius))
+                        .inf();
+                        lb < best.get() || !(lb > 0.0)
+                    },
+                    &mut |j| {
+                        let r = cells[idx[j]].expect("a cell");
                         let d = (iv(r.distance_lb(*center), r.distance_lb(*center))
                             - iv(*radius, *radius))
                         .inf();
-                        (
-                            Some(-d),
-                            format!(
-                                "obstacle {} may reach {:.4} m into the funnel (its clearance must be > 0)",
-                                i + 1,
-                                -d
-                            ),
-                        )
+                        best.set(best.get().min(d));
+                        found.push((idx[j], d));
+                    },
+                );
+                if best.get().is_finite() {
+                    clearance = Some(best.get());
+                }
+                for (k, d) in found {
+                    if !(d > 0.0) {
+                        let what = format!(
+                            "obstacle {} may reach {:.4} m into the funnel (its clearance must be > 0)",
+                            i + 1,
+                            -d
+                        );
+                        hit_at(&all[k], Some(-d), what, &mut ok);
                     }
-                    (_, None) => (
-                        None,
-                        format!(
-                            "obstacle {}: the funnel reaches the centre of curvature here",
-                            i + 1
-                        ),
-                    ),
-                    _ => (
-                        None,
-                        format!("obstacle {} not separated from the funnel", i + 1),
-                    ),
-                };
-                offences.push(Offence::piece(
-                    q,
-                    &format!("obstacle {}", i + 1),
-                    what,
-                    excess,
-                ));
+                }
+            }
+            Obstacle::Polygon { vertices } => {
+                let pb = vertices.iter().fold(
+                    [
+                        f64::INFINITY,
+                        f64::NEG_INFINITY,
+                        f64::INFINITY,
+                        f64::NEG_INFINITY,
+                    ],
+                    |b, v| {
+                        [
+                            b[0].min(v[0]),
+                            b[1].max(v[0]),
+                            b[2].min(v[1]),
+                            b[3].max(v[1]),
+                        ]
+                    },
+                );
+                let mut found = Vec::new();
+                tree.search(
+                    &mut |b| !(b[1] < pb[0] || pb[1] < b[0] || b[3] < pb[2] || pb[3] < b[2]),
+                    &mut |j| found.push(idx[j]),
+                );
+                for k in found {
+                    if !cells[k].expect("a cell").misses_polygon(vertices) {
+                        let what = format!("obstacle {} not separated from the funnel", i + 1);
+                        hit_at(&all[k], None, what, &mut ok);
+                    }
+                }
             }
         }
         if !ok {

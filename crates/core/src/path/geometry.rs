@@ -59,6 +59,21 @@ impl Cell {
         })
     }
 
+    /// A box holding the cell (its corners' enclosures grown by `grow`, rounded outward):
+    /// what the obstacle search prunes with.
+    pub fn bbox(&self) -> [f64; 4] {
+        let g = iv(self.grow);
+        let (mut b, mut t) = (
+            [f64::INFINITY, f64::NEG_INFINITY],
+            [f64::INFINITY, f64::NEG_INFINITY],
+        );
+        for (x, y) in self.corners {
+            b = [b[0].min((x - g).lo), b[1].max((x + g).hi)];
+            t = [t[0].min((y - g).lo), t[1].max((y + g).hi)];
+        }
+        [b[0], b[1], t[0], t[1]]
+    }
+
     /// Float corners for drawing.
     pub fn corners_f64(&self) -> [[f64; 2]; 4] {
         self.corners.map(|(x, y)| [x.mid(), y.mid()])
@@ -202,7 +217,9 @@ pub fn bottleneck(pieces: &[Piece], sep: f64, total: f64, closed: bool) -> f64 {
     if pieces.len() < 2 {
         return f64::INFINITY;
     }
-    let tree = Tree::new(&pieces);
+    let boxes: Vec<[f64; 4]> = pieces.iter().map(piece_box).collect();
+    let s: Vec<[f64; 2]> = pieces.iter().map(|p| p.s).collect();
+    let tree = Tree::new(&boxes, &s);
     let mut search = Search {
         tree: &tree,
         pieces: &pieces,
@@ -285,8 +302,8 @@ fn pair(p: &Piece, q: &Piece) -> f64 {
     (segment_distance_lb(p.a, p.b, q.a, q.b) - p.sagitta() - q.sagitta()).max(0.0)
 }
 
-/// A node of the tree: the pieces `lo..hi` (in path order), the box holding all their
-/// points, and the range of their arc lengths.
+/// A node of the tree: the boxes `lo..hi` (in the order given), the box holding them all,
+/// and the range of their arc lengths.
 struct Node {
     lo: usize,
     hi: usize,
@@ -295,22 +312,37 @@ struct Node {
     kids: Option<(usize, usize)>,
 }
 
-/// A bounding-volume tree over the pieces, split at the middle index (so every node is a
-/// stretch of the path).
-struct Tree {
+/// A bounding-volume tree over boxes `[x_lo, x_hi, y_lo, y_hi]` in path order, split at the
+/// middle index (so every node is a stretch of the path).
+pub struct Tree {
     nodes: Vec<Node>,
 }
 
+/// The box of a piece: its chord's ends grown by its sagitta (which holds every point of
+/// the piece), rounded outward.
+fn piece_box(p: &Piece) -> [f64; 4] {
+    let g = p.sagitta();
+    [
+        (iv(p.a[0].min(p.b[0])) - iv(g)).lo,
+        (iv(p.a[0].max(p.b[0])) + iv(g)).hi,
+        (iv(p.a[1].min(p.b[1])) - iv(g)).lo,
+        (iv(p.a[1].max(p.b[1])) + iv(g)).hi,
+    ]
+}
+
 impl Tree {
-    fn new(pieces: &[Piece]) -> Tree {
+    /// The tree over `boxes`, each with its arc-length range `s`.
+    pub fn new(boxes: &[[f64; 4]], s: &[[f64; 2]]) -> Tree {
         let mut t = Tree {
-            nodes: Vec::with_capacity(2 * pieces.len()),
+            nodes: Vec::with_capacity(2 * boxes.len()),
         };
-        t.build(pieces, 0, pieces.len());
+        if !boxes.is_empty() {
+            t.build(boxes, s, 0, boxes.len());
+        }
         t
     }
 
-    fn build(&mut self, pieces: &[Piece], lo: usize, hi: usize) -> usize {
+    fn build(&mut self, boxes: &[[f64; 4]], s: &[[f64; 2]], lo: usize, hi: usize) -> usize {
         let at = self.nodes.len();
         self.nodes.push(Node {
             lo,
@@ -319,20 +351,11 @@ impl Tree {
             s: [0.0; 2],
             kids: None,
         });
-        let (bbox, s) = if hi - lo == 1 {
-            let p = &pieces[lo];
-            let g = p.sagitta();
-            // Outward: the box of the chord's ends grown by the sagitta, rounded up.
-            let bbox = [
-                (iv(p.a[0].min(p.b[0])) - iv(g)).lo,
-                (iv(p.a[0].max(p.b[0])) + iv(g)).hi,
-                (iv(p.a[1].min(p.b[1])) - iv(g)).lo,
-                (iv(p.a[1].max(p.b[1])) + iv(g)).hi,
-            ];
-            (bbox, [p.s[0].min(p.s[1]), p.s[0].max(p.s[1])])
+        let (bbox, range) = if hi - lo == 1 {
+            (boxes[lo], [s[lo][0].min(s[lo][1]), s[lo][0].max(s[lo][1])])
         } else {
             let mid = lo + (hi - lo) / 2;
-            let (l, r) = (self.build(pieces, lo, mid), self.build(pieces, mid, hi));
+            let (l, r) = (self.build(boxes, s, lo, mid), self.build(boxes, s, mid, hi));
             self.nodes[at].kids = Some((l, r));
             let (a, b) = (&self.nodes[l], &self.nodes[r]);
             (
@@ -346,8 +369,47 @@ impl Tree {
             )
         };
         self.nodes[at].bbox = bbox;
-        self.nodes[at].s = s;
+        self.nodes[at].s = range;
         at
+    }
+
+    /// Visits the boxes of the nodes `keep` accepts: `keep(bbox)` is asked of every node
+    /// from the root down (a node it refuses is skipped with all its boxes), and `visit(i)`
+    /// is called for each box i reached. `keep` may depend on what `visit` found so far.
+    pub fn search(&self, keep: &mut dyn FnMut(&[f64; 4]) -> bool, visit: &mut dyn FnMut(usize)) {
+        let mut stack = if self.nodes.is_empty() {
+            vec![]
+        } else {
+            vec![0]
+        };
+        while let Some(i) = stack.pop() {
+            let n = &self.nodes[i];
+            if !keep(&n.bbox) {
+                continue;
+            }
+            match n.kids {
+                None => visit(n.lo),
+                Some((l, r)) => {
+                    stack.push(r);
+                    stack.push(l);
+                }
+            }
+        }
+    }
+
+    /// A lower bound of the distance from any point of the box to the point q.
+    pub fn point_gap(b: &[f64; 4], q: [f64; 2]) -> f64 {
+        let side = |lo: f64, hi: f64, x: f64| {
+            if x < lo {
+                (iv(lo) - iv(x)).lo.max(0.0)
+            } else if x > hi {
+                (iv(x) - iv(hi)).lo.max(0.0)
+            } else {
+                0.0
+            }
+        };
+        let (dx, dy) = (side(b[0], b[1], q[0]), side(b[2], b[3], q[1]));
+        (iv(dx).sqr() + iv(dy).sqr()).sqrt().lo.max(0.0)
     }
 
     /// A lower bound of the distance between any point of node i and any of node j.
