@@ -264,29 +264,32 @@ fn the_bottleneck_sees_a_hairpin() {
         "[start]\nx = 0.0\ny = 0.0\nheading = 0.0\n[[segment]]\ntype = \"line\"\nlength = 5.0\n[[segment]]\ntype = \"arc\"\nradius = 1.0\nangle = 3.141592653589793\n[[segment]]\ntype = \"line\"\nlength = 5.0\n",
     );
     let pieces = clfcert_core::path::pieces(&p);
-    let b = clfcert_core::path::geometry::bottleneck(&pieces, PI, p.length(), false);
+    let b = clfcert_core::path::geometry::bottleneck(&pieces, PI, false);
     assert!(b <= 2.0 + 1e-9 && b > 1.9, "{b}");
 }
 
-/// The closest approach of points at least `sep` apart along the path, from dense
-/// samples (an upper bound of the true bottleneck, up to the sampling).
+/// The closest approach of points at least `sep` apart along the path, from dense samples,
+/// with the separation measured in true arc length (the sum of the chords between the
+/// samples: a spline's parameter is not its arc length).
 fn sampled_bottleneck(p: &Path, sep: f64) -> f64 {
     let track = clfcert_input::path::track::Track::new(p);
     let len = track.length();
     let n = 1500;
-    let pts: Vec<(f64, [f64; 2])> = (0..=n)
-        .map(|i| {
-            let s = len * i as f64 / n as f64;
-            (s, track.at(s).0.pos())
-        })
+    let pts: Vec<[f64; 2]> = (0..=n)
+        .map(|i| track.at(len * i as f64 / n as f64).0.pos())
         .collect();
+    let mut arc = vec![0.0];
+    for w in pts.windows(2) {
+        arc.push(arc[arc.len() - 1] + (w[1][0] - w[0][0]).hypot(w[1][1] - w[0][1]));
+    }
+    let total = arc[n];
     let mut best = f64::INFINITY;
-    for (i, (s1, a)) in pts.iter().enumerate() {
-        for (s2, b) in &pts[i + 1..] {
-            let d = s2 - s1;
-            let d = if p.closed { d.min(len - d) } else { d };
+    for i in 0..=n {
+        for j in i + 1..=n {
+            let d = arc[j] - arc[i];
+            let d = if p.closed { d.min(total - d) } else { d };
             if d >= sep {
-                best = best.min((a[0] - b[0]).hypot(a[1] - b[1]));
+                best = best.min((pts[i][0] - pts[j][0]).hypot(pts[i][1] - pts[j][1]));
             }
         }
     }
@@ -306,14 +309,15 @@ fn the_tree_bottleneck_is_sound_and_no_looser_than_all_pairs() {
         "paths/track_oval.csv",
         "paths/waypoints_s_curve.csv",
         "paths/reject_track_narrow.csv",
+        "tests/data/spline_arc_length.csv",
     ] {
         let p = clfcert_input::path::files::load(&root.join(name))
             .unwrap()
             .path;
         let pieces = clfcert_core::path::pieces(&p);
-        for sep in [0.5, 2.0, 0.3 * p.length()] {
-            let tree = bottleneck(&pieces, sep, p.length(), p.closed);
-            let all = bottleneck_all_pairs(&pieces, sep, p.length(), p.closed);
+        for sep in [0.5, 2.0, 0.3 * p.length(), 9.9738] {
+            let tree = bottleneck(&pieces, sep, p.closed);
+            let all = bottleneck_all_pairs(&pieces, sep, p.closed);
             let sampled = sampled_bottleneck(&p, sep);
             assert!(
                 all <= tree,
@@ -331,7 +335,14 @@ fn the_tree_bottleneck_is_sound_and_no_looser_than_all_pairs() {
             checked += 1;
         }
     }
-    assert_eq!(checked, 18);
+    assert_eq!(checked, 28);
+    // A single piece that turns back on itself gets no bound (it was +inf).
+    let p = toml(
+        "[start]\nx = 0.0\ny = 0.0\nheading = 0.0\n[[segment]]\ntype = \"clothoid\"\nk0 = 100.0\nk1 = 100.0\nlength = 0.05\n",
+    );
+    let pieces = clfcert_core::path::pieces(&p);
+    assert_eq!(pieces.len(), 1);
+    assert_eq!(bottleneck(&pieces, PI / 100.0, false), 0.0);
 }
 
 /// The extremes of the path's own curvature over 10⁵ samples by arc length.

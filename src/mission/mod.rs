@@ -411,7 +411,7 @@ pub fn clearances(
         f64::INFINITY
     };
     let bneck = if sep.is_finite() {
-        bottleneck(pieces, sep, path.length(), path.closed)
+        bottleneck(pieces, sep, path.closed)
     } else {
         f64::INFINITY
     };

@@ -212,14 +212,19 @@ pub fn segment_distance_lb(a: [f64; 2], b: [f64; 2], c: [f64; 2], d: [f64; 2]) -
 /// holds every point of the piece) are at least the best bound found so far apart, so
 /// every pair skipped has a true distance ≥ the result. O(n log n) on tracks; the
 /// quadratic all-pairs form is kept as the test oracle ([`bottleneck_all_pairs`]).
-pub fn bottleneck(pieces: &[Piece], sep: f64, total: f64, closed: bool) -> f64 {
+pub fn bottleneck(pieces: &[Piece], sep: f64, closed: bool) -> f64 {
     let pieces = cut_lines(pieces, sep / 8.0);
+    // A piece as long as the separation may turn back towards itself (a piece is never
+    // paired with itself): no bound.
+    if pieces.iter().any(|p| !(p.len < sep)) {
+        return 0.0;
+    }
     if pieces.len() < 2 {
         return f64::INFINITY;
     }
+    let (pos, total) = positions(&pieces);
     let boxes: Vec<[f64; 4]> = pieces.iter().map(piece_box).collect();
-    let s: Vec<[f64; 2]> = pieces.iter().map(|p| p.s).collect();
-    let tree = Tree::new(&boxes, &s);
+    let tree = Tree::new(&boxes, &pos);
     let mut search = Search {
         tree: &tree,
         pieces: &pieces,
@@ -233,17 +238,41 @@ pub fn bottleneck(pieces: &[Piece], sep: f64, total: f64, closed: bool) -> f64 {
 }
 
 /// The same bound by all pairs of pieces (quadratic; the oracle of the tree search).
-pub fn bottleneck_all_pairs(pieces: &[Piece], sep: f64, total: f64, closed: bool) -> f64 {
+pub fn bottleneck_all_pairs(pieces: &[Piece], sep: f64, closed: bool) -> f64 {
     let pieces = cut_lines(pieces, sep / 8.0);
+    if pieces.iter().any(|p| !(p.len < sep)) {
+        return 0.0;
+    }
+    let (pos, total) = positions(&pieces);
     let mut best = f64::INFINITY;
     for (i, p) in pieces.iter().enumerate() {
-        for q in &pieces[i + 1..] {
-            if far(p.s, q.s, total, closed) >= sep {
+        for (j, q) in pieces.iter().enumerate().skip(i + 1) {
+            if far(pos[i], pos[j], total, closed) >= sep {
                 best = best.min(pair(p, q));
             }
         }
     }
     best
+}
+
+/// Rigorous arc-length positions: every point of piece i lies at a true arc length in
+/// `pos[i]` from the path's start, between the sum of the earlier pieces' chords (less their
+/// end errors) and the sum of the length bounds up to and including piece i (outward
+/// rounded); and an upper bound of the whole length. A spline's nominal arc length (its
+/// parameter scaled by the span's length) is not its arc length, so the nominal `s` of the
+/// pieces bounds nothing.
+fn positions(pieces: &[Piece]) -> (Vec<[f64; 2]>, f64) {
+    let (mut lo, mut hi) = (0.0f64, 0.0f64);
+    let mut pos = Vec::with_capacity(pieces.len());
+    for p in pieces {
+        let chord = ((iv(p.b[0]) - iv(p.a[0])).sqr() + (iv(p.b[1]) - iv(p.a[1])).sqr()).sqrt();
+        let short = (chord - iv(2.0 * p.err)).lo.max(0.0);
+        let next_hi = (iv(hi) + iv(p.len)).hi;
+        pos.push([lo, next_hi]);
+        lo = (iv(lo) + iv(short)).lo;
+        hi = next_hi;
+    }
+    (pos, hi)
 }
 
 /// Pairs of pieces are kept when some of their points may be `sep` apart, so a long piece
@@ -281,18 +310,20 @@ fn cut_lines(pieces: &[Piece], h: f64) -> Vec<Piece> {
     cut
 }
 
-/// The largest separation along the path of a point with arc length in `a` and one in `b`
-/// (b after a): Δ ranges over [b₀ − a₁, b₁ − a₀]; on a closed path the separation is
-/// min(Δ, T − Δ), largest at Δ = T/2 or at the end nearest it. An upper bound for every
-/// pair of points of the two ranges, so `far < sep` rules the whole pair out.
+/// An upper bound of the separation along the path of a point at arc length in `a` and one
+/// in `b` (b after a), on a path of length at most `total`: Δ ranges over [b₀ − a₁, b₁ − a₀];
+/// on a closed path the separation is min(Δ, T − Δ), largest at Δ = T/2 or at the end nearest
+/// it (T taken at its upper bound, which only raises the bound). `far < sep` rules the whole
+/// pair out.
 fn far(a: [f64; 2], b: [f64; 2], total: f64, closed: bool) -> f64 {
-    let (dlo, dhi) = ((b[0] - a[1]).max(0.0), b[1] - a[0]);
+    let dlo = (iv(b[0]) - iv(a[1])).lo.max(0.0);
+    let dhi = (iv(b[1]) - iv(a[0])).hi;
     if !closed {
         dhi
     } else if dlo <= 0.5 * total && 0.5 * total <= dhi {
         0.5 * total
     } else {
-        let f = |d: f64| d.min(total - d);
+        let f = |d: f64| d.min((iv(total) - iv(d)).hi);
         f(dlo).max(f(dhi))
     }
 }

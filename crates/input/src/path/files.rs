@@ -388,7 +388,8 @@ pub fn parse_csv(file: &FsPath, text: &str) -> Result<Loaded, InputError> {
     let spans = spline::fit(&pts, closed);
     let mut kinds = Vec::new();
     for (i, (x, y)) in spans.into_iter().enumerate() {
-        // The span's length: Gauss–Legendre on the speed (its own bound is per piece).
+        // The span's nominal length: a 64-point midpoint rule on the speed (it only scales
+        // the parameter; every bound uses the pieces' own rigorous lengths).
         let speed = |t: f64| {
             let dx = x[1] + t * (2.0 * x[2] + 3.0 * t * x[3]);
             let dy = y[1] + t * (2.0 * y[2] + 3.0 * t * y[3]);
