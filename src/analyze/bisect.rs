@@ -21,6 +21,34 @@ pub fn bisect(
     safe: f64,
     unsafe_: f64,
     tol: f64,
+    prove: impl FnMut(f64) -> Option<Search>,
+) -> Bracket {
+    bisect_until(safe, unsafe_, |a, b| (b - a).abs() <= tol, prove)
+}
+
+/// As [`bisect`] from `safe` = 0 up, until the bracket is within `rel` of the value proved
+/// (a tolerance that depends on nothing but the statement, so that any caller proving the
+/// same statement gets the same bracket: `analyze --level c_m` reproduces a mission's limit),
+/// or within 1e-6 of the range when nothing above 0 is proved.
+pub fn bisect_relative(
+    unsafe_: f64,
+    rel: f64,
+    prove: impl FnMut(f64) -> Option<Search>,
+) -> Bracket {
+    bisect_until(
+        0.0,
+        unsafe_,
+        |a, b| !((b - a) > rel * a && (b - a) > 1e-6 * unsafe_),
+        prove,
+    )
+}
+
+/// The bisection both use: stops when `close(a, b)` holds for the bracket [a proved,
+/// b not], after 64 proofs, or when the midpoint no longer moves.
+fn bisect_until(
+    safe: f64,
+    unsafe_: f64,
+    close: impl Fn(f64, f64) -> bool,
     mut prove: impl FnMut(f64) -> Option<Search>,
 ) -> Bracket {
     let mut steps = 1;
@@ -33,47 +61,7 @@ pub fn bisect(
         };
     }
     let (mut a, mut b) = (safe, unsafe_);
-    while (b - a).abs() > tol && steps < 64 {
-        let m = 0.5 * a + 0.5 * b;
-        if m == a || m == b {
-            break;
-        }
-        steps += 1;
-        match prove(m) {
-            Some(s) => {
-                a = m;
-                proved = Some((m, s));
-            }
-            None => b = m,
-        }
-    }
-    Bracket {
-        proved,
-        unproved: b,
-        steps,
-    }
-}
-
-/// As [`bisect`] from `safe` = 0 up, until the bracket is within `rel` of the value proved
-/// (a tolerance that depends on nothing but the statement, so that any caller proving the
-/// same statement gets the same bracket: `analyze --level c_m` reproduces a mission's limit).
-pub fn bisect_relative(
-    unsafe_: f64,
-    rel: f64,
-    mut prove: impl FnMut(f64) -> Option<Search>,
-) -> Bracket {
-    let mut steps = 1;
-    let mut proved = prove(0.0).map(|s| (0.0, s));
-    if proved.is_none() {
-        return Bracket {
-            proved: None,
-            unproved: 0.0,
-            steps,
-        };
-    }
-    let (mut a, mut b) = (0.0f64, unsafe_);
-    // Down to `rel` of the value proved, or 1e-6 of the range when nothing above 0 is.
-    while (b - a) > rel * a && (b - a) > 1e-6 * unsafe_ && steps < 64 {
+    while !close(a, b) && steps < 64 {
         let m = 0.5 * a + 0.5 * b;
         if m == a || m == b {
             break;

@@ -626,10 +626,8 @@ pub fn check(
     let mut warnings = Vec::new();
     let start_pose = opts.start.or(car).unwrap_or(path.start);
     let proj = path.project(start_pose.pos(), start_pose.heading);
-    let kappa_path = clfcert_core::path::pieces(path)
-        .iter()
-        .map(|q| q.kappa_mag)
-        .fold(0.0, f64::max);
+    let pieces = clfcert_core::path::pieces(path);
+    let kappa_path = pieces.iter().map(|q| q.kappa_mag).fold(0.0, f64::max);
     if proj.residual > PROJECTION_RESIDUAL {
         reasons.push(format!(
             "the start's projection onto the path did not converge (tangential residual {:.1e} m)",
@@ -662,7 +660,6 @@ pub fn check(
     let c0 = [c0v.inf(), c0v.sup()];
     let sbox = Box2::new(sb[0][0], sb[0][1], sb[1][0], sb[1][1]);
     let in_disc = sbox.norm2().hi <= Ivl::point(p.r_out).sqr().lo;
-    let pieces = clfcert_core::path::pieces(path);
     let kappa = recorded_curvature(path, &pieces);
     let kappa_max = kappa.mag();
     let mut report = Report {

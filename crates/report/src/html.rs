@@ -69,6 +69,14 @@ pub fn rounded(x: f64, up: Option<bool>) -> String {
             s = show(y);
         }
     }
+    if let Some(up) = up {
+        // Should the steps above not have reached the right side, the exact shortest
+        // representation (round-trips to x) is never on the wrong one.
+        let p: f64 = s.parse().unwrap_or(f64::NAN);
+        if !((up && p >= x) || (!up && p <= x)) {
+            s = format!("{x:?}");
+        }
+    }
     if !sci && s.contains('.') {
         s = s.trim_end_matches('0').trim_end_matches('.').to_string();
     }

@@ -5,7 +5,7 @@
 //! the mission check, rejected missions included), from the same [`MissionView`].
 
 use crate::html::{ival, num};
-use crate::svg::{Frame, path, simplify};
+use crate::svg::{self, Frame, simplify};
 use clfcert_cert::{MissionCert, Params, Pose};
 use clfcert_input::path::track::Track;
 use clfcert_input::path::{Obstacle, Path};
@@ -151,11 +151,11 @@ pub fn funnel(path: &Path, m: &MissionView) -> String {
     s += "<g clip-path=\"url(#clip-funnel)\">";
     let mut items: Vec<(&str, String)> = Vec::new();
     if path.corridor.is_some() {
-        s += &path_el(
+        s += &svg::path(
             "c-corridor",
             &line(offset(&ss, |q| q.corridor.map(|c| c.1))),
         );
-        s += &path_el(
+        s += &svg::path(
             "c-corridor",
             &line(offset(&ss, |q| q.corridor.map(|c| -c.0))),
         );
@@ -165,8 +165,8 @@ pub fn funnel(path: &Path, m: &MissionView) -> String {
         ));
     }
     if let Some((left, right)) = m.funnel {
-        s += &path_el("c-funnel", &line(offset(&ss, |_| Some(left))));
-        s += &path_el("c-funnel", &line(offset(&ss, |_| Some(-right))));
+        s += &svg::path("c-funnel", &line(offset(&ss, |_| Some(left))));
+        s += &svg::path("c-funnel", &line(offset(&ss, |_| Some(-right))));
         items.push((
             "c-funnel",
             format!(
@@ -176,7 +176,7 @@ pub fn funnel(path: &Path, m: &MissionView) -> String {
             ),
         ));
     }
-    s += &path_el(
+    s += &svg::path(
         "c-path",
         &line(ss.iter().map(|q| (q.p[0], q.p[1])).collect()),
     );
@@ -194,7 +194,7 @@ pub fn funnel(path: &Path, m: &MissionView) -> String {
             Obstacle::Polygon { vertices } => {
                 let mut d = f.line(vertices.iter().map(|v| (v[0], v[1])));
                 d.push('Z');
-                s += &path_el("obstacle", &d);
+                s += &svg::path("obstacle", &d);
             }
         }
     }
@@ -233,10 +233,6 @@ pub fn funnel(path: &Path, m: &MissionView) -> String {
         &s,
         &items,
     )
-}
-
-fn path_el(class: &str, d: &str) -> String {
-    path(class, d)
 }
 
 /// The start pose as an arrow as long as the car (at least 12 px, so it reads at any scale).
@@ -300,11 +296,11 @@ pub fn curvature(path: &Path, m: &MissionView) -> String {
     }
     if m.limit.is_some() {
         for k in [lim, -lim] {
-            s += &path_el("c-limit", &f.line([(0.0, k), (len, k)]));
+            s += &svg::path("c-limit", &f.line([(0.0, k), (len, k)]));
         }
     }
     let pts: Vec<(f64, f64)> = ss.iter().map(|q| (q.s, q.kappa)).collect();
-    s += &path_el("c-kappa", &f.line(simplify(&f, &pts, 0.25)));
+    s += &svg::path("c-kappa", &f.line(simplify(&f, &pts, 0.25)));
     s += "</g>";
     let limit = match &m.limit {
         Some((kind, v)) if kind == "vehicle" => {
