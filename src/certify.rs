@@ -278,13 +278,14 @@ fn decrease_f64<'a>(
     kappas: &[f64],
 ) -> impl Fn(&mut Workspace<f64>, [f64; 2]) -> f64 + Sync + 'a {
     let auth = setup.tan_max.inf() / setup.params.wheelbase.hi;
+    let dist = setup.dist.map(|w| [w[0].sup(), w[1].sup()]);
     let kappas = kappas.to_vec();
     move |ws, p| {
         let j = setup.net.eval(&mut F64, p, Order::Gradient, ws);
         let fx = Frenet::new(&mut F64, &p[0], &p[1]);
         kappas
             .iter()
-            .map(|&k| decrease_tilde(&mut F64, &j.g, &fx, k, &auth))
+            .map(|&k| decrease_tilde(&mut F64, &j.g, &fx, k, &auth, dist.as_ref()))
             .fold(f64::NEG_INFINITY, f64::max)
     }
 }

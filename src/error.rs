@@ -13,10 +13,12 @@ pub enum Error {
     /// A usage problem: flags that contradict each other or ask for the impossible (exit 64).
     #[error("{0}")]
     Usage(String),
-    /// An output file could not be written (exit 73 would be CANTCREAT; clfcert uses 70).
-    #[error("cannot write {}: {source}", path.display())]
+    /// An output file could not be created or written (exit 73, sysexits' CANTCREAT). The
+    /// message is the path; the I/O error follows as its source (one line with `{:#}`).
+    #[error("cannot write {}", path.display())]
     Write {
         path: PathBuf,
+        #[source]
         source: std::io::Error,
     },
     /// A bug or an unexpected state (exit 70).

@@ -142,3 +142,27 @@ fn the_report_is_written_from_the_checker_never_from_the_prover() {
         assert!(deps.contains(needed), "the report should use {needed}");
     }
 }
+
+/// The fuzz harness drives the readers and the monitor, as the CLI and the car do, and links
+/// neither the prover nor a solver (its findings are about the parsers, not about proofs).
+#[test]
+fn the_fuzz_harness_uses_the_readers_and_the_monitor_only() {
+    assert_none(
+        "clfcert-fuzz",
+        &[
+            "clfcert",
+            "clfcert-check",
+            "z3",
+            "z3-sys",
+            "inari",
+            "gmp-mpfr-sys",
+        ],
+    );
+    let deps = tree("clfcert-fuzz");
+    for needed in ["clfcert-input", "clfcert-monitor"] {
+        assert!(
+            deps.contains(needed),
+            "the fuzz harness should use {needed}"
+        );
+    }
+}

@@ -64,7 +64,7 @@ fn sampled_max_d(net: &Network, b: [f64; 4]) -> Option<f64> {
             }
             let j = net.eval(&mut F64, x, Order::Gradient, &mut ws);
             let fx = Frenet::new(&mut F64, &x[0], &x[1]);
-            let d = decrease_tilde(&mut F64, &j.g, &fx, 0.0, &(p.max_steer.tan() / 0.3));
+            let d = decrease_tilde(&mut F64, &j.g, &fx, 0.0, &(p.max_steer.tan() / 0.3), None);
             best = Some(best.map_or(d, |b: f64| b.max(d)));
         }
     }

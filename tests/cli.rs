@@ -276,16 +276,150 @@ fn bad_input_exits_65_naming_file_and_field_and_writes_nothing() {
     assert!(stderr(&o).contains("--curvature"), "{}", stderr(&o));
     let o = clfcert(&["certify", M6, "--vehicle", CAR, "--controller", "1,x"]);
     assert_eq!(code(&o), 65);
-    // An unwritable certificate path is an internal error (70), and nothing is left behind.
+    // An unwritable certificate path is exit 73 (cannot create output), one message.
     let o = clfcert(&[
         "certify",
         M6,
         "--vehicle",
         CAR,
         "--certificate",
-        "/nonexistent/dir/c.json",
+        "README.md/c.json",
     ]);
-    assert_eq!(code(&o), 70);
+    assert_eq!(code(&o), 73);
+    assert_eq!(stderr(&o).lines().count(), 1, "{}", stderr(&o));
+}
+
+/// Regression (issue 15): an unwritable --certificate, --plot or --report is exit 73 with one
+/// message naming the path, in every command that writes one.
+#[test]
+fn regression_unwritable_outputs_are_exit_73() {
+    // Under a regular file: not creatable even by root.
+    let bad = "README.md/out";
+    for args in [
+        vec!["certify", M6, "--vehicle", CAR, "--certificate", bad],
+        vec![
+            "analyze",
+            M6,
+            "--vehicle",
+            CAR,
+            "--no-direct",
+            "--no-disturbance",
+            "--plot",
+            bad,
+        ],
+        vec![
+            "analyze",
+            M6,
+            "--vehicle",
+            CAR,
+            "--no-direct",
+            "--no-disturbance",
+            "--certificate",
+            bad,
+        ],
+        vec![
+            "mission",
+            "paths/circle.toml",
+            "--model",
+            M6,
+            "--vehicle",
+            CAR,
+            "--certificate",
+            bad,
+        ],
+        vec![
+            "mission",
+            "paths/circle.toml",
+            "--model",
+            M6,
+            "--vehicle",
+            CAR,
+            "--plot",
+            "README.md/out.svg",
+        ],
+    ] {
+        let o = clfcert(&args);
+        assert_eq!(code(&o), 73, "{args:?}: {}", stderr(&o));
+        let e = stderr(&o);
+        assert!(
+            e.contains("README.md/out") && e.lines().count() == 1,
+            "{args:?}: {e}"
+        );
+    }
+}
+
+/// Regression (issue 15): physically meaningless parameters were accepted silently; they are
+/// rejected naming the key, the value and the plausible range.
+#[test]
+fn regression_implausible_parameters_are_rejected() {
+    let base = std::fs::read_to_string(common::path(CAR)).unwrap();
+    for (from, to, key) in [
+        ("speed = 0.5", "speed = 1e300", "vehicle.speed"),
+        ("wheelbase = 0.3", "wheelbase = 1e-300", "vehicle.wheelbase"),
+        ("r_out = 0.8", "r_out = 1e6", "region.r_out"),
+    ] {
+        let dir = tempfile::tempdir().unwrap();
+        let v = dir.path().join("v.toml");
+        std::fs::write(&v, base.replace(from, to)).unwrap();
+        let o = clfcert(&["certify", M6, "--vehicle", v.to_str().unwrap()]);
+        assert_eq!(code(&o), 65);
+        let e = stderr(&o);
+        assert!(e.contains(key) && e.contains("plausible range"), "{e}");
+    }
+    let o = clfcert(&["certify", M6, "--vehicle", CAR, "--speed", "1e300"]);
+    assert_eq!(code(&o), 65);
+    assert!(stderr(&o).contains("plausible"), "{}", stderr(&o));
+    // A number where a range is allowed, given as a string: the message says what is expected.
+    let dir = tempfile::tempdir().unwrap();
+    let v = dir.path().join("v.toml");
+    std::fs::write(&v, base.replace("speed = 0.5", "speed = \"fast\"")).unwrap();
+    let o = clfcert(&["certify", M6, "--vehicle", v.to_str().unwrap()]);
+    assert!(
+        stderr(&o).contains("expected a number or [lo, hi]"),
+        "{}",
+        stderr(&o)
+    );
+    assert!(!stderr(&o).contains("untagged"));
+}
+
+/// Regression (issue 15): a UTF-8 byte-order mark is skipped the same way in every text
+/// format (it broke JSON models, certificates and CSV headers, and TOML accepted it).
+#[test]
+fn regression_a_byte_order_mark_is_skipped_everywhere() {
+    let dir = tempfile::tempdir().unwrap();
+    let bom = |src: &str, name: &str| {
+        let p = dir.path().join(name);
+        let mut b = b"\xef\xbb\xbf".to_vec();
+        b.extend(std::fs::read(common::path(src)).unwrap());
+        std::fs::write(&p, b).unwrap();
+        p.to_str().unwrap().to_string()
+    };
+    let m = bom(M6, "m.json");
+    let v = bom(CAR, "v.toml");
+    assert_eq!(code(&clfcert(&["certify", &m, "--vehicle", &v, "-q"])), 0);
+    let c = bom("certificates/paper_car_2x6.cert.json", "c.json");
+    assert_eq!(
+        code(&clfcert(&["audit", &c, "--model", M6, "--vehicle", CAR])),
+        0
+    );
+    for p in [
+        "paths/circle.toml",
+        "paths/waypoints_s_curve.csv",
+        "paths/track_oval.csv",
+    ] {
+        let name = p.rsplit('/').next().unwrap();
+        let f = bom(p, name);
+        let o = clfcert(&[
+            "mission",
+            &f,
+            "--model",
+            M6,
+            "--vehicle",
+            CAR,
+            "--no-monitor",
+        ]);
+        assert_eq!(code(&o), 0, "{p}: {}", stderr(&o));
+    }
 }
 
 #[test]

@@ -89,9 +89,12 @@ fn tampered_unlisted_and_unreadable_fail_naming_the_file() {
         dir.path().join("new_model.json"),
     )
     .unwrap();
+    let junit = dir.path().join("gate.xml");
     let out = Command::new(env!("CARGO_BIN_EXE_clfcert"))
         .arg("gate")
         .arg(dir.path())
+        .arg("--junit")
+        .arg(&junit)
         .output()
         .unwrap();
     assert_eq!(out.status.code(), Some(1));
@@ -100,6 +103,12 @@ fn tampered_unlisted_and_unreadable_fail_naming_the_file() {
         text.contains("new_model.json") && text.contains("FAILED"),
         "{text}"
     );
+    // The same result as JUnit XML: one case per model, the unlisted file a failure.
+    let xml = std::fs::read_to_string(&junit).unwrap();
+    std::fs::remove_file(&junit).unwrap();
+    let cases = xml.matches("<testcase ").count();
+    assert!(cases >= 2 && xml.contains("failures=\"1\""), "{xml}");
+    assert!(xml.contains("name=\"new_model.json\"") && xml.contains("not listed in manifest.toml"));
     std::fs::remove_file(dir.path().join("new_model.json")).unwrap();
     assert!(gate(dir.path()).unwrap().ok);
     // Regression (review): an unlisted model is found whatever its name.

@@ -248,3 +248,22 @@ proptest! {
         }
     }
 }
+
+/// Regression (issue 15): an empty file and a protobuf message that is no model said "no
+/// default-domain opset is declared"; each now says what the file is not.
+#[test]
+fn regression_empty_and_non_model_onnx_files_have_their_own_messages() {
+    let err = |b: &[u8]| {
+        parse_model(Path::new("m.onnx"), b)
+            .err()
+            .unwrap()
+            .to_string()
+    };
+    assert!(
+        err(b"").contains("m.onnx: the file is empty"),
+        "{}",
+        err(b"")
+    );
+    assert!(err(b"\x08\x07").contains("no opset and has no graph"));
+    assert!(err(b"hello world").contains("not a valid ONNX (protobuf) file"));
+}

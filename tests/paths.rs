@@ -164,6 +164,48 @@ fn f1tenth_track_reads_as_a_closed_corridor() {
     }
 }
 
+/// Regression (issue 15): a track whose header names the columns in another order was read
+/// in file order silently. Columns are read by name, in any order; a header naming an unknown
+/// column is refused at its line.
+#[test]
+fn regression_a_track_header_in_another_order_is_read_by_name() {
+    let text = std::fs::read_to_string(common::path("paths/track_oval.csv")).unwrap();
+    let rows: Vec<Vec<&str>> = text
+        .lines()
+        .skip(1)
+        .map(|l| l.split(',').collect())
+        .collect();
+    let reordered: String = std::iter::once("# w_tr_left_m, y_m, x_m, w_tr_right_m".to_string())
+        .chain(
+            rows.iter()
+                .map(|r| format!("{},{},{},{}", "0.5", r[1], r[0], r[2])),
+        )
+        .collect::<Vec<_>>()
+        .join("\n");
+    let p = parse_csv(FsPath::new("t.csv"), &reordered).unwrap().path;
+    let q = parse_csv(FsPath::new("t.csv"), &text).unwrap().path;
+    assert_eq!(p.start.pos(), q.start.pos());
+    for piece in clfcert_core::path::pieces(&p) {
+        // right = the file's w_tr_right_m column, left = the 0.5 written first.
+        assert_eq!(piece.corridor, Some((1.0, 0.5)));
+    }
+    let named = "x,y\n0,0\n1,0.5\n2,0\n3,0.5\n";
+    let swapped = "y,x\n0,0\n0.5,1\n0,2\n0.5,3\n";
+    let a = parse_csv(FsPath::new("w.csv"), named).unwrap().path;
+    let b = parse_csv(FsPath::new("w.csv"), swapped).unwrap().path;
+    assert_eq!(a.length(), b.length());
+    let err = |t: &str| {
+        parse_csv(FsPath::new("w.csv"), t)
+            .err()
+            .unwrap()
+            .to_string()
+    };
+    let e = err("x,z\n0,0\n1,1\n2,0\n");
+    assert!(e.contains("w.csv: line 1") && e.contains("\"z\""), "{e}");
+    let e = err("x,x\n0,0\n1,1\n2,0\n");
+    assert!(e.contains("named twice"), "{e}");
+}
+
 /// A funnel of half-width 0.3 m to the left of a straight path: a square whose corner is
 /// 1 mm outside is proved clear, 1 mm inside is not; likewise for a circle.
 #[test]

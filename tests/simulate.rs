@@ -80,7 +80,7 @@ fn rk4_matches_the_closed_form_arc() {
         let mut p = p0;
         let dt = 1e-3;
         for _ in 0..10_000 {
-            p = bicycle::step(p, 0.5, 0.3, u, dt);
+            p = bicycle::step(p, 0.5, 0.3, u, dt, &bicycle::CALM);
         }
         let e = bicycle::exact(p0, 0.5, 0.3, u, 10.0);
         let err = (p.x - e.x)

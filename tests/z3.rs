@@ -297,6 +297,7 @@ fn soundness_campaign_with_z3_on_residual_boxes() {
                             &Frenet::new(&mut F64, &x[0], &x[1]),
                             0.0,
                             &(p.max_steer.tan() / 0.3),
+                            None,
                         );
                         assert!(dt < 0.0, "mutant {i} certified but D >= 0 at {x:?}");
                     }
@@ -454,4 +455,61 @@ fn a_margin_end_z3_proved_strictly_is_reported_open() {
     let r: clfcert::report::CertifyReport = serde_json::from_slice(&o.stdout).unwrap();
     assert!(r.conditions[0].margin.unwrap()[1] < 0.0);
     assert_eq!(r.conditions[0].open_end, None);
+}
+
+/// z3 on the robust decrease (docs/math.md, "Disturbance"): the query of a small box around
+/// a state where the decrease holds nominally but fails under a disturbance is `sat` with
+/// the disturbance and `unsat` without it; and a box the intervals close under the
+/// disturbance is `unsat` too. A query without a disturbance is the same text as before.
+#[test]
+fn z3_encodes_the_robust_decrease() {
+    use clfcert::smt::encode::{Claim, query};
+    use clfcert::smt::{Answer, solve};
+    use clfcert_cert::{Box2, Disturbance, Range};
+    let m = shipped("trained_2x6.json");
+    let plain = paper();
+    let with = |w: Disturbance| {
+        let mut p = plain.clone();
+        p.disturbance = Some(w);
+        Setup::new(m.network.clone(), p.validated().unwrap(), None)
+    };
+    let nominal = Setup::new(m.network.clone(), plain.clone(), None);
+    // The state refuting the margin of trained_2x6 on A (tests/disturbance.rs), with a
+    // disturbance twice the margin: (0.061 of (v, v·T/L)) × 2.
+    let x = [-0.190430, 0.061127];
+    let strong = with(Disturbance {
+        d: 0.061,
+        theta: 0.2033,
+    });
+    let around = |c: f64| Range {
+        lo: c - 1e-4,
+        hi: c + 1e-4,
+    };
+    let b = Box2 {
+        d: around(x[0]),
+        t: around(x[1]),
+    };
+    let shape = nominal.region;
+    let ask = |s: &Setup| {
+        solve(
+            &query(s, shape, &b, Claim::Decrease { kappa: 0.0 }).unwrap(),
+            20_000,
+        )
+    };
+    assert!(matches!(ask(&strong), Answer::Sat { .. }));
+    assert!(matches!(ask(&nominal), Answer::Unsat));
+    // Far from the margin's state, a small disturbance is proved by z3 as by intervals.
+    let weak = with(Disturbance {
+        d: 0.003,
+        theta: 0.01,
+    });
+    let far = Box2 {
+        d: Range { lo: 0.5, hi: 0.51 },
+        t: Range { lo: 0.3, hi: 0.31 },
+    };
+    let q = query(&weak, shape, &far, Claim::Decrease { kappa: 0.0 }).unwrap();
+    assert!(q.contains("wd") && q.contains("wt"));
+    assert!(matches!(solve(&q, 20_000), Answer::Unsat));
+    let q0 = query(&nominal, shape, &far, Claim::Decrease { kappa: 0.0 }).unwrap();
+    assert!(!q0.contains("wd") && !q0.contains("wt"));
 }

@@ -78,6 +78,7 @@ class Vehicle:
         r_out: float,
         curvature: Optional[Range] = None,
         footprint: Optional[Tuple[float, float, float]] = None,
+        disturbance: Optional[Tuple[float, float]] = None,
     ) -> None: ...
     @staticmethod
     def from_file(source: Source) -> "Vehicle":
@@ -90,6 +91,7 @@ class Vehicle:
     r_in: float
     r_out: float
     footprint: Optional[Tuple[float, float, float]]
+    disturbance: Optional[Tuple[float, float]]
 
 class Condition:
     name: str
@@ -185,13 +187,17 @@ def analyze(
     tol: float = 1e-3,
     direct: bool = True,
     level: Optional[float] = None,
+    disturbance: bool = True,
+    disturbance_direction: Optional[Tuple[float, float]] = None,
     controller: Controller = None,
     timeout: Optional[float] = None,
     threads: Optional[int] = None,
 ) -> AnalyzeResult:
     """The certified figures (u_req, curvature limits, beta*, beta_in, the ROA, ...);
     with ``level`` C also the extents of S_C and the direct curvature limit on it (what a
-    mission with funnel level c_m = C uses)."""
+    mission with funnel level c_m = C uses); with ``disturbance`` the largest certified
+    disturbance along ``disturbance_direction`` (a0 m/s, b0 rad/s; default the car's own
+    lateral speed and yaw-rate authority): figures ``disturbance.{A,roa}.{d,theta}``."""
 
 class MissionResult:
     verdict: Literal["certified", "rejected", "inconclusive"]

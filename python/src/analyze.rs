@@ -9,7 +9,7 @@ use crate::vehicle::Vehicle;
 use clfcert::analyze::{Options, analyze as run_analysis};
 use clfcert::bnb::Budget;
 use clfcert::conditions::Setup;
-use clfcert_cert::{FigureCert, Sound};
+use clfcert_cert::{Disturbance, FigureCert, Sound};
 use pyo3::prelude::*;
 use std::collections::BTreeMap;
 
@@ -95,7 +95,7 @@ impl AnalyzeResult {
 
 /// The certified figures of `model` for `vehicle`.
 #[pyfunction]
-#[pyo3(signature = (model, vehicle, *, start = None, dt = 150e-6, tol = 1e-3, direct = true, level = None, controller = None, timeout = None, threads = None))]
+#[pyo3(signature = (model, vehicle, *, start = None, dt = 150e-6, tol = 1e-3, direct = true, level = None, disturbance = true, disturbance_direction = None, controller = None, timeout = None, threads = None))]
 #[allow(clippy::too_many_arguments)]
 pub fn analyze(
     py: Python<'_>,
@@ -106,6 +106,8 @@ pub fn analyze(
     tol: f64,
     direct: bool,
     level: Option<f64>,
+    disturbance: bool,
+    disturbance_direction: Option<(f64, f64)>,
     controller: Option<&Bound<'_, PyAny>>,
     timeout: Option<f64>,
     threads: Option<usize>,
@@ -119,6 +121,20 @@ pub fn analyze(
     if start.is_some_and(|(d, t)| !(d.is_finite() && t.is_finite())) {
         return Err(errors::argument("start", "expected finite (d, theta)"));
     }
+    let dir = match disturbance_direction {
+        None => None,
+        Some((a, b))
+            if a.is_finite() && b.is_finite() && a >= 0.0 && b >= 0.0 && (a > 0.0 || b > 0.0) =>
+        {
+            Some(Disturbance { d: a, theta: b })
+        }
+        Some(_) => {
+            return Err(errors::argument(
+                "disturbance_direction",
+                "expected (a0, b0): finite, >= 0, not both 0",
+            ));
+        }
+    };
     let ctl = crate::certify::controller(model, controller)?;
     let setup = Setup::new(model.inner.network.clone(), vehicle.params.clone(), ctl);
     let base = Options::default();
@@ -130,6 +146,8 @@ pub fn analyze(
             tol,
             direct,
             level,
+            disturbance,
+            disturbance_direction: dir,
             claim: clfcert::certify::default_claim(ctl.is_some()),
             budget: Budget {
                 cancel,

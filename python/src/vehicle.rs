@@ -3,7 +3,7 @@
 
 use crate::errors;
 use crate::source;
-use clfcert_cert::{Footprint, Params, Range};
+use clfcert_cert::{Disturbance, Footprint, Params, Range};
 use pyo3::prelude::*;
 
 /// The parameters: speed v (m/s), wheelbase L (m), steering limit u_max (rad), the Lyapunov
@@ -37,9 +37,11 @@ fn pair(r: &Range) -> (f64, f64) {
 #[pymethods]
 impl Vehicle {
     /// `footprint`: `(width, front_overhang, rear_overhang)` in metres, for the mission
-    /// funnel (None: the car is a point at its rear axle).
+    /// funnel (None: the car is a point at its rear axle). `disturbance`: `(d, theta)`, the
+    /// bounds on lateral slip (m/s) and yaw-rate error (rad/s) the proofs withstand.
     #[new]
-    #[pyo3(signature = (*, speed, wheelbase, max_steer, r_in, r_out, curvature = None, footprint = None))]
+    #[pyo3(signature = (*, speed, wheelbase, max_steer, r_in, r_out, curvature = None, footprint = None, disturbance = None))]
+    #[allow(clippy::too_many_arguments)] // Python keyword arguments, one per vehicle-file key
     fn new(
         speed: &Bound<'_, PyAny>,
         wheelbase: &Bound<'_, PyAny>,
@@ -48,6 +50,7 @@ impl Vehicle {
         r_out: f64,
         curvature: Option<&Bound<'_, PyAny>>,
         footprint: Option<(f64, f64, f64)>,
+        disturbance: Option<(f64, f64)>,
     ) -> PyResult<Vehicle> {
         let params = Params {
             speed: range(speed, "speed")?,
@@ -64,6 +67,7 @@ impl Vehicle {
                 front_overhang,
                 rear_overhang,
             }),
+            disturbance: disturbance.and_then(|(d, theta)| Disturbance::nonzero(d, theta)),
         }
         .validated()
         .map_err(|e| errors::argument(e.field, e.problem))?;
@@ -125,6 +129,12 @@ impl Vehicle {
         self.params
             .footprint
             .map(|f| (f.width, f.front_overhang, f.rear_overhang))
+    }
+
+    /// `(d, theta)`: the disturbance bounds (m/s, rad/s), None without one.
+    #[getter]
+    fn disturbance(&self) -> Option<(f64, f64)> {
+        self.params.disturbance.map(|w| (w.d, w.theta))
     }
 
     fn __repr__(&self) -> String {

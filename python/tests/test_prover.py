@@ -161,3 +161,25 @@ def test_missions_certified_rejected_and_audited(m6, car, tmp_path):
         s.write_certificate(tmp_path / "none.json")
     with pytest.raises(clfcert.InputError):
         clfcert.mission(tmp_path / "missing.toml", m6, car)
+
+
+def test_disturbance_margin_and_a_disturbed_vehicle(m6, car):
+    a = clfcert.analyze(m6, car, direct=False)
+    m = a.analysis["disturbance"]
+    f = m["A"]["fraction"]
+    assert m["default_direction"] and 0 < f[0] <= f[1]
+    d = a.figures["disturbance.A.d"]
+    assert d.certified == "lower" and d.lo == f[0] * m["direction"]["d"]
+    assert clfcert.audit(a.certificate, m6, car).valid
+    w = (0.5 * d.lo, 0.5 * a.figures["disturbance.A.theta"].lo)
+    kw = dict(speed=0.5, wheelbase=0.3, max_steer=car.max_steer, r_in=0.2, r_out=0.8)
+    disturbed = clfcert.Vehicle(**kw, disturbance=w)
+    assert disturbed.disturbance == w
+    assert "[disturbance]" in disturbed.to_toml()
+    r = clfcert.certify(m6, disturbed)
+    assert next(c for c in r.conditions if c.name == "decrease").verdict == "certified"
+    assert clfcert.Vehicle(**kw, disturbance=(0.0, 0.0)).disturbance is None
+    with pytest.raises(clfcert.InputError):
+        clfcert.Vehicle(**kw, disturbance=(-1.0, 0.0))
+    with pytest.raises(clfcert.InputError):
+        clfcert.analyze(m6, car, disturbance_direction=(0.0, 0.0))

@@ -20,11 +20,11 @@ use crate::certify::{Options as CertifyOptions, certify};
 use crate::conditions::Setup;
 use crate::interval::iv;
 use clfcert_cert::verdict::Verdict;
-use clfcert_cert::{Claim, ConditionKind, Sound};
+use clfcert_cert::{Claim, ConditionKind, Disturbance, Sound};
 use serde::{Deserialize, Serialize};
 use std::time::Instant;
 
-pub use sets::{Analyzer, Paving};
+pub use sets::{Analyzer, Margin, Paving};
 
 /// What to compute.
 #[derive(Clone, Debug)]
@@ -44,6 +44,10 @@ pub struct Options {
     /// The claim of the base run (its conditions are proved and go into the certificate);
     /// the figures need decrease and roa, which every named claim includes.
     pub claim: Claim,
+    /// Compute the disturbance margin, along this direction (a0 m/s, b0 rad/s; `None`: the
+    /// default, the car's own lateral speed and yaw-rate authority).
+    pub disturbance: bool,
+    pub disturbance_direction: Option<Disturbance>,
 }
 
 impl Default for Options {
@@ -55,6 +59,8 @@ impl Default for Options {
             tol: 1e-3,
             direct: true,
             level: None,
+            disturbance: true,
+            disturbance_direction: None,
             budget: Budget {
                 max_boxes: 2_000_000,
                 min_width: 1e-6,
@@ -163,6 +169,29 @@ pub struct FromStart {
     pub theta: Option<Extent>,
 }
 
+/// The largest certified disturbance along a direction (docs/math.md, "Disturbance").
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct DisturbanceMargins {
+    /// (a0 m/s, b0 rad/s): the disturbance at fraction 1.
+    pub direction: Disturbance,
+    /// The default direction (v_lo, v_lo·tan(u_max)/L_max): fractions of the car's own
+    /// lateral speed and yaw-rate authority.
+    pub default_direction: bool,
+    /// On A, and on S_c ∩ A (the region of attraction at its level c).
+    #[serde(rename = "A")]
+    pub a: Option<Margin>,
+    pub roa: Option<Margin>,
+}
+
+/// Where the state converges under the vehicle's disturbance: S_c for c = `level`'s
+/// certified (upper) end, and that set's extents (docs/math.md, "Disturbance").
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Ultimate {
+    pub level: Figure,
+    pub d: Extent,
+    pub theta: Extent,
+}
+
 /// The figures at a given level C (`analyze --level C`): the mission's funnel figures for
 /// c_m = C, so a mission's curvature limit can be reproduced.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -216,6 +245,10 @@ pub struct Analysis {
     pub steady_state_deviation: Option<Steady>,
     /// The figures at `--level C`.
     pub level: Option<AtLevel>,
+    /// The disturbance margin (absent with `--no-disturbance`).
+    pub disturbance: Option<DisturbanceMargins>,
+    /// The ultimate bound under the vehicle file's disturbance (absent without one).
+    pub ultimate_bound: Option<Ultimate>,
     pub notes: Vec<String>,
     /// Proofs (searches) made.
     pub proofs: usize,
@@ -287,6 +320,8 @@ pub fn analyze(setup: &Setup, opts: &Options) -> Analyzed {
         convergence_time_s: None,
         steady_state_deviation: None,
         level: None,
+        disturbance: None,
+        ultimate_bound: None,
         notes: vec![],
         proofs: 0,
         seconds: 0.0,
@@ -310,6 +345,17 @@ pub fn analyze(setup: &Setup, opts: &Options) -> Analyzed {
             );
         }
     }
+    let dir = opts
+        .disturbance_direction
+        .unwrap_or_else(|| a.default_direction());
+    if opts.disturbance {
+        out.disturbance = Some(DisturbanceMargins {
+            direction: dir,
+            default_direction: opts.disturbance_direction.is_none(),
+            a: a.disturbance_margin("A", None, dir, &[]),
+            roa: None,
+        });
+    }
     if !roa_certified {
         notes.push("beta_in < beta* is not proved: no region of attraction is certified".into());
     }
@@ -331,6 +377,16 @@ pub fn analyze(setup: &Setup, opts: &Options) -> Analyzed {
                 opts,
                 false,
             );
+        }
+        if let Some(m) = &mut out.disturbance {
+            let hint: Vec<[f64; 2]> = m.a.iter().filter_map(|x| x.counterexample).collect();
+            m.roa = a.disturbance_margin("roa", Some(c), dir, &hint);
+        }
+        if opts.disturbance && setup.dist.is_some() {
+            out.ultimate_bound = a.ultimate(bi.value[1]).map(|level| {
+                let (d, theta) = a.extents("ultimate", level.value[1], level.value[0]);
+                Ultimate { level, d, theta }
+            });
         }
         out.on_path_theta = a.on_path(bs.value[0]);
         out.convergence_time_s = a.convergence_time(c);

@@ -9,15 +9,19 @@
 //! - the direct curvature limit ≥ k: D̃ < 0 on the region for κ = ±k.
 //! - max D over S_c ∩ A ≤ −δ: D̃ < −δ/v on A ∩ {V ≤ c} (decrease judge with a level cap).
 
+mod margin;
+
+pub use margin::Margin;
+
 use super::bisect::bisect;
 use super::{Extent, Figure, FromStart, PaperUReq, Roa, Sound, UReq};
 use crate::bnb::{Budget, Search, Silent};
 use crate::conditions::decrease::DecreaseJudge;
 use crate::conditions::level::{LevelJudge, Side};
-use crate::conditions::{Setup, Ws, jet, sin_cos};
+use crate::conditions::{Setup, Ws, dist_weights, jet, sin_cos};
 use crate::interval::iv;
 use crate::{bnb, sampling};
-use clfcert_cert::{Box2, ClaimProof, FigureCert, FigureClaim, Shape};
+use clfcert_cert::{Box2, ClaimProof, Disturbance, FigureCert, FigureClaim, Shape};
 use clfcert_core::activation::Order;
 use clfcert_core::arith::F64;
 use clfcert_core::network::{Evaluate, Workspace};
@@ -114,22 +118,25 @@ impl<'a> Analyzer<'a> {
     }
 
     /// D̃ < below on A (∩ {V ≤ cap}) with steering authority tan_steer/L_max (`None`: the
-    /// vehicle's) and the given curvatures.
+    /// vehicle's), the given curvatures and disturbance (`None`: the vehicle's).
     fn decrease_proof(
         &mut self,
         tan_steer: Option<f64>,
         kappas: Vec<f64>,
         below: f64,
         cap: Option<f64>,
+        dist: Option<Disturbance>,
     ) -> Option<Search> {
         self.proofs += 1;
         let l = self.setup.params.wheelbase.hi;
         let authority = tan_steer.map_or(self.setup.authority, |t| iv(t, t) / iv(l, l));
+        let v_lo = self.setup.params.speed.lo;
         let j = DecreaseJudge {
             authority,
             kappas,
             below,
             cap,
+            dist: dist.map_or(self.setup.dist, |w| dist_weights(Some(w), v_lo)),
             ..DecreaseJudge::new(self.setup)
         };
         ok(bnb::search(
@@ -267,31 +274,40 @@ impl<'a> Analyzer<'a> {
         let l = s.params.wheelbase.hi;
         let region = s.region;
         let net = &s.net;
-        // Attained: the largest sign-aware ratio at a point (float search, then intervals).
+        // Attained: the largest sign-aware ratio at a point (float search, then intervals);
+        // with a disturbance, (V_d sin θ + w_d |V_d|)/|V_θ| + w_θ.
+        let w = s.dist.unwrap_or([iv(0.0, 0.0); 2]);
+        let wf = [w[0].sup(), w[1].sup()];
         let f = |ws: &mut Workspace<f64>, x: [f64; 2]| {
             let j = net.eval(&mut F64, x, Order::Gradient, ws);
             if cap.is_some_and(|c| j.v > c) {
                 return f64::NEG_INFINITY;
             }
-            (j.g[0] * x[1].sin()).max(0.0) / j.g[1].abs()
+            (j.g[0] * x[1].sin() + wf[0] * j.g[0].abs()).max(0.0) / j.g[1].abs() + wf[1]
         };
         let (p, _) = sampling::maximize(&region, 48, net, &f);
         let mut ws = Ws::new(net);
         let x = [iv(p[0], p[0]), iv(p[1], p[1])];
         let j = jet(net, x, Order::Gradient, &mut ws);
         let (st, _) = sin_cos(x[1]);
-        let num = (j.g[0] * st).inf();
+        let num = (j.g[0] * st + w[0] * j.g[0].abs()).inf();
         let den = j.g[1].abs().sup();
         let inside = region.contains_point(p) && cap.is_none_or(|c| j.v.sup() <= c);
         let t_lo = if inside && num > 0.0 && den > 0.0 {
-            (iv(num, num) / iv(den, den) * iv(l, l)).inf()
+            let ratio = iv(num, num) / iv(den, den);
+            let ratio = if s.dist.is_some() {
+                ratio + w[1]
+            } else {
+                ratio
+            };
+            (ratio * iv(l, l)).inf()
         } else {
             0.0
         };
         let t_max = s.tan_max.sup();
         let tol = self.tol(t_max);
         let br = bisect(t_max, t_lo, tol, |t| {
-            self.decrease_proof(Some(t), vec![0.0], 0.0, cap)
+            self.decrease_proof(Some(t), vec![0.0], 0.0, cap, None)
         });
         let (t_hi, search) = br.proved?;
         let name = if cap.is_some() {
@@ -304,6 +320,9 @@ impl<'a> Analyzer<'a> {
             kappas: vec![0.0],
             below: 0.0,
             cap,
+            disturbance: None,
+            set: None,
+            floor: None,
         };
         self.record(
             name,
@@ -679,7 +698,7 @@ impl<'a> Analyzer<'a> {
             return None;
         }
         let (delta, sd) = bisect(0.0, -worst, self.tol(worst), |dl| {
-            self.decrease_proof(None, s.kappas.clone(), -dl, Some(c))
+            self.decrease_proof(None, s.kappas.clone(), -dl, Some(c), None)
         })
         .proved?;
         if !(delta > 0.0) {
@@ -706,6 +725,9 @@ impl<'a> Analyzer<'a> {
                         kappas: s.kappas.clone(),
                         below: -delta,
                         cap: Some(c),
+                        disturbance: None,
+                        set: None,
+                        floor: None,
                     },
                     &sd,
                 ),
@@ -798,7 +820,7 @@ impl<'a> Analyzer<'a> {
         let rel = self.opts.tol;
         let kap = |k: f64| if k == 0.0 { vec![0.0] } else { vec![-k, k] };
         let br = super::bisect::bisect_relative(kmax, rel, |k| {
-            self.decrease_proof(None, kap(k), 0.0, cap)
+            self.decrease_proof(None, kap(k), 0.0, cap, None)
         });
         let (k, search) = br.proved?;
         let name = format!("curvature.direct.{region}");
@@ -807,6 +829,9 @@ impl<'a> Analyzer<'a> {
             kappas: kap(k),
             below: 0.0,
             cap,
+            disturbance: None,
+            set: None,
+            floor: None,
         };
         self.record(
             &name,

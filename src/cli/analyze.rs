@@ -2,10 +2,14 @@
 
 use super::inputs::{self, Inputs};
 use super::tables::{interval, num};
+use super::view::View;
 use clap::Args as ClapArgs;
-use clfcert::analyze::{Analysis, Extent, Figure, Options, PaperUReq, analyze, plot};
+use clfcert::analyze::{
+    Analysis, DisturbanceMargins, Extent, Figure, Options, PaperUReq, analyze, plot,
+};
 use clfcert::conditions::Setup;
 use clfcert::error::Error;
+use clfcert_cert::Disturbance;
 use clfcert_cert::verdict::{Verdict, exit};
 use clfcert_input::error::InputError;
 use std::path::{Path, PathBuf};
@@ -33,9 +37,14 @@ pub struct Args {
     /// command that reproduces its limit).
     #[arg(long, value_name = "C")]
     pub level: Option<f64>,
-    /// Print one JSON object on stdout.
+    /// Skip the disturbance margin.
     #[arg(long)]
-    pub json: bool,
+    pub no_disturbance: bool,
+    /// The direction of the disturbance margin: a0 (m/s of lateral slip), b0 (rad/s of
+    /// yaw-rate error), both >= 0 and not both 0. Default: v, v*tan(u_max)/L (the car's own
+    /// lateral speed and yaw-rate authority).
+    #[arg(long, value_name = "A0,B0", conflicts_with = "no_disturbance")]
+    pub disturbance_direction: Option<String>,
     /// Write SVG figures into DIR.
     #[arg(long, value_name = "DIR")]
     pub plot: Option<PathBuf>,
@@ -43,8 +52,8 @@ pub struct Args {
     /// proofs of its certified side (checked by `clfcert audit`).
     #[arg(long, value_name = "FILE")]
     pub certificate: Option<PathBuf>,
-    #[arg(long)]
-    pub threads: Option<usize>,
+    #[command(flatten)]
+    pub view: View,
 }
 
 fn fig(f: &Option<Figure>) -> String {
@@ -187,11 +196,73 @@ pub fn human(a: &Analysis) -> String {
             );
         }
     }
+    if let Some(d) = &a.disturbance {
+        s += &disturbance(d);
+    }
+    if let Some(u) = &a.ultimate_bound {
+        s += &format!(
+            "ultimate bound under the vehicle's disturbance: the state converges into S_c, c in {} (upper side certified): d {}; theta {}\n",
+            interval(Some(u.level.value)),
+            ext(&Some(u.d)),
+            ext(&Some(u.theta))
+        );
+    }
     for n in &a.notes {
         s += &format!("note: {n}\n");
     }
     s += &format!("({} proofs, {:.2} s)\n", a.proofs, a.seconds);
     s
+}
+
+fn disturbance(d: &DisturbanceMargins) -> String {
+    let mut s = format!(
+        "disturbance margin along (a0, b0) = ({} m/s, {} rad/s){}; |w_d| <= f*a0, |w_theta| <= f*b0 withstood for f up to the lower end (certified), refuted at the upper end where a state is given:\n",
+        num(d.direction.d),
+        num(d.direction.theta),
+        if d.default_direction {
+            " = (v, v tan(u_max)/L)"
+        } else {
+            ""
+        }
+    );
+    for (name, m) in [("A", &d.a), ("S_c ∩ A", &d.roa)] {
+        let Some(m) = m else {
+            s += &format!("  on {name}: -\n");
+            continue;
+        };
+        let at = m
+            .counterexample
+            .map_or("not proved (no counterexample found)".into(), |x| {
+                format!("refuted at (d, theta) = ({}, {})", num(x[0]), num(x[1]))
+            });
+        s += &format!(
+            "  on {name}: f in {}  slip {} m/s  yaw-rate error {} rad/s = {} deg/s; upper end {at}\n",
+            interval(Some(m.fraction)),
+            interval(Some(m.d_m_s)),
+            interval(Some(m.theta_rad_s)),
+            interval(Some(m.theta_deg_s)),
+        );
+    }
+    s
+}
+
+/// Parses `--disturbance-direction a0,b0`.
+fn direction(s: &str) -> Result<Disturbance, Error> {
+    let v: Vec<f64> = s.split(',').filter_map(|t| t.trim().parse().ok()).collect();
+    match v.as_slice() {
+        [a, b]
+            if a.is_finite()
+                && b.is_finite()
+                && *a >= 0.0
+                && *b >= 0.0
+                && (*a > 0.0 || *b > 0.0) =>
+        {
+            Ok(Disturbance { d: *a, theta: *b })
+        }
+        _ => Err(Error::Usage(format!(
+            "--disturbance-direction {s:?}: expected a0,b0 (finite, >= 0, not both 0)"
+        ))),
+    }
 }
 
 pub fn run(a: Args) -> anyhow::Result<i32> {
@@ -221,8 +292,15 @@ pub fn run(a: Args) -> anyhow::Result<i32> {
     if !(a.tol > 0.0 && a.tol < 0.5 && a.dt > 0.0 && a.dt.is_finite()) {
         return Err(Error::Usage("--tol must be in (0, 0.5) and --dt positive".into()).into());
     }
+    let dir = a
+        .disturbance_direction
+        .as_deref()
+        .map(direction)
+        .transpose()?;
     let setup = Setup::new(model.network.clone(), params, controller);
     let opts = Options {
+        disturbance: !a.no_disturbance,
+        disturbance_direction: dir,
         start,
         dt: a.dt,
         tol: a.tol,
@@ -231,10 +309,7 @@ pub fn run(a: Args) -> anyhow::Result<i32> {
         claim: clfcert::certify::default_claim(controller.is_some()),
         ..Options::default()
     };
-    let pool = rayon::ThreadPoolBuilder::new()
-        .num_threads(a.threads.unwrap_or(0))
-        .build()?;
-    let done = pool.install(|| analyze(&setup, &opts));
+    let done = analyze(&setup, &opts);
     if let Some(path) = &a.certificate {
         let mut cert = clfcert::certificate::build(&model, &setup, &done.base);
         cert.figures = done.figures.clone();
@@ -243,13 +318,13 @@ pub fn run(a: Args) -> anyhow::Result<i32> {
     let out = done.analysis;
     if let Some(dir) = &a.plot {
         let files = plot::write(dir, &out, &setup.net)?;
-        if !a.json {
+        if !a.view.json {
             for f in files {
                 println!("figure: {}", f.display());
             }
         }
     }
-    if a.json {
+    if a.view.json {
         println!("{}", serde_json::to_string_pretty(&out)?);
     } else {
         print!("{}", human(&out));

@@ -5,6 +5,7 @@
 
 use super::inputs::{self, Inputs};
 use super::tables::interval;
+use super::view::View;
 use clap::Args as ClapArgs;
 use clfcert::conditions::Setup;
 use clfcert::smt::replay::Z3Replay;
@@ -21,9 +22,6 @@ pub struct Args {
     pub model: PathBuf,
     #[command(flatten)]
     pub inputs: Inputs,
-    /// Print the audit report as JSON.
-    #[arg(long)]
-    pub json: bool,
     /// Re-run the z3 queries of the leaves closed by z3 (without it they are reported as not
     /// re-checked, and the audit exits 2).
     #[arg(long)]
@@ -34,6 +32,8 @@ pub struct Args {
     /// z3 time-out per query, in milliseconds.
     #[arg(long, default_value_t = 20_000)]
     pub z3_timeout: u32,
+    #[command(flatten)]
+    pub view: View,
 }
 
 pub fn run(a: Args) -> anyhow::Result<i32> {
@@ -41,7 +41,6 @@ pub fn run(a: Args) -> anyhow::Result<i32> {
     let model = inputs::model(&a.model)?;
     let params = inputs::params(&a.inputs)?;
     let controller = inputs::controller(&model, &a.inputs.overrides)?;
-    let pool = rayon::ThreadPoolBuilder::new().build()?;
     let z3 = a.with_z3.then(|| Z3Replay {
         setup: Setup::new(model.network.clone(), params.clone(), controller),
         timeout_ms: a.z3_timeout,
@@ -59,8 +58,8 @@ pub fn run(a: Args) -> anyhow::Result<i32> {
         path: path.as_ref(),
         smt: z3.as_ref().map(|r| r as &dyn SmtReplay),
     };
-    let report = pool.install(|| audit(&cert, &inputs));
-    if a.json {
+    let report = audit(&cert, &inputs);
+    if a.view.json {
         println!("{}", serde_json::to_string_pretty(&report)?);
     } else {
         println!(

@@ -2,6 +2,7 @@
 
 use super::inputs::{self, Inputs};
 use super::progress::Bar;
+use super::view::View;
 use super::{junit, tables};
 use clap::Args as ClapArgs;
 use clfcert::bnb::Budget;
@@ -21,9 +22,6 @@ pub struct Args {
     pub model: PathBuf,
     #[command(flatten)]
     pub inputs: Inputs,
-    /// Print one JSON object on stdout instead of the table.
-    #[arg(long)]
-    pub json: bool,
     /// Write the certificate to FILE (written whatever the verdict).
     #[arg(long, value_name = "FILE")]
     pub certificate: Option<PathBuf>,
@@ -82,12 +80,8 @@ pub struct Args {
     /// parts with `clfcert merge`).
     #[arg(long, value_name = "K/N")]
     pub shard: Option<String>,
-    /// Worker threads [default: one per core].
-    #[arg(long)]
-    pub threads: Option<usize>,
-    /// No progress display.
-    #[arg(short, long)]
-    pub quiet: bool,
+    #[command(flatten)]
+    pub view: View,
 }
 
 fn usage(msg: impl Into<String>) -> anyhow::Error {
@@ -172,11 +166,8 @@ pub fn run(a: Args) -> anyhow::Result<i32> {
         shard,
         ..Options::new(claim)
     };
-    let bar = Bar::new(a.quiet || a.json);
-    let pool = rayon::ThreadPoolBuilder::new()
-        .num_threads(a.threads.unwrap_or(0))
-        .build()?;
-    let outcome = pool.install(|| certify(&setup, &opts, &bar));
+    let bar = Bar::new(a.view.quiet || a.view.json);
+    let outcome = certify(&setup, &opts, &bar);
     bar.finish();
     if let Some(path) = &a.certificate {
         let cert = clfcert::certificate::build(&model, &setup, &outcome);
@@ -195,7 +186,7 @@ pub fn run(a: Args) -> anyhow::Result<i32> {
                 z3_timeout: a.z3_timeout.max(20_000),
             };
             let audit = super::report::write(&cert, &req, out)?;
-            if !a.quiet && !a.json {
+            if !a.view.quiet && !a.view.json {
                 let b = clfcert_report::banner::banner(&cert, &audit);
                 println!("report: {} ({})", out.display(), b.title);
             }
@@ -223,7 +214,7 @@ pub fn run(a: Args) -> anyhow::Result<i32> {
     if let Some(path) = &a.junit {
         write_atomic(path, junit::render(&report).as_bytes())?;
     }
-    if a.json {
+    if a.view.json {
         println!("{}", serde_json::to_string_pretty(&report)?);
     } else {
         print!("{}", tables::certify(&report));

@@ -1,7 +1,8 @@
-//! `clfcert gate DIR [--json]`: the CI gate (clfcert::gate). Exit 0 when every model of
+//! `clfcert gate DIR [--json] [--junit FILE]`: the CI gate (clfcert::gate). Exit 0 when every model of
 //! the directory has a certified certificate that re-verifies against the current files,
 //! 1 naming each failure otherwise, 65 when the manifest cannot be read.
 
+use super::view::View;
 use clap::Args as ClapArgs;
 use clfcert::gate::gate;
 use clfcert_cert::verdict::exit;
@@ -11,15 +12,20 @@ use std::path::PathBuf;
 pub struct Args {
     /// The directory (with its manifest.toml).
     pub dir: PathBuf,
-    /// Print the report as JSON.
-    #[arg(long)]
-    pub json: bool,
+    /// Also write the result as JUnit XML (one test case per model) for CI systems.
+    #[arg(long, value_name = "FILE")]
+    pub junit: Option<PathBuf>,
+    #[command(flatten)]
+    pub view: View,
 }
 
 pub fn run(a: Args) -> anyhow::Result<i32> {
-    let pool = rayon::ThreadPoolBuilder::new().build()?;
-    let r = pool.install(|| gate(&a.dir))?;
-    if a.json {
+    let r = gate(&a.dir)?;
+    if let Some(f) = &a.junit {
+        let xml = super::junit::gate(&r, &a.dir.display().to_string());
+        clfcert::certificate::write_atomic(f, xml.as_bytes())?;
+    }
+    if a.view.json {
         println!("{}", serde_json::to_string_pretty(&r)?);
     } else {
         for m in &r.models {

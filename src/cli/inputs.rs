@@ -26,7 +26,7 @@ pub struct Overrides {
     /// Outer radius of the Lyapunov region.
     #[arg(long, value_name = "R")]
     pub r_out: Option<f64>,
-    /// Path curvature in 1/m (number or lo,hi; allow_hyphen_values for negative values).
+    /// Path curvature in 1/m (number or lo,hi; negative values as written, e.g. -0.4,0.4).
     #[arg(long, value_name = "K", allow_hyphen_values = true)]
     pub curvature: Option<String>,
     /// Linear controller gains u = k1 d_e + k2 theta_e (overrides the model file's).

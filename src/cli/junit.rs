@@ -99,3 +99,48 @@ pub fn render(r: &CertifyReport) -> String {
     x.push_str("  </testsuite>\n</testsuites>\n");
     x
 }
+
+/// The gate as JUnit XML: one test case per model (a failure lists its problems) and one
+/// failing case per model file the manifest does not list.
+pub fn gate(r: &clfcert::gate::GateReport, dir: &str) -> String {
+    let n = r.models.len() + r.unlisted.len();
+    let failures = r.models.iter().filter(|m| !m.ok).count() + r.unlisted.len();
+    let time: f64 = r.models.iter().map(|m| m.seconds).sum();
+    let suite = esc(&format!("clfcert gate {dir}"));
+    let mut x = String::from("<?xml version=\"1.0\" encoding=\"UTF-8\"?>\n");
+    let _ = writeln!(
+        x,
+        "<testsuites name=\"clfcert\" tests=\"{n}\" failures=\"{failures}\" errors=\"0\" time=\"{time:.6}\">"
+    );
+    let _ = writeln!(
+        x,
+        "  <testsuite name=\"{suite}\" tests=\"{n}\" failures=\"{failures}\" errors=\"0\" skipped=\"0\" time=\"{time:.6}\">"
+    );
+    for m in &r.models {
+        let verdict = m.verdict.map_or("unreadable", |v| v.as_str());
+        let _ = writeln!(
+            x,
+            "    <testcase classname=\"clfcert.gate\" name=\"{}\" time=\"{:.6}\">",
+            esc(&m.model),
+            m.seconds
+        );
+        if !m.ok {
+            let _ = writeln!(
+                x,
+                "      <failure message=\"{}\">{}</failure>",
+                esc(&format!("{} ({verdict})", m.model)),
+                esc(&m.problems.join("\n"))
+            );
+        }
+        x += "    </testcase>\n";
+    }
+    for u in &r.unlisted {
+        let _ = writeln!(
+            x,
+            "    <testcase classname=\"clfcert.gate\" name=\"{}\" time=\"0\">\n      <failure message=\"not listed in manifest.toml (no certificate)\"/>\n    </testcase>",
+            esc(u)
+        );
+    }
+    x += "  </testsuite>\n</testsuites>\n";
+    x
+}

@@ -1,5 +1,6 @@
 //! `clfcert merge PART… --output FILE`: joins the partial certificates of a sharded proof.
 
+use super::view::View;
 use clap::Args as ClapArgs;
 use clfcert::certificate::write_atomic;
 use clfcert::merge::merge;
@@ -13,6 +14,8 @@ pub struct Args {
     /// Where to write the whole certificate.
     #[arg(long, short, value_name = "FILE")]
     pub output: PathBuf,
+    #[command(flatten)]
+    pub view: View,
 }
 
 pub fn run(a: Args) -> anyhow::Result<i32> {
@@ -22,11 +25,18 @@ pub fn run(a: Args) -> anyhow::Result<i32> {
     }
     let whole = merge(&parts)?;
     write_atomic(&a.output, whole.to_json().as_bytes())?;
-    println!(
-        "merged {} parts into {} (verdict {}); check it with clfcert audit",
-        parts.len(),
-        a.output.display(),
-        whole.verdict
-    );
+    let out = serde_json::json!({
+        "output": a.output.display().to_string(),
+        "parts": parts.len(),
+        "verdict": whole.verdict,
+    });
+    a.view.print(&out, || {
+        format!(
+            "merged {} parts into {} (verdict {}); check it with clfcert audit\n",
+            parts.len(),
+            a.output.display(),
+            whole.verdict
+        )
+    })?;
     Ok(0)
 }

@@ -7,6 +7,7 @@
 
 use super::inputs::{self, Inputs};
 use super::tables::{interval, num};
+use super::view::View;
 use clap::Args as ClapArgs;
 use clfcert::certificate::write_atomic;
 use clfcert::conditions::Setup;
@@ -42,9 +43,6 @@ pub struct Args {
     /// Relative tolerance of the certified bisections.
     #[arg(long, default_value_t = 1e-3)]
     pub tol: f64,
-    /// Print one JSON object on stdout (`MissionsJson`).
-    #[arg(long)]
-    pub json: bool,
     /// Write an SVG of each mission: FILE.svg for one path, else a directory.
     #[arg(long, value_name = "FILE|DIR")]
     pub plot: Option<PathBuf>,
@@ -65,8 +63,8 @@ pub struct Args {
     /// that is not certified has no certificate, and so no report).
     #[arg(long, value_name = "FILE", requires = "certificate")]
     pub report: Option<PathBuf>,
-    #[arg(long)]
-    pub threads: Option<usize>,
+    #[command(flatten)]
+    pub view: View,
 }
 
 /// The `--json` output: one report per path, in the order given, and the worst verdict.
@@ -302,12 +300,9 @@ pub fn run(a: Args) -> anyhow::Result<i32> {
         monitor,
         ..Options::default()
     };
-    let pool = rayon::ThreadPoolBuilder::new()
-        .num_threads(a.threads.unwrap_or(0))
-        .build()?;
-    let bar = super::progress::Bar::new(a.json);
+    let bar = super::progress::Bar::new(a.view.json || a.view.quiet);
     bar.phase("the model's certificate and figures");
-    let base = pool.install(|| mission::base(&setup, Default::default()));
+    let base = mission::base(&setup, Default::default());
     let checked: Vec<Checked> = loaded
         .iter()
         .enumerate()
@@ -318,7 +313,7 @@ pub fn run(a: Args) -> anyhow::Result<i32> {
                 loaded.len(),
                 l.path.file.display()
             ));
-            pool.install(|| mission::check(&setup, &base, &l.path, l.car, &opts))
+            mission::check(&setup, &base, &l.path, l.car, &opts)
         })
         .collect();
     bar.finish();
@@ -328,7 +323,7 @@ pub fn run(a: Args) -> anyhow::Result<i32> {
         if let Some(p) = &a.plot {
             let file = target(p, many, stem, ".svg");
             mission::plot::write(&file, &l.path, &c.report, &setup.params)?;
-            if !a.json {
+            if !a.view.json {
                 println!("figure: {}", file.display());
             }
         }
@@ -363,7 +358,7 @@ pub fn run(a: Args) -> anyhow::Result<i32> {
         .map(|r| r.verdict)
         .max()
         .unwrap_or(MissionVerdict::Inconclusive);
-    if a.json {
+    if a.view.json {
         let out = MissionsJson {
             verdict: worst,
             missions: reports,

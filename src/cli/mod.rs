@@ -11,9 +11,11 @@ mod mission;
 mod monitor;
 mod progress;
 mod report;
+mod shell;
 mod simulate;
 mod tables;
 mod train;
+mod view;
 
 use clap::{Parser, Subcommand};
 use clfcert::error::Error;
@@ -23,12 +25,17 @@ use clfcert_input::error::InputError;
 /// Formal certification and audit of neural control Lyapunov functions for path following.
 ///
 /// Exit status: 0 certified (audit: valid), 1 refuted (audit: invalid), 2 inconclusive,
-/// 64 usage error, 65 bad input data, 70 internal error.
+/// 64 usage error, 65 bad input data, 70 internal error, 73 an output cannot be written.
+/// Every subcommand takes --json (errors too become a JSON object on stdout) and -q.
 #[derive(Parser)]
 #[command(name = "clfcert", version, about, long_about = None, propagate_version = true)]
-struct Cli {
+pub(crate) struct Cli {
     #[command(subcommand)]
     command: Command,
+    /// Worker threads for proofs, audits and simulations [default: one per core]. (The
+    /// monitor answers on one thread by design.)
+    #[arg(long, global = true, value_name = "N")]
+    threads: Option<usize>,
 }
 
 #[derive(Subcommand)]
@@ -60,6 +67,31 @@ enum Command {
     Report(report::Args),
     /// Join the partial certificates of a proof split with `certify --shard K/N`.
     Merge(merge::Args),
+    /// Print the shell completion script for bash, zsh, fish, elvish or powershell.
+    Completions(shell::CompletionArgs),
+    /// Print the man page, or write one per subcommand into a directory.
+    Man(shell::ManArgs),
+}
+
+impl Command {
+    /// The subcommand's `--json` and `--quiet`.
+    fn view(&self) -> view::View {
+        match self {
+            Command::Certify(a) => a.view,
+            Command::Audit(a) => a.view,
+            Command::Analyze(a) => a.view,
+            Command::Mission(a) => a.view,
+            Command::Simulate(a) => a.view,
+            Command::Monitor(a) => a.view,
+            Command::MonitorImage(a) => a.view,
+            Command::Train(a) => a.view,
+            Command::Gate(a) => a.view,
+            Command::Report(a) => a.view,
+            Command::Merge(a) => a.view,
+            Command::Completions(a) => a.view,
+            Command::Man(a) => a.view,
+        }
+    }
 }
 
 /// Runs the command line; returns the exit code.
@@ -74,10 +106,40 @@ pub fn main() -> i32 {
                 _ => exit::USAGE,
             };
             let _ = e.print();
+            // Before parsing succeeds the flag is known only as a word of the command line.
+            if code == exit::USAGE && std::env::args().any(|a| a == "--json") {
+                let rendered = e.render().to_string();
+                let first = rendered.lines().next().unwrap_or("").trim();
+                let msg = first.strip_prefix("error: ").unwrap_or(first).to_string();
+                println!("{}", view::error_json("usage", &msg, code));
+            }
             return code;
         }
     };
-    let run = std::panic::catch_unwind(|| match cli.command {
+    let view = cli.command.view();
+    if let Some(n) = cli.threads {
+        let pool = rayon::ThreadPoolBuilder::new()
+            .num_threads(n)
+            .build_global();
+        if let Err(e) = pool {
+            eprintln!("clfcert: error: --threads {n}: {e}");
+            return exit::USAGE;
+        }
+    }
+    let code = run(cli.command);
+    if let Err((kind, message, code)) = code {
+        eprintln!("clfcert: error: {message}");
+        if view.json {
+            println!("{}", view::error_json(kind, &message, code));
+        }
+        return code;
+    }
+    code.unwrap_or(exit::INTERNAL)
+}
+
+/// Runs a parsed command: its exit code, or the error's kind, message and exit code.
+fn run(command: Command) -> Result<i32, (&'static str, String, i32)> {
+    let run = std::panic::catch_unwind(|| match command {
         Command::Certify(a) => certify::run(a),
         Command::Audit(a) => audit::run(a),
         Command::Analyze(a) => analyze::run(a),
@@ -89,23 +151,27 @@ pub fn main() -> i32 {
         Command::Train(a) => train::run(a),
         Command::Gate(a) => gate::run(a),
         Command::Simulate(a) => simulate::run(a),
+        Command::Completions(a) => shell::completions(a),
+        Command::Man(a) => shell::man(a),
     });
     match run {
-        Ok(Ok(code)) => code,
+        Ok(Ok(code)) => Ok(code),
         Ok(Err(e)) => {
-            eprintln!("clfcert: error: {e:#}");
+            let message = format!("{e:#}");
             if e.downcast_ref::<InputError>().is_some() {
-                return exit::DATA;
+                return Err(("input", message, exit::DATA));
             }
-            match e.downcast_ref::<Error>() {
-                Some(Error::Input(_)) => exit::DATA,
-                Some(Error::Usage(_)) => exit::USAGE,
-                _ => exit::INTERNAL,
-            }
+            Err(match e.downcast_ref::<Error>() {
+                Some(Error::Input(_)) => ("input", message, exit::DATA),
+                Some(Error::Usage(_)) => ("usage", message, exit::USAGE),
+                Some(Error::Write { .. }) => ("output", message, exit::CANTCREAT),
+                _ => ("internal", message, exit::INTERNAL),
+            })
         }
-        Err(_) => {
-            eprintln!("clfcert: internal error (a bug: please report it with the command line)");
-            exit::INTERNAL
-        }
+        Err(_) => Err((
+            "internal",
+            "internal error (a bug: please report it with the command line)".into(),
+            exit::INTERNAL,
+        )),
     }
 }

@@ -10,6 +10,7 @@
 //! and tagged with the link key.
 
 use super::inputs::{self, Inputs};
+use super::view::View;
 use clap::Args as ClapArgs;
 use clfcert::certificate::write_atomic;
 use clfcert::error::Error;
@@ -61,6 +62,8 @@ pub struct Args {
     /// Append-only decision log (JSON lines, flushed per line).
     #[arg(long, value_name = "FILE")]
     pub log: Option<PathBuf>,
+    #[command(flatten)]
+    pub view: View,
 }
 
 #[derive(ClapArgs)]
@@ -76,6 +79,8 @@ pub struct ImageArgs {
     /// Where to write the image.
     #[arg(short, long, value_name = "FILE")]
     pub output: PathBuf,
+    #[command(flatten)]
+    pub view: View,
 }
 
 fn read(p: &Path) -> Result<Vec<u8>, InputError> {
@@ -132,7 +137,7 @@ pub fn run(a: Args) -> anyhow::Result<i32> {
         "model": s.model.display().to_string(),
         "summary": monitor.summary(),
     });
-    eprintln!("clfcert monitor: {start}");
+    a.view.note(&format!("clfcert monitor: {start}"));
     let log: Option<Box<dyn Write + Send>> = match &a.log {
         Some(f) => {
             let mut file = std::fs::OpenOptions::new()
@@ -197,20 +202,31 @@ pub fn image(a: ImageArgs) -> anyhow::Result<i32> {
     match clfcert::monitor::image(&cert, &model, &params, path.as_ref(), &files, key.as_ref()) {
         Ok(img) => {
             write_atomic(&a.output, img.to_json().as_bytes())?;
-            println!(
-                "monitor image written to {} ({}{})",
-                a.output.display(),
-                img.audit,
-                if img.signature.is_some() {
-                    "; signed"
-                } else {
-                    "; no signing key: not signed"
-                }
-            );
+            let out = serde_json::json!({
+                "image": a.output.display().to_string(),
+                "audit": img.audit.to_string(),
+                "signed": img.signature.is_some(),
+            });
+            a.view.print(&out, || {
+                format!(
+                    "monitor image written to {} ({}{})\n",
+                    a.output.display(),
+                    img.audit,
+                    if img.signature.is_some() {
+                        "; signed"
+                    } else {
+                        "; no signing key: not signed"
+                    }
+                )
+            })?;
             Ok(exit::OK)
         }
         Err(e) => {
             eprintln!("clfcert monitor-image: no image: {e}");
+            if a.view.json {
+                let out = serde_json::json!({ "image": null, "refused": e.to_string(), "exit": exit::REFUTED });
+                println!("{out}");
+            }
             Ok(exit::REFUTED)
         }
     }

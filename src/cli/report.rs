@@ -5,6 +5,7 @@
 //! every claim re-checked, 65 unreadable input, 64 usage.
 
 use super::inputs::{self, Inputs};
+use super::view::View;
 use clap::Args as ClapArgs;
 use clfcert::certificate::write_atomic;
 use clfcert::conditions::Setup;
@@ -42,6 +43,8 @@ pub struct Args {
     /// z3 time-out per re-run query, in milliseconds.
     #[arg(long, default_value_t = 20_000)]
     pub z3_timeout: u32,
+    #[command(flatten)]
+    pub view: View,
 }
 
 /// What a report is written from, besides the certificate.
@@ -98,8 +101,7 @@ pub fn write(cert: &Certificate, r: &Request, out: &Path) -> anyhow::Result<Audi
         path: r.path,
         smt: Some(&z3 as &dyn SmtReplay),
     };
-    let pool = rayon::ThreadPoolBuilder::new().build()?;
-    let report = pool.install(|| audit(cert, &inputs));
+    let report = audit(cert, &inputs);
     let subject = Subject {
         cert,
         audit: &report,
@@ -169,6 +171,16 @@ pub fn run(a: Args) -> anyhow::Result<i32> {
     };
     let report = write(&cert, &req, &a.output)?;
     let b = clfcert_report::banner::banner(&cert, &report);
-    println!("report: {} ({})", a.output.display(), b.title);
-    Ok(exit_code(&report))
+    let code = exit_code(&report);
+    let out = serde_json::json!({
+        "report": a.output.display().to_string(),
+        "banner": b.title,
+        "valid": report.valid,
+        "claim_holds": report.claim_holds,
+        "exit": code,
+    });
+    a.view.print(&out, || {
+        format!("report: {} ({})\n", a.output.display(), b.title)
+    })?;
+    Ok(code)
 }

@@ -7,12 +7,13 @@
 
 use super::inputs::{self, Inputs};
 use super::tables::num;
+use super::view::View;
 use clap::Args as ClapArgs;
 use clfcert::analyze::{Analyzer, Options as AnalyzeOptions};
 use clfcert::conditions::Setup;
 use clfcert::controllers::Build;
 use clfcert::error::Error;
-use clfcert::simulate::{Funnel, Row, Run, Scenario};
+use clfcert::simulate::{DisturbanceMode, Funnel, Row, Run, Scenario, SimDisturbance};
 use clfcert::{controllers, mission, simulate};
 use clfcert_cert::ConditionKind;
 use clfcert_cert::verdict::{Verdict, exit};
@@ -48,6 +49,7 @@ pub struct Args {
     /// Runs per controller and path.
     #[arg(long, default_value_t = 50)]
     pub runs: usize,
+    /// Seed of the batch (run i of controller c is seeded from it: a batch is reproducible).
     #[arg(long, default_value_t = 1)]
     pub seed: u64,
     /// Control period (s).
@@ -59,22 +61,57 @@ pub struct Args {
     /// σ of the measurement noise on d and θ (truncated at --meas-bound).
     #[arg(long, default_value_t = 0.0)]
     pub meas_noise: f64,
+    /// Bound at which the measurement noise is truncated (m and rad).
     #[arg(long, default_value_t = 0.0)]
     pub meas_bound: f64,
     /// Steering rate limit (rad/s).
     #[arg(long)]
     pub rate_limit: Option<f64>,
-    /// Print one JSON object (`SimulateJson`).
-    #[arg(long)]
-    pub json: bool,
+    /// A disturbance acting on the car: |w_d| <= A m/s on d' (lateral slip) and
+    /// |w_theta| <= B rad/s on theta' (yaw-rate error). The funnel the runs are judged
+    /// against is certified for the vehicle file's [disturbance], not for this one.
+    #[arg(long, value_name = "A,B")]
+    pub disturbance: Option<String>,
+    /// How the disturbance is chosen each control period.
+    #[arg(long, value_enum, default_value_t = Mode::Random, requires = "disturbance")]
+    pub disturbance_mode: Mode,
     /// An SVG of the trajectories: FILE.svg for one path, else a directory.
     #[arg(long, value_name = "FILE|DIR")]
     pub plot: Option<PathBuf>,
-    #[arg(long)]
-    pub threads: Option<usize>,
-    /// No progress bar.
-    #[arg(short, long)]
-    pub quiet: bool,
+    #[command(flatten)]
+    pub view: View,
+}
+
+/// `--disturbance-mode`.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
+pub enum Mode {
+    /// Uniform in [-A, A] x [-B, B], drawn every control period.
+    Random,
+    /// The corner that increases V fastest at the true state.
+    Adversarial,
+}
+
+fn disturbance(a: &Args) -> Result<Option<SimDisturbance>, Error> {
+    let Some(s) = &a.disturbance else {
+        return Ok(None);
+    };
+    let v: Vec<f64> = s.split(',').filter_map(|t| t.trim().parse().ok()).collect();
+    let mode = match a.disturbance_mode {
+        Mode::Random => DisturbanceMode::Random,
+        Mode::Adversarial => DisturbanceMode::Adversarial,
+    };
+    match v.as_slice() {
+        [d, t] if d.is_finite() && t.is_finite() && *d >= 0.0 && *t >= 0.0 => {
+            Ok(Some(SimDisturbance {
+                d: *d,
+                theta: *t,
+                mode,
+            }))
+        }
+        _ => Err(Error::Usage(format!(
+            "--disturbance {s:?}: expected A,B (m/s, rad/s; finite, >= 0)"
+        ))),
+    }
 }
 
 /// The `--json` output.
@@ -88,6 +125,8 @@ pub struct ScenarioJson {
     pub path: String,
     pub start: [f64; 2],
     pub funnel: Option<Funnel>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub disturbance: Option<SimDisturbance>,
     pub dt: f64,
     pub runs: usize,
     pub seed: u64,
@@ -152,17 +191,15 @@ pub fn run(a: Args) -> anyhow::Result<i32> {
             .into());
         }
     }
+    let dist = disturbance(&a)?;
     let loaded = a
         .paths
         .iter()
         .map(|p| load(p))
         .collect::<Result<Vec<_>, _>>()?;
     let setup = Setup::new(model.network.clone(), params.clone(), controller);
-    let pool = rayon::ThreadPoolBuilder::new()
-        .num_threads(a.threads.unwrap_or(0))
-        .build()?;
     // The certified funnel (maximal ROA) and u_req, once for the model.
-    let (funnel, tan_u_req) = pool.install(|| {
+    let (funnel, tan_u_req) = {
         let base = mission::base(&setup, Default::default());
         let ok = base.outcome.get(ConditionKind::Decrease).map(|c| c.verdict)
             == Some(Verdict::Certified);
@@ -186,10 +223,10 @@ pub fn run(a: Args) -> anyhow::Result<i32> {
             None
         };
         (funnel, tan)
-    });
+    };
     let fast = FastNet::new(&model.network);
     let total = (a.runs * a.controllers.len() * loaded.len()) as u64;
-    let bar = (!a.quiet && std::io::stderr().is_terminal()).then(|| {
+    let bar = (!a.view.quiet && std::io::stderr().is_terminal()).then(|| {
         let b = ProgressBar::with_draw_target(Some(total), ProgressDrawTarget::stderr());
         b.set_style(
             ProgressStyle::with_template("{bar:40} {pos}/{len} runs {elapsed} (eta {eta})")
@@ -224,6 +261,7 @@ pub fn run(a: Args) -> anyhow::Result<i32> {
         sc.meas_bound = a.meas_bound;
         sc.rate_limit = a.rate_limit;
         sc.funnel = funnel;
+        sc.disturbance = dist;
         sc.record = if a.plot.is_some() { 0.05 } else { 0.0 };
         let build = Build {
             net: &model.network,
@@ -236,20 +274,18 @@ pub fn run(a: Args) -> anyhow::Result<i32> {
             controllers::by_name(c, &build)?;
         }
         let make = |name: &str| controllers::by_name(name, &build).expect("checked above");
-        let batches: Vec<(String, Vec<Run>)> = pool.install(|| {
-            simulate::batch(
-                &sc,
-                path,
-                &fast,
-                &a.controllers,
-                make,
-                simulate::Seeds {
-                    runs: a.runs,
-                    seed: a.seed,
-                },
-                &tick,
-            )
-        });
+        let batches: Vec<(String, Vec<Run>)> = simulate::batch(
+            &sc,
+            path,
+            &fast,
+            &a.controllers,
+            make,
+            simulate::Seeds {
+                runs: a.runs,
+                seed: a.seed,
+            },
+            &tick,
+        );
         let rows: Vec<Row> = batches.iter().map(|(n, r)| simulate::row(n, r)).collect();
         all_safe &= rows.iter().all(|r| r.safe == r.runs);
         if let Some(p) = &a.plot {
@@ -263,11 +299,11 @@ pub fn run(a: Args) -> anyhow::Result<i32> {
                 p.clone()
             };
             simulate::plot::write(&file, path, funnel.map(|f| f.d), &batches)?;
-            if !a.json {
+            if !a.view.json {
                 println!("figure: {}", file.display());
             }
         }
-        if !a.json {
+        if !a.view.json {
             println!(
                 "{} ({}): start (d, theta) = ({}, {}), noise sigma {} on both, dt = {} s, {} runs, seed {}",
                 path.name,
@@ -294,6 +330,7 @@ pub fn run(a: Args) -> anyhow::Result<i32> {
             path: path.file.display().to_string(),
             start: proj.state,
             funnel,
+            disturbance: dist,
             dt: a.dt,
             runs: a.runs,
             seed: a.seed,
@@ -303,7 +340,7 @@ pub fn run(a: Args) -> anyhow::Result<i32> {
     if let Some(b) = &bar {
         b.finish_and_clear();
     }
-    if a.json {
+    if a.view.json {
         println!("{}", serde_json::to_string_pretty(&out)?);
     }
     Ok(if all_safe { exit::OK } else { exit::REFUTED })

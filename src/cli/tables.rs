@@ -97,6 +97,14 @@ pub fn certify(r: &CertifyReport) -> String {
         p.r_out,
         p.curvature
     );
+    if let Some(w) = &p.disturbance {
+        s += &format!(
+            "disturbance: |w_d| <= {} m/s (slip), |w_theta| <= {} rad/s ({:.4} deg/s yaw-rate error); the decrease conditions are robust to it\n",
+            w.d,
+            w.theta,
+            w.theta.to_degrees()
+        );
+    }
     if let Some(k) = r.controller {
         s += &format!("controller: u = {} d_e + {} theta_e\n", k.k[0], k.k[1]);
     }

@@ -6,6 +6,7 @@
 //! are still written, with the honest verdict), 65 on bad input.
 
 use super::inputs::{self, Inputs};
+use super::view::View;
 use clap::Args as ClapArgs;
 use clfcert::analyze::{Options as AnalyzeOptions, analyze};
 use clfcert::bnb::Silent;
@@ -35,6 +36,7 @@ pub struct Args {
     /// controller_bound and controller_decrease, and stored in the JSON model.
     #[arg(long, default_value = "none", value_parser = ["none", "linear"])]
     pub controller: String,
+    /// Seed of the initialisation and the sampling (a run is reproducible from it).
     #[arg(long, default_value_t = 1)]
     pub seed: u64,
     /// Counterexample-guided rounds at most.
@@ -51,9 +53,8 @@ pub struct Args {
     /// Output prefix: DIR/NAME (NAME.json, NAME.onnx, NAME.toml, NAME.cert.json, …).
     #[arg(long, value_name = "PREFIX")]
     pub out: PathBuf,
-    /// No per-round lines on stderr.
-    #[arg(short, long)]
-    pub quiet: bool,
+    #[command(flatten)]
+    pub view: View,
 }
 
 fn round_line(r: &Round) -> String {
@@ -137,7 +138,7 @@ pub fn run(a: Args) -> anyhow::Result<i32> {
     if a.objective == "roa" {
         opts.weights.roa = 0.2;
     }
-    let quiet = a.quiet;
+    let quiet = a.view.quiet || a.view.json;
     let deadline = std::time::Instant::now() + opts.timeout;
     // On a terminal: a bar over the rounds (ticking while a round trains and proves), the
     // round lines above it; otherwise the round lines alone.
@@ -241,19 +242,32 @@ pub fn run(a: Args) -> anyhow::Result<i32> {
     write_atomic(&file("summary.txt"), summary.as_bytes())?;
     // The verdict is the written certificate's: the proof of exactly the bytes written.
     let certified = verdict == Verdict::Certified;
-    println!(
-        "{} {}: {} after {} rounds ({:.1} s); files {}.{{json,onnx,toml,cert.json,summary.txt}}",
-        if certified {
-            "certified"
-        } else {
-            "NOT CERTIFIED"
-        },
-        trained.network.describe(),
-        verdict.as_str(),
-        trained.rounds.len(),
-        trained.seconds,
-        dir.join(&name).display()
-    );
+    let stem = dir.join(&name).display().to_string();
+    let files: Vec<String> = ["json", "onnx", "toml", "cert.json", "summary.txt"]
+        .iter()
+        .map(|e| format!("{stem}.{e}"))
+        .collect();
+    let out = serde_json::json!({
+        "verdict": verdict,
+        "network": trained.network.describe(),
+        "rounds": trained.rounds.len(),
+        "seconds": trained.seconds,
+        "files": files,
+    });
+    a.view.print(&out, || {
+        format!(
+            "{} {}: {} after {} rounds ({:.1} s); files {stem}.{{json,onnx,toml,cert.json,summary.txt}}\n",
+            if certified {
+                "certified"
+            } else {
+                "NOT CERTIFIED"
+            },
+            trained.network.describe(),
+            verdict.as_str(),
+            trained.rounds.len(),
+            trained.seconds,
+        )
+    })?;
     Ok(if certified {
         exit::OK
     } else {

@@ -5,8 +5,10 @@
 //! - decrease: (∇V·f)(x, k·x)/v = V_d sin θ + V_θ (tan(k·x)/L − κ cos θ/(1 − dκ)) < 0 on A,
 //!   for every L in its range (1/L enters as an interval) and both curvature endpoints.
 //!   It relies on the bound (proved first): on A, k·x ∈ [−u_max, u_max].
+//!   With a disturbance, w_d |V_d| + w_θ |V_θ| is added (natural form over the box, also in
+//!   the mean-value bound, as the checker does).
 
-use super::{Setup, Ws, ivx, jet, pad, sin_cos};
+use super::{Setup, Ws, dist_term, ivx, jet, pad, sin_cos};
 use crate::bnb::{Judge, Judgement};
 use crate::interval::{Inari, iv};
 use clfcert_cert::{Box2, Counterexample, LinearController, Method, Shape};
@@ -80,7 +82,8 @@ impl ControllerJudge<'_> {
         for &k in &self.setup.kappas {
             for l in self.setup.params.wheelbase.endpoints() {
                 let inv = iv(1.0, 1.0) / iv(l, l);
-                best = best.max(lie_tilde(&mut Inari, &j.g, &fx, k, &t, &inv).inf());
+                let lie = lie_tilde(&mut Inari, &j.g, &fx, k, &t, &inv);
+                best = best.max((lie + dist_term(self.setup.dist, &j.g)).inf());
             }
         }
         best
@@ -109,7 +112,7 @@ impl ControllerJudge<'_> {
                     k,
                     &t,
                     &inv,
-                );
+                ) + dist_term(self.setup.dist, &j.g);
                 if d.inf() >= 0.0 {
                     let vd = iv(self.setup.params.speed.lo, self.setup.params.speed.hi) * d;
                     return Some(Counterexample {
@@ -142,7 +145,7 @@ impl Judge for ControllerJudge<'_> {
         let nat: Vec<f64> = s
             .kappas
             .iter()
-            .map(|&k| self.lie(x, &j1.g, k).sup())
+            .map(|&k| (self.lie(x, &j1.g, k) + dist_term(s.dist, &j1.g)).sup())
             .collect();
         if nat.iter().all(|&d| d < 0.0) {
             let worst = nat.iter().copied().fold(f64::NEG_INFINITY, f64::max);
@@ -164,6 +167,7 @@ impl Judge for ControllerJudge<'_> {
         let [hdd, hdt, htt] = j2.h;
         let (k1, k2) = (iv(self.k.k[0], self.k.k[0]), iv(self.k.k[1], self.k.k[1]));
         let ed = [x[0] - c[0], x[1] - c[1]];
+        let dist = dist_term(s.dist, &j2.g);
         let mut worst = f64::NEG_INFINITY;
         let mut open = false;
         let mut w = [0.0f64; 2];
@@ -180,7 +184,7 @@ impl Judge for ControllerJudge<'_> {
             let hd = hdd * st + hdt * rate + vt * (sec2 * k1 * m - phi_d);
             let ht = hdt * st + vd * ct + htt * rate + vt * (sec2 * k2 * m - phi_t);
             let hc = self.lie(c, &jc.g, kappa);
-            let bound = (hc + hd * ed[0] + ht * ed[1]).sup().min(nat[i]);
+            let bound = (hc + hd * ed[0] + ht * ed[1] + dist).sup().min(nat[i]);
             if bound < 0.0 {
                 worst = worst.max(bound);
             } else {

@@ -31,6 +31,11 @@ pub struct DecreaseJudge<'a> {
     pub below: f64,
     /// Restrict the set to {V ≤ cap} (for S_c ∩ A): boxes with V > cap are dropped.
     pub cap: Option<f64>,
+    /// Restrict the set to {V ≥ floor} (for the ultimate bound): boxes with V < floor are
+    /// dropped.
+    pub floor: Option<f64>,
+    /// The disturbance weights (`Setup::dist`; `analyze` varies them for the margin).
+    pub dist: Option<[Interval; 2]>,
 }
 
 impl<'a> DecreaseJudge<'a> {
@@ -42,6 +47,8 @@ impl<'a> DecreaseJudge<'a> {
             authority: setup.authority,
             below: 0.0,
             cap: None,
+            floor: None,
+            dist: setup.dist,
         }
     }
 }
@@ -71,11 +78,12 @@ fn phi(d: Interval, st: Interval, ct: Interval, kappa: f64) -> Phi {
     }
 }
 
-/// The mean-value upper bound of D̃ over `x` (box) around `c` (point), given the order-2
-/// jet over the box and the order-1 jet at the centre. Also returns the per-dimension
-/// contributions |∂D̃|·|E − c|, which guide the split.
+/// The mean-value upper bound of D̃ (robust with `dist`) over `x` (box) around `c` (point),
+/// given the order-2 jet over the box and the order-1 jet at the centre. Also returns the
+/// per-dimension contributions |∂D̃|·|E − c|, which guide the split.
 pub fn mean_value_sup(
     auth: Interval,
+    dist: Option<[Interval; 2]>,
     x: [Interval; 2],
     c: [Interval; 2],
     jb: &Jet<Interval>,
@@ -90,31 +98,41 @@ pub fn mean_value_sup(
     let p = phi(x[0], st, ct, kappa);
     let phi_c = curvature_term(&mut Inari, &c[0], &cc, kappa);
     // ∂g/∂d and ∂g/∂θ for g = V_d sin θ − V_θ φ (without the |V_θ| term).
-    let gd = hdd * st - hdt * p.v - vt * p.dd;
-    let gt = hdt * st + vd * ct - htt * p.v - vt * p.dt;
-    let sign = if vt.inf() > 0.0 {
-        1.0
-    } else if vt.sup() < 0.0 {
-        -1.0
-    } else {
-        0.0
+    let mut gd = hdd * st - hdt * p.v - vt * p.dd;
+    let mut gt = hdt * st + vd * ct - htt * p.v - vt * p.dt;
+    let mut gc = jc.g[0] * sc - jc.g[1] * phi_c;
+    let auth = dist.map_or(auth, |w| auth - w[1]);
+    let rest = match dist {
+        Some(w) => slip_term(w[0], jb, jc, e, (&mut gc, &mut gd, &mut gt)),
+        None => iv(0.0, 0.0),
     };
-    if sign != 0.0 {
+    let sign = sign_of(vt);
+    let (bound, w) = if sign != 0.0 {
         // h = g − s·(T/L)·V_θ is smooth on the box.
         let s = iv(sign, sign) * auth;
         let hd = gd - hdt * s;
         let ht = gt - htt * s;
-        let hc = jc.g[0] * sc - jc.g[1] * (phi_c + s);
+        let hc = match dist {
+            // The nominal form as it always was (bounds in certificates stay bit-identical).
+            None => jc.g[0] * sc - jc.g[1] * (phi_c + s),
+            Some(_) => gc - jc.g[1] * s,
+        };
         let bound = hc + hd * e[0] + ht * e[1];
         (bound.sup(), [(hd * e[0]).mag(), (ht * e[1]).mag()])
     } else {
-        let gc = jc.g[0] * sc - jc.g[1] * phi_c;
         let g_sup = (gc + gd * e[0] + gt * e[1]).sup();
         let delta = hdt * e[0] + htt * e[1]; // V_θ(x) − V_θ(c)
         let abs_min = (iv(jc.g[1].mig(), jc.g[1].mig()) - iv(delta.mag(), delta.mag()))
             .inf()
             .max(0.0);
-        let bound = iv(g_sup, g_sup) - auth * iv(abs_min, abs_min);
+        let abs = if auth.inf() >= 0.0 {
+            iv(abs_min, abs_min)
+        } else {
+            // The disturbance outweighs the steering: −auth·|V_θ| grows with |V_θ|.
+            let abs_max = (iv(jc.g[1].mag(), jc.g[1].mag()) + iv(delta.mag(), delta.mag())).sup();
+            iv(abs_min, abs_max)
+        };
+        let bound = iv(g_sup, g_sup) - auth * abs;
         (
             bound.sup(),
             [
@@ -122,6 +140,46 @@ pub fn mean_value_sup(
                 (gt * e[1]).mag() + (htt * e[1]).mag(),
             ],
         )
+    };
+    if dist.is_some() {
+        ((iv(bound, bound) + rest).sup(), w)
+    } else {
+        (bound, w)
+    }
+}
+
+/// 1 or −1 when the interval has that sign throughout, else 0.
+fn sign_of(x: Interval) -> f64 {
+    if x.inf() > 0.0 {
+        1.0
+    } else if x.sup() < 0.0 {
+        -1.0
+    } else {
+        0.0
+    }
+}
+
+/// The slip term w_d·|V_d| of the robust D̃: where V_d keeps its sign on the box it joins g
+/// (value at the centre and gradient over the box, added into `g`) and 0 is returned;
+/// otherwise g is left alone and the term's sup w_d·(|V_d(c)| + |∇V_d(E)·(E − c)|) returned.
+fn slip_term(
+    w: Interval,
+    jb: &Jet<Interval>,
+    jc: &Jet<Interval>,
+    e: [Interval; 2],
+    g: (&mut Interval, &mut Interval, &mut Interval),
+) -> Interval {
+    let [hdd, hdt, _] = jb.h;
+    let sign = sign_of(jb.g[0]);
+    if sign != 0.0 {
+        let sw = iv(sign, sign) * w;
+        *g.0 += sw * jc.g[0];
+        *g.1 += sw * hdd;
+        *g.2 += sw * hdt;
+        iv(0.0, 0.0)
+    } else {
+        let change = (hdd * e[0] + hdt * e[1]).mag();
+        w * (iv(jc.g[0].mag(), jc.g[0].mag()) + iv(change, change))
     }
 }
 
@@ -136,16 +194,23 @@ impl DecreaseJudge<'_> {
             sin_t,
             cos_t,
         };
-        decrease_tilde(&mut Inari, &j.g, &fx, kappa, &self.authority)
+        decrease_tilde(
+            &mut Inari,
+            &j.g,
+            &fx,
+            kappa,
+            &self.authority,
+            self.dist.as_ref(),
+        )
     }
 
     /// A counterexample at `p` if D̃(p, κ) ≥ `below` is proved for some κ and p ∈ set is
-    /// proved (and V(p) ≤ cap, with a cap).
+    /// proved (and V(p) ≤ cap with a cap, V(p) ≥ floor with a floor).
     pub fn counterexample_at(&self, p: [f64; 2], ws: &mut Ws) -> Option<Counterexample> {
         if !self.shape.contains_point(p) {
             return None;
         }
-        if let Some(cap) = self.cap {
+        if self.cap.is_some() || self.floor.is_some() {
             let v = jet(
                 &self.setup.net,
                 [iv(p[0], p[0]), iv(p[1], p[1])],
@@ -153,7 +218,8 @@ impl DecreaseJudge<'_> {
                 ws,
             )
             .v;
-            if v.sup() > cap {
+            if self.cap.is_some_and(|cap| v.sup() > cap) || self.floor.is_some_and(|f| v.inf() < f)
+            {
                 return None;
             }
         }
@@ -196,16 +262,24 @@ impl Judge for DecreaseJudge<'_> {
             cos_t,
         };
         let j1 = jet(&s.net, x, Order::Gradient, ws);
-        if let Some(cap) = self.cap {
-            if j1.v.inf() > cap {
-                return Judgement::Outside; // the box lies outside S_cap
-            }
+        if self.cap.is_some_and(|cap| j1.v.inf() > cap)
+            || self.floor.is_some_and(|f| j1.v.sup() < f)
+        {
+            return Judgement::Outside; // the box lies outside S_cap (or below the floor)
         }
         let below = self.below;
         let mut worst = f64::NEG_INFINITY;
         let mut pending = Vec::new();
         for &k in &self.kappas {
-            let d = decrease_tilde(&mut Inari, &j1.g, &fx, k, &self.authority).sup();
+            let d = decrease_tilde(
+                &mut Inari,
+                &j1.g,
+                &fx,
+                k,
+                &self.authority,
+                self.dist.as_ref(),
+            )
+            .sup();
             if d < below {
                 worst = worst.max(d);
             } else {
@@ -225,7 +299,7 @@ impl Judge for DecreaseJudge<'_> {
         let mut open = false;
         let mut contrib = [0.0f64; 2];
         for (k, nat) in pending {
-            let (m, w) = mean_value_sup(self.authority, x, c, &j2, &jc, k);
+            let (m, w) = mean_value_sup(self.authority, self.dist, x, c, &j2, &jc, k);
             let bound = nat.min(m);
             if bound < below {
                 worst = worst.max(bound);

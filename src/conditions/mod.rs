@@ -13,7 +13,7 @@ pub mod decrease;
 pub mod level;
 
 use crate::interval::{Inari, iv};
-use clfcert_cert::{Box2, LinearController, Params, Shape};
+use clfcert_cert::{Box2, Disturbance, LinearController, Params, Shape};
 use clfcert_core::activation::Order;
 use clfcert_core::network::{Evaluate, Jet, Workspace};
 use clfcert_input::network::Network;
@@ -35,6 +35,28 @@ pub struct Setup {
     pub inv_l: Interval,
     /// The curvatures to check: the endpoints of the curvature interval.
     pub kappas: Vec<f64>,
+    /// The vehicle's disturbance as weights [a, b]/v_lo of |V_d| and |V_θ| in D̃
+    /// (`clfcert_core::dynamics`); `None` without one.
+    pub dist: Option<[Interval; 2]>,
+}
+
+/// w_d |V_d| + w_θ |V_θ| over the gradient enclosure `g` (0 without a disturbance): the
+/// disturbance's share of the robust Lie derivative (natural form).
+pub fn dist_term(dist: Option<[Interval; 2]>, g: &[Interval; 2]) -> Interval {
+    match dist {
+        Some(w) => w[0] * g[0].abs() + w[1] * g[1].abs(),
+        None => iv(0.0, 0.0),
+    }
+}
+
+/// The weights [a, b]/v_lo of a disturbance in D̃'s units, enclosed.
+pub fn dist_weights(w: Option<Disturbance>, v_lo: f64) -> Option<[Interval; 2]> {
+    w.map(|w| {
+        [
+            iv(w.d, w.d) / iv(v_lo, v_lo),
+            iv(w.theta, w.theta) / iv(v_lo, v_lo),
+        ]
+    })
 }
 
 impl Setup {
@@ -48,6 +70,7 @@ impl Setup {
                 r_out: params.r_out,
             },
             kappas: params.curvature.endpoints(),
+            dist: dist_weights(params.disturbance, params.speed.lo),
             inv_l: l.recip(),
             tan_max,
             authority,

@@ -748,13 +748,21 @@ pub fn check(
         reasons.push("the sampling margin epsilon could not be bounded".into());
     }
     let first = opts.monitor.as_ref().map(|config| {
+        // The monitor's step proofs include the disturbance its configuration states (by
+        // default the vehicle's), as the monitor built from this certificate will.
+        let cert_w = p.disturbance.map_or([0.0, 0.0], |w| [w.d, w.theta]);
+        let w = clfcert_monitor::disturbance(config, cert_w).unwrap_or_else(|e| {
+            reasons.push(format!("the monitor configuration: {e}"));
+            cert_w
+        });
         let plant = clfcert_monitor::Plant::new(
             kappa,
             p.speed.into(),
             p.wheelbase.into(),
             p.max_steer,
             p.r_out,
-        );
+        )
+        .with_disturbance(w);
         clfcert_monitor::start_step(&setup.net, &plant, config, [sbox.d.into(), sbox.t.into()])
             .map(|s| s.level)
     });

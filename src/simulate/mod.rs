@@ -13,7 +13,8 @@
 //! a collision of the body (or the rear-axle point without a footprint) with an obstacle,
 //! whether d left the certified funnel (the maximal ROA's certified d-range; only counted
 //! for runs that start inside the ROA, others are counted apart), and the controller's
-//! computation time. Runs are independent and seeded by (seed, controller, run), so a batch
+//! computation time. With a disturbance (`SimDisturbance`) each period also draws w, at
+//! random or adversarially (the corner that increases V fastest). Runs are independent and seeded by (seed, controller, run), so a batch
 //! is deterministic and parallel (rayon).
 
 pub mod bicycle;
@@ -26,6 +27,45 @@ use clfcert_input::path::track::Track;
 use clfcert_input::path::{Obstacle, Path};
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
+
+/// How the disturbance of a run is chosen each control period (held over the period).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum DisturbanceMode {
+    /// Uniform in [−a, a] × [−b, b].
+    Random,
+    /// The corner that increases V fastest: (a·sign V_d, b·sign V_θ) at the true state.
+    Adversarial,
+}
+
+/// A disturbance of the error dynamics, ḋ += w_d (|w_d| ≤ `d`, m/s) and θ̇ += w_θ
+/// (|w_θ| ≤ `theta`, rad/s): in the world frame w_d moves the car along the path's normal
+/// at the foot point and w_θ turns it (docs/math.md, "Disturbance").
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct SimDisturbance {
+    pub d: f64,
+    pub theta: f64,
+    pub mode: DisturbanceMode,
+}
+
+impl SimDisturbance {
+    /// (w_d, w_θ) for the true error state x.
+    fn sample(&self, rng: &mut Rng, x: [f64; 2], net: &mut FastNet) -> [f64; 2] {
+        match self.mode {
+            DisturbanceMode::Random => [
+                self.d * (2.0 * rng.uniform() - 1.0),
+                self.theta * (2.0 * rng.uniform() - 1.0),
+            ],
+            DisturbanceMode::Adversarial => {
+                // The signs of ∇V by central differences.
+                let h = 1e-6;
+                let gd = net.value([x[0] + h, x[1]]) - net.value([x[0] - h, x[1]]);
+                let gt = net.value([x[0], x[1] + h]) - net.value([x[0], x[1] - h]);
+                [self.d * gd.signum(), self.theta * gt.signum()]
+            }
+        }
+    }
+}
 
 /// What a batch simulates.
 #[derive(Clone, Debug)]
@@ -52,6 +92,8 @@ pub struct Scenario {
     pub record: f64,
     /// End a run after this many seconds (None: 2·length/v + 20 s).
     pub duration: Option<f64>,
+    /// The disturbance acting on the car (None: none).
+    pub disturbance: Option<SimDisturbance>,
 }
 
 impl Scenario {
@@ -72,6 +114,7 @@ impl Scenario {
             funnel: None,
             record: 0.0,
             duration: None,
+            disturbance: None,
         }
     }
 
@@ -344,7 +387,15 @@ pub fn run(sc: &Scenario, path: &Path, net: &FastNet, ctrl: &mut dyn Controller,
             u = u.clamp(u_prev - du, u_prev + du);
         }
         u_prev = u;
-        pose = bicycle::step(pose, sc.speed, sc.wheelbase, u, sc.dt);
+        let dist = match &sc.disturbance {
+            None => bicycle::CALM,
+            Some(w) => {
+                let [wd, wt] = w.sample(&mut rng, [foot.d, foot.theta], &mut net);
+                let path_heading = pose.heading - foot.theta;
+                [-wd * path_heading.sin(), wd * path_heading.cos(), wt]
+            }
+        };
+        pose = bicycle::step(pose, sc.speed, sc.wheelbase, u, sc.dt, &dist);
         time += sc.dt;
         r.steps += 1;
     }

@@ -92,7 +92,11 @@ pub fn query(setup: &Setup, shape: Shape, b: &Box2, claim: Claim) -> Option<Stri
             let (sin_t, cos_t) = (s.sin(&t), s.cos(&t));
             let a = setup.authority;
             let auth = s.free("k", a);
-            let dt = decrease_tilde(&mut s, &g, &Frenet { d, sin_t, cos_t }, kappa, &auth);
+            // The disturbance weights, as free constants within their enclosures (absent
+            // without a disturbance, so that queries without one are unchanged).
+            let dist = setup.dist.map(|w| [s.free("wd", w[0]), s.free("wt", w[1])]);
+            let fx = Frenet { d, sin_t, cos_t };
+            let dt = decrease_tilde(&mut s, &g, &fx, kappa, &auth, dist.as_ref());
             s.q.assert(format!("(>= {} 0.0)", dt.e));
         }
     }

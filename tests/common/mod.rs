@@ -61,6 +61,7 @@ pub fn paper() -> Params {
         r_out: 0.8,
         curvature: Range::point(0.0),
         footprint: None,
+        disturbance: None,
     }
     .validated()
     .unwrap()
@@ -126,6 +127,10 @@ impl Rng {
     /// Uniform in [0, 1).
     pub fn uniform(&mut self) -> f64 {
         (self.next_u64() >> 11) as f64 / (1u64 << 53) as f64
+    }
+    /// Uniform in 0..n (n > 0).
+    pub fn below(&mut self, n: usize) -> usize {
+        (self.next_u64() % n as u64) as usize
     }
     /// Standard normal (Box–Muller).
     pub fn normal(&mut self) -> f64 {

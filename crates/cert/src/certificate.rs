@@ -9,7 +9,7 @@
 
 use crate::condition::{Claim, ConditionKind};
 use crate::geometry::{Box2, Pose, Shape};
-use crate::params::Params;
+use crate::params::{Disturbance, Params};
 use crate::verdict::Verdict;
 use serde::{Deserialize, Serialize};
 
@@ -263,11 +263,20 @@ pub struct MissionCert {
 pub enum FigureClaim {
     /// D̃ < `below` on cover ∩ A (∩ {V ≤ cap}) for every κ in `kappas`, at the largest
     /// wheelbase, with steering authority tan_steer / L_max (`None`: tan(max_steer) / L_max).
+    /// `disturbance`: the bounds the decrease withstands (`None`: the vehicle's). `set`:
+    /// the set instead of A (the inner disc, for the ultimate bound); `floor`: restrict it
+    /// to {V ≥ floor}.
     Decrease {
         tan_steer: Option<f64>,
         kappas: Vec<f64>,
         below: f64,
         cap: Option<f64>,
+        #[serde(default, skip_serializing_if = "Option::is_none")]
+        disturbance: Option<Disturbance>,
+        #[serde(default, skip_serializing_if = "Option::is_none")]
+        set: Option<Shape>,
+        #[serde(default, skip_serializing_if = "Option::is_none")]
+        floor: Option<f64>,
     },
     /// V > level on cover ∩ set.
     Above { set: Shape, level: f64 },

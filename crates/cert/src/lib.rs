@@ -16,7 +16,7 @@ pub mod verdict;
 pub use certificate::*;
 pub use condition::{Claim, ConditionKind};
 pub use geometry::{Box2, Pose, Shape};
-pub use params::{Footprint, ParamError, Params, Range};
+pub use params::{Disturbance, Footprint, ParamError, Params, Range};
 pub use verdict::{Verdict, exit};
 
 use sha2::{Digest, Sha256};

@@ -60,6 +60,36 @@ pub struct Params {
     /// The car's body, for the mission funnel (optional; without it the car is a point).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub footprint: Option<Footprint>,
+    /// Bounds on unmodelled motion the proofs must withstand (docs/math.md, "Disturbance");
+    /// `None` is no disturbance (a zero one is stored as `None`, so that certificates without
+    /// one keep their parameters' SHA-256).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub disturbance: Option<Disturbance>,
+}
+
+/// Unknown, time-varying, measurable additive disturbances of the error dynamics:
+/// ḋ = v sin θ + w_d and θ̇ = … + w_θ with |w_d| ≤ `d` (m/s, lateral slip) and
+/// |w_θ| ≤ `theta` (rad/s, yaw-rate error or steering bias). Both finite and ≥ 0.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Disturbance {
+    pub d: f64,
+    pub theta: f64,
+}
+
+impl Disturbance {
+    /// The disturbance (a, b), or `None` when both are 0 (no disturbance).
+    pub fn nonzero(d: f64, theta: f64) -> Option<Disturbance> {
+        (d != 0.0 || theta != 0.0).then_some(Disturbance { d, theta })
+    }
+
+    /// The same direction scaled by `s` ≥ 0.
+    pub fn scaled(&self, s: f64) -> Disturbance {
+        Disturbance {
+            d: self.d * s,
+            theta: self.theta * s,
+        }
+    }
 }
 
 /// The car's body around the rear axle (the point d_e measures): width, and how far it
@@ -90,6 +120,12 @@ fn perr(field: &'static str, problem: impl Into<String>) -> ParamError {
 /// `max_steer < π/2`.
 #[allow(clippy::approx_constant)]
 const PI_2_LO: f64 = 1.5707963267948966;
+
+/// The plausible ranges of docs/formats.md: what a road or research car can have.
+pub const PLAUSIBLE_SPEED: (f64, f64) = (1e-3, 100.0);
+pub const PLAUSIBLE_WHEELBASE: (f64, f64) = (1e-2, 20.0);
+pub const PLAUSIBLE_R_OUT: (f64, f64) = (0.0, 10.0);
+pub const PLAUSIBLE_DISTURBANCE: (f64, f64) = (0.0, 100.0);
 
 fn check_range(r: Range, field: &'static str) -> Result<Range, ParamError> {
     if !r.lo.is_finite() || !r.hi.is_finite() {
@@ -129,6 +165,13 @@ impl Params {
             check_range(r, f)?;
         }
         finite(self.max_steer, "vehicle.max_steer")?;
+        if let Some(w) = &self.disturbance {
+            for (x, f) in [(w.d, "disturbance.d"), (w.theta, "disturbance.theta")] {
+                if !(x.is_finite() && x >= 0.0) {
+                    return Err(perr(f, format!("must be a finite bound >= 0, got {x}")));
+                }
+            }
+        }
         finite(self.r_in, "region.r_in")?;
         finite(self.r_out, "region.r_out")?;
         if self.speed.lo <= 0.0 {
@@ -165,6 +208,7 @@ impl Params {
                 format!("must be > r_in = {}, got {}", self.r_in, self.r_out),
             ));
         }
+        self.plausible()?;
         // |κ|·|d| < 1 on the whole region (the model is valid only there): rounded up.
         let kd = (self.curvature.mag() * self.r_out).next_up();
         if kd >= 1.0 {
@@ -176,6 +220,56 @@ impl Params {
             ));
         }
         Ok(self)
+    }
+
+    /// Rejects values no car has (docs/formats.md, "Plausible ranges"): a speed of 1e300 m/s
+    /// or a wheelbase of 1e-300 m is a unit or typing error, and a proof about it is no proof
+    /// about the car.
+    fn plausible(&self) -> Result<(), ParamError> {
+        let mut checks = vec![
+            (
+                "vehicle.speed",
+                self.speed.lo,
+                self.speed.hi,
+                PLAUSIBLE_SPEED,
+                "m/s",
+            ),
+            (
+                "vehicle.wheelbase",
+                self.wheelbase.lo,
+                self.wheelbase.hi,
+                PLAUSIBLE_WHEELBASE,
+                "m",
+            ),
+            ("region.r_out", self.r_out, self.r_out, PLAUSIBLE_R_OUT, ""),
+        ];
+        if let Some(w) = &self.disturbance {
+            checks.push(("disturbance.d", w.d, w.d, PLAUSIBLE_DISTURBANCE, "m/s"));
+            checks.push((
+                "disturbance.theta",
+                w.theta,
+                w.theta,
+                PLAUSIBLE_DISTURBANCE,
+                "rad/s",
+            ));
+        }
+        for (field, lo, hi, (min, max), unit) in checks {
+            if lo < min || hi > max {
+                let v = if lo == hi {
+                    format!("{lo:?}")
+                } else {
+                    format!("[{lo:?}, {hi:?}]")
+                };
+                return Err(perr(
+                    field,
+                    format!(
+                        "{v} {unit} is outside the plausible range [{min:?}, {max:?}] {unit} (docs/formats.md, \"Plausible ranges\")"
+                    )
+                    .replace("  ", " "),
+                ));
+            }
+        }
+        Ok(())
     }
 
     /// The canonical text of the parameters (stable key order, shortest round-trip numbers).

@@ -61,6 +61,8 @@ pub mod exit {
     pub const USAGE: i32 = 64;
     pub const DATA: i32 = 65;
     pub const INTERNAL: i32 = 70;
+    /// An output file (certificate, report, plot, log) cannot be created or written.
+    pub const CANTCREAT: i32 = 73;
 }
 
 #[cfg(test)]

@@ -5,7 +5,7 @@ use crate::eval::{ONE, Taylor, ZERO, pt, span, taylor};
 use crate::problem::{Fault, LeafFault, Place, Problem};
 use crate::sets::{Set, covers_square, meets, rebuild};
 use crate::smt::{SmtGoal, SmtReplay};
-use clfcert_cert::{Cover, Leaf, LinearController, Method, Params, Shard};
+use clfcert_cert::{Cover, Disturbance, Leaf, LinearController, Method, Params, Shard};
 use clfcert_input::network::Network;
 use inari::Interval;
 use rayon::prelude::*;
@@ -25,13 +25,32 @@ pub(crate) fn curvature(d: Interval, t: Interval, kappa: f64) -> [Interval; 3] {
 }
 
 /// The parameters of a decrease statement: D̃ < `below` with steering authority
-/// `authority` = tan(steer)/L_max, for every κ in `kappas`, on A (∩ {V ≤ cap}).
+/// `authority` = tan(steer)/L_max, for every κ in `kappas`, on the set (∩ {V ≤ cap},
+/// ∩ {V ≥ floor}); with a disturbance, D̃ + w_d |V_d| + w_θ |V_θ| < `below` with `dist` =
+/// [w_d, w_θ].
 #[derive(Clone, Debug)]
 pub(crate) struct Dec {
     pub authority: Interval,
     pub kappas: Vec<f64>,
     pub below: f64,
     pub cap: Option<f64>,
+    pub floor: Option<f64>,
+    pub dist: Option<[Interval; 2]>,
+}
+
+/// The weights of a disturbance (a, b) in D̃'s units: [a, b] / v_lo, enclosed. Since
+/// D = v·D̃ and the disturbance adds a|V_d| + b|V_θ| to D, the robust decrease at speed v is
+/// v·(D̃ + (a/v)|V_d| + (b/v)|V_θ|), whose sign is worst at the slowest speed.
+pub(crate) fn weights(w: Option<Disturbance>, v_lo: f64) -> Option<[Interval; 2]> {
+    w.map(|w| [pt(w.d) / pt(v_lo), pt(w.theta) / pt(v_lo)])
+}
+
+/// sup over the box of w_d |V_d| + w_θ |V_θ| (natural form), 0 without a disturbance.
+fn dist_sup(dist: Option<[Interval; 2]>, g: [Interval; 2]) -> Interval {
+    match dist {
+        Some(w) => w[0] * g[0].abs() + w[1] * g[1].abs(),
+        None => ZERO,
+    }
 }
 
 /// What every leaf of a cover must satisfy.
@@ -95,6 +114,8 @@ impl<'a> Checker<'a> {
                 kappas: p.curvature.endpoints(),
                 below: 0.0,
                 cap: None,
+                floor: None,
+                dist: weights(p.disturbance, p.speed.lo),
             },
             inv_l: span(p.wheelbase.lo, p.wheelbase.hi).recip(),
             smt,
@@ -102,13 +123,17 @@ impl<'a> Checker<'a> {
         }
     }
 
-    /// sup D̃ over the box x for curvature κ: the natural form, and the mean-value form
-    /// when `mvf`; the smaller is returned.
-    fn decrease_sup(&self, x: [Interval; 2], kappa: f64, mvf: bool, a: Interval) -> f64 {
+    /// sup D̃ (robust: + w_d |V_d| + w_θ |V_θ|) over the box x for curvature κ: the natural
+    /// form, and the mean-value form when `mvf`; the smaller is returned.
+    fn decrease_sup(&self, x: [Interval; 2], kappa: f64, mvf: bool, dec: &Dec) -> f64 {
         let tb = taylor(self.net, x, if mvf { 2 } else { 1 });
         let [phi, phi_d, phi_t] = curvature(x[0], x[1], kappa);
         let (s, co) = (x[1].sin(), x[1].cos());
-        let natural = (tb.g[0] * s - tb.g[1] * phi - a * tb.g[1].abs()).sup();
+        // The steering and the yaw-rate disturbance both act through |V_θ|: (T/L − w_θ)|V_θ|.
+        let a = dec.dist.map_or(dec.authority, |w| dec.authority - w[1]);
+        let w_d = dec.dist.map(|w| w[0]);
+        let slip = w_d.map_or(ZERO, |w| w * tb.g[0].abs());
+        let natural = (tb.g[0] * s - tb.g[1] * phi - a * tb.g[1].abs() + slip).sup();
         if !mvf {
             return natural;
         }
@@ -117,10 +142,24 @@ impl<'a> Checker<'a> {
         let [phic, _, _] = curvature(cp[0], cp[1], kappa);
         let (sc, dx) = (cp[1].sin(), [x[0] - cp[0], x[1] - cp[1]]);
         let [hdd, hdt, htt] = tb.h;
-        // g = V_d sin θ − V_θ φ and its gradient over the box.
-        let gd = hdd * s - hdt * phi - tb.g[1] * phi_d;
-        let gt = hdt * s + tb.g[0] * co - htt * phi - tb.g[1] * phi_t;
-        let gc = tc.g[0] * sc - tc.g[1] * phic;
+        // g = V_d sin θ − V_θ φ (+ w_d |V_d| where V_d keeps its sign) and its gradient.
+        let mut gd = hdd * s - hdt * phi - tb.g[1] * phi_d;
+        let mut gt = hdt * s + tb.g[0] * co - htt * phi - tb.g[1] * phi_t;
+        let mut gc = tc.g[0] * sc - tc.g[1] * phic;
+        // The part of w_d |V_d| not in g: its sup over the box.
+        let mut rest = ZERO;
+        if let Some(w) = w_d {
+            let vd = tb.g[0];
+            if vd.inf() > 0.0 || vd.sup() < 0.0 {
+                let sw = pt(if vd.inf() > 0.0 { 1.0 } else { -1.0 }) * w;
+                gc += sw * tc.g[0];
+                gd += sw * hdd;
+                gt += sw * hdt;
+            } else {
+                let change = (hdd * dx[0] + hdt * dx[1]).mag();
+                rest = w * (pt(tc.g[0].mag()) + pt(change));
+            }
+        }
         let vt = tb.g[1];
         let bound = if vt.inf() > 0.0 || vt.sup() < 0.0 {
             let sa = pt(if vt.inf() > 0.0 { 1.0 } else { -1.0 }) * a;
@@ -129,7 +168,18 @@ impl<'a> Checker<'a> {
             let g_sup = (gc + gd * dx[0] + gt * dx[1]).sup();
             let change = (hdt * dx[0] + htt * dx[1]).mag();
             let abs_lo = (pt(tc.g[1].mig()) - pt(change)).inf().max(0.0);
-            (pt(g_sup) - a * pt(abs_lo)).sup()
+            if a.inf() >= 0.0 {
+                (pt(g_sup) - a * pt(abs_lo)).sup()
+            } else {
+                // The disturbance outweighs the steering: −a|V_θ| grows with |V_θ|.
+                let abs_hi = (pt(tc.g[1].mag()) + pt(change)).sup();
+                (pt(g_sup) - a * span(abs_lo, abs_hi)).sup()
+            }
+        };
+        let bound = if dec.dist.is_some() {
+            (pt(bound) + rest).sup()
+        } else {
+            bound
         };
         natural.min(bound)
     }
@@ -153,7 +203,9 @@ impl<'a> Checker<'a> {
         };
         let tb = taylor(self.net, x, if mvf { 2 } else { 1 });
         let [phi, phi_d, phi_t] = curvature(x[0], x[1], kappa);
-        let natural = lie(&tb, x, phi).sup();
+        // The disturbance's share, natural over the box (0 without one).
+        let dist = dist_sup(self.dec.dist, tb.g);
+        let natural = (lie(&tb, x, phi) + dist).sup();
         if !mvf {
             return natural;
         }
@@ -170,7 +222,7 @@ impl<'a> Checker<'a> {
             + tb.g[0] * x[1].cos()
             + htt * rate
             + tb.g[1] * (sec2 * pt(k.k[1]) * m - phi_t);
-        let bound = (lie(&tc, cp, phic) + hd * (x[0] - cp[0]) + ht * (x[1] - cp[1])).sup();
+        let bound = (lie(&tc, cp, phic) + hd * (x[0] - cp[0]) + ht * (x[1] - cp[1]) + dist).sup();
         natural.min(bound)
     }
 
@@ -186,9 +238,17 @@ impl<'a> Checker<'a> {
         m.intersection(tb.v)
     }
 
-    /// True when V > cap is proved on the box (it lies outside S_cap).
+    /// True when V > cap (or V < floor) is proved on the box: it lies outside the statement's
+    /// level-restricted set.
     fn above_cap(&self, x: [Interval; 2], goal: Goal) -> bool {
-        matches!(goal, Goal::Decrease(d) if d.cap.is_some_and(|cap| self.value(x, true).inf() > cap))
+        let Goal::Decrease(d) = goal else {
+            return false;
+        };
+        if d.cap.is_none() && d.floor.is_none() {
+            return false;
+        }
+        let v = self.value(x, true);
+        d.cap.is_some_and(|cap| v.inf() > cap) || d.floor.is_some_and(|f| v.sup() < f)
     }
 
     /// Checks one closed leaf.
@@ -218,7 +278,7 @@ impl<'a> Checker<'a> {
                 for &kappa in kappas {
                     let s = match goal {
                         Goal::Closed(k) => self.closed_sup(&k, x, kappa, mvf),
-                        Goal::Decrease(dec) => self.decrease_sup(x, kappa, mvf, dec.authority),
+                        Goal::Decrease(dec) => self.decrease_sup(x, kappa, mvf, dec),
                         _ => unreachable!("decrease goals only"),
                     };
                     if !(s <= bound) {
@@ -398,16 +458,19 @@ impl<'a> Checker<'a> {
         out
     }
 
-    /// max over the curvature endpoints of a lower bound of D̃ at a point.
+    /// max over the curvature endpoints of a lower bound of D̃ (robust, with the vehicle's
+    /// disturbance) at a point.
     pub(crate) fn decrease_at(&self, p: [f64; 2]) -> f64 {
         let x = [pt(p[0]), pt(p[1])];
         let tb = taylor(self.net, x, 1);
+        let dist = dist_sup(self.dec.dist, tb.g);
         self.dec
             .kappas
             .iter()
             .map(|&k| {
                 let [phi, _, _] = curvature(x[0], x[1], k);
-                (tb.g[0] * x[1].sin() - tb.g[1] * phi - self.dec.authority * tb.g[1].abs()).inf()
+                let d = tb.g[0] * x[1].sin() - tb.g[1] * phi - self.dec.authority * tb.g[1].abs();
+                (d + dist).inf()
             })
             .fold(f64::NEG_INFINITY, f64::max)
     }
@@ -417,11 +480,13 @@ impl<'a> Checker<'a> {
         let x = [pt(p[0]), pt(p[1])];
         let tb = taylor(self.net, x, 1);
         let tan = self.tan_law(k, x);
+        let dist = dist_sup(self.dec.dist, tb.g);
         let mut best = f64::NEG_INFINITY;
         for &kappa in &self.dec.kappas {
             let [phi, _, _] = curvature(x[0], x[1], kappa);
             for l in [self.p.wheelbase.lo, self.p.wheelbase.hi] {
-                best = best.max((tb.g[0] * x[1].sin() + tb.g[1] * (tan / pt(l) - phi)).inf());
+                let lie = tb.g[0] * x[1].sin() + tb.g[1] * (tan / pt(l) - phi);
+                best = best.max((lie + dist).inf());
             }
         }
         best

@@ -10,13 +10,16 @@
 //! | `curvature.paper.*`, `.exact.*` | none: Prop. 1 recomputed from the u_req figure | value[0] ≤ formula |
 //! | `{roa,start,steady,steady_sampled,mission,level}.{d,theta}.{max,min}` | V > c on D_out ∩ {x ≥ b} (resp. ≤), c < β* | value[1] ≥ b (resp. value[0] ≤ b) |
 //! | `on_path.theta.max`, `.min` | V < β* on the segment {0} × [0, θ] (resp. [θ, 0]) | value[0] ≤ θ (resp. value[1] ≥ θ) |
+//! | `disturbance.{A,roa}.{d,theta}` | D̃ + w_d·|V_d| + w_θ·|V_θ| < 0 for the curvature endpoints with the stated disturbance (on S_c ∩ A, c < β*) | value[0] ≤ that disturbance's d (resp. theta) |
+//! | `ultimate.level` | D̃ + w_d·|V_d| + w_θ·|V_θ| < 0 with the vehicle's disturbance on the inner disc ∩ {V ≥ c}, c < β* | value[1] ≥ c |
+//! | `ultimate.{d,theta}.{max,min}` | as `roa.*`, at a level c < β* | as `roa.*` |
 //! | `convergence_time_s` | V > m on A; D̃ < −δ on S_c ∩ A, c < β* | value[1] ≥ (c − m)/(v_lo δ) |
 //!
 //! Not re-derived: the attained ends (informational), the ε of the sampled steady state
 //! (its set's level is only checked to lie below β*), and the start state's V (the level is
 //! checked against β_in and β*).
 
-use crate::checker::{Checker, Dec, Goal};
+use crate::checker::{Checker, Dec, Goal, weights};
 use crate::eval::pt;
 use crate::problem::{Fault, Place, Problem};
 use crate::sets::{Set, covers_square};
@@ -64,6 +67,9 @@ fn check_proof(ch: &Checker, what: &str, p: &ClaimProof) -> Vec<Problem> {
             kappas,
             below,
             cap,
+            disturbance,
+            set: on,
+            floor,
         } => {
             let l = pt(ch.p.wheelbase.hi);
             let authority = match tan_steer {
@@ -75,8 +81,12 @@ fn check_proof(ch: &Checker, what: &str, p: &ClaimProof) -> Vec<Problem> {
                 kappas: kappas.clone(),
                 below: *below,
                 cap: *cap,
+                floor: *floor,
+                dist: weights(disturbance.or(ch.p.disturbance), ch.p.speed.lo),
             };
-            set = Set::Annulus(ch.p.r_in, ch.p.r_out);
+            set = on
+                .as_ref()
+                .map_or(Set::Annulus(ch.p.r_in, ch.p.r_out), Set::of);
             if kappas.iter().any(|k| !k.is_finite()) {
                 return fig("non-finite curvature");
             }
@@ -181,6 +191,9 @@ pub(crate) fn check(ch: &Checker, cert: &Certificate) -> Vec<Problem> {
                         kappas,
                         below,
                         cap,
+                        disturbance: None,
+                        set: None,
+                        floor: None,
                     },
                 ],
             ) => {
@@ -213,6 +226,9 @@ pub(crate) fn check(ch: &Checker, cert: &Certificate) -> Vec<Problem> {
                         kappas,
                         below,
                         cap,
+                        disturbance: None,
+                        set: None,
+                        floor: None,
                     },
                 ],
             ) => {
@@ -237,6 +253,90 @@ pub(crate) fn check(ch: &Checker, cert: &Certificate) -> Vec<Problem> {
                     bad("the proof is not D < 0 for kappa = +-k on the region")
                 } else {
                     expect_sound(Sound::Lower)
+                }
+            }
+            (
+                _,
+                [
+                    FigureClaim::Decrease {
+                        tan_steer: None,
+                        kappas,
+                        below,
+                        cap,
+                        disturbance: Some(w),
+                        set: None,
+                        floor: None,
+                    },
+                ],
+            ) if head == "disturbance" => {
+                let set = parts.next().unwrap_or("");
+                let bound = (parts.next() == Some("d") && parts.next().is_none()).then_some(w.d);
+                let cap_ok = match set {
+                    "A" => cap.is_none(),
+                    "roa" => cap.is_some_and(below_star),
+                    _ => false,
+                };
+                if kappas != &ch.dec.kappas
+                    || *below != 0.0
+                    || !cap_ok
+                    || !root.is_some_and(|b| covers_square(&b, r_out))
+                    || !bound.is_some_and(|b| f.value[0] <= b)
+                {
+                    bad(
+                        "the proof is not the robust decrease at the stated disturbance on the region",
+                    )
+                } else {
+                    expect_sound(Sound::Lower)
+                }
+            }
+            (
+                "ultimate.level",
+                [
+                    FigureClaim::Decrease {
+                        tan_steer: None,
+                        kappas,
+                        below,
+                        cap: None,
+                        disturbance: None,
+                        set: Some(Shape::Disc { r }),
+                        floor: Some(c),
+                    },
+                ],
+            ) => {
+                if *r != ch.p.r_in
+                    || kappas != &ch.dec.kappas
+                    || *below != 0.0
+                    || !below_star(*c)
+                    || !root.is_some_and(|b| covers_square(&b, *r))
+                    || !(f.value[1] >= *c)
+                {
+                    bad(
+                        "the proof is not the robust decrease on the inner disc above the stated level",
+                    )
+                } else {
+                    expect_sound(Sound::Upper)
+                }
+            }
+            (name, []) if head == "disturbance" && name.ends_with(".theta") => {
+                // The yaw-rate end of the margin whose `.d` figure carries the proof.
+                let d_name = format!("{}.d", name.trim_end_matches(".theta"));
+                let w = fig(figs, &d_name).and_then(|d| match d.proofs.as_slice() {
+                    [
+                        ClaimProof {
+                            claim:
+                                FigureClaim::Decrease {
+                                    disturbance: Some(w),
+                                    ..
+                                },
+                            ..
+                        },
+                    ] => Some(*w),
+                    _ => None,
+                });
+                match w {
+                    Some(w) if f.value[0] <= w.theta => expect_sound(Sound::Lower),
+                    Some(_) => bad("the stated yaw-rate margin exceeds the proved disturbance"),
+                    None => bad(&format!("the figure {d_name} that proves it is missing")),
                 }
             }
             (name, [])
@@ -276,7 +376,7 @@ pub(crate) fn check(ch: &Checker, cert: &Certificate) -> Vec<Problem> {
                 ],
             ) if matches!(
                 head,
-                "roa" | "start" | "steady" | "steady_sampled" | "mission" | "level"
+                "roa" | "start" | "steady" | "steady_sampled" | "mission" | "level" | "ultimate"
             ) && *r == r_out =>
             {
                 let coord = parts.next().unwrap_or("");
@@ -340,6 +440,9 @@ pub(crate) fn check(ch: &Checker, cert: &Certificate) -> Vec<Problem> {
                         kappas,
                         below,
                         cap: Some(c),
+                        disturbance: None,
+                        set: None,
+                        floor: None,
                     },
                 ],
             ) => {

@@ -8,6 +8,12 @@
 //! with T = tan u_max. Facts used by the prover (docs/math.md): v > 0 only scales D; D̃ grows with
 //! L, so the largest wheelbase is the worst case; at each x, D̃ is monotone in κ, so an
 //! interval of curvatures reduces to its two endpoints.
+//!
+//! With additive disturbances |w_d| ≤ a on ḋ and |w_θ| ≤ b on θ̇ (docs/math.md,
+//! "Disturbance"), the least over u of the largest over w of ∇V·(f + w) is
+//!   D + a|V_d| + b|V_θ| = v · (D̃ + (a/v)|V_d| + (b/v)|V_θ|),
+//! whose sign is worst at the slowest speed: the robust D̃ takes the weights
+//! [w_d, w_θ] = [a, b]/v_lo.
 
 use crate::arith::Algebra;
 
@@ -43,21 +49,36 @@ impl<S: Clone> Frenet<S> {
 }
 
 /// D̃(x, κ) from the gradient g = (V_d, V_θ); `authority` is T/L (an enclosure of the
-/// exact value for interval algebras).
+/// exact value for interval algebras). With disturbance weights `dist` = [w_d, w_θ], the
+/// robust D̃ + w_d |V_d| + w_θ |V_θ|, with the two |V_θ| terms combined as (T/L − w_θ)|V_θ|
+/// (tighter for intervals); `None` is the nominal D̃, computed exactly as without weights.
 pub fn decrease_tilde<A: Algebra>(
     alg: &mut A,
     g: &[A::S; 2],
     x: &Frenet<A::S>,
     kappa: f64,
     authority: &A::S,
+    dist: Option<&[A::S; 2]>,
 ) -> A::S {
     let drift = alg.mul(&g[0], &x.sin_t);
     let phi = curvature_term(alg, &x.d, &x.cos_t, kappa);
     let curv = alg.mul(&g[1], &phi);
     let abs = alg.abs(&g[1]);
-    let steer = alg.mul(authority, &abs);
     let a = alg.sub(&drift, &curv);
-    alg.sub(&a, &steer)
+    match dist {
+        None => {
+            let steer = alg.mul(authority, &abs);
+            alg.sub(&a, &steer)
+        }
+        Some(w) => {
+            let net = alg.sub(authority, &w[1]);
+            let steer = alg.mul(&net, &abs);
+            let abs_d = alg.abs(&g[0]);
+            let slip = alg.mul(&w[0], &abs_d);
+            let b = alg.sub(&a, &steer);
+            alg.add(&b, &slip)
+        }
+    }
 }
 
 /// (∇V·f)/v for the steering u with tan u = `tan_u`: V_d sin θ + V_θ (tan u / L − κ cos θ/(1 − dκ)).
@@ -93,23 +114,58 @@ mod tests {
     use super::*;
     use crate::arith::F64;
 
-    /// The closed form of the minimum over u against brute force over a fine grid of u.
-    #[test]
-    fn closed_form_matches_brute_force_over_u() {
-        let mut s = 12345u64;
-        let mut rnd = || {
+    /// Uniform numbers in (−1, 1) from a seeded LCG (the tests' inputs).
+    fn uniform(mut s: u64) -> impl FnMut() -> f64 {
+        move || {
             s = s
                 .wrapping_mul(6364136223846793005)
                 .wrapping_add(1442695040888963407);
             (s >> 11) as f64 / (1u64 << 53) as f64 * 2.0 - 1.0
-        };
+        }
+    }
+
+    /// The robust closed form min over u of max over |w_d| ≤ a, |w_θ| ≤ b of ∇V·(f + w),
+    /// against brute force over a grid of u and the corners of w.
+    #[test]
+    fn robust_closed_form_matches_brute_force() {
+        let mut rnd = uniform(99);
+        let (v, l, umax) = (0.5, 0.3, std::f64::consts::FRAC_PI_4);
+        for _ in 0..500 {
+            let g = [rnd() * 3.0, rnd() * 3.0];
+            let x = [rnd() * 0.8, rnd() * 0.8];
+            let kappa = rnd() * 0.9;
+            let (a, b) = (rnd().abs() * 0.3, rnd().abs() * 0.5);
+            let fx = Frenet::new(&mut F64, &x[0], &x[1]);
+            let w = [a / v, b / v];
+            let dt = decrease_tilde(&mut F64, &g, &fx, kappa, &(umax.tan() / l), Some(&w)) * v;
+            let mut best = f64::INFINITY;
+            for i in 0..=4000 {
+                let u = -umax + 2.0 * umax * i as f64 / 4000.0;
+                let f = field_f64(x, u, v, l, kappa);
+                let mut worst = f64::NEG_INFINITY;
+                for (wd, wt) in [(a, b), (a, -b), (-a, b), (-a, -b)] {
+                    worst = worst.max(g[0] * (f[0] + wd) + g[1] * (f[1] + wt));
+                }
+                best = best.min(worst);
+            }
+            assert!(
+                (best - dt).abs() < 1e-9,
+                "closed form {dt} vs brute force {best}"
+            );
+        }
+    }
+
+    /// The closed form of the minimum over u against brute force over a fine grid of u.
+    #[test]
+    fn closed_form_matches_brute_force_over_u() {
+        let mut rnd = uniform(12345);
         let (v, l, umax) = (0.5, 0.3, std::f64::consts::FRAC_PI_4);
         for _ in 0..2000 {
             let g = [rnd() * 3.0, rnd() * 3.0];
             let x = [rnd() * 0.8, rnd() * 0.8];
             let kappa = rnd() * 0.9;
             let fx = Frenet::new(&mut F64, &x[0], &x[1]);
-            let dt = decrease_tilde(&mut F64, &g, &fx, kappa, &(umax.tan() / l)) * v;
+            let dt = decrease_tilde(&mut F64, &g, &fx, kappa, &(umax.tan() / l), None) * v;
             let mut best = f64::INFINITY;
             for i in 0..=4000 {
                 let u = -umax + 2.0 * umax * i as f64 / 4000.0;

@@ -6,12 +6,12 @@ use std::path::Path;
 
 /// Parses a certificate's text; `path` names it in messages.
 pub fn parse_certificate(path: &Path, text: &str) -> Result<Certificate, InputError> {
-    Certificate::parse(text).map_err(|e| InputError::at(path, e.at, e.problem))
+    Certificate::parse(crate::error::strip_bom(text))
+        .map_err(|e| InputError::at(path, e.at, e.problem))
 }
 
 /// Reads and parses a certificate file.
 pub fn load_certificate(path: &Path) -> Result<Certificate, InputError> {
-    let text = std::fs::read_to_string(path)
-        .map_err(|e| InputError::whole(path, format!("cannot read: {e}")))?;
+    let text = crate::source::read_text(path)?;
     parse_certificate(path, &text)
 }

@@ -41,6 +41,24 @@ impl fmt::Display for InputError {
 
 impl std::error::Error for InputError {}
 
+/// The text without a leading UTF-8 byte-order mark: every reader skips one, whatever the
+/// format (editors on Windows write it), so that lines and keys are found the same way.
+pub fn strip_bom(text: &str) -> &str {
+    text.strip_prefix('\u{feff}').unwrap_or(text)
+}
+
+/// The message of a TOML parse error of `text`, naming the key of a "duplicate key" (the
+/// parser says only that; the key is the text its span covers).
+pub fn toml_message(text: &str, e: &toml::de::Error) -> String {
+    let m = e.message().trim();
+    match e.span().and_then(|s| text.get(s)) {
+        Some(key) if m == "duplicate key" && !key.trim().is_empty() => {
+            format!("duplicate key `{}`", key.trim())
+        }
+        _ => m.to_string(),
+    }
+}
+
 /// 1-based line of byte offset `pos` in `text`.
 pub fn line_of(text: &str, pos: usize) -> usize {
     text.as_bytes()[..pos.min(text.len())]

@@ -14,4 +14,5 @@ pub mod error;
 pub mod model;
 pub mod network;
 pub mod path;
+pub mod source;
 pub mod vehicle;

@@ -11,18 +11,21 @@
 //! r_out = 0.8
 //! [path]
 //! curvature = 0.0                    # 1/m, number or [lo, hi]; |curvature| * r_out < 1
+//! [disturbance]                      # optional; absent = none
+//! d = 0.01                           # m/s, bound on the lateral slip, >= 0
+//! theta = 0.02                       # rad/s, bound on the yaw-rate error, >= 0
 //! ```
 //! Every number is the exact binary64 value written; intervals are closed.
 
 use crate::error::InputError;
-use clfcert_cert::{Footprint, ParamError, Params, Range};
+use clfcert_cert::{Disturbance, Footprint, ParamError, Params, Range};
 use serde::Deserialize;
 use std::path::Path;
 use toml::Spanned;
 
 /// A number or a `[lo, hi]` pair in the TOML file.
 #[derive(Deserialize, Clone, Copy, Debug)]
-#[serde(untagged)]
+#[serde(untagged, expecting = "expected a number or [lo, hi]")]
 enum NumOrRange {
     Num(f64),
     Range([f64; 2]),
@@ -57,10 +60,19 @@ struct FilePath {
 
 #[derive(Deserialize)]
 #[serde(deny_unknown_fields)]
+struct FileDisturbance {
+    d: Spanned<f64>,
+    theta: Spanned<f64>,
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
 struct FileParams {
     vehicle: FileVehicle,
     region: FileRegion,
     path: FilePath,
+    #[serde(default)]
+    disturbance: Option<FileDisturbance>,
 }
 
 fn range_of(v: NumOrRange, field: &'static str) -> Result<Range, ParamError> {
@@ -98,16 +110,20 @@ pub fn to_toml(p: &Params) -> String {
         p.r_out,
         r(&p.curvature)
     );
+    if let Some(w) = &p.disturbance {
+        s += &format!("\n[disturbance]\nd = {:?}\ntheta = {:?}\n", w.d, w.theta);
+    }
     s
 }
 
 /// Parses a vehicle file's text; `path` names it in messages.
 pub fn parse_vehicle(path: &Path, text: &str) -> Result<Params, InputError> {
+    let text = crate::error::strip_bom(text);
     let f: FileParams = toml::from_str(text).map_err(|e| {
         let at = e
             .span()
             .map(|s| format!("line {}", crate::error::line_of(text, s.start)));
-        InputError::new(path, at, e.message().trim().to_string())
+        InputError::new(path, at, crate::error::toml_message(text, &e))
     })?;
     let line = |s: std::ops::Range<usize>| crate::error::line_of(text, s.start);
     let spans = [
@@ -118,6 +134,16 @@ pub fn parse_vehicle(path: &Path, text: &str) -> Result<Params, InputError> {
         ("region.r_out", line(f.region.r_out.span())),
         ("path.curvature", line(f.path.curvature.span())),
     ];
+    let dist_spans = f.disturbance.as_ref().map(|w| {
+        [
+            ("disturbance.d", line(w.d.span())),
+            ("disturbance.theta", line(w.theta.span())),
+        ]
+    });
+    let spans: Vec<(&str, usize)> = spans
+        .into_iter()
+        .chain(dist_spans.into_iter().flatten())
+        .collect();
     let wrap = |e: ParamError| {
         let l = spans.iter().find(|(n, _)| *n == e.field).map(|(_, l)| *l);
         let at = match l {
@@ -159,8 +185,14 @@ pub fn parse_vehicle(path: &Path, text: &str) -> Result<Params, InputError> {
             ));
         }
     };
+    let disturbance = f
+        .disturbance
+        .as_ref()
+        // Only (0, 0) is folded into none; a negative or NaN bound is kept for validation.
+        .and_then(|w| Disturbance::nonzero(*w.d.get_ref(), *w.theta.get_ref()));
     let p = Params {
         footprint,
+        disturbance,
         speed: range_of(*f.vehicle.speed.get_ref(), "vehicle.speed").map_err(wrap)?,
         wheelbase: range_of(*f.vehicle.wheelbase.get_ref(), "vehicle.wheelbase").map_err(wrap)?,
         max_steer: *f.vehicle.max_steer.get_ref(),
@@ -173,8 +205,7 @@ pub fn parse_vehicle(path: &Path, text: &str) -> Result<Params, InputError> {
 
 /// Reads and validates a vehicle file.
 pub fn load_vehicle(path: &Path) -> Result<Params, InputError> {
-    let text = std::fs::read_to_string(path)
-        .map_err(|e| InputError::whole(path, format!("cannot read: {e}")))?;
+    let text = crate::source::read_text(path)?;
     parse_vehicle(path, &text)
 }
 
@@ -254,6 +285,15 @@ mod tests {
             (PAPER.replace("speed = 0.5", "sped = 0.5"), "sped"),
             (PAPER.replace("[path]\ncurvature = 0.0\n", ""), "path"),
             (PAPER.replace("r_out = 0.8", "r_out = \"0.8\""), "line 7"),
+            // Regression (issue 15): "duplicate key" did not say which.
+            (
+                PAPER.replace("speed = 0.5", "speed = 0.5\nspeed = 0.6"),
+                "line 3: duplicate key `speed`",
+            ),
+            (
+                PAPER.replace("speed = 0.5", "speed = \"fast\""),
+                "expected a number or [lo, hi]",
+            ),
         ];
         for (text, want) in cases {
             let m = err(&text);

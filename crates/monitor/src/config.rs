@@ -14,6 +14,8 @@
 //! kappa_tolerance = 1e-6         # default, 1/m: how far a measured curvature may lie outside the
 //!                                # certified range before it is taken for a different path
 //! latch_emergency = true         # default: after an Emergency accept nothing until a reset
+//! disturbance = [0.01, 0.02]     # default: the certificate's: bounds on the unmodelled |w_d| (m/s)
+//!                                # and |w_theta| (rad/s) the reach boxes include; never above the certificate's
 //! ```
 //!
 //! Every key may be left out (its default, as above, applies): a file holding only
@@ -36,6 +38,10 @@ pub struct Config {
     pub steer_error: f64,
     pub kappa_tolerance: f64,
     pub latch_emergency: bool,
+    /// [a, b]: the disturbance bounds the step proofs include (docs/math.md, "Disturbance");
+    /// `None`: the certificate's (none without one). Logged only when given.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub disturbance: Option<[f64; 2]>,
 }
 
 impl Default for Config {
@@ -52,6 +58,7 @@ impl Default for Config {
             steer_error: 0.0,
             kappa_tolerance: 1e-6,
             latch_emergency: true,
+            disturbance: None,
         }
     }
 }
@@ -124,6 +131,15 @@ impl Config {
                 return err(key, x.to_string(), must);
             }
         }
+        if let Some([a, b]) = self.disturbance
+            && !(ok(a) && ok(b))
+        {
+            return err(
+                "disturbance",
+                format!("[{a}, {b}]"),
+                "two finite bounds >= 0 (m/s, rad/s)",
+            );
+        }
         Ok(())
     }
 
@@ -134,9 +150,10 @@ impl Config {
 
     /// Parses a configuration's text; `file` names it in messages.
     pub fn parse(file: &Path, text: &str) -> Result<Config, InputError> {
+        let text = clfcert_input::error::strip_bom(text);
         let c: Config = toml::from_str(text).map_err(|e| {
             let at = e.span().map(|s| format!("line {}", line_of(text, s.start)));
-            InputError::new(file, at, e.message().trim().to_string())
+            InputError::new(file, at, clfcert_input::error::toml_message(text, &e))
         })?;
         c.check()
             .map_err(|e| InputError::at(file, e.key, format!("{}: {}", e.value, e.must)))?;
@@ -145,8 +162,7 @@ impl Config {
 
     /// Reads a configuration file.
     pub fn load(file: &Path) -> Result<Config, InputError> {
-        let text = std::fs::read_to_string(file)
-            .map_err(|e| InputError::whole(file, format!("cannot read: {e}")))?;
+        let text = clfcert_input::source::read_text(file)?;
         Config::parse(file, &text)
     }
 }
@@ -205,6 +221,12 @@ mod tests {
             ("speed_error = -0.1", "speed_error", "-0.1"),
             ("steer_error = inf", "steer_error", "inf"),
             ("kappa_tolerance = -1e-3", "kappa_tolerance", "-0.001"),
+            (
+                "disturbance = [0.01, -0.02]",
+                "disturbance",
+                "[0.01, -0.02]",
+            ),
+            ("disturbance = [nan, 0.0]", "disturbance", "NaN"),
         ] {
             let e = Config::parse(p, text).unwrap_err().to_string();
             assert!(e.contains(key) && e.contains(value), "{text}: {e}");

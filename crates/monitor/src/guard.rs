@@ -21,6 +21,8 @@ pub struct Guard {
     pub r_out: f64,
     /// A mission's start box (d, θ), widened by the projection's error.
     pub start: Option<[Ivl; 2]>,
+    /// The disturbance [a, b] the certificate is proved under ([0, 0] without one).
+    pub disturbance: [f64; 2],
 }
 
 impl Guard {
@@ -82,6 +84,7 @@ impl Guard {
                 .mission
                 .as_ref()
                 .map(|m| [m.start_state.d.into(), m.start_state.t.into()]),
+            disturbance: p.disturbance.map_or([0.0, 0.0], |w| [w.d, w.theta]),
         })
     }
 }

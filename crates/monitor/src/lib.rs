@@ -311,6 +311,9 @@ pub struct Summary {
     pub max_steer: f64,
     pub r_out: f64,
     pub config: Config,
+    /// The disturbance bounds [a, b] the step proofs include (absent: none).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub disturbance: Option<[f64; 2]>,
     /// The mission's start step: the measurement boxes it covers and the level it needs
     /// (None: no mission start, or its reach cannot be enclosed).
     pub start: Option<StartSummary>,
@@ -327,6 +330,19 @@ pub struct StartSummary {
     pub level: f64,
 }
 
+/// The disturbance the step proofs include: the configuration's, which must not exceed the
+/// certificate's (the funnel is certified for that one only), or the certificate's.
+pub fn disturbance(config: &Config, cert: [f64; 2]) -> Result<[f64; 2], MonitorError> {
+    match config.disturbance {
+        None => Ok(cert),
+        Some(w) if w[0] <= cert[0] && w[1] <= cert[1] => Ok(w),
+        Some([a, b]) => Err(MonitorError::Config(format!(
+            "disturbance = [{a}, {b}]: must not exceed the certificate's [{}, {}] (the funnel is proved under that one only)",
+            cert[0], cert[1]
+        ))),
+    }
+}
+
 impl Monitor {
     /// Builds a monitor for `network` guarding what `guard` states (taken from a certificate
     /// a full audit found valid), under the assumptions `config`.
@@ -337,7 +353,7 @@ impl Monitor {
         config.validate().map_err(MonitorError::Config)?;
         let grid = proof::grid(guard.max_steer);
         let ws = Workspace::new(&network, Ivl::ZERO);
-        let plant = Plant::of(&guard);
+        let plant = Plant::of(&guard).with_disturbance(disturbance(&config, guard.disturbance)?);
         let start = guard
             .start
             .and_then(|b| proof::start_step(&network, &plant, &config, b));
@@ -378,6 +394,7 @@ impl Monitor {
             max_steer: p.max_steer,
             r_out: p.r_out,
             config: self.config,
+            disturbance: p.disturbance(),
             start: self.start_step.map(|s| StartSummary {
                 d: [s.boxed[0].lo, s.boxed[0].hi],
                 theta: [s.boxed[1].lo, s.boxed[1].hi],

@@ -24,6 +24,8 @@ pub struct Plant {
     kappa_mag: f64,
     /// r_out², rounded down.
     r_out2: f64,
+    /// [−a, a] and [−b, b]: the disturbance added to (ḋ, θ̇) (None: none).
+    disturbance: Option<[Ivl; 2]>,
 }
 
 impl Plant {
@@ -36,7 +38,22 @@ impl Plant {
             r_out,
             kappa_mag: kappa.mag(),
             r_out2: Ivl::point(r_out).sqr().lo,
+            disturbance: None,
         }
+    }
+
+    /// The same plant with the disturbance |w_d| ≤ a, |w_θ| ≤ b added to the field ([0, 0]:
+    /// none, the field computed exactly as without).
+    pub fn with_disturbance(self, [a, b]: [f64; 2]) -> Plant {
+        Plant {
+            disturbance: (a != 0.0 || b != 0.0).then(|| [Ivl::new(-a, a), Ivl::new(-b, b)]),
+            ..self
+        }
+    }
+
+    /// The disturbance bounds [a, b] of the field (None: none).
+    pub fn disturbance(&self) -> Option<[f64; 2]> {
+        self.disturbance.map(|w| [w[0].hi, w[1].hi])
     }
 
     /// The plant of a guard.
@@ -50,7 +67,9 @@ impl Plant {
     }
 
     /// The right-hand side of the Frenet error dynamics over a box, for steering tangents
-    /// `tan_u` and the certified ranges: (v sin θ, v (tan u / L − κ cos θ / (1 − dκ))).
+    /// `tan_u` and the certified ranges: (v sin θ, v (tan u / L − κ cos θ / (1 − dκ))), plus
+    /// ([−a, a], [−b, b]) with a disturbance. The reach boxes and the decrease check (b)
+    /// therefore hold for every disturbance signal within the bounds.
     #[inline]
     pub(crate) fn field(&self, r: [Ivl; 2], tan_u: Ivl) -> Option<[Ivl; 2]> {
         let one_minus = Ivl::ONE - r[0] * self.kappa;
@@ -60,7 +79,11 @@ impl Plant {
         let (s, c) = (r[1].sin(), r[1].cos());
         let v = self.speed;
         let turn = tan_u / self.wheelbase - self.kappa * c / one_minus;
-        Some([v * s, v * turn])
+        let f = [v * s, v * turn];
+        Some(match self.disturbance {
+            None => f,
+            Some(w) => [f[0] + w[0], f[1] + w[1]],
+        })
     }
 
     /// The reach box from `b` over [0, `dur`] under steering tangents `tan_u`: R with
@@ -343,5 +366,79 @@ impl Monitor {
             .flatten()
             .find(|c| c.level <= self.level && c.u.lo <= u && u <= c.u.hi)
             .map(|c| (c.reach, c.proof))
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A seeded uniform generator in [0, 1) (the monitor crate has no rand dependency).
+    struct Lcg(u64);
+    impl Lcg {
+        fn next(&mut self) -> f64 {
+            self.0 = self
+                .0
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            (self.0 >> 11) as f64 / (1u64 << 53) as f64
+        }
+        fn within(&mut self, x: Ivl) -> f64 {
+            x.lo + (x.hi - x.lo) * self.next()
+        }
+    }
+
+    /// The reach box with a disturbance encloses every trajectory of the disturbed error
+    /// dynamics from the box, whatever the steering within its range, the parameters within
+    /// theirs and the disturbance signal (piecewise constant, changing every substep, often
+    /// at its corners); and it contains the undisturbed reach box.
+    #[test]
+    fn reach_boxes_enclose_disturbed_trajectories() {
+        let base = Plant::new(
+            Ivl::new(-0.2, 0.3),
+            Ivl::new(0.45, 0.55),
+            Ivl::new(0.28, 0.32),
+            0.6,
+            0.8,
+        );
+        let (a, b) = (0.3, 1.5);
+        let plant = base.with_disturbance([a, b]);
+        assert_eq!(plant.disturbance(), Some([a, b]));
+        assert_eq!(base.with_disturbance([0.0, 0.0]), base);
+        let start = [Ivl::new(0.10, 0.11), Ivl::new(-0.06, -0.05)];
+        let tan_u = tangents(Ivl::new(-0.6, 0.2));
+        let dur = 0.02;
+        let r = plant.reach(start, tan_u, dur).expect("enclosed");
+        let r0 = base.reach(start, tan_u, dur).expect("enclosed");
+        for i in 0..2 {
+            assert!(subset(r0[i], r[i]) && r[i].width() > r0[i].width());
+        }
+        let mut rng = Lcg(17);
+        let n = 400;
+        let h = dur / n as f64;
+        for _ in 0..300 {
+            let mut x = [rng.within(start[0]), rng.within(start[1])];
+            let (v, l, k) = (
+                rng.within(plant.speed),
+                rng.within(plant.wheelbase),
+                rng.within(plant.kappa),
+            );
+            for _ in 0..n {
+                let t = rng.within(tan_u);
+                let pick = |rng: &mut Lcg, m: f64| match (rng.next() * 3.0) as u32 {
+                    0 => -m,
+                    1 => m,
+                    _ => m * (2.0 * rng.next() - 1.0),
+                };
+                let (wd, wt) = (pick(&mut rng, a), pick(&mut rng, b));
+                let dd = v * x[1].sin() + wd;
+                let dt = v * (t / l - k * x[1].cos() / (1.0 - x[0] * k)) + wt;
+                x = [x[0] + h * dd, x[1] + h * dt];
+                assert!(
+                    r[0].lo <= x[0] && x[0] <= r[0].hi && r[1].lo <= x[1] && x[1] <= r[1].hi,
+                    "{x:?} outside {r:?}"
+                );
+            }
+        }
     }
 }

@@ -23,7 +23,7 @@ use crate::link::{Link, Refused};
 use crate::wire::{Request, ResetDone, Response};
 use crate::{Decision, Measurement, Monitor, Proof, Reason, Verdict};
 use std::io::{self, BufRead, Read, Write};
-use std::net::UdpSocket;
+use std::net::{SocketAddr, UdpSocket};
 use std::time::{Duration, Instant};
 
 /// The longest request read (a line or a datagram's payload); longer ones are answered as
@@ -178,9 +178,8 @@ impl Server {
                 return Ok(());
             }
             // Invalid UTF-8 is not valid JSON: answered as unreadable, never dropped.
-            let text = String::from_utf8_lossy(&buf);
             let line = if whole {
-                Ok(text.trim())
+                request_text(&buf)
             } else {
                 Err("a request longer than 64 KiB")
             };
@@ -206,17 +205,9 @@ impl Server {
                     continue;
                 }
             };
-            let d = &buf[..n];
-            match link.accept(from, d) {
-                Ok((seq, payload)) => {
-                    let text = String::from_utf8_lossy(payload);
-                    let line = if payload.len() > MAX_REQUEST {
-                        Err("a request longer than 64 KiB")
-                    } else {
-                        Ok(text.trim())
-                    };
-                    let (out, logged) = self.handle(seq, line);
-                    let _ = socket.send_to(&link.answer(seq, out.as_bytes()), from);
+            match self.datagram(link, from, &buf[..n]) {
+                Ok((answer, logged)) => {
+                    let _ = socket.send_to(&answer, from);
                     logged?;
                 }
                 Err(why) => {
@@ -233,6 +224,34 @@ impl Server {
             }
         }
     }
+}
+
+impl Server {
+    /// Answers one datagram `d` from `from` over `link`: the framed answer to an accepted
+    /// request (and whether its log line was written), or why the datagram was refused.
+    pub fn datagram(
+        &mut self,
+        link: &mut Link,
+        from: SocketAddr,
+        d: &[u8],
+    ) -> Result<(Vec<u8>, io::Result<()>), Refused> {
+        let (seq, payload) = link.accept(from, d)?;
+        let line = if payload.len() > MAX_REQUEST {
+            Err("a request longer than 64 KiB")
+        } else {
+            request_text(payload)
+        };
+        let (out, logged) = self.handle(seq, line);
+        Ok((link.answer(seq, out.as_bytes()), logged))
+    }
+}
+
+/// A request's text, trimmed, or why it cannot be one (its own message for bytes that are
+/// not UTF-8).
+fn request_text(bytes: &[u8]) -> Result<&str, &'static str> {
+    std::str::from_utf8(bytes)
+        .map(str::trim)
+        .map_err(|_| "a request that is not UTF-8 text")
 }
 
 /// Reads one line into `buf`, keeping at most [`MAX_REQUEST`] + 1 bytes of it: the bytes

@@ -270,3 +270,70 @@ fn a_certified_speed_interval_admits_measured_speeds_with_their_error() {
     assert_eq!(at(0.46), Reason::SpeedOutOfRange);
     assert_eq!(at(0.54), Reason::SpeedOutOfRange);
 }
+
+/// The configuration's disturbance: by default the certificate's; a smaller one is used as
+/// stated; one above the certificate's is refused, naming the key (the funnel is proved under
+/// the certificate's only).
+#[test]
+fn the_disturbance_is_the_certificates_or_a_smaller_one() {
+    let f = fx();
+    let plain = Monitor::new(f.network.clone(), f.guard, Config::default()).unwrap();
+    assert_eq!(plain.summary().disturbance, None);
+    let more = Config {
+        disturbance: Some([0.01, 0.0]),
+        ..Config::default()
+    };
+    let e = Monitor::new(f.network.clone(), f.guard, more)
+        .err()
+        .unwrap();
+    assert!(e.to_string().contains("disturbance"), "{e}");
+    let guard = clfcert_monitor::Guard {
+        disturbance: [0.02, 0.05],
+        ..f.guard
+    };
+    let m = Monitor::new(f.network.clone(), guard, Config::default()).unwrap();
+    assert_eq!(m.summary().disturbance, Some([0.02, 0.05]));
+    let less = Config {
+        disturbance: Some([0.01, 0.0]),
+        ..Config::default()
+    };
+    let m = Monitor::new(f.network.clone(), guard, less).unwrap();
+    assert_eq!(m.summary().disturbance, Some([0.01, 0.0]));
+    // The disturbed monitor proves less: a step it accepts the undisturbed one accepts.
+    let x = meas(0.05, 0.02, 0.0);
+    let d = Monitor::new(f.network.clone(), guard, Config::default())
+        .unwrap()
+        .check(&x, 0.0);
+    let n = Monitor::new(f.network.clone(), f.guard, Config::default())
+        .unwrap()
+        .check(&x, 0.0);
+    if d.verdict == Verdict::Accept {
+        assert_eq!(n.verdict, Verdict::Accept);
+    }
+}
+
+/// Regression (issue 15): a request that is not UTF-8 and one longer than 64 KiB each get an
+/// answer with their own message, and so does an empty line: answers and requests match one
+/// to one.
+#[test]
+fn regression_unreadable_lines_get_their_own_messages() {
+    let f = fx();
+    let m = Monitor::new(f.network.clone(), f.guard, Config::default()).unwrap();
+    let mut s = clfcert_monitor::serve::Server::new(m, None);
+    let mut input = b"{\"d\": 0.0, \xff}\n".to_vec();
+    input.extend(std::iter::repeat_n(b' ', 70_000));
+    input.extend_from_slice(b"\n\n");
+    let mut out = Vec::new();
+    s.stdio(std::io::Cursor::new(input), &mut out).unwrap();
+    let answers: Vec<serde_json::Value> = std::str::from_utf8(&out)
+        .unwrap()
+        .lines()
+        .map(|l| serde_json::from_str(l).unwrap())
+        .collect();
+    assert_eq!(answers.len(), 3);
+    let err = |i: usize| answers[i]["error"].as_str().unwrap_or("").to_string();
+    assert!(err(0).contains("not UTF-8"), "{}", err(0));
+    assert!(err(1).contains("64 KiB"), "{}", err(1));
+    assert!(!err(2).is_empty());
+    assert!(answers.iter().all(|a| a["verdict"] == "emergency"));
+}

@@ -87,7 +87,16 @@ pub fn section(s: &Subject) -> String {
             None => items.push(item("No runtime monitor: the steering itself must keep V decreasing in continuous time.".into())),
         }
     }
-    items.push(item("Not covered: disturbances (slip, steering bias, wind), sensing errors beyond the stated bounds, dynamics other than the model. Numerical error is covered: every bound is an outward-rounded enclosure, and z3 works in exact rational arithmetic (docs/soundness.md).".into()));
+    items.push(item(match &p.disturbance {
+        Some(w) => format!(
+            "Disturbances are covered up to the stated bounds: ḋ and θ̇ may each be off by an unknown, time-varying amount of at most {} m/s (lateral slip) and {} rad/s ({} deg/s: yaw-rate error, steering bias), and every decrease condition holds for all such disturbances ({}). Larger ones, sensing errors beyond the stated bounds and dynamics other than the model are not covered. Numerical error is covered: every bound is an outward-rounded enclosure, and z3 works in exact rational arithmetic (docs/soundness.md).",
+            num(w.d),
+            num(w.theta),
+            num(w.theta.to_degrees()),
+            spec_link("Disturbance")
+        ),
+        None => "Not covered: disturbances (slip, steering bias, wind), sensing errors beyond the stated bounds, dynamics other than the model. Numerical error is covered: every bound is an outward-rounded enclosure, and z3 works in exact rational arithmetic (docs/soundness.md).".into(),
+    }));
     format!(
         "<section id=\"assumptions\"><h2>Assumptions the reviewer must accept</h2><ul>{}</ul></section>",
         items.concat()

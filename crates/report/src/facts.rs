@@ -112,6 +112,7 @@ pub fn meaning(name: &str) -> (String, &'static str) {
     const UREQ: &str = "Minimal required steering u_req";
     const CURV: &str = "Curvature limit";
     const SAMPLED: &str = "Sampled control: what the runtime monitor proves";
+    const DIST: &str = "Disturbance";
     let on = |set: &str| match set {
         "A" => "on all of the Lyapunov region A",
         "roa" => "on the region of attraction S_c ∩ A",
@@ -127,6 +128,7 @@ pub fn meaning(name: &str) -> (String, &'static str) {
         "level" => "the set S_C at the level C of analyze --level",
         "steady" => "the steady-state set S_{β_in} (continuous time)",
         "steady_sampled" => "the steady-state set S_{β_in + ε} under sampled control",
+        "ultimate" => "the set the state converges into under the vehicle's disturbance",
         _ => "the set",
     };
     match parts.as_slice() {
@@ -143,6 +145,9 @@ pub fn meaning(name: &str) -> (String, &'static str) {
             let section = if g.starts_with("steady_sampled") { SAMPLED } else { LEVELS };
             (format!("{end} {what} over {}", set_of(g)), section)
         }
+        ["disturbance", set, "d"] => (format!("largest lateral slip |w_d| (m/s) withstood along the margin's direction, {}", on(set)), DIST),
+        ["disturbance", set, "theta"] => (format!("largest yaw-rate error |w_θ| (rad/s) withstood along the margin's direction, {}", on(set)), DIST),
+        ["ultimate", "level"] => ("ultimate bound: the level of the set S_c the state converges into under the vehicle's disturbance".into(), DIST),
         ["convergence_time_s"] => ("time within which the state enters the inner disc from the ROA under the minimiser (s)".into(), LEVELS),
         _ => ("(no description)".into(), LEVELS),
     }
@@ -172,6 +177,10 @@ mod tests {
             "steady_sampled.theta.min",
             "on_path.theta.max",
             "convergence_time_s",
+            "disturbance.A.d",
+            "disturbance.roa.theta",
+            "ultimate.level",
+            "ultimate.d.max",
         ] {
             assert_ne!(meaning(name).0, "(no description)", "{name}");
         }

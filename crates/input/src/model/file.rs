@@ -186,6 +186,6 @@ fn toml_error(text: &str, e: &toml::de::Error, path: Option<String>) -> ModelErr
     };
     ModelError {
         at,
-        problem: e.message().to_string(),
+        problem: crate::error::toml_message(text, e),
     }
 }

@@ -70,7 +70,12 @@ fn detect(path: &Path, bytes: &[u8]) -> ModelFormat {
         Some("json") => ModelFormat::Json,
         Some("toml") => ModelFormat::Toml,
         Some("onnx") => ModelFormat::Onnx,
-        _ => match bytes.iter().find(|b| !b.is_ascii_whitespace()) {
+        _ => match bytes
+            .strip_prefix(b"\xef\xbb\xbf")
+            .unwrap_or(bytes)
+            .iter()
+            .find(|b| !b.is_ascii_whitespace())
+        {
             Some(b'{') => ModelFormat::Json,
             Some(b'[') | Some(b'#') => ModelFormat::Toml,
             _ => ModelFormat::Onnx,
@@ -87,7 +92,7 @@ pub fn parse_model(path: &Path, bytes: &[u8]) -> Result<Model, InputError> {
         ModelFormat::Json | ModelFormat::Toml => {
             let text = std::str::from_utf8(bytes)
                 .map_err(|e| InputError::whole(path, format!("not UTF-8 text: {e}")))?;
-            file::parse(text, format == ModelFormat::Json).map_err(wrap)?
+            file::parse(crate::error::strip_bom(text), format == ModelFormat::Json).map_err(wrap)?
         }
     };
     let network = Network::new(layers).map_err(|e| InputError::at(path, e.at, e.problem))?;
@@ -102,8 +107,7 @@ pub fn parse_model(path: &Path, bytes: &[u8]) -> Result<Model, InputError> {
 
 /// Reads and parses a model file.
 pub fn load_model(path: &Path) -> Result<Model, InputError> {
-    let bytes =
-        std::fs::read(path).map_err(|e| InputError::whole(path, format!("cannot read: {e}")))?;
+    let bytes = crate::source::read_bytes(path)?;
     parse_model(path, &bytes)
 }
 

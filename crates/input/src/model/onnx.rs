@@ -63,6 +63,19 @@ fn tensor_values(t: &TensorProto, what: &str) -> Result<Vec<f64>, ModelError> {
             .chunks_exact(8)
             .map(|c| i64::from_le_bytes(c.try_into().expect("8 bytes")) as f64)
             .collect(),
+        // Integer tensors (shapes, or integer weights: exact in binary64) may sit in raw_data
+        // too; read there they used to count as empty ("has 0 values").
+        (INT32, Some(raw)) if !raw.is_empty() => {
+            if raw.len() % 4 != 0 {
+                return Err(ModelError::at(
+                    what,
+                    format!("raw_data has {} bytes, not a multiple of 4", raw.len()),
+                ));
+            }
+            raw.chunks_exact(4)
+                .map(|c| i32::from_le_bytes([c[0], c[1], c[2], c[3]]) as f64)
+                .collect()
+        }
         (FLOAT, _) => t.float_data.iter().map(|&v| v as f64).collect(),
         (DOUBLE, _) => t.double_data.clone(),
         (INT64, _) => t.int64_data.iter().map(|&v| v as f64).collect(),
@@ -459,7 +472,43 @@ fn check_dims(vi: &ValueInfoProto, want_last: usize, what: &str) -> Result<(), M
 }
 
 /// Reads an ONNX model into layers.
+/// ONNX lists a graph's nodes in topological order: a node that uses a value a node at or
+/// after it produces means a cycle (or a file out of order), refused with its own message.
+fn topological(nodes: &[NodeProto]) -> Result<(), ModelError> {
+    let mut producer: HashMap<&str, usize> = HashMap::new();
+    for (j, n) in nodes.iter().enumerate() {
+        for o in &n.output {
+            producer.entry(o.as_str()).or_insert(j);
+        }
+    }
+    for (i, n) in nodes.iter().enumerate() {
+        for input in n.input.iter().filter(|s| !s.is_empty()) {
+            if let Some(&j) = producer.get(input.as_str())
+                && j >= i
+            {
+                return Err(ModelError::at(
+                    node_name(i, n),
+                    format!(
+                        "uses {input:?}, which {} produces: the graph has a cycle or is not in topological order",
+                        if j == i {
+                            "this node itself".to_string()
+                        } else {
+                            node_name(j, &nodes[j])
+                        }
+                    ),
+                ));
+            }
+        }
+    }
+    Ok(())
+}
+
 pub(super) fn parse(bytes: &[u8]) -> Result<Vec<Layer>, ModelError> {
+    if bytes.is_empty() {
+        return Err(ModelError::whole(
+            "the file is empty (0 bytes): not an ONNX model",
+        ));
+    }
     let model = ModelProto::decode(bytes)
         .map_err(|e| ModelError::whole(format!("not a valid ONNX (protobuf) file: {e}")))?;
     let opset = model
@@ -468,6 +517,11 @@ pub(super) fn parse(bytes: &[u8]) -> Result<Vec<Layer>, ModelError> {
         .find(|o| matches!(o.domain.as_deref(), None | Some("") | Some("ai.onnx")))
         .and_then(|o| o.version);
     match opset {
+        None if model.graph.is_none() => {
+            return Err(ModelError::whole(
+                "not an ONNX model: it declares no opset and has no graph",
+            ));
+        }
         None => {
             return Err(ModelError::at(
                 "opset_import",
@@ -531,6 +585,7 @@ pub(super) fn parse(bytes: &[u8]) -> Result<Vec<Layer>, ModelError> {
         width: 2,
         current: input.name.clone().unwrap_or_default(),
     };
+    topological(&graph.node)?;
     for (i, node) in graph.node.iter().enumerate() {
         if !matches!(node.domain.as_deref(), None | Some("") | Some("ai.onnx")) {
             return Err(ModelError::at(
@@ -825,4 +880,78 @@ pub fn write(net: &Network, o: &WriteOptions) -> Result<Vec<u8>, String> {
         }],
     };
     Ok(model.encode_to_vec())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::activation::Activation;
+    use crate::network::{Layer, Network};
+
+    fn net() -> Network {
+        Network::new(vec![
+            Layer {
+                inputs: 2,
+                outputs: 2,
+                weight: vec![1.0, 2.0, -1.0, 0.5],
+                bias: vec![0.0, 1.0],
+                activation: Activation::Tanh,
+            },
+            Layer {
+                inputs: 2,
+                outputs: 1,
+                weight: vec![1.0, -1.0],
+                bias: vec![0.0],
+                activation: Activation::Identity,
+            },
+        ])
+        .unwrap()
+    }
+
+    fn model() -> ModelProto {
+        ModelProto::decode(write(&net(), &WriteOptions::default()).unwrap().as_slice()).unwrap()
+    }
+
+    /// Regression (issue 15): a graph whose nodes are out of order (or cyclic) said
+    /// "branching graphs are not supported"; it is now named as such.
+    #[test]
+    fn regression_a_cycle_or_out_of_order_graph_has_its_own_message() {
+        let mut m = model();
+        let g = m.graph.as_mut().unwrap();
+        assert!(g.node.len() >= 2);
+        g.node.reverse();
+        let e = parse(&m.encode_to_vec()).unwrap_err();
+        assert!(
+            e.problem.contains("cycle or is not in topological order"),
+            "{e:?}"
+        );
+        // A node feeding itself.
+        let mut m = model();
+        let g = m.graph.as_mut().unwrap();
+        let out = g.node[0].output[0].clone();
+        g.node[0].input.push(out);
+        let e = parse(&m.encode_to_vec()).unwrap_err();
+        assert!(e.problem.contains("this node itself"), "{e:?}");
+    }
+
+    /// Regression (issue 15): int32 weights stored in raw_data read as "0 values"; they are
+    /// read (integers are exact in binary64).
+    #[test]
+    fn regression_int32_weights_in_raw_data_are_read() {
+        let mut m = model();
+        let g = m.graph.as_mut().unwrap();
+        let t = g
+            .initializer
+            .iter_mut()
+            .find(|t| t.dims == vec![2, 2])
+            .expect("the first layer's weight");
+        let ints: [i32; 4] = [1, 2, -1, 3];
+        t.data_type = Some(INT32);
+        t.raw_data = Some(ints.iter().flat_map(|v| v.to_le_bytes()).collect());
+        t.float_data.clear();
+        let layers = parse(&m.encode_to_vec()).unwrap();
+        let mut w = layers[0].weight.clone();
+        w.sort_by(f64::total_cmp);
+        assert_eq!(w, vec![-1.0, 1.0, 2.0, 3.0]);
+    }
 }

@@ -171,10 +171,11 @@ fn closes(path: &Path) -> bool {
 }
 
 /// Parses a TOML path.
-pub fn parse_toml(file: &FsPath, text: &str) -> Result<Loaded, InputError> {
+pub fn parse_toml(file: &FsPath, raw: &str) -> Result<Loaded, InputError> {
+    let text = crate::error::strip_bom(raw);
     let f: FilePath = toml::from_str(text).map_err(|e| {
         let at = e.span().map(|s| format!("line {}", line_of(text, s.start)));
-        InputError::new(file, at, e.message().trim().to_string())
+        InputError::new(file, at, crate::error::toml_message(text, &e))
     })?;
     let _ = f.description;
     let at = |span: std::ops::Range<usize>| format!("line {}", line_of(text, span.start));
@@ -263,7 +264,7 @@ pub fn parse_toml(file: &FsPath, text: &str) -> Result<Loaded, InputError> {
                 .unwrap_or_default()
         }),
         file: file.to_path_buf(),
-        sha256: sha256_hex(text.as_bytes()),
+        sha256: sha256_hex(raw.as_bytes()),
         segments,
         start,
         closed: false,
@@ -288,28 +289,76 @@ pub fn parse_toml(file: &FsPath, text: &str) -> Result<Loaded, InputError> {
     Ok(Loaded { path, car })
 }
 
-/// Parses a CSV of waypoints `x,y` or an F1TENTH track `x_m, y_m, w_tr_right_m, w_tr_left_m`.
-pub fn parse_csv(file: &FsPath, text: &str) -> Result<Loaded, InputError> {
+/// The columns a CSV header may name, each with its accepted spellings, in the order the
+/// reader uses: x, y, then the right and left half-widths of a track.
+const COLUMNS: [&[&str]; 4] = [
+    &["x", "x_m"],
+    &["y", "y_m"],
+    &["w_tr_right_m", "w_tr_right"],
+    &["w_tr_left_m", "w_tr_left"],
+];
+
+/// The column order a header line states: for each of x, y (and the two widths) the index of
+/// its column in the file. `None` when the line names no known column (a comment).
+fn header(line: &str) -> Result<Option<Vec<usize>>, String> {
+    let names: Vec<String> = line
+        .trim_start_matches('#')
+        .split(',')
+        .map(|n| n.trim().to_ascii_lowercase())
+        .collect();
+    let known = |n: &str| COLUMNS.iter().position(|c| c.contains(&n));
+    if !names.iter().any(|n| known(n).is_some()) {
+        return Ok(None);
+    }
+    let want = if names.len() == 4 { 4 } else { 2 };
+    let expect = "a header names the columns x, y (or x_m, y_m), and for a track also \
+                  w_tr_right_m, w_tr_left_m, in any order";
+    if names.len() != want {
+        return Err(format!("{expect}; got {} columns", names.len()));
+    }
+    let mut order = vec![usize::MAX; want];
+    for (i, n) in names.iter().enumerate() {
+        match known(n) {
+            Some(c) if c < want && order[c] == usize::MAX => order[c] = i,
+            Some(_) => return Err(format!("{expect}; {n:?} is named twice or does not fit")),
+            None => return Err(format!("{expect}; {n:?} is not one of them")),
+        }
+    }
+    Ok(Some(order))
+}
+
+/// Parses a CSV of waypoints `x,y` or an F1TENTH track `x_m, y_m, w_tr_right_m, w_tr_left_m`
+/// (columns read by the header's names when it has them, in any order).
+pub fn parse_csv(file: &FsPath, raw: &str) -> Result<Loaded, InputError> {
+    let text = crate::error::strip_bom(raw);
     let mut pts: Vec<[f64; 2]> = Vec::new();
     let mut widths: Vec<(f64, f64)> = Vec::new();
     let mut track = false;
+    let mut order: Option<Vec<usize>> = None;
     for (i, line) in text.lines().enumerate() {
         let ln = i + 1;
         let l = line.trim();
         if l.is_empty() {
             continue;
         }
-        if l.starts_with('#') {
-            if l.contains("w_tr_right") {
-                track = true;
+        let first = pts.is_empty() && order.is_none();
+        let is_comment = l.starts_with('#');
+        let cols: Vec<&str> = l.split(',').map(str::trim).collect();
+        let nums: Result<Vec<f64>, _> = cols.iter().map(|c| c.parse::<f64>()).collect();
+        if is_comment || (nums.is_err() && first && ln == 1) {
+            // A header (before the first row), else a comment.
+            if first {
+                order = header(l).map_err(|e| InputError::at(file, format!("line {ln}"), e))?;
+                track = order.as_ref().is_some_and(|o| o.len() == 4)
+                    || (is_comment && l.contains("w_tr_right"));
             }
             continue;
         }
-        let cols: Vec<&str> = l.split(',').map(str::trim).collect();
-        let nums: Result<Vec<f64>, _> = cols.iter().map(|c| c.parse::<f64>()).collect();
         let nums = match nums {
-            Ok(n) => n,
-            Err(_) if pts.is_empty() && widths.is_empty() && ln == 1 => continue, // a header line
+            Ok(n) => match &order {
+                Some(o) if n.len() == o.len() => o.iter().map(|&k| n[k]).collect(),
+                _ => n,
+            },
             Err(_) => {
                 return Err(InputError::at(
                     file,
@@ -430,7 +479,7 @@ pub fn parse_csv(file: &FsPath, text: &str) -> Result<Loaded, InputError> {
             .map(|s| s.to_string_lossy().into_owned())
             .unwrap_or_default(),
         file: file.to_path_buf(),
-        sha256: sha256_hex(text.as_bytes()),
+        sha256: sha256_hex(raw.as_bytes()),
         segments,
         start,
         closed,
@@ -456,8 +505,7 @@ fn too_long(file: &FsPath, path: &Path) -> Result<(), InputError> {
 
 /// Reads a path file (TOML, or CSV by extension).
 pub fn load(file: &FsPath) -> Result<Loaded, InputError> {
-    let text = std::fs::read_to_string(file)
-        .map_err(|e| InputError::whole(file, format!("cannot read: {e}")))?;
+    let text = crate::source::read_text(file)?;
     match file
         .extension()
         .and_then(|e| e.to_str())
@@ -465,6 +513,20 @@ pub fn load(file: &FsPath) -> Result<Loaded, InputError> {
         .as_deref()
     {
         Some("csv") => parse_csv(file, &text),
-        _ => parse_toml(file, &text),
+        Some(_) => parse_toml(file, &text),
+        // Standard input, or a file without an extension: by content.
+        None if looks_like_csv(&text) => parse_csv(file, &text),
+        None => parse_toml(file, &text),
     }
+}
+
+/// True when the first line that is not blank is a row or header of comma-separated values
+/// rather than TOML (no `=`, not a `[table]`).
+fn looks_like_csv(text: &str) -> bool {
+    let first = crate::error::strip_bom(text)
+        .lines()
+        .map(str::trim)
+        .find(|l| !l.is_empty())
+        .unwrap_or("");
+    first.contains(',') && !first.contains('=') && !first.starts_with('[')
 }
