@@ -9,9 +9,12 @@
 #                            qemu (scripts/aarch64.sh), with Rust's aarch64 standard library
 #   chromium, fonts-dejavu-core : the headless browser the HTML report is tested in
 #                            (tests/report_browser.rs), and a font for its screenshots
-#   python3-venv (if python3 has no venv) : the Python package's tests
+#   slurm-wlm, munge       : the single-node Slurm cluster the sharded proof runs on
+#                            (scripts/shards/slurm-local.sh)
+#   python3-venv (if python3 has no venv) : the Python package's tests and the Kubernetes
+#                            manifest's schema check (scripts/shards/validate-kubernetes.sh)
 set -euo pipefail
-packages=(libgmp-dev libmpfr-dev libz3-dev gcc libc6-dev gcc-aarch64-linux-gnu libc6-dev-arm64-cross qemu-user chromium fonts-dejavu-core)
+packages=(libgmp-dev libmpfr-dev libz3-dev gcc libc6-dev gcc-aarch64-linux-gnu libc6-dev-arm64-cross qemu-user chromium fonts-dejavu-core slurm-wlm munge)
 missing=()
 for p in "${packages[@]}"; do
   dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")
