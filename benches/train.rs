@@ -1,7 +1,9 @@
 //! `cargo bench --bench train`: wall time from a fixed seed to a certified 2-6-1 for the
 //! paper's car (target < 60 s), the rounds and counterexamples it took, and the certified
 //! figures reached (the maximal ROA's d-extent, the curvature limits). Median of 3 runs; the
-//! same for the 2-16-16-1 (one run).
+//! same for the 2-16-16-1 (one run); and the ROA objective with a target extent of 0.72 m
+//! (target < 10 min) for the 2-6-1 (3 runs) and the 2-16-16-1 (one run), with the certified
+//! reach of the maximal ROA it stopped at.
 use clfcert::analyze::{Options as AnalyzeOptions, analyze};
 use clfcert::conditions::Setup;
 use clfcert::train::{Options, train};
@@ -12,17 +14,23 @@ use std::time::Instant;
 fn main() {
     let root = Path::new(env!("CARGO_MANIFEST_DIR"));
     let car = load_vehicle(&root.join("certificates/paper_car.toml")).unwrap();
-    for (hidden, reps) in [(vec![6], 3), (vec![16, 16], 1)] {
+    for (hidden, reps, extent) in [
+        (vec![6], 3, None),
+        (vec![16, 16], 1, None),
+        (vec![6], 3, Some(0.72)),
+        (vec![16, 16], 1, Some(0.72)),
+    ] {
         let mut times = Vec::new();
         let mut last = None;
         for _ in 0..reps {
             let t = Instant::now();
             let r = train(
                 &car,
-                &Options {
+                &roa_options(Options {
                     hidden: hidden.clone(),
+                    extent,
                     ..Options::default()
-                },
+                }),
                 &mut |_| {},
             )
             .unwrap();
@@ -37,8 +45,11 @@ fn main() {
             .map(|x| x.counterexamples + x.open_boxes + x.scan)
             .sum();
         println!(
-            "train {:?}: median {:.2} s (min {:.2}, max {:.2}, {} runs) to {}; {} rounds, {} points added",
+            "train {:?}{}: median {:.2} s (min {:.2}, max {:.2}, {} runs) to {}; {} rounds, {} points added",
             hidden,
+            extent.map_or(String::new(), |t| format!(
+                " --objective roa --target-extent {t}"
+            )),
             times[times.len() / 2],
             times[0],
             times[times.len() - 1],
@@ -55,8 +66,8 @@ fn main() {
         let a = analyze(&setup, &AnalyzeOptions::default()).analysis;
         if let Some(roa) = &a.roa {
             println!(
-                "  maximal ROA d-extent (certified outer): [{:.4}, {:.4}] m",
-                roa.d.outer[0], roa.d.outer[1]
+                "  maximal ROA d-extent: outer [{:.4}, {:.4}] m, reach (points proved inside) [{:.4}, {:.4}] m",
+                roa.d.outer[0], roa.d.outer[1], roa.d.inner[0], roa.d.inner[1]
             );
         }
         let c = &a.curvature_limit;
@@ -68,4 +79,12 @@ fn main() {
             lo(&c.direct.a)
         );
     }
+}
+
+/// What `clfcert train --objective roa` adds to the options: the β_in/β* term.
+fn roa_options(mut o: Options) -> Options {
+    if o.extent.is_some() {
+        o.weights.roa = 0.2;
+    }
+    o
 }

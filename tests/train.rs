@@ -1,6 +1,7 @@
 //! `train`: a short run from a fixed seed reaches a certified 2-6-1; a budget that is too
 //! small ends "not certified" (exit 2, and the written certificate says so); the ONNX and
-//! JSON written are the same network; runs are reproducible.
+//! JSON written are the same network; runs are reproducible; the ROA objective with a
+//! target extent writes, bit for bit, the shipped model whose certified ROA reaches it.
 mod common;
 
 use clfcert::conditions::Setup;
@@ -177,6 +178,9 @@ fn shipped_trained_models_hold_on_a_dense_grid() {
         ("trained_2x6", "trained_2x6.toml"),
         ("trained_2x16x16", "trained_2x16x16.toml"),
         ("trained_2x6_k04", "trained_2x6_k04.toml"),
+        ("trained_roa_2x6", "trained_roa_2x6.toml"),
+        ("trained_roa_2x16x16", "trained_roa_2x16x16.toml"),
+        ("trained_roa_2x6_r12", "trained_roa_2x6_r12.toml"),
     ] {
         let m = common::shipped(&format!("{stem}.json"));
         let p = load_vehicle(&common::path(&format!("certificates/{vehicle}"))).unwrap();
@@ -247,4 +251,116 @@ fn bad_train_arguments_are_refused_before_training() {
     let out = run(&["--vehicle", "/nonexistent.toml", "--out", "/tmp/x"]);
     assert_eq!(out.status.code(), Some(65));
     assert!(String::from_utf8_lossy(&out.stderr).contains("nonexistent.toml"));
+}
+
+/// The ROA objective (issue: beat the paper's 0.66 m): the documented command trains, in
+/// seconds, exactly the shipped model (same bytes), and the written certificate audits.
+#[test]
+fn the_roa_objective_trains_the_shipped_model_reaching_its_target() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("roa");
+    let o = common::clfcert(&[
+        "train",
+        "--vehicle",
+        common::path("certificates/paper_car.toml")
+            .to_str()
+            .unwrap(),
+        "--hidden",
+        "6",
+        "--objective",
+        "roa",
+        "--target-extent",
+        "0.72",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    let stderr = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(0), "{stderr}");
+    assert!(stderr.contains("certified ROA reaches d in"), "{stderr}");
+    let written = std::fs::read(dir.path().join("roa.json")).unwrap();
+    let shipped = std::fs::read(common::path("certificates/trained_roa_2x6.json")).unwrap();
+    assert!(
+        written == shipped,
+        "the command no longer reproduces the shipped model"
+    );
+    let f = |e: &str| {
+        dir.path()
+            .join(format!("roa.{e}"))
+            .to_str()
+            .unwrap()
+            .to_string()
+    };
+    let audit = common::clfcert(&[
+        "audit",
+        &f("cert.json"),
+        "--model",
+        &f("json"),
+        "--vehicle",
+        &f("toml"),
+        "-q",
+    ]);
+    assert_eq!(
+        audit.status.code(),
+        Some(0),
+        "{}",
+        String::from_utf8_lossy(&audit.stdout)
+    );
+}
+
+/// The shipped ROA models: `analyze` reproduces the certified reach of their maximal ROA on
+/// both sides of the path (points proved inside S_c), beyond the paper's 0.66 m.
+#[test]
+fn shipped_roa_models_reach_their_targets() {
+    for (stem, target) in [
+        ("trained_roa_2x6", 0.72),
+        ("trained_roa_2x16x16", 0.72),
+        ("trained_roa_2x6_r12", 1.0),
+    ] {
+        let o = common::clfcert(&[
+            "analyze",
+            common::path(&format!("certificates/{stem}.json"))
+                .to_str()
+                .unwrap(),
+            "--vehicle",
+            common::path(&format!("certificates/{stem}.toml"))
+                .to_str()
+                .unwrap(),
+            "--no-disturbance",
+            "--json",
+            "-q",
+        ]);
+        assert_eq!(o.status.code(), Some(0), "{stem}");
+        let a: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+        let inner = &a["roa"]["d"]["inner"];
+        let (neg, pos) = (inner[0].as_f64().unwrap(), inner[1].as_f64().unwrap());
+        assert!(
+            -neg >= target && pos >= target,
+            "{stem}: d in [{neg}, {pos}]"
+        );
+    }
+}
+
+#[test]
+fn target_extent_arguments_are_checked() {
+    let car = common::path("certificates/paper_car.toml");
+    let car = car.to_str().unwrap();
+    let run = |extra: &[&str]| {
+        let mut args = vec!["train", "--vehicle", car, "--out", "/tmp/clfcert-never"];
+        args.extend_from_slice(extra);
+        common::clfcert(&args)
+    };
+    let o = run(&["--target-extent", "0.7"]);
+    assert_eq!(o.status.code(), Some(64));
+    assert!(String::from_utf8_lossy(&o.stderr).contains("--objective roa"));
+    let o = run(&["--objective", "roa", "--target-extent", "0.8"]);
+    assert_eq!(o.status.code(), Some(64));
+    assert!(String::from_utf8_lossy(&o.stderr).contains("r_out"));
+    // --r-out is validated like the vehicle file's r_out.
+    let o = run(&["--r-out", "0.1"]);
+    assert_eq!(o.status.code(), Some(65));
+    assert!(
+        String::from_utf8_lossy(&o.stderr).contains("--r-out"),
+        "{}",
+        String::from_utf8_lossy(&o.stderr)
+    );
 }

@@ -29,9 +29,18 @@ pub struct Args {
     /// Hidden layer widths, comma-separated (tanh).
     #[arg(long, default_value = "6", value_delimiter = ',')]
     pub hidden: Vec<usize>,
-    /// `risk`: the Lyapunov-risk objective; `roa`: also maximise β* relative to β_in.
+    /// `risk`: the Lyapunov-risk objective; `roa`: also maximise β* relative to β_in (with
+    /// --target-extent: train for a certified ROA reaching that far in d).
     #[arg(long, default_value = "risk", value_parser = ["risk", "roa"])]
     pub objective: String,
+    /// With `--objective roa`: the d-extent (m) the certified maximal ROA must reach on both
+    /// sides; training goes on until `analyze` certifies it or the budget runs out, and the
+    /// best certified model is written (docs/train.md).
+    #[arg(long, value_name = "M")]
+    pub target_extent: Option<f64>,
+    /// The outer radius of the Lyapunov region A (overrides the vehicle file's r_out).
+    #[arg(long, value_name = "R")]
+    pub r_out: Option<f64>,
     /// `linear`: also learn the linear law u = k·x (from the LQR gain), proved with
     /// controller_bound and controller_decrease, and stored in the JSON model.
     #[arg(long, default_value = "none", value_parser = ["none", "linear"])]
@@ -66,8 +75,12 @@ fn round_line(r: &Round) -> String {
             None => format!("{n} {v}"),
         })
         .collect();
+    let reach = match r.reach {
+        Some(x) => format!("; certified ROA reaches d in [-{:.4}, {:.4}]", x[0], x[1]),
+        None => String::new(),
+    };
     format!(
-        "round {:2}: loss {:.4e} (decrease {:.2e}, positivity {:.2e}, closed loop {:.2e}, levels {:.2e}), {} violating samples; {}; {} boxes; added {} counterexamples, {} open-box centres, {} scan points ({:.1} s)",
+        "round {:2}: loss {:.4e} (decrease {:.2e}, positivity {:.2e}, closed loop {:.2e}, levels {:.2e}), {} violating samples; {}; {} boxes; added {} counterexamples, {} open-box centres, {} scan points{reach} ({:.1} s)",
         r.round,
         r.loss,
         r.parts[0],
@@ -87,8 +100,23 @@ fn round_line(r: &Round) -> String {
 pub fn run(a: Args) -> anyhow::Result<i32> {
     let params = inputs::params(&Inputs {
         vehicle: a.vehicle.clone(),
-        overrides: Default::default(),
+        overrides: inputs::Overrides {
+            r_out: a.r_out,
+            ..Default::default()
+        },
     })?;
+    if let Some(t) = a.target_extent {
+        if a.objective != "roa" {
+            return Err(Error::Usage("--target-extent needs --objective roa".into()).into());
+        }
+        if !(t > 0.0 && t < params.r_out) {
+            return Err(Error::Usage(format!(
+                "--target-extent {t}: must be in (0, r_out = {}): the ROA lies inside A's outer circle",
+                params.r_out
+            ))
+            .into());
+        }
+    }
     if params.r_in <= 0.0 {
         return Err(Error::Usage(format!(
             "{}: r_in = 0: no CLF decreases at the origin itself, so training needs r_in > 0 \
@@ -133,6 +161,7 @@ pub fn run(a: Args) -> anyhow::Result<i32> {
         learning_rate: a.learning_rate,
         timeout: Duration::from_secs_f64(a.timeout),
         controller: a.controller == "linear",
+        extent: a.target_extent,
         ..Options::default()
     };
     if a.objective == "roa" {
@@ -201,8 +230,15 @@ pub fn run(a: Args) -> anyhow::Result<i32> {
         Some(c) => format!("trained law u = {:.6} d + {:.6} theta", c.k[0], c.k[1]),
         None => "no linear law (the exists-u decrease form)".into(),
     };
+    let mut objective = format!("objective {}", a.objective);
+    if let Some(t) = a.target_extent {
+        objective += &format!(", target ROA reach {t} m in d");
+    }
+    if let Some(r) = a.r_out {
+        objective += &format!(", r_out = {r} m (--r-out)");
+    }
     let summary = format!(
-        "clfcert train: {} for {}\nseed {}, {} rounds, {:.1} s; LQR start u = -({:.4} d + {:.4} theta); {law}\ncertificate verdict: {}\n{}\n\n{}",
+        "clfcert train: {} for {}\n{objective}\nseed {}, {} rounds, {:.1} s; LQR start u = -({:.4} d + {:.4} theta); {law}\ncertificate verdict: {}\n{}\n\n{}",
         trained.network.describe(),
         a.vehicle.display(),
         a.seed,

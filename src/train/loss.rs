@@ -9,7 +9,11 @@
 //!   outer circle, c = [`LEVEL`] (β_in < c < β*, the `roa` condition; c also fixes V's scale);
 //! - origin: V(0)²;
 //! - shaping: w_s (V(x) − q(x))² towards the LQR quadratic q (a start, weighted lightly);
-//! - optional ROA objective: w_roa · max_inner V / min_outer V (β_in relative to β*).
+//! - optional ROA objective: w_roa · max_inner V / min_outer V (β_in relative to β*);
+//! - optional fill term (the ROA objective with a target extent): w_fill · mean over a
+//!   circle of radius ρ of relu(V(x) − (1 − μ_f) min_outer V), which pushes the sublevel set
+//!   at β* = min V on the outer circle out to contain that circle, so the maximal ROA
+//!   reaches ρ in every direction.
 //!
 //! Margins μ make the float optimum land strictly inside the conditions, where the interval
 //! prover can close boxes. The loss is a training device only: nothing it computes is
@@ -28,7 +32,12 @@ pub struct Weights {
     pub roa: f64,
     /// Weight of the prover's points against the whole sample of A.
     pub hard: f64,
+    /// Weight of the fill term (0: off).
+    pub fill: f64,
 }
+
+/// The fill term's margin μ_f: V on the fill circle is pushed below (1 − μ_f) β*.
+pub const MU_FILL: f64 = 0.02;
 
 impl Default for Weights {
     fn default() -> Self {
@@ -40,6 +49,7 @@ impl Default for Weights {
             shaping: 0.1,
             roa: 0.0,
             hard: 1.0,
+            fill: 0.0,
         }
     }
 }
@@ -65,6 +75,8 @@ pub struct Samples {
     pub hard: Vec<[f64; 2]>,
     pub inner: Vec<[f64; 2]>,
     pub outer: Vec<[f64; 2]>,
+    /// Points the ROA should contain (the fill circle; empty without a target extent).
+    pub fill: Vec<[f64; 2]>,
 }
 
 /// The parts of the loss (for the round report).
@@ -78,6 +90,7 @@ pub struct Parts {
     pub origin: f64,
     pub shaping: f64,
     pub roa: f64,
+    pub fill: f64,
     /// Samples of A violating decrease or positivity (without margins).
     pub violations: usize,
 }
@@ -91,6 +104,7 @@ impl Parts {
             + self.origin
             + self.shaping
             + self.roa
+            + self.fill
     }
 }
 
@@ -244,6 +258,27 @@ pub fn loss(
             push(xin, w.roa / vout, &mut grad);
             push(xout, -w.roa * vin / (vout * vout), &mut grad);
         }
+        if w.fill > 0.0 && !s.fill.is_empty() {
+            // relu(V(x) − (1 − μ_f) V(x_out)) averaged over the fill circle, x_out the
+            // outer sample with the smallest V (β*'s float estimate).
+            let k = s.fill.len() as f64;
+            let edge = (1.0 - MU_FILL) * vout;
+            let mut out_bar = 0.0;
+            let mut ftape = Tape::default();
+            for &x in &s.fill {
+                let v = m.forward(x, &mut ftape).v;
+                if v > edge {
+                    parts.fill += w.fill * (v - edge) / k;
+                    out_bar -= w.fill * (1.0 - MU_FILL) / k;
+                    if let Some(g) = grad.as_deref_mut() {
+                        m.backward(&ftape, w.fill / k, [0.0, 0.0], g);
+                    }
+                }
+            }
+            if out_bar != 0.0 {
+                push(xout, out_bar, &mut grad);
+            }
+        }
     }
     let o = m.forward([0.0, 0.0], &mut tape);
     parts.origin = w.origin * o.v * o.v;
@@ -272,6 +307,7 @@ mod tests {
         let w = Weights {
             roa: 0.1,
             shaping: 0.1,
+            fill: 0.3,
             ..Weights::default()
         };
         let pts = |n: usize, r0: f64, r1: f64, rng: &mut Rng| -> Vec<[f64; 2]> {
@@ -288,11 +324,15 @@ mod tests {
             hard: pts(7, 0.2, 0.8, &mut rng),
             inner: pts(10, 0.0, 0.2, &mut rng),
             outer: pts(10, 0.8, 0.8, &mut rng),
+            fill: pts(12, 0.7, 0.7, &mut rng),
         };
         let ctrl = Some([-0.6, -0.5]);
         let mut g = vec![0.0; m.params.len()];
         let mut gk = [0.0; 2];
-        loss(&m, &plant, &w, &s, ctrl, Some(&mut g), Some(&mut gk));
+        let parts = loss(&m, &plant, &w, &s, ctrl, Some(&mut g), Some(&mut gk));
+        // The fill term is active (the random network's V on the fill circle exceeds
+        // 0.98 min V on the outer one at some point), so its gradient is checked too.
+        assert!(parts.fill > 0.0, "{parts:?}");
         let total = |m: &Mlp, k: Option<[f64; 2]>| loss(m, &plant, &w, &s, k, None, None).total();
         for i in 0..2 {
             let h = 1e-7;

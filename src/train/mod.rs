@@ -14,6 +14,7 @@
 pub mod loss;
 pub mod lqr;
 pub mod mlp;
+pub mod roa;
 
 use crate::bnb::{Budget, Silent};
 use crate::certify::{Options as CertifyOptions, Outcome, certify};
@@ -53,6 +54,9 @@ pub struct Options {
     /// Also train a linear law u = k·x (from the LQR gain), with closed-loop decrease in
     /// the objective and the controller conditions in the proof.
     pub controller: bool,
+    /// The ROA objective's target d-extent (m): round shaping, the fill term, and training
+    /// until the certified maximal ROA reaches it on both sides ([`roa`]).
+    pub extent: Option<f64>,
 }
 
 impl Default for Options {
@@ -68,6 +72,7 @@ impl Default for Options {
             timeout: Duration::from_secs(600),
             prover_boxes: 400_000,
             controller: false,
+            extent: None,
         }
     }
 }
@@ -89,6 +94,9 @@ pub struct Round {
     pub counterexamples: usize,
     pub open_boxes: usize,
     pub scan: usize,
+    /// With a target extent: the certified reach of the maximal ROA in d, [−, +] side (m),
+    /// of a certified round.
+    pub reach: Option<[f64; 2]>,
     pub seconds: f64,
 }
 
@@ -146,13 +154,19 @@ fn in_region(x: [f64; 2], p: &Params) -> bool {
 }
 
 /// The plant constants of the loss for `p` (T/L at the largest wheelbase, the curvature
-/// ends) and the LQR at the nominal speed and wheelbase.
-fn plant(p: &Params) -> Option<(Plant, lqr::Lqr)> {
+/// ends) and the LQR at the nominal speed and wheelbase. The shaping quadratic is the LQR's,
+/// or with `round` the nearly round one of [`roa::round_quadratic`].
+fn plant(p: &Params, round: bool) -> Option<(Plant, lqr::Lqr)> {
     let v = 0.5 * (p.speed.lo + p.speed.hi);
     let l = 0.5 * (p.wheelbase.lo + p.wheelbase.hi);
     let q = lqr::lqr(v, l, [1.0, 1.0], 1.0)?;
+    let shape = if round {
+        roa::round_quadratic(q.p)
+    } else {
+        q.p
+    };
     // Scale xᵀPx to 1 at its smallest on the outer circle.
-    let (a, b, c) = (q.p[0][0], q.p[0][1], q.p[1][1]);
+    let (a, b, c) = (shape[0][0], shape[0][1], shape[1][1]);
     let lam_min = 0.5 * (a + c) - (0.25 * (a - c) * (a - c) + b * b).sqrt();
     let s = 1.0 / (lam_min * p.r_out * p.r_out);
     let pl = Plant {
@@ -191,7 +205,8 @@ pub fn train(p: &Params, o: &Options, report: &mut dyn FnMut(&Round)) -> Result<
     let deadline = start
         .checked_add(o.timeout)
         .ok_or("the timeout is too large for this platform's clock")?;
-    let (plant, lqr) = plant(p).ok_or("the LQR of the linearised model has no solution")?;
+    let (plant, lqr) =
+        plant(p, o.extent.is_some()).ok_or("the LQR of the linearised model has no solution")?;
     let mut rng = Rng::new(o.seed);
     let mut m = Mlp::new(&o.hidden, &mut rng);
     let mut s = Samples {
@@ -205,7 +220,17 @@ pub fn train(p: &Params, o: &Options, report: &mut dyn FnMut(&Round)) -> Result<
         outer: (0..300)
             .map(|_| annulus_point(&mut rng, p.r_out, p.r_out))
             .collect(),
+        fill: match o.extent {
+            Some(t) => roa::fill_circle(&mut rng, roa::fill_radius(t, p.r_out), 300),
+            None => Vec::new(),
+        },
     };
+    let mut weights = o.weights;
+    if o.extent.is_some() {
+        weights.fill = roa::FILL_WEIGHT;
+    }
+    // With a target extent: the certified network with the largest reach so far.
+    let mut best: Option<(f64, Network, Outcome)> = None;
     // The LQR start: fit V to the scaled quadratic.
     let fit = Weights {
         mu_d: f64::NEG_INFINITY,
@@ -215,6 +240,7 @@ pub fn train(p: &Params, o: &Options, report: &mut dyn FnMut(&Round)) -> Result<
         shaping: 1.0,
         roa: 0.0,
         hard: 0.0,
+        fill: 0.0,
     };
     fit_steps(&mut m, &plant, &fit, &s, 1500, o.learning_rate);
     // The linear law starts at the LQR gain (u = −Kx), kept inside the steering bound:
@@ -243,15 +269,7 @@ pub fn train(p: &Params, o: &Options, report: &mut dyn FnMut(&Round)) -> Result<
         for _ in 0..o.epochs {
             grad.iter_mut().for_each(|g| *g = 0.0);
             let mut gk = [0.0; 2];
-            parts = loss::loss(
-                &m,
-                &plant,
-                &o.weights,
-                &s,
-                k,
-                Some(&mut grad),
-                Some(&mut gk),
-            );
+            parts = loss::loss(&m, &plant, &weights, &s, k, Some(&mut grad), Some(&mut gk));
             adam.step(&mut m.params, &grad, o.learning_rate);
             if let Some(k) = k.as_mut() {
                 adam_k.step(k, &gk, o.learning_rate);
@@ -326,7 +344,7 @@ pub fn train(p: &Params, o: &Options, report: &mut dyn FnMut(&Round)) -> Result<
                         }
                     }
                 }
-                let bad = (d + 0.5 * o.weights.mu_d).max(0.5 * o.weights.mu_p - out.v);
+                let bad = (d + 0.5 * weights.mu_d).max(0.5 * weights.mu_p - out.v);
                 if bad > 0.0 {
                     worst.push((bad, x));
                 }
@@ -351,6 +369,25 @@ pub fn train(p: &Params, o: &Options, report: &mut dyn FnMut(&Round)) -> Result<
         }
         s.inner.extend(new_inner);
         s.outer.extend(new_outer);
+        let reach = match o.extent {
+            Some(_) if certified => {
+                roa::certified_reach(&net, p, k.map(|k| LinearController { k }), deadline)
+            }
+            _ => None,
+        };
+        let reached = match (o.extent, reach) {
+            (None, _) => certified,
+            (Some(t), Some(r)) => roa::worse_side(r) >= t,
+            (Some(_), None) => false,
+        };
+        if let Some(r) = reach {
+            if best.as_ref().is_none_or(|b| roa::worse_side(r) > b.0) {
+                best = Some((roa::worse_side(r), net.clone(), outcome.clone()));
+            }
+            if !reached {
+                weights.fill = roa::grow(weights.fill);
+            }
+        }
         let r = Round {
             round,
             loss: parts.total(),
@@ -376,17 +413,23 @@ pub fn train(p: &Params, o: &Options, report: &mut dyn FnMut(&Round)) -> Result<
             counterexamples: added.0,
             open_boxes: added.1,
             scan: added.2,
+            reach,
             seconds: t0.elapsed().as_secs_f64(),
         };
         report(&r);
         rounds.push(r);
-        let stop = certified || Instant::now() >= deadline;
+        let stop = reached || Instant::now() >= deadline;
         last = Some((net, outcome, certified));
         if stop {
             break;
         }
     }
-    // The last round's network and proof (with no round at all: the LQR start, proved).
+    // With a target extent, the best certified network (the last one may not be);
+    // otherwise the last round's network and proof (with no round at all: the LQR start,
+    // proved).
+    if let Some((_, net, outcome)) = best {
+        last = Some((net, outcome, true));
+    }
     let (network, outcome, certified) = match last {
         Some(x) => x,
         None => {
