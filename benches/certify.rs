@@ -37,6 +37,15 @@ fn main() {
         "clfcert certify, whole process, {} cores",
         std::thread::available_parallelism().map_or(1, |n| n.get())
     );
+    // The floor of every whole-process figure: start-up (dynamic loading of libz3,
+    // libstdc++, MPFR; argument parsing) with no work.
+    let start = stats((0..31).map(|_| run(&["--version"]).0).collect());
+    println!(
+        "process start (clfcert --version): median {:.2}ms (min {:.2}, max {:.2})",
+        start.0 * 1e3,
+        start.1 * 1e3,
+        start.2 * 1e3
+    );
     println!(
         "{:<10} {:<28} {:>10} {:>10} {:>10} {:>8} {:>8}",
         "model", "conditions", "median", "min", "max", "boxes", "leaves"
