@@ -35,17 +35,27 @@ fn the_shipped_certificates_pass_the_gate() {
 fn tampered_unlisted_and_unreadable_fail_naming_the_file() {
     let dir = tempfile::tempdir().unwrap();
     copy_dir(&common::path("certificates"), dir.path());
-    // Drop the slow 2-64-64-1 from the copy (it is checked above).
+    // Drop the slow big models from the copy (they are checked above): their manifest
+    // entries and every file of theirs.
+    let slow = [
+        "paper_car_2x64x64",
+        "trained_2x64x64x64",
+        "trained_2x128x128",
+    ];
     let manifest = std::fs::read_to_string(dir.path().join("manifest.toml")).unwrap();
     let entries: Vec<&str> = manifest.split("[[model]]").collect();
     let kept: Vec<&str> = entries
         .iter()
         .copied()
-        .filter(|e| !e.contains("2x64x64"))
+        .filter(|e| !slow.iter().any(|s| e.contains(&format!("\"{s}.json\""))))
         .collect();
     std::fs::write(dir.path().join("manifest.toml"), kept.join("[[model]]")).unwrap();
-    for f in ["paper_car_2x64x64.json", "paper_car_2x64x64.onnx"] {
-        std::fs::remove_file(dir.path().join(f)).unwrap();
+    for f in std::fs::read_dir(dir.path()).unwrap() {
+        let f = f.unwrap().path();
+        let name = f.file_name().unwrap().to_str().unwrap().to_string();
+        if slow.iter().any(|s| name.starts_with(&format!("{s}."))) {
+            std::fs::remove_file(&f).unwrap();
+        }
     }
     assert!(gate(dir.path()).unwrap().ok);
     // A weight changed in the last digit: the hash no longer matches.

@@ -182,6 +182,7 @@ fn shipped_trained_models_hold_on_a_dense_grid() {
         ("trained_roa_2x16x16", "trained_roa_2x16x16.toml"),
         ("trained_roa_2x6_r12", "trained_roa_2x6_r12.toml"),
         ("trained_2x64x64x64", "trained_2x64x64x64.toml"),
+        ("trained_2x128x128", "trained_2x128x128.toml"),
     ] {
         let m = common::shipped(&format!("{stem}.json"));
         let p = load_vehicle(&common::path(&format!("certificates/{vehicle}"))).unwrap();
