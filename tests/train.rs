@@ -366,3 +366,39 @@ fn target_extent_arguments_are_checked() {
         String::from_utf8_lossy(&o.stderr)
     );
 }
+
+/// A target the ROA does not reach within the budget ends with exit 2, not 0, and says so
+/// in the JSON (`target_reached: false`). Here (0.79 m, beyond what this car's 2-6-1 reaches
+/// with the fill circle at 0.99 r_out) no round is even certified; which certified round is
+/// kept when some are is `train::roa::tests::the_best_certified_round_is_kept`.
+#[test]
+fn an_unreached_target_extent_ends_with_status_2() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("short");
+    let o = common::clfcert(&[
+        "train",
+        "--vehicle",
+        common::path("certificates/paper_car.toml")
+            .to_str()
+            .unwrap(),
+        "--objective",
+        "roa",
+        "--target-extent",
+        "0.79",
+        "--rounds",
+        "3",
+        "--out",
+        out.to_str().unwrap(),
+        "--json",
+    ]);
+    assert_eq!(
+        o.status.code(),
+        Some(2),
+        "{}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+    let j: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    assert_eq!(j["target_reached"], false, "{j}");
+    // The verdict is the written certificate's, whatever it is; a reach only with one.
+    assert_eq!(j["reach"].is_null(), j["verdict"] != "certified", "{j}");
+}

@@ -3,7 +3,8 @@
 //! NAME.json, NAME.onnx (float64, the same weights), NAME.toml (the vehicle file),
 //! NAME.cert.json (the certificate, with the analyze figures) and NAME.summary.txt.
 //! Exit 0 when the written model is certified, 2 when the budget ran out first (the files
-//! are still written, with the honest verdict), 65 on bad input.
+//! are still written, with the honest verdict) or, with `--target-extent`, when the written
+//! (best certified) model's ROA falls short of the target; 65 on bad input.
 
 use super::inputs::{self, Inputs};
 use super::view::View;
@@ -277,7 +278,13 @@ pub fn run(a: Args) -> anyhow::Result<i32> {
     write_atomic(&file("cert.json"), cert.to_json().as_bytes())?;
     write_atomic(&file("summary.txt"), summary.as_bytes())?;
     // The verdict is the written certificate's: the proof of exactly the bytes written.
+    // With a target extent, a certified model whose ROA falls short of it is not success.
     let certified = verdict == Verdict::Certified;
+    let reached = a.target_extent.map(|t| {
+        trained
+            .reach
+            .is_some_and(|r| clfcert::train::roa::worse_side(r) >= t)
+    });
     let stem = dir.join(&name).display().to_string();
     let files: Vec<String> = ["json", "onnx", "toml", "cert.json", "summary.txt"]
         .iter()
@@ -289,10 +296,21 @@ pub fn run(a: Args) -> anyhow::Result<i32> {
         "rounds": trained.rounds.len(),
         "seconds": trained.seconds,
         "files": files,
+        "reach": trained.reach,
+        "target_reached": reached,
     });
+    let shortfall = match (reached, trained.reach) {
+        (Some(false), Some(r)) => format!(
+            "; the certified ROA reaches d in [-{:.4}, {:.4}], short of the target {} m (the best certified model is written)",
+            r[0],
+            r[1],
+            a.target_extent.unwrap_or_default()
+        ),
+        _ => String::new(),
+    };
     a.view.print(&out, || {
         format!(
-            "{} {}: {} after {} rounds ({:.1} s); files {stem}.{{json,onnx,toml,cert.json,summary.txt}}\n",
+            "{} {}: {} after {} rounds ({:.1} s){shortfall}; files {stem}.{{json,onnx,toml,cert.json,summary.txt}}\n",
             if certified {
                 "certified"
             } else {
@@ -304,6 +322,7 @@ pub fn run(a: Args) -> anyhow::Result<i32> {
             trained.seconds,
         )
     })?;
+    let certified = certified && reached != Some(false);
     Ok(if certified {
         exit::OK
     } else {

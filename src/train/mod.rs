@@ -112,7 +112,13 @@ pub struct Trained {
     pub lqr: lqr::Lqr,
     /// The trained linear law, when one was asked for.
     pub controller: Option<LinearController>,
+    /// With a target extent: the certified reach of the written network's maximal ROA in
+    /// d ([−, +] side, m); `None` when no round was certified (or none asked).
+    pub reach: Option<[f64; 2]>,
 }
+
+/// A certified round kept by the ROA objective: its network, proof and linear law.
+type Kept = (Network, Outcome, Option<[f64; 2]>);
 
 /// Adam on a parameter vector.
 struct Adam {
@@ -229,8 +235,9 @@ pub fn train(p: &Params, o: &Options, report: &mut dyn FnMut(&Round)) -> Result<
     if o.extent.is_some() {
         weights.fill = roa::FILL_WEIGHT;
     }
-    // With a target extent: the certified network with the largest reach so far.
-    let mut best: Option<(f64, Network, Outcome)> = None;
+    // With a target extent: the certified network with the largest reach so far, its
+    // proof, its reach and its linear law.
+    let mut best: Option<([f64; 2], Kept)> = None;
     // The LQR start: fit V to the scaled quadratic.
     let fit = Weights {
         mu_d: f64::NEG_INFINITY,
@@ -381,9 +388,7 @@ pub fn train(p: &Params, o: &Options, report: &mut dyn FnMut(&Round)) -> Result<
             (Some(_), None) => false,
         };
         if let Some(r) = reach {
-            if best.as_ref().is_none_or(|b| roa::worse_side(r) > b.0) {
-                best = Some((roa::worse_side(r), net.clone(), outcome.clone()));
-            }
+            roa::keep_better(&mut best, r, || (net.clone(), outcome.clone(), k));
             if !reached {
                 weights.fill = roa::grow(weights.fill);
             }
@@ -427,8 +432,11 @@ pub fn train(p: &Params, o: &Options, report: &mut dyn FnMut(&Round)) -> Result<
     // With a target extent, the best certified network (the last one may not be);
     // otherwise the last round's network and proof (with no round at all: the LQR start,
     // proved).
-    if let Some((_, net, outcome)) = best {
+    let mut reach = None;
+    if let Some((r, (net, outcome, gain))) = best {
         last = Some((net, outcome, true));
+        reach = Some(r);
+        k = gain;
     }
     let (network, outcome, certified) = match last {
         Some(x) => x,
@@ -450,6 +458,7 @@ pub fn train(p: &Params, o: &Options, report: &mut dyn FnMut(&Round)) -> Result<
         seconds: start.elapsed().as_secs_f64(),
         lqr,
         controller: k.map(|k| LinearController { k }),
+        reach,
     })
 }
 

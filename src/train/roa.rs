@@ -90,6 +90,17 @@ pub fn worse_side(reach: [f64; 2]) -> f64 {
     reach[0].min(reach[1])
 }
 
+/// Keeps the certified round whose reach has the larger smaller side: replaces `best` by
+/// `(reach, make())` when `reach` is strictly better (the earlier round wins a tie).
+pub fn keep_better<T>(best: &mut Option<([f64; 2], T)>, reach: [f64; 2], make: impl FnOnce() -> T) {
+    if best
+        .as_ref()
+        .is_none_or(|b| worse_side(reach) > worse_side(b.0))
+    {
+        *best = Some((reach, make()));
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -106,6 +117,25 @@ mod tests {
         assert_eq!(grow(1.0), 2.0);
         assert_eq!(grow(60.0), FILL_MAX);
         assert_eq!(worse_side([0.75, 0.73]), 0.73);
+    }
+
+    #[test]
+    fn the_best_certified_round_is_kept() {
+        let mut best = None;
+        for (round, reach) in [
+            [0.70, 0.60],
+            [0.50, 0.90],
+            [0.65, 0.66],
+            [0.66, 0.65],
+            [0.2, 0.3],
+        ]
+        .into_iter()
+        .enumerate()
+        {
+            keep_better(&mut best, reach, || round);
+        }
+        // Round 2 ([0.65, 0.66]): its smaller side 0.65 beats 0.60 and 0.50; round 3 ties.
+        assert_eq!(best, Some(([0.65, 0.66], 2)));
     }
 
     /// The claim of the module doc: q is a CLF of the kinematic model on the paper's annulus
