@@ -26,11 +26,17 @@ fn main() {
             let t = Instant::now();
             let r = train(
                 &car,
-                &roa_options(Options {
-                    hidden: hidden.clone(),
-                    extent,
-                    ..Options::default()
-                }),
+                &{
+                    let o = Options {
+                        hidden: hidden.clone(),
+                        ..Options::default()
+                    };
+                    if extent.is_some() {
+                        o.roa_objective(extent)
+                    } else {
+                        o
+                    }
+                },
                 &mut |_| {},
             )
             .unwrap();
@@ -79,12 +85,4 @@ fn main() {
             lo(&c.direct.a)
         );
     }
-}
-
-/// What `clfcert train --objective roa` adds to the options: the β_in/β* term.
-fn roa_options(mut o: Options) -> Options {
-    if o.extent.is_some() {
-        o.weights.roa = 0.2;
-    }
-    o
 }

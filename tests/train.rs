@@ -65,11 +65,11 @@ fn a_short_run_from_a_fixed_seed_is_certified_and_reproducible() {
 #[test]
 fn counterexamples_feed_the_next_round() {
     let car = load_vehicle(&common::path("certificates/paper_car_k04.toml")).unwrap();
-    let mut opts = Options {
+    let opts = Options {
         timeout: Duration::from_secs(120),
         ..Options::default()
-    };
-    opts.weights.roa = 0.2;
+    }
+    .roa_objective(None);
     let r = train(&car, &opts, &mut |_| {}).unwrap();
     assert!(r.certified);
     assert!(r.rounds.len() > 1, "{:?}", r.rounds);
@@ -255,27 +255,33 @@ fn bad_train_arguments_are_refused_before_training() {
     assert!(String::from_utf8_lossy(&out.stderr).contains("nonexistent.toml"));
 }
 
+/// `clfcert train` for the paper's car with the ROA objective, writing `dir/NAME.*`.
+fn train_roa(dir: &std::path::Path, name: &str, extra: &[&str]) -> std::process::Output {
+    let car = common::path("certificates/paper_car.toml");
+    let out = dir.join(name);
+    let mut args = vec![
+        "train",
+        "--vehicle",
+        car.to_str().unwrap(),
+        "--objective",
+        "roa",
+        "--out",
+        out.to_str().unwrap(),
+    ];
+    args.extend_from_slice(extra);
+    common::clfcert(&args)
+}
+
 /// The ROA objective (issue: beat the paper's 0.66 m): the documented command trains, in
 /// seconds, exactly the shipped model (same bytes), and the written certificate audits.
 #[test]
 fn the_roa_objective_trains_the_shipped_model_reaching_its_target() {
     let dir = tempfile::tempdir().unwrap();
-    let out = dir.path().join("roa");
-    let o = common::clfcert(&[
-        "train",
-        "--vehicle",
-        common::path("certificates/paper_car.toml")
-            .to_str()
-            .unwrap(),
-        "--hidden",
-        "6",
-        "--objective",
+    let o = train_roa(
+        dir.path(),
         "roa",
-        "--target-extent",
-        "0.72",
-        "--out",
-        out.to_str().unwrap(),
-    ]);
+        &["--hidden", "6", "--target-extent", "0.72"],
+    );
     let stderr = String::from_utf8_lossy(&o.stderr);
     assert_eq!(o.status.code(), Some(0), "{stderr}");
     assert!(stderr.contains("certified ROA reaches d in"), "{stderr}");
@@ -374,23 +380,11 @@ fn target_extent_arguments_are_checked() {
 #[test]
 fn an_unreached_target_extent_ends_with_status_2() {
     let dir = tempfile::tempdir().unwrap();
-    let out = dir.path().join("short");
-    let o = common::clfcert(&[
-        "train",
-        "--vehicle",
-        common::path("certificates/paper_car.toml")
-            .to_str()
-            .unwrap(),
-        "--objective",
-        "roa",
-        "--target-extent",
-        "0.79",
-        "--rounds",
-        "3",
-        "--out",
-        out.to_str().unwrap(),
-        "--json",
-    ]);
+    let o = train_roa(
+        dir.path(),
+        "short",
+        &["--target-extent", "0.79", "--rounds", "3", "--json"],
+    );
     assert_eq!(
         o.status.code(),
         Some(2),

@@ -162,11 +162,10 @@ pub fn run(a: Args) -> anyhow::Result<i32> {
         learning_rate: a.learning_rate,
         timeout: Duration::from_secs_f64(a.timeout),
         controller: a.controller == "linear",
-        extent: a.target_extent,
         ..Options::default()
     };
     if a.objective == "roa" {
-        opts.weights.roa = 0.2;
+        opts = opts.roa_objective(a.target_extent);
     }
     let quiet = a.view.quiet || a.view.json;
     let deadline = std::time::Instant::now() + opts.timeout;

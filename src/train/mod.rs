@@ -77,6 +77,19 @@ impl Default for Options {
     }
 }
 
+impl Options {
+    /// The ROA objective (`train --objective roa`): the β_in/β* term of the loss, and with
+    /// a target extent the round shaping, the fill term and the reach as stopping rule.
+    pub fn roa_objective(mut self, extent: Option<f64>) -> Options {
+        self.weights.roa = ROA_WEIGHT;
+        self.extent = extent;
+        self
+    }
+}
+
+/// The weight of the β_in/β* term of the ROA objective.
+pub const ROA_WEIGHT: f64 = 0.2;
+
 /// One round, as reported.
 #[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
 pub struct Round {

@@ -22,3 +22,4 @@ pub mod elementary;
 pub mod network;
 pub mod path;
 pub mod region;
+pub mod rng;

@@ -3,26 +3,7 @@
 //! duplicated or spliced ranges, and tokens that parsers of these formats get wrong (special
 //! numbers, brackets, quotes, a BOM, NUL, very long digits).
 
-/// splitmix64: small, fast, and the same everywhere for a seed.
-#[derive(Clone, Debug)]
-pub struct Rng(u64);
-
-impl Rng {
-    pub fn new(seed: u64) -> Rng {
-        Rng(seed)
-    }
-    pub fn next_u64(&mut self) -> u64 {
-        self.0 = self.0.wrapping_add(0x9E37_79B9_7F4A_7C15);
-        let mut z = self.0;
-        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
-        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
-        z ^ (z >> 31)
-    }
-    /// Uniform in 0..n (n > 0).
-    pub fn below(&mut self, n: usize) -> usize {
-        (self.next_u64() % n as u64) as usize
-    }
-}
+pub use clfcert_core::rng::Rng;
 
 const TOKENS: &[&str] = &[
     "nan",
