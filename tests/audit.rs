@@ -219,20 +219,54 @@ fn random_net(seed: u64, act: Activation) -> Network {
     .unwrap()
 }
 
+/// Proves, writes, reads back and audits the certificate of `random_net(seed, act)`.
+fn round_trip(seed: u64, act: Activation) -> (clfcert_check::AuditReport, Vec<ConditionKind>) {
+    let net = random_net(seed, act);
+    let json = clfcert_input::model::to_json(&net, None);
+    let m = parse_model(Path::new("r.json"), json.as_bytes()).unwrap();
+    let setup = Setup::new(m.network.clone(), paper(), None);
+    let opts = Options {
+        budget: clfcert::bnb::Budget {
+            max_boxes: 3000,
+            min_width: 1e-4,
+            deadline: None,
+            ..clfcert::bnb::Budget::default()
+        },
+        ..Options::new(vec![
+            ConditionKind::Decrease,
+            ConditionKind::Positivity,
+            ConditionKind::Roa,
+        ])
+    };
+    let o = certify(&setup, &opts, &clfcert::bnb::Silent);
+    let text = clfcert::certificate::build(&m, &setup, &o).to_json();
+    let back = clfcert_input::certificate::parse_certificate(Path::new("c.json"), &text).unwrap();
+    let refuted = back
+        .conditions
+        .iter()
+        .filter(|c| c.verdict == clfcert_cert::Verdict::Refuted)
+        .map(|c| c.name)
+        .collect();
+    (audit(&back, &Inputs::new(&m, &setup.params, None)), refuted)
+}
+
 proptest! {
     #![proptest_config(ProptestConfig::with_cases(24))]
     #[test]
     fn prove_write_check_round_trips(seed in any::<u64>(), relu in any::<bool>()) {
         let act = if relu { Activation::Relu } else { Activation::Tanh };
-        let net = random_net(seed, act);
-        let json = clfcert_input::model::to_json(&net, None);
-        let m = parse_model(Path::new("r.json"), json.as_bytes()).unwrap();
-        let setup = Setup::new(m.network.clone(), paper(), None);
-        let opts = Options { budget: clfcert::bnb::Budget { max_boxes: 3000, min_width: 1e-4, deadline: None, ..clfcert::bnb::Budget::default() }, ..Options::new(vec![ConditionKind::Decrease, ConditionKind::Positivity, ConditionKind::Roa]) };
-        let o = certify(&setup, &opts, &clfcert::bnb::Silent);
-        let text = clfcert::certificate::build(&m, &setup, &o).to_json();
-        let back = clfcert_input::certificate::parse_certificate(Path::new("c.json"), &text).unwrap();
-        let r = audit(&back, &Inputs::new(&m, &setup.params, None));
+        let (r, _) = round_trip(seed, act);
         prop_assert!(r.valid, "{:?} {:?}", r.problems, r.conditions.iter().flat_map(|c| c.problems.clone()).collect::<Vec<_>>());
     }
+}
+
+/// Regression (2026-12-21): with the checker's fast intervals, which step every result one
+/// ulp outward, a counterexample of this ReLU network where D is exactly 0 was no longer
+/// confirmed D >= 0 (lower bound -4.9e-324). Points are re-checked in inari with MPFR,
+/// exact where the operations are.
+#[test]
+fn regression_a_counterexample_where_d_is_exactly_zero_is_confirmed() {
+    let (r, refuted) = round_trip(1607597795181459129, Activation::Relu);
+    assert!(refuted.contains(&ConditionKind::Decrease), "{refuted:?}");
+    assert!(r.valid, "{:?}", r.conditions);
 }

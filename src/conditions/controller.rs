@@ -8,7 +8,7 @@
 //!   With a disturbance, w_d |V_d| + w_θ |V_θ| is added (natural form over the box, also in
 //!   the mean-value bound, as the checker does).
 
-use super::{Setup, Ws, dist_term, ivx, jet, pad, sin_cos};
+use super::{Setup, Ws, dist_term, ivx, jet, jet_portable, pad, sin_cos};
 use crate::bnb::{Judge, Judgement};
 use crate::interval::{Inari, iv};
 use clfcert_cert::{Box2, Counterexample, LinearController, Method, Shape};
@@ -89,8 +89,37 @@ impl ControllerJudge<'_> {
         best
     }
 
+    /// The largest upper bound of (∇V·f)/v at `p` over the curvature and wheelbase corners,
+    /// in the portable intervals.
+    fn upper_at(&self, p: [f64; 2], ws: &mut Ws) -> f64 {
+        let x = [iv(p[0], p[0]), iv(p[1], p[1])];
+        let j = jet_portable(&self.setup.net, x, Order::Gradient, ws);
+        let (sin_t, cos_t) = sin_cos(x[1]);
+        let fx = Frenet {
+            d: x[0],
+            sin_t,
+            cos_t,
+        };
+        let (_, t) = self.tan_u(&x);
+        let mut best = f64::NEG_INFINITY;
+        for &k in &self.setup.kappas {
+            for l in self.setup.params.wheelbase.endpoints() {
+                let inv = iv(1.0, 1.0) / iv(l, l);
+                let lie = lie_tilde(&mut Inari, &j.g, &fx, k, &t, &inv);
+                best = best.max((lie + dist_term(self.setup.dist, &j.g)).sup());
+            }
+        }
+        best
+    }
+
     pub fn counterexample_at(&self, p: [f64; 2], ws: &mut Ws) -> Option<Counterexample> {
         if !self.shape.contains_point(p) {
+            return None;
+        }
+        // A quick rejection in the portable intervals: both arithmetics enclose the same
+        // real value, so where the portable upper bound is negative at every corner, inari's
+        // lower bound cannot reach 0 (docs/soundness.md §1).
+        if self.upper_at(p, ws) < 0.0 {
             return None;
         }
         let x = [iv(p[0], p[0]), iv(p[1], p[1])];
@@ -158,7 +187,7 @@ impl Judge for ControllerJudge<'_> {
         let j2 = jet(&s.net, x, Order::Hessian, ws);
         let cp = e.center();
         let c = [iv(cp[0], cp[0]), iv(cp[1], cp[1])];
-        let jc = jet(&s.net, c, Order::Gradient, ws);
+        let jc = jet_portable(&s.net, c, Order::Gradient, ws);
         let (st, ct) = sin_cos(x[1]);
         let (_, tau) = self.tan_u(&x);
         let sec2 = iv(1.0, 1.0) + tau.sqr();

@@ -8,7 +8,7 @@
 //!    where V_θ has one sign on E; otherwise sup D̃ ≤ sup g − (T/L)·inf |V_θ| with
 //!    g = V_d sin θ − V_θ φ and inf |V_θ| ≥ |V_θ(c)| − |∇V_θ(E)·(E − c)|.
 
-use super::{Setup, Ws, ivx, jet, pad, sin_cos};
+use super::{Setup, Ws, ivx, jet, jet_portable, pad, sin_cos};
 use crate::bnb::{Judge, Judgement};
 use crate::interval::{Inari, iv};
 use clfcert_cert::{Box2, Counterexample, Method, Shape};
@@ -187,8 +187,13 @@ impl DecreaseJudge<'_> {
     /// D̃ enclosure at a point for curvature κ.
     pub fn at_point(&self, p: [f64; 2], kappa: f64, ws: &mut Ws) -> Interval {
         let x = [iv(p[0], p[0]), iv(p[1], p[1])];
-        let (sin_t, cos_t) = sin_cos(x[1]);
         let j = jet(&self.setup.net, x, Order::Gradient, ws);
+        self.tilde_at(x, &j.g, kappa)
+    }
+
+    /// D̃ at the point x for curvature κ, given ∇V there.
+    fn tilde_at(&self, x: [Interval; 2], g: &[Interval; 2], kappa: f64) -> Interval {
+        let (sin_t, cos_t) = sin_cos(x[1]);
         let fx = Frenet {
             d: x[0],
             sin_t,
@@ -196,7 +201,7 @@ impl DecreaseJudge<'_> {
         };
         decrease_tilde(
             &mut Inari,
-            &j.g,
+            g,
             &fx,
             kappa,
             &self.authority,
@@ -208,6 +213,14 @@ impl DecreaseJudge<'_> {
     /// proved (and V(p) ≤ cap with a cap, V(p) ≥ floor with a floor).
     pub fn counterexample_at(&self, p: [f64; 2], ws: &mut Ws) -> Option<Counterexample> {
         if !self.shape.contains_point(p) {
+            return None;
+        }
+        // A quick rejection in the portable intervals: both arithmetics enclose the same
+        // real D̃, so where the portable upper bound is below `below` for every κ, so is
+        // the true D̃ and inari's lower bound cannot reach `below` (docs/soundness.md §1).
+        let x = [iv(p[0], p[0]), iv(p[1], p[1])];
+        let g = jet_portable(&self.setup.net, x, Order::Gradient, ws).g;
+        if (self.kappas.iter()).all(|&k| self.tilde_at(x, &g, k).sup() < self.below) {
             return None;
         }
         if self.cap.is_some() || self.floor.is_some() {
@@ -295,7 +308,7 @@ impl Judge for DecreaseJudge<'_> {
         let j2 = jet(&s.net, x, Order::Hessian, ws);
         let cp = e.center();
         let c = [iv(cp[0], cp[0]), iv(cp[1], cp[1])];
-        let jc = jet(&s.net, c, Order::Gradient, ws);
+        let jc = jet_portable(&s.net, c, Order::Gradient, ws);
         let mut open = false;
         let mut contrib = [0.0f64; 2];
         for (k, nat) in pending {

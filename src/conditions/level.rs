@@ -5,7 +5,7 @@
 //! V(E) ⊆ V(c) + ∇V(E)·(E − c) (valid for Relu networks too: V is Lipschitz and the
 //! Clarke-sound gradient enclosure contains every generalized gradient on E).
 
-use super::{Setup, Ws, ivx, jet, pad};
+use super::{Setup, Ws, ivx, jet, jet_portable, pad};
 use crate::bnb::{Judge, Judgement};
 use crate::interval::iv;
 use clfcert_cert::{Box2, Counterexample, Method, Shape};
@@ -89,7 +89,7 @@ impl Judge for LevelJudge<'_> {
         }
         let cp = e.center();
         let c = [iv(cp[0], cp[0]), iv(cp[1], cp[1])];
-        let vc = jet(&self.setup.net, c, Order::Value, ws).v;
+        let vc = jet_portable(&self.setup.net, c, Order::Value, ws).v;
         let (ed, et) = (x[0] - c[0], x[1] - c[1]);
         let mvf = vc + nat.g[0] * ed + nat.g[1] * et;
         let best = match self.side {

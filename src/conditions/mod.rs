@@ -15,6 +15,7 @@ pub mod level;
 use crate::interval::{Inari, iv};
 use clfcert_cert::{Box2, Disturbance, LinearController, Params, Shape};
 use clfcert_core::activation::Order;
+use clfcert_core::arith::{Ivl, Portable};
 use clfcert_core::network::{Evaluate, Jet, Workspace};
 use clfcert_input::network::Network;
 use inari::Interval;
@@ -89,14 +90,16 @@ impl Setup {
     }
 }
 
-/// Per-thread scratch: a network workspace.
+/// Per-thread scratch: the network workspaces of the two arithmetics.
 pub struct Ws {
     pub net: Workspace<Interval>,
+    pub portable: Workspace<Ivl>,
 }
 
 impl Ws {
     pub fn new(net: &Network) -> Ws {
         Ws {
+            portable: Workspace::new(net, Ivl::point(0.0)),
             net: Workspace::new(net, iv(0.0, 0.0)),
         }
     }
@@ -113,9 +116,30 @@ pub fn sin_cos(t: Interval) -> (Interval, Interval) {
     (Inari.sin(&t), Inari.cos(&t))
 }
 
-/// Evaluates the network over a box (or point) up to `order`.
+/// Evaluates the network over a box (or point) up to `order`. A box is evaluated in the
+/// portable intervals (round to nearest, one ulp outward: no rounding-mode switch per
+/// operation, which made inari's products most of a proof's time); a point in inari's,
+/// which are exact wherever the operations are (so a D that is exactly 0 at a
+/// counterexample of a piecewise-linear network is refuted, not left inconclusive).
+/// docs/soundness.md §1 argues both.
 pub fn jet(net: &Network, x: [Interval; 2], order: Order, ws: &mut Ws) -> Jet<Interval> {
-    net.eval(&mut Inari, x, order, &mut ws.net)
+    if x[0].is_singleton() && x[1].is_singleton() {
+        return net.eval(&mut Inari, x, order, &mut ws.net);
+    }
+    jet_portable(net, x, order, ws)
+}
+
+/// [`jet`] in the portable intervals even at a point: for the centre of a mean-value form,
+/// where the last ulp never decides a verdict.
+pub fn jet_portable(net: &Network, x: [Interval; 2], order: Order, ws: &mut Ws) -> Jet<Interval> {
+    let xp = [0, 1].map(|i| Ivl::new(x[i].inf(), x[i].sup()));
+    let j = net.eval(&mut Portable, xp, order, &mut ws.portable);
+    let c = |y: Ivl| iv(y.lo, y.hi);
+    Jet {
+        v: c(j.v),
+        g: j.g.map(c),
+        h: j.h.map(c),
+    }
 }
 
 /// Records a bound a hair weaker than computed, so that the independent checker, whose

@@ -1,10 +1,11 @@
 //! The checker's statement of each condition on a box, from docs/math.md, and the check of
 //! one cover: every leaf closed, dropped or (for a partial certificate) left to another part.
 
-use crate::eval::{ONE, Taylor, ZERO, pt, span, taylor};
+use crate::eval::{ONE, Taylor, ZERO, pt, span, taylor, taylor_exact};
 use crate::problem::{Fault, LeafFault, Place, Problem};
 use crate::sets::{Set, covers_square, meets, rebuild};
 use crate::smt::{SmtGoal, SmtReplay};
+use crate::trig::{cos, sin, tan};
 use clfcert_cert::{Cover, Disturbance, Leaf, LinearController, Method, Params, Shard};
 use clfcert_input::network::Network;
 use inari::Interval;
@@ -18,9 +19,9 @@ pub(crate) fn curvature(d: Interval, t: Interval, kappa: f64) -> [Interval; 3] {
     let k = pt(kappa);
     let den = ONE - d * k;
     [
-        k * t.cos() / den,
-        k * k * t.cos() / den.sqr(),
-        -(k * t.sin()) / den,
+        k * cos(t) / den,
+        k * k * cos(t) / den.sqr(),
+        -(k * sin(t)) / den,
     ]
 }
 
@@ -64,6 +65,24 @@ pub(crate) enum Goal<'d> {
     Above(f64),
     /// V ≤ bound (< level).
     Below(f64),
+}
+
+/// V's Taylor data over a box (to second order for the mean-value form) and, for the
+/// mean-value form, the box's centre and V's first-order data there.
+pub(crate) struct Evals {
+    tb: Taylor,
+    centre: Option<([Interval; 2], Taylor)>,
+}
+
+impl Evals {
+    fn new(net: &Network, x: [Interval; 2], mvf: bool) -> Evals {
+        let tb = taylor(net, x, if mvf { 2 } else { 1 });
+        let centre = mvf.then(|| {
+            let cp = [pt(x[0].mid()), pt(x[1].mid())];
+            (cp, taylor(net, cp, 1))
+        });
+        Evals { tb, centre }
+    }
 }
 
 /// The checker of one certificate's proofs.
@@ -125,22 +144,20 @@ impl<'a> Checker<'a> {
 
     /// sup D̃ (robust: + w_d |V_d| + w_θ |V_θ|) over the box x for curvature κ: the natural
     /// form, and the mean-value form when `mvf`; the smaller is returned.
-    fn decrease_sup(&self, x: [Interval; 2], kappa: f64, mvf: bool, dec: &Dec) -> f64 {
-        let tb = taylor(self.net, x, if mvf { 2 } else { 1 });
+    fn decrease_sup(&self, x: [Interval; 2], ev: &Evals, kappa: f64, dec: &Dec) -> f64 {
+        let tb = ev.tb;
         let [phi, phi_d, phi_t] = curvature(x[0], x[1], kappa);
-        let (s, co) = (x[1].sin(), x[1].cos());
+        let (s, co) = (sin(x[1]), cos(x[1]));
         // The steering and the yaw-rate disturbance both act through |V_θ|: (T/L − w_θ)|V_θ|.
         let a = dec.dist.map_or(dec.authority, |w| dec.authority - w[1]);
         let w_d = dec.dist.map(|w| w[0]);
         let slip = w_d.map_or(ZERO, |w| w * tb.g[0].abs());
         let natural = (tb.g[0] * s - tb.g[1] * phi - a * tb.g[1].abs() + slip).sup();
-        if !mvf {
+        let Some((cp, tc)) = ev.centre else {
             return natural;
-        }
-        let cp = [pt(x[0].mid()), pt(x[1].mid())];
-        let tc = taylor(self.net, cp, 1);
+        };
         let [phic, _, _] = curvature(cp[0], cp[1], kappa);
-        let (sc, dx) = (cp[1].sin(), [x[0] - cp[0], x[1] - cp[1]]);
+        let (sc, dx) = (sin(cp[1]), [x[0] - cp[0], x[1] - cp[1]]);
         let [hdd, hdt, htt] = tb.h;
         // g = V_d sin θ − V_θ φ (+ w_d |V_d| where V_d keeps its sign) and its gradient.
         let mut gd = hdd * s - hdt * phi - tb.g[1] * phi_d;
@@ -184,45 +201,45 @@ impl<'a> Checker<'a> {
         natural.min(bound)
     }
 
-    /// tan(k·x) over the box, k·x clipped to the steering limits.
-    fn tan_law(&self, k: &LinearController, x: [Interval; 2]) -> Interval {
+    /// k·x over the box, clipped to the steering limits.
+    fn steer(&self, k: &LinearController, x: [Interval; 2]) -> Interval {
         let u = pt(k.k[0]) * x[0] + pt(k.k[1]) * x[1];
         let m = self.p.max_steer;
         let u = u.intersection(span(-m, m));
-        if u.is_empty() {
-            span(-m, m).tan()
-        } else {
-            u.tan()
-        }
+        if u.is_empty() { span(-m, m) } else { u }
+    }
+
+    /// tan(k·x) over the box, k·x clipped to the steering limits.
+    fn tan_law(&self, k: &LinearController, x: [Interval; 2]) -> Interval {
+        tan(self.steer(k, x))
     }
 
     /// sup of (∇V·f)/v over the box for the linear law (natural, then mean-value).
-    fn closed_sup(&self, k: &LinearController, x: [Interval; 2], kappa: f64, mvf: bool) -> f64 {
-        let lie = |tb: &Taylor, x: [Interval; 2], phi: Interval| {
-            tb.g[0] * x[1].sin() + tb.g[1] * (self.tan_law(k, x) * self.inv_l - phi)
+    fn closed_sup(&self, k: &LinearController, x: [Interval; 2], ev: &Evals, kappa: f64) -> f64 {
+        let lie = |tb: &Taylor, sin_t: Interval, tan_u: Interval, phi: Interval| {
+            tb.g[0] * sin_t + tb.g[1] * (tan_u * self.inv_l - phi)
         };
-        let tb = taylor(self.net, x, if mvf { 2 } else { 1 });
+        let tb = ev.tb;
+        let (sin_t, tau) = (sin(x[1]), self.tan_law(k, x));
         let [phi, phi_d, phi_t] = curvature(x[0], x[1], kappa);
         // The disturbance's share, natural over the box (0 without one).
         let dist = dist_sup(self.dec.dist, tb.g);
-        let natural = (lie(&tb, x, phi) + dist).sup();
-        if !mvf {
+        let natural = (lie(&tb, sin_t, tau, phi) + dist).sup();
+        let Some((cp, tc)) = ev.centre else {
             return natural;
-        }
-        let cp = [pt(x[0].mid()), pt(x[1].mid())];
-        let tc = taylor(self.net, cp, 1);
+        };
         let [phic, _, _] = curvature(cp[0], cp[1], kappa);
-        let tau = self.tan_law(k, x);
         let sec2 = ONE + tau.sqr();
         let m = self.inv_l;
         let rate = tau * m - phi;
         let [hdd, hdt, htt] = tb.h;
-        let hd = hdd * x[1].sin() + hdt * rate + tb.g[1] * (sec2 * pt(k.k[0]) * m - phi_d);
-        let ht = hdt * x[1].sin()
-            + tb.g[0] * x[1].cos()
+        let hd = hdd * sin_t + hdt * rate + tb.g[1] * (sec2 * pt(k.k[0]) * m - phi_d);
+        let ht = hdt * sin_t
+            + tb.g[0] * cos(x[1])
             + htt * rate
             + tb.g[1] * (sec2 * pt(k.k[1]) * m - phi_t);
-        let bound = (lie(&tc, cp, phic) + hd * (x[0] - cp[0]) + ht * (x[1] - cp[1]) + dist).sup();
+        let at_centre = lie(&tc, sin(cp[1]), self.tan_law(k, cp), phic);
+        let bound = (at_centre + hd * (x[0] - cp[0]) + ht * (x[1] - cp[1]) + dist).sup();
         natural.min(bound)
     }
 
@@ -275,10 +292,12 @@ impl<'a> Checker<'a> {
                 if !(bound < below) {
                     return Some(strict(below, false));
                 }
+                // The network over the box (and at its centre) once for every κ.
+                let ev = Evals::new(self.net, x, mvf);
                 for &kappa in kappas {
                     let s = match goal {
-                        Goal::Closed(k) => self.closed_sup(&k, x, kappa, mvf),
-                        Goal::Decrease(dec) => self.decrease_sup(x, kappa, mvf, dec),
+                        Goal::Closed(k) => self.closed_sup(&k, x, &ev, kappa),
+                        Goal::Decrease(dec) => self.decrease_sup(x, &ev, kappa, dec),
                         _ => unreachable!("decrease goals only"),
                     };
                     if !(s <= bound) {
@@ -459,10 +478,10 @@ impl<'a> Checker<'a> {
     }
 
     /// max over the curvature endpoints of a lower bound of D̃ (robust, with the vehicle's
-    /// disturbance) at a point.
+    /// disturbance) at a point, in inari's arithmetic with MPFR.
     pub(crate) fn decrease_at(&self, p: [f64; 2]) -> f64 {
         let x = [pt(p[0]), pt(p[1])];
-        let tb = taylor(self.net, x, 1);
+        let tb = taylor_exact(self.net, x, 1);
         let dist = dist_sup(self.dec.dist, tb.g);
         self.dec
             .kappas
@@ -475,11 +494,12 @@ impl<'a> Checker<'a> {
             .fold(f64::NEG_INFINITY, f64::max)
     }
 
-    /// max over curvature and wheelbase endpoints of a lower bound of (∇V·f)/v at a point.
+    /// max over curvature and wheelbase endpoints of a lower bound of (∇V·f)/v at a point,
+    /// in inari's arithmetic with MPFR.
     pub(crate) fn closed_at(&self, k: &LinearController, p: [f64; 2]) -> f64 {
         let x = [pt(p[0]), pt(p[1])];
-        let tb = taylor(self.net, x, 1);
-        let tan = self.tan_law(k, x);
+        let tb = taylor_exact(self.net, x, 1);
+        let tan = self.steer(k, x).tan();
         let dist = dist_sup(self.dec.dist, tb.g);
         let mut best = f64::NEG_INFINITY;
         for &kappa in &self.dec.kappas {
@@ -498,8 +518,13 @@ impl<'a> Checker<'a> {
         [r * f.cos(), r * f.sin()]
     }
 
-    /// V at a point, enclosed.
+    /// V at a point, enclosed (inari with MPFR).
     pub(crate) fn value_at(&self, p: [f64; 2]) -> Interval {
-        self.value([pt(p[0]), pt(p[1])], false)
+        self.value_exact([pt(p[0]), pt(p[1])])
+    }
+
+    /// V over a small box around a point (a circle point), in inari with MPFR.
+    pub(crate) fn value_exact(&self, x: [Interval; 2]) -> Interval {
+        taylor_exact(self.net, x, 0).v
     }
 }

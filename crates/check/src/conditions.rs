@@ -223,7 +223,7 @@ fn roa_margin(
     }
     let w = cc.witness.unwrap_or([f64::NAN; 2]);
     let vin = ch.value_at(w);
-    let vout = ch.value(ch.circle_box(outer_angle), false);
+    let vout = ch.value_exact(ch.circle_box(outer_angle));
     if !holds_point(Set::Disc(ch.p.r_in), w) || !((vout - vin).sup() <= hi) {
         return Some(format!(
             "margin upper end {hi} not attained by the witness {w:?}"
@@ -297,7 +297,7 @@ fn counterexample(
                 return Some("no outer-circle point given".into());
             };
             let vin = ch.value_at(p);
-            let vout = ch.value(ch.circle_box(phi), false);
+            let vout = ch.value_exact(ch.circle_box(phi));
             (!holds_point(Set::Disc(ch.p.r_in), p) || vin.inf() < vout.sup()).then(|| {
                 format!(
                     "V(inner) >= V(circle point) not proved ({} vs {})",

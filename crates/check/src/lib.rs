@@ -3,8 +3,10 @@
 //! certificate's format and the readers of the input files, never on the prover, so one
 //! bug cannot hit both).
 //!
-//! Its trusted base (docs/soundness.md §10): this crate, inari (outward-rounded basic
-//! operations, MPFR-backed elementary functions), the wire format (`clfcert-cert`) and the
+//! Its trusted base (docs/soundness.md §10): this crate (including its own fast intervals
+//! and elementary enclosures for the network and the leaves, which rest only on IEEE 754
+//! round to nearest), inari (outward-rounded basic operations, MPFR-backed elementary
+//! functions for the rest), the wire format (`clfcert-cert`) and the
 //! readers (`clfcert-input`: the model's weights, the parameters, the path and its binary64
 //! evaluation with a stated error). The build enforces it: `cargo tree -p clfcert-check`
 //! holds no prover crate and no z3 (checked in CI).
@@ -26,11 +28,14 @@
 mod checker;
 mod conditions;
 mod eval;
+mod exp;
 mod figures;
+mod ival;
 mod mission;
 mod problem;
 mod sets;
 mod smt;
+mod trig;
 
 pub use conditions::ConditionAudit;
 pub use problem::{Fault, LeafFault, Place, Problem};
@@ -214,7 +219,7 @@ pub fn audit(cert: &Certificate, inputs: &Inputs) -> AuditReport {
     let mut conditions = Vec::new();
     if bound {
         let ch = Checker::new(&inputs.model.network, inputs.params, inputs.smt, cert.shard);
-        let v0 = ch.value([ZERO, ZERO], false);
+        let v0 = ch.value_exact([ZERO, ZERO]);
         if !(cert.v0[0] <= v0.inf() && v0.sup() <= cert.v0[1]) {
             problems.push(Problem::new(
                 Place::V0,

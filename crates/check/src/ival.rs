@@ -1,0 +1,287 @@
+//! The checker's fast intervals for network evaluation: each endpoint is computed rounded to
+//! nearest and then moved one binary64 number outward (`next_down` / `next_up`), with no
+//! change of the rounding mode. inari switches MXCSR twice per operation, which costs more
+//! than the arithmetic; the audit evaluates thousands of operations per leaf.
+//!
+//! Why it encloses (docs/soundness.md §10, "The checker's fast intervals"): IEEE 754 `+ − ×
+//! ÷` are correctly rounded, so the exact result of one operation on two endpoints lies
+//! within half an ulp of the rounded one (in the subnormal range within half the subnormal
+//! spacing; beyond the largest finite number the rounded result is ±∞), and one step
+//! outward passes it. With endpoints that enclose the operands, the exact interval result
+//! is spanned by the exact endpoint results (the four products for ×, the two quotients
+//! over a denominator not containing 0 for ÷), so the widened pair encloses it. A product
+//! 0·∞ of endpoints is 0 (±∞ endpoints only mark an unbounded side and 0 times any real is
+//! 0). A NaN endpoint result makes the interval the whole line. Requirement: binary64 with
+//! round to nearest and no flush-to-zero, which Rust guarantees on the supported targets
+//! (no fast-math, no contraction into fused operations).
+//!
+//! Written for the checker from this statement, not shared with the prover (whose portable
+//! intervals live in the core crate the checker must not depend on).
+
+use inari::Interval;
+
+/// A closed interval [lo, hi]; lo = −∞ or hi = +∞ mark an unbounded side.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub(crate) struct Iv {
+    pub lo: f64,
+    pub hi: f64,
+}
+
+pub(crate) const ENTIRE: Iv = Iv {
+    lo: f64::NEG_INFINITY,
+    hi: f64::INFINITY,
+};
+
+/// An endpoint product with 0·∞ taken as 0.
+#[inline(always)]
+fn prod(x: f64, y: f64) -> f64 {
+    if x == 0.0 || y == 0.0 { 0.0 } else { x * y }
+}
+
+impl Iv {
+    #[inline(always)]
+    pub(crate) const fn pt(x: f64) -> Iv {
+        Iv { lo: x, hi: x }
+    }
+
+    /// The rounded pair (lo, hi) moved one step outward; a NaN gives the whole line.
+    #[inline(always)]
+    fn out(lo: f64, hi: f64) -> Iv {
+        if lo.is_nan() || hi.is_nan() {
+            return ENTIRE;
+        }
+        Iv {
+            lo: lo.next_down(),
+            hi: hi.next_up(),
+        }
+    }
+
+    /// From inari's interval (the empty set gives the whole line: it never occurs here).
+    pub(crate) fn of(x: Interval) -> Iv {
+        if x.is_empty() {
+            ENTIRE
+        } else {
+            Iv {
+                lo: x.inf(),
+                hi: x.sup(),
+            }
+        }
+    }
+
+    /// To inari's interval.
+    pub(crate) fn to_inari(self) -> Interval {
+        Interval::try_from((self.lo, self.hi)).unwrap_or(Interval::ENTIRE)
+    }
+
+    /// w·x for a number w.
+    #[inline(always)]
+    pub(crate) fn scale(self, w: f64) -> Iv {
+        if w >= 0.0 {
+            Iv::out(prod(w, self.lo), prod(w, self.hi))
+        } else {
+            Iv::out(prod(w, self.hi), prod(w, self.lo))
+        }
+    }
+
+    #[inline(always)]
+    pub(crate) fn sqr(self) -> Iv {
+        let (a, b) = (self.lo * self.lo, self.hi * self.hi);
+        if self.lo >= 0.0 {
+            Iv::out(a, b)
+        } else if self.hi <= 0.0 {
+            Iv::out(b, a)
+        } else {
+            Iv::out(0.0, a.max(b)).max0()
+        }
+    }
+
+    /// [max(lo, 0), hi]: for a square, which is never negative.
+    #[inline(always)]
+    fn max0(self) -> Iv {
+        Iv {
+            lo: self.lo.max(0.0),
+            hi: self.hi,
+        }
+    }
+
+    /// 1/x; the whole line when x may contain 0.
+    pub(crate) fn recip(self) -> Iv {
+        if self.lo > 0.0 || self.hi < 0.0 {
+            Iv::out(1.0 / self.hi, 1.0 / self.lo)
+        } else {
+            ENTIRE
+        }
+    }
+
+    /// x ∩ y, or x when they are disjoint (never for two enclosures of one number).
+    pub(crate) fn meet(self, y: Iv) -> Iv {
+        let (lo, hi) = (self.lo.max(y.lo), self.hi.min(y.hi));
+        if lo <= hi { Iv { lo, hi } } else { self }
+    }
+}
+
+impl std::ops::Add for Iv {
+    type Output = Iv;
+    #[inline(always)]
+    fn add(self, y: Iv) -> Iv {
+        Iv::out(self.lo + y.lo, self.hi + y.hi)
+    }
+}
+
+impl std::ops::AddAssign for Iv {
+    #[inline(always)]
+    fn add_assign(&mut self, y: Iv) {
+        *self = *self + y;
+    }
+}
+
+impl std::ops::Sub for Iv {
+    type Output = Iv;
+    #[inline(always)]
+    fn sub(self, y: Iv) -> Iv {
+        Iv::out(self.lo - y.hi, self.hi - y.lo)
+    }
+}
+
+impl std::ops::Neg for Iv {
+    type Output = Iv;
+    #[inline(always)]
+    fn neg(self) -> Iv {
+        Iv {
+            lo: -self.hi,
+            hi: -self.lo,
+        }
+    }
+}
+
+impl std::ops::Mul for Iv {
+    type Output = Iv;
+    #[inline(always)]
+    fn mul(self, y: Iv) -> Iv {
+        if self.lo == self.hi {
+            return y.scale(self.lo);
+        }
+        if y.lo == y.hi {
+            return self.scale(y.lo);
+        }
+        let p = [
+            prod(self.lo, y.lo),
+            prod(self.lo, y.hi),
+            prod(self.hi, y.lo),
+            prod(self.hi, y.hi),
+        ];
+        Iv::out(
+            p[0].min(p[1]).min(p[2].min(p[3])),
+            p[0].max(p[1]).max(p[2].max(p[3])),
+        )
+    }
+}
+
+impl std::ops::Div for Iv {
+    type Output = Iv;
+    fn div(self, y: Iv) -> Iv {
+        if !(y.lo > 0.0 || y.hi < 0.0) {
+            return ENTIRE;
+        }
+        let q = [
+            self.lo / y.lo,
+            self.lo / y.hi,
+            self.hi / y.lo,
+            self.hi / y.hi,
+        ];
+        Iv::out(
+            q[0].min(q[1]).min(q[2].min(q[3])),
+            q[0].max(q[1]).max(q[2].max(q[3])),
+        )
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Intervals with ordinary, tiny, huge, subnormal, zero and infinite endpoints.
+    fn samples() -> Vec<Iv> {
+        let mut ends = vec![
+            0.0,
+            -0.0,
+            1.0,
+            -1.0,
+            0.1,
+            -3.5,
+            1e-310,
+            -5e-324,
+            1e300,
+            -1e308,
+            f64::MAX,
+            f64::INFINITY,
+            f64::NEG_INFINITY,
+        ];
+        let mut s = 0x9e37_79b9_7f4a_7c15_u64;
+        for _ in 0..60 {
+            s = s
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            let u = (s >> 11) as f64 / (1u64 << 53) as f64;
+            ends.push((u - 0.5) * 10f64.powi(((s >> 3) % 9) as i32 - 4));
+        }
+        let mut out = vec![];
+        for &a in &ends {
+            for &b in &ends {
+                if a <= b && !(a == b && a.is_infinite()) {
+                    out.push(Iv { lo: a, hi: b });
+                }
+            }
+        }
+        out
+    }
+
+    fn contains(ours: Iv, exact: Interval) {
+        assert!(
+            ours.lo <= exact.inf() && exact.sup() <= ours.hi,
+            "{ours:?} misses inari's [{}, {}]",
+            exact.inf(),
+            exact.sup()
+        );
+    }
+
+    /// Every operation contains inari's result (directed rounding, IEEE 1788) on every pair.
+    #[test]
+    fn operations_contain_inaris() {
+        let v = samples();
+        for &x in &v {
+            let xi = x.to_inari();
+            contains(x.sqr(), xi.sqr());
+            contains(-x, -xi);
+            if !xi.contains(0.0) {
+                contains(x.recip(), xi.recip());
+            }
+            for w in [0.0, 2.5, -0.3, 1e-300, -7.0] {
+                contains(x.scale(w), Interval::try_from((w, w)).unwrap() * xi);
+            }
+            for &y in v.iter().step_by(7) {
+                let yi = y.to_inari();
+                contains(x + y, xi + yi);
+                contains(x - y, xi - yi);
+                contains(x * y, xi * yi);
+                if !yi.contains(0.0) {
+                    contains(x / y, xi / yi);
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn zero_times_infinity_is_zero_and_nan_is_entire() {
+        let z = Iv::pt(0.0);
+        let u = Iv {
+            lo: 1.0,
+            hi: f64::INFINITY,
+        };
+        assert_eq!((z * u).lo, 0.0_f64.next_down());
+        assert!((z * u).hi > 0.0 && (z * u).hi < 1e-300);
+        assert_eq!(Iv::pt(f64::NAN) + u, ENTIRE);
+        assert_eq!(ENTIRE.recip(), ENTIRE);
+        assert_eq!(Iv::pt(1.0) / Iv { lo: -1.0, hi: 1.0 }, ENTIRE);
+    }
+}
