@@ -45,6 +45,14 @@ pub(crate) trait Arith:
     fn inari(self) -> Interval;
     fn num(x: f64) -> Self;
     fn scale(self, w: f64) -> Self;
+    /// b + Σₖ wₖ xₖ.
+    fn affine(w: &[f64], x: &[Self], b: f64) -> Self {
+        let mut acc = Self::num(b);
+        for (wk, xk) in w.iter().zip(x) {
+            acc += xk.scale(*wk);
+        }
+        acc
+    }
     fn sqr(self) -> Self;
     fn tanh(self) -> Self;
     fn logistic(self) -> Self;
@@ -63,6 +71,9 @@ impl Arith for Iv {
     }
     fn scale(self, w: f64) -> Iv {
         Iv::scale(self, w)
+    }
+    fn affine(w: &[f64], x: &[Iv], b: f64) -> Iv {
+        crate::ival::affine(w, x, b)
     }
     fn sqr(self) -> Iv {
         Iv::sqr(self)
@@ -154,72 +165,48 @@ pub(crate) fn taylor_exact(net: &Network, x: [Interval; 2], order: u8) -> Taylor
     forward::<Interval>(net, x, order)
 }
 
-/// Forward-mode value, gradient and Hessian through the layers.
+/// Forward-mode value, gradient and Hessian through the layers. The channels of a layer's
+/// outputs: 0 the values, 1–2 the gradient (d, θ), 3–5 the Hessian (dd, dθ, θθ).
 fn forward<A: Arith>(net: &Network, x: [Interval; 2], order: u8) -> Taylor {
     let (z0, i1) = (A::num(0.0), A::num(1.0));
-    let mut v: Vec<A> = vec![A::of(x[0]), A::of(x[1])];
-    let mut g: Vec<[A; 2]> = vec![[i1, z0], [z0, i1]];
-    let mut h: Vec<[A; 3]> = vec![[z0; 3]; 2];
+    let used = [1, 3, 6][usize::from(order.min(2))];
+    let mut ch: Vec<Vec<A>> = vec![
+        vec![A::of(x[0]), A::of(x[1])],
+        vec![i1, z0],
+        vec![z0, i1],
+        vec![z0; 2],
+        vec![z0; 2],
+        vec![z0; 2],
+    ];
+    ch.truncate(used);
     for layer in net.layers() {
-        let mut nv = Vec::with_capacity(layer.outputs);
-        let mut ng = Vec::with_capacity(layer.outputs);
-        let mut nh = Vec::with_capacity(layer.outputs);
+        let mut next: Vec<Vec<A>> = vec![Vec::with_capacity(layer.outputs); used];
         for j in 0..layer.outputs {
             let w = &layer.weight[j * layer.inputs..(j + 1) * layer.inputs];
-            let mut z = A::num(layer.bias[j]);
-            let mut zg = [z0; 2];
-            let mut zh = [z0; 3];
-            for i in 0..layer.inputs {
-                let wi = w[i];
-                z += v[i].scale(wi);
-                if order >= 1 {
-                    for k in 0..2 {
-                        zg[k] += g[i][k].scale(wi);
-                    }
-                }
-                if order >= 2 {
-                    for k in 0..3 {
-                        zh[k] += h[i][k].scale(wi);
-                    }
-                }
+            let mut z = [z0; 6];
+            for (c, zc) in z.iter_mut().enumerate().take(used) {
+                *zc = A::affine(w, &ch[c], if c == 0 { layer.bias[j] } else { 0.0 });
             }
-            let (s0, s1, s2) = act(layer.activation, z);
-            nv.push(s0);
+            let (s0, s1, s2) = act(layer.activation, z[0]);
+            next[0].push(s0);
             if order >= 1 {
-                ng.push([s1 * zg[0], s1 * zg[1]]);
+                next[1].push(s1 * z[1]);
+                next[2].push(s1 * z[2]);
             }
             if order >= 2 {
-                if layer.activation == Activation::Identity {
-                    nh.push(zh);
-                } else {
-                    nh.push([
-                        s2 * zg[0].sqr() + s1 * zh[0],
-                        s2 * (zg[0] * zg[1]) + s1 * zh[1],
-                        s2 * zg[1].sqr() + s1 * zh[2],
-                    ]);
-                }
+                let identity = layer.activation == Activation::Identity;
+                let hess = |cross: A, zh: A| if identity { zh } else { s2 * cross + s1 * zh };
+                next[3].push(hess(z[1].sqr(), z[3]));
+                next[4].push(hess(z[1] * z[2], z[4]));
+                next[5].push(hess(z[2].sqr(), z[5]));
             }
         }
-        v = nv;
-        if order >= 1 {
-            g = ng;
-        }
-        if order >= 2 {
-            h = nh;
-        }
+        ch = next;
     }
-    let out = |x: A| x.inari();
+    let out = |c: usize| if c < used { ch[c][0].inari() } else { ZERO };
     Taylor {
-        v: out(v[0]),
-        g: if order >= 1 {
-            [out(g[0][0]), out(g[0][1])]
-        } else {
-            [ZERO; 2]
-        },
-        h: if order >= 2 {
-            [out(h[0][0]), out(h[0][1]), out(h[0][2])]
-        } else {
-            [ZERO; 3]
-        },
+        v: out(0),
+        g: [out(1), out(2)],
+        h: [out(3), out(4), out(5)],
     }
 }

@@ -11,14 +11,17 @@
 //!   |R| ≤ 0.35 (it is ≈ 0.347 at most for this k) and otherwise fall back to MPFR.
 //! - **Taylor with remainder.** For |r| ≤ ρ = 0.35, e^r = Σ_{j=0}^{13} r^j/j! + E with
 //!   |E| ≤ e^ρ ρ^14/14! < 1.42 · 4.1e-7 / 8.7e10 < 1e-17 (Lagrange's form), a tenth of an
-//!   ulp of e^r. The sum is evaluated by Horner's rule in interval arithmetic over R, each
-//!   1/j! enclosed by an outward-rounded division of exact integers (j! ≤ 13! < 2^53 is
-//!   exact in binary64), and E is added as the interval [−1e-17, 1e-17].
+//!   ulp of e^r. The polynomial is increasing in r on [−ρ, ρ], so over R it lies between
+//!   its values at R's ends; each is evaluated by Horner's rule in binary64 with the
+//!   coefficients 1/j! rounded to nearest, whose error (Higham's bound γ₂ₙ Σ|ĉⱼ||r|^j for
+//!   degree n ≤ 13, plus u Σ cⱼ|r|^j for the coefficients) is below 27.1u·e^ρ < 5e-15; that
+//!   and E are added as intervals.
 //! - **Scaling.** e^y = 2^k e^r; the factor 2^k is applied as two exact powers of two in the
 //!   normal range, each multiplication outward-rounded, so underflow and overflow round
 //!   outward. Beyond the binary64 range the enclosure is [0, 2^-1074] or [MAX, +∞].
 //! - **expm1.** For |y| ≤ 0.35 the same series without its constant term, written
-//!   y · (Σ_{j=1}^{13} y^(j−1)/j! + E/y) with |E/y| ≤ e^ρ ρ^13/14! < 3e-17, which keeps
+//!   y · (Σ_{j=1}^{13} y^(j−1)/j! + E/y) with |E/y| ≤ e^ρ ρ^13/14! < 3e-17 (and Horner's
+//!   error on that sum, below 5e-15 as above since Σ_{j≥1} ρ^(j−1)/j! < e^ρ), which keeps
 //!   its relative accuracy near 0; otherwise e^y − 1.
 //! - **tanh** is odd and increasing: tanh([a, b]) = [inf T(a), sup T(b)] for point
 //!   enclosures T. For x > 0, tanh x = −m/(2 + m) with m = expm1(−2x) ∈ (−1, 0]: with
@@ -50,25 +53,46 @@ const REMAINDER_EXPM1: Iv = Iv {
 };
 const ONE: Iv = Iv::pt(1.0);
 
-/// Enclosures of 1/j! for j = 0..=DEGREE.
-static RECIP_FACT: LazyLock<[Iv; DEGREE + 1]> = LazyLock::new(|| {
-    let mut c = [ONE; DEGREE + 1];
+/// 1/j! rounded to nearest, for j = 0..=DEGREE (j! is exact in binary64).
+static RECIP_FACT: LazyLock<[f64; DEGREE + 1]> = LazyLock::new(|| {
+    let mut c = [1.0; DEGREE + 1];
     let mut f = 1.0_f64;
     for (j, cj) in c.iter_mut().enumerate().skip(1) {
         f *= j as f64; // exact: j! < 2^53 for j ≤ 18
-        *cj = Iv::pt(f).recip();
+        *cj = 1.0 / f;
     }
     c
 });
 
-/// Σ_{j=from}^{DEGREE} r^(j − from) / j! over R by Horner's rule.
-fn series(r: Iv, from: usize) -> Iv {
+/// The error of `horner` for |r| ≤ ρ: γ₂₆ Σ ĉⱼ|r|^j + u Σ cⱼ|r|^j ≤ 27.1u · e^ρ < 4.3e-15
+/// (Σ cⱼ ρ^j ≤ e^ρ < 1.42; degree ≤ 13, so at most 26 roundings; ĉⱼ within u·cⱼ of 1/j!),
+/// plus at most 26·2^-1075 where a product underflows: below 5e-15.
+const HORNER_ERR: Iv = Iv {
+    lo: -5e-15,
+    hi: 5e-15,
+};
+
+/// Σ_{j=from}^{DEGREE} r^(j − from) / j! at a point |r| ≤ ρ by Horner's rule in binary64
+/// (each step one product and one sum rounded to nearest), enclosed with `HORNER_ERR`.
+fn horner(r: f64, from: usize) -> Iv {
     let c = &*RECIP_FACT;
     let mut p = c[DEGREE];
     for cj in c[from..DEGREE].iter().rev() {
-        p = p * r + *cj;
+        p = p * r + cj;
     }
-    p
+    Iv::pt(p) + HORNER_ERR
+}
+
+/// The same over an interval R ⊆ [−ρ, ρ]: the polynomial is increasing there (its
+/// derivative is at least 1/2 − ρ/3 − ρ²/8 − … > 0), so its values at R's ends bound it.
+fn series(r: Iv, from: usize) -> Iv {
+    if r.lo == r.hi {
+        return horner(r.lo, from);
+    }
+    Iv {
+        lo: horner(r.lo, from).lo,
+        hi: horner(r.hi, from).hi,
+    }
 }
 
 /// 2^k as a binary64 number, for |k| ≤ 1022.

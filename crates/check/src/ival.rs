@@ -196,6 +196,46 @@ impl std::ops::Div for Iv {
     }
 }
 
+/// b + Σₖ wₖ xₖ for numbers wₖ, b and intervals xₖ, with one error bound per end instead
+/// of a step outward per operation (docs/soundness.md §10, "affine maps"). Each end is a
+/// sum of exact products, b + Σₖ wₖ eₖ with eₖ the end of xₖ that makes the product
+/// smallest (largest). With p̂ₖ = wₖ eₖ and ŝₖ = ŝₖ₋₁ + p̂ₖ rounded to nearest, each
+/// product errs by at most u|p̂ₖ| + η/2 (u = 2⁻⁵³, η = 2⁻¹⁰⁷⁴: relative for normal results,
+/// absolute below) and each sum by at most u|ŝₖ| (a sum in the subnormal range is exact),
+/// so |ŝₙ − end| ≤ u Σₖ(|p̂ₖ| + |ŝₖ|) + nη/2. The 2n non-negative terms summed to nearest
+/// give T with Σ ≤ T(1 + u)^{2n} ≤ T(1 + 2.02nu), so E = 2u·T + (n + 1)η (2u·T exact or
+/// within η/2, the sum at least (1 − u) times its exact value) bounds the error for
+/// n ≤ 10⁶; the end is ŝₙ ∓ E stepped once outward. Infinite ends, more terms or an
+/// overflow fall back to the operation-by-operation sum.
+pub(crate) fn affine(w: &[f64], x: &[Iv], b: f64) -> Iv {
+    let n = w.len().min(x.len());
+    let (mut lo, mut hi, mut t_lo, mut t_hi) = (b, b, 0.0_f64, 0.0_f64);
+    let mut finite = b.is_finite() && n <= 1_000_000;
+    for (wk, xk) in w[..n].iter().zip(&x[..n]) {
+        finite &= xk.lo.is_finite() && xk.hi.is_finite();
+        let (p, q) = (prod(*wk, xk.lo), prod(*wk, xk.hi));
+        let (p_lo, p_hi) = if p <= q { (p, q) } else { (q, p) };
+        lo += p_lo;
+        hi += p_hi;
+        t_lo += p_lo.abs() + lo.abs();
+        t_hi += p_hi.abs() + hi.abs();
+    }
+    let tail = (n as f64 + 1.0) * 5e-324;
+    let (e_lo, e_hi) = (f64::EPSILON * t_lo + tail, f64::EPSILON * t_hi + tail);
+    let r = Iv {
+        lo: (lo - e_lo).next_down(),
+        hi: (hi + e_hi).next_up(),
+    };
+    if finite && r.lo.is_finite() && r.hi.is_finite() {
+        return r;
+    }
+    let mut acc = Iv::pt(b);
+    for (wk, xk) in w.iter().zip(x) {
+        acc += xk.scale(*wk);
+    }
+    acc
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -269,6 +309,49 @@ mod tests {
                 }
             }
         }
+    }
+
+    /// The one-bound sum contains the exact sum (rationals) on random rows with
+    /// cancellation, tiny, subnormal and huge terms.
+    #[test]
+    fn affine_contains_the_exact_sum() {
+        use rug::Rational;
+        let exact = |x: f64| Rational::from_f64(x).unwrap();
+        let finite: Vec<Iv> = samples()
+            .into_iter()
+            .filter(|i| i.lo.is_finite() && i.hi.is_finite() && i.hi.abs().max(i.lo.abs()) < 1e150)
+            .collect();
+        let mut s = 11_u64;
+        let mut next = || {
+            s = s
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            s
+        };
+        let unit = |r: u64| (r >> 11) as f64 / (1u64 << 53) as f64 - 0.5;
+        for trial in 0..5_000 {
+            let n = 1 + trial % 40;
+            let w: Vec<f64> = (0..n).map(|_| unit(next()) * 4.0).collect();
+            let x: Vec<Iv> = (0..n)
+                .map(|_| finite[(next() % finite.len() as u64) as usize])
+                .collect();
+            let b = unit(next()) * 8.0;
+            let ours = affine(&w, &x, b);
+            let (mut lo, mut hi) = (exact(b), exact(b));
+            for (wk, xk) in w.iter().zip(&x) {
+                let (p, q) = (exact(*wk) * exact(xk.lo), exact(*wk) * exact(xk.hi));
+                let (a, c) = if p <= q { (p, q) } else { (q, p) };
+                lo += a;
+                hi += c;
+            }
+            assert!(
+                exact(ours.lo) <= lo && hi <= exact(ours.hi),
+                "{w:?} {x:?} {b}: {ours:?}"
+            );
+        }
+        // An infinite end falls back to the stepwise sum.
+        let r = affine(&[1.0, -2.0], &[ENTIRE, Iv::pt(1.0)], 0.0);
+        assert_eq!((r.lo, r.hi), (f64::NEG_INFINITY, f64::INFINITY));
     }
 
     #[test]

@@ -11,6 +11,7 @@
 //! interval algebras every method is an enclosure: its result contains the exact real
 //! result for every real input in its arguments.
 
+pub mod dot;
 pub mod ivl;
 
 pub use ivl::Ivl;
@@ -161,6 +162,18 @@ impl Algebra for Portable {
     #[inline(always)]
     fn scale(&mut self, a: &Ivl, c: f64) -> Ivl {
         a.scale(c)
+    }
+    /// One error bound per end ([`dot::affine`]); operation by operation where it does not
+    /// apply (infinite ends, overflow).
+    #[inline]
+    fn affine(&mut self, w: &[f64], x: &[Ivl], b: f64) -> Ivl {
+        dot::affine(w, x, b).unwrap_or_else(|| {
+            let mut acc = Ivl::point(b);
+            for (wi, xi) in w.iter().zip(x) {
+                acc = acc + xi.scale(*wi);
+            }
+            acc
+        })
     }
     #[inline]
     fn activation(&mut self, act: Activation, z: &Ivl, order: Order) -> ActJet<Ivl> {
