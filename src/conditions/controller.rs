@@ -170,7 +170,10 @@ impl Judge for ControllerJudge<'_> {
         };
         let s = self.setup;
         let x = ivx(&e);
-        let j1 = jet(&s.net, x, Order::Gradient, ws);
+        // The Hessian at once: most judged boxes go on to the mean-value form, and its
+        // jet holds the value and gradient the natural form needs (the same numbers).
+        let j2 = jet(&s.net, x, Order::Hessian, ws);
+        let j1 = &j2;
         let nat: Vec<f64> = s
             .kappas
             .iter()
@@ -184,7 +187,6 @@ impl Judge for ControllerJudge<'_> {
             };
         }
         // Mean-value form (docs/soundness.md): ∂h/∂x from the Hessian of V and sec² u.
-        let j2 = jet(&s.net, x, Order::Hessian, ws);
         let cp = e.center();
         let c = [iv(cp[0], cp[0]), iv(cp[1], cp[1])];
         let jc = jet_portable(&s.net, c, Order::Gradient, ws);

@@ -274,7 +274,10 @@ impl Judge for DecreaseJudge<'_> {
             sin_t,
             cos_t,
         };
-        let j1 = jet(&s.net, x, Order::Gradient, ws);
+        // The Hessian at once: most judged boxes go on to the mean-value form, and its
+        // jet holds the value and gradient the natural form needs (the same numbers).
+        let j2 = jet(&s.net, x, Order::Hessian, ws);
+        let j1 = &j2;
         if self.cap.is_some_and(|cap| j1.v.inf() > cap)
             || self.floor.is_some_and(|f| j1.v.sup() < f)
         {
@@ -305,7 +308,6 @@ impl Judge for DecreaseJudge<'_> {
                 bound: pad(worst, true, below),
             };
         }
-        let j2 = jet(&s.net, x, Order::Hessian, ws);
         let cp = e.center();
         let c = [iv(cp[0], cp[0]), iv(cp[1], cp[1])];
         let jc = jet_portable(&s.net, c, Order::Gradient, ws);

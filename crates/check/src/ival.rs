@@ -210,11 +210,12 @@ impl std::ops::Div for Iv {
 pub(crate) fn affine(w: &[f64], x: &[Iv], b: f64) -> Iv {
     let n = w.len().min(x.len());
     let (mut lo, mut hi, mut t_lo, mut t_hi) = (b, b, 0.0_f64, 0.0_f64);
-    let mut finite = b.is_finite() && n <= 1_000_000;
     for (wk, xk) in w[..n].iter().zip(&x[..n]) {
-        finite &= xk.lo.is_finite() && xk.hi.is_finite();
-        let (p, q) = (prod(*wk, xk.lo), prod(*wk, xk.hi));
-        let (p_lo, p_hi) = if p <= q { (p, q) } else { (q, p) };
+        // An infinite end makes a product infinite (then the sums and T are not finite
+        // and the fallback below runs) or, times w = 0, NaN, which min/max drop: the
+        // term is then 0, as it is in set arithmetic.
+        let (p, q) = (wk * xk.lo, wk * xk.hi);
+        let (p_lo, p_hi) = (p.min(q), p.max(q));
         lo += p_lo;
         hi += p_hi;
         t_lo += p_lo.abs() + lo.abs();
@@ -226,7 +227,7 @@ pub(crate) fn affine(w: &[f64], x: &[Iv], b: f64) -> Iv {
         lo: (lo - e_lo).next_down(),
         hi: (hi + e_hi).next_up(),
     };
-    if finite && r.lo.is_finite() && r.hi.is_finite() {
+    if n <= 1_000_000 && [b, t_lo, t_hi, r.lo, r.hi].iter().all(|v| v.is_finite()) {
         return r;
     }
     let mut acc = Iv::pt(b);
