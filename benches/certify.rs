@@ -3,7 +3,8 @@
 //! models, plus the full default run and the audit. Prints medians of repeated runs, the
 //! spread, and the boxes and leaves, so growth with width and depth can be read off.
 //!
-//! Targets (2-core machine): 2-6-1 < 10 ms, 2-16-16-1 < 200 ms, 2-64-64-1 < 10 s.
+//! Targets (issue 16, this machine): 2-6-1 < 2 ms, 2-16-16-1 < 25 ms, 2-64-64-1 < 0.5 s (all
+//! five conditions), audit <= 0.5x certify; docs/benchmarks.md has the figures.
 
 use std::path::Path;
 use std::process::Command;
@@ -90,7 +91,7 @@ fn main() {
     }
     let dir = std::env::temp_dir().join(format!("clfcert-bench-{}", std::process::id()));
     std::fs::create_dir_all(&dir).unwrap();
-    println!("\nclfcert audit (independent checker, MPFR), whole process");
+    println!("\nclfcert audit (the independent checker), whole process");
     for (name, file, reps) in models {
         let cert = dir.join(format!("{name}.json"));
         let c = cert.to_str().unwrap();
