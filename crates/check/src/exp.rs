@@ -1,8 +1,9 @@
 //! The checker's own enclosures of exp, expm1, tanh and the logistic function, built from
-//! inari's outward-rounded basic operations (+, −, ×, ÷) only: no MPFR call, no table, no
-//! code shared with the prover (whose enclosures are table-based, docs/soundness.md §2).
-//! MPFR's correctly rounded functions cost about 1 µs a call; these cost a few dozen
-//! interval operations, and the audit evaluates one tanh per neuron per box.
+//! binary64 round-to-nearest operations with stated error bounds and the checker's fast
+//! intervals (`ival.rs`): no MPFR call on the usual path, no table, no code shared with the
+//! prover (whose enclosures are table-based, docs/soundness.md §2). MPFR's correctly
+//! rounded functions cost about 1 µs a call; these cost a few dozen operations, and the
+//! audit evaluates one tanh per neuron per box.
 //!
 //! The argument (docs/soundness.md §10, "The checker's exp and tanh"):
 //! - **Range reduction.** For a point y, k = round(y / ln 2) (any integer is valid; this

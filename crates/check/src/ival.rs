@@ -11,7 +11,9 @@
 //! is spanned by the exact endpoint results (the four products for ×, the two quotients
 //! over a denominator not containing 0 for ÷), so the widened pair encloses it. A product
 //! 0·∞ of endpoints is 0 (±∞ endpoints only mark an unbounded side and 0 times any real is
-//! 0). A NaN endpoint result makes the interval the whole line. Requirement: binary64 with
+//! 0). A NaN endpoint result makes the interval the whole line, except in ÷, where the NaN
+//! of an ∞/∞ corner is dropped by min/max: the other corners (±∞ or ±0) still span the
+//! quotient set. Requirement: binary64 with
 //! round to nearest and no flush-to-zero, which Rust guarantees on the supported targets
 //! (no fast-math, no contraction into fused operations).
 //!
@@ -205,8 +207,10 @@ impl std::ops::Div for Iv {
 /// so |ŝₙ − end| ≤ u Σₖ(|p̂ₖ| + |ŝₖ|) + nη/2. The 2n non-negative terms summed to nearest
 /// give T with Σ ≤ T(1 + u)^{2n} ≤ T(1 + 2.02nu), so E = 2u·T + (n + 1)η (2u·T exact or
 /// within η/2, the sum at least (1 − u) times its exact value) bounds the error for
-/// n ≤ 10⁶; the end is ŝₙ ∓ E stepped once outward. Infinite ends, more terms or an
-/// overflow fall back to the operation-by-operation sum.
+/// n ≤ 10⁶; the end is ŝₙ ∓ E stepped once outward. An infinite end times a weight w ≠ 0
+/// makes the sums non-finite, and those, more terms or an overflow fall back to the
+/// operation-by-operation sum; times w = 0 it gives 0·∞ = NaN, which min/max drop, so the
+/// term is 0, the set-arithmetic product.
 pub(crate) fn affine(w: &[f64], x: &[Iv], b: f64) -> Iv {
     let n = w.len().min(x.len());
     let (mut lo, mut hi, mut t_lo, mut t_hi) = (b, b, 0.0_f64, 0.0_f64);
@@ -350,9 +354,15 @@ mod tests {
                 "{w:?} {x:?} {b}: {ours:?}"
             );
         }
-        // An infinite end falls back to the stepwise sum.
+        // Products that round in the subnormal range: the (n + 1)η tail is needed.
+        let r = affine(&[0.75; 1000], &[Iv::pt(5e-324); 1000], 0.0);
+        let sum = exact(0.75) * exact(5e-324) * Rational::from(1000);
+        assert!(exact(r.lo) <= sum && sum <= exact(r.hi), "{r:?}");
+        // An infinite end falls back to the stepwise sum; times a zero weight it is 0.
         let r = affine(&[1.0, -2.0], &[ENTIRE, Iv::pt(1.0)], 0.0);
         assert_eq!((r.lo, r.hi), (f64::NEG_INFINITY, f64::INFINITY));
+        let r = affine(&[0.0, 1.0], &[ENTIRE, Iv::pt(1.0)], 0.0);
+        assert!(r.lo <= 1.0 && 1.0 <= r.hi && r.hi - r.lo < 1e-15, "{r:?}");
     }
 
     #[test]

@@ -18,6 +18,9 @@
 //!
 //! Inputs with an infinite end, more than 10⁶ terms, or a non-finite intermediate (overflow)
 //! are left to the operation-by-operation evaluation, which handles them.
+//!
+//! Requirement: `f64::mul_add` rounds once (a hardware or a correct software fma);
+//! `elementary::arithmetic_is_ieee` checks it, and the monitor refuses to run without it.
 
 use super::ivl::Ivl;
 
@@ -134,6 +137,10 @@ mod tests {
         let tiny = affine(&[1e-200], &[Ivl::point(1e-200)], 0.0).unwrap();
         assert!(tiny.lo < 0.0 && tiny.hi > 0.0, "{tiny:?}"); // 1e-400 underflows to 0
         assert!(affine(&[1.0], &[Ivl::new(0.0, f64::INFINITY)], 0.0).is_none());
+        // (1 + ε)(1 − ε) − 1 = −ε² exactly: inside only if the fma rounds once.
+        let e = f64::EPSILON;
+        let f = affine(&[1.0 + e], &[Ivl::point(1.0 - e)], -1.0).unwrap();
+        assert!(f.lo <= -(e * e) && -(e * e) <= f.hi && f.hi < 0.0, "{f:?}");
         assert!(affine(&[1e300], &[Ivl::point(1e300)], 0.0).is_none());
     }
 }

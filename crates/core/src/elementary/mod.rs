@@ -274,7 +274,11 @@ pub fn arithmetic_is_ieee() -> bool {
     let rn_down = -one - black_box(U * 1.5) == -1.0 - 2.0 * U;
     // Subnormals: MIN_POSITIVE / 2 is a nonzero subnormal unless flushed.
     let subnormal = tiny / black_box(2.0) != 0.0 && (tiny / 2.0) * 2.0 == tiny;
-    rn && rn_down && subnormal
+    // A fused multiply-add rounds once (`arith::dot` rests on it): (1 + 2u)(1 − 2u) − 1 is
+    // exactly −4u², which a separately rounded product (1 exactly) would lose.
+    let e = black_box(2.0 * U);
+    let fused = (one + e).mul_add(one - e, -1.0) == -(e * e);
+    rn && rn_down && subnormal && fused
 }
 
 #[cfg(test)]
