@@ -66,94 +66,69 @@ impl ControllerJudge<'_> {
         )
     }
 
+    /// (∇V·f)/v at the point x, given ∇V there, at every curvature and wheelbase corner
+    /// (the condition must hold for every L in its range: failing at one refutes it).
+    fn corners(&self, x: [Interval; 2], g: &[Interval; 2]) -> Vec<(f64, f64, Interval)> {
+        let (sin_t, cos_t) = sin_cos(x[1]);
+        let fx = Frenet {
+            d: x[0],
+            sin_t,
+            cos_t,
+        };
+        let (_, t) = self.tan_u(&x);
+        let mut out = Vec::new();
+        for &k in &self.setup.kappas {
+            for l in self.setup.params.wheelbase.endpoints() {
+                let inv = iv(1.0, 1.0) / iv(l, l);
+                let lie = lie_tilde(&mut Inari, g, &fx, k, &t, &inv);
+                out.push((k, l, lie + dist_term(self.setup.dist, g)));
+            }
+        }
+        out
+    }
+
     /// The largest lower bound of (∇V·f)/v at `p` over the curvature and wheelbase corners:
     /// the attained side of the margin.
     pub fn at_point(&self, p: [f64; 2], ws: &mut Ws) -> f64 {
         let x = [iv(p[0], p[0]), iv(p[1], p[1])];
         let j = jet(&self.setup.net, x, Order::Gradient, ws);
-        let (sin_t, cos_t) = sin_cos(x[1]);
-        let fx = Frenet {
-            d: x[0],
-            sin_t,
-            cos_t,
-        };
-        let (_, t) = self.tan_u(&x);
-        let mut best = f64::NEG_INFINITY;
-        for &k in &self.setup.kappas {
-            for l in self.setup.params.wheelbase.endpoints() {
-                let inv = iv(1.0, 1.0) / iv(l, l);
-                let lie = lie_tilde(&mut Inari, &j.g, &fx, k, &t, &inv);
-                best = best.max((lie + dist_term(self.setup.dist, &j.g)).inf());
-            }
-        }
-        best
-    }
-
-    /// The largest upper bound of (∇V·f)/v at `p` over the curvature and wheelbase corners,
-    /// in the portable intervals.
-    fn upper_at(&self, p: [f64; 2], ws: &mut Ws) -> f64 {
-        let x = [iv(p[0], p[0]), iv(p[1], p[1])];
-        let j = jet_portable(&self.setup.net, x, Order::Gradient, ws);
-        let (sin_t, cos_t) = sin_cos(x[1]);
-        let fx = Frenet {
-            d: x[0],
-            sin_t,
-            cos_t,
-        };
-        let (_, t) = self.tan_u(&x);
-        let mut best = f64::NEG_INFINITY;
-        for &k in &self.setup.kappas {
-            for l in self.setup.params.wheelbase.endpoints() {
-                let inv = iv(1.0, 1.0) / iv(l, l);
-                let lie = lie_tilde(&mut Inari, &j.g, &fx, k, &t, &inv);
-                best = best.max((lie + dist_term(self.setup.dist, &j.g)).sup());
-            }
-        }
-        best
+        let lower = self.corners(x, &j.g).into_iter().map(|(_, _, d)| d.inf());
+        lower.fold(f64::NEG_INFINITY, f64::max)
     }
 
     pub fn counterexample_at(&self, p: [f64; 2], ws: &mut Ws) -> Option<Counterexample> {
+        let x = [iv(p[0], p[0]), iv(p[1], p[1])];
+        let g = jet_portable(&self.setup.net, x, Order::Gradient, ws).g;
+        self.counterexample_given(p, &g, ws)
+    }
+
+    /// [`Self::counterexample_at`] given ∇V at `p` in the portable intervals (a judge has
+    /// it from its mean-value centre).
+    fn counterexample_given(
+        &self,
+        p: [f64; 2],
+        g_portable: &[Interval; 2],
+        ws: &mut Ws,
+    ) -> Option<Counterexample> {
         if !self.shape.contains_point(p) {
             return None;
         }
+        let x = [iv(p[0], p[0]), iv(p[1], p[1])];
         // A quick rejection in the portable intervals: both arithmetics enclose the same
         // real value, so where the portable upper bound is negative at every corner, inari's
         // lower bound cannot reach 0 (docs/soundness.md §1).
-        if self.upper_at(p, ws) < 0.0 {
+        if (self.corners(x, g_portable).iter()).all(|c| c.2.sup() < 0.0) {
             return None;
         }
-        let x = [iv(p[0], p[0]), iv(p[1], p[1])];
         let j = jet(&self.setup.net, x, Order::Gradient, ws);
-        for &k in &self.setup.kappas {
-            // The condition must hold for every L in its range: failing at one refutes it.
-            for l in self.setup.params.wheelbase.endpoints() {
-                let (sin_t, cos_t) = sin_cos(x[1]);
-                let (_, t) = self.tan_u(&x);
-                let inv = iv(1.0, 1.0) / iv(l, l);
-                let d = lie_tilde(
-                    &mut Inari,
-                    &j.g,
-                    &Frenet {
-                        d: x[0],
-                        sin_t,
-                        cos_t,
-                    },
-                    k,
-                    &t,
-                    &inv,
-                ) + dist_term(self.setup.dist, &j.g);
-                if d.inf() >= 0.0 {
-                    let vd = iv(self.setup.params.speed.lo, self.setup.params.speed.hi) * d;
-                    return Some(Counterexample {
-                        state: p,
-                        value: [vd.inf(), vd.sup()],
-                        at: format!("kappa = {k}, L = {l}, u = k.x"),
-                        circle_angle: None,
-                    });
-                }
-            }
-        }
-        None
+        let (k, l, d) = (self.corners(x, &j.g).into_iter()).find(|c| c.2.inf() >= 0.0)?;
+        let vd = iv(self.setup.params.speed.lo, self.setup.params.speed.hi) * d;
+        Some(Counterexample {
+            state: p,
+            value: [vd.inf(), vd.sup()],
+            at: format!("kappa = {k}, L = {l}, u = k.x"),
+            circle_angle: None,
+        })
     }
 }
 
@@ -229,7 +204,7 @@ impl Judge for ControllerJudge<'_> {
                 bound: pad(worst, true, 0.0),
             };
         }
-        if let Some(cex) = self.counterexample_at(cp, ws) {
+        if let Some(cex) = self.counterexample_given(cp, &jc.g, ws) {
             return Judgement::Counterexample(Box::new(cex));
         }
         let dim = if w[0].is_finite() && w[1].is_finite() && w != [0.0, 0.0] {

@@ -212,6 +212,19 @@ impl DecreaseJudge<'_> {
     /// A counterexample at `p` if D̃(p, κ) ≥ `below` is proved for some κ and p ∈ set is
     /// proved (and V(p) ≤ cap with a cap, V(p) ≥ floor with a floor).
     pub fn counterexample_at(&self, p: [f64; 2], ws: &mut Ws) -> Option<Counterexample> {
+        let x = [iv(p[0], p[0]), iv(p[1], p[1])];
+        let g = jet_portable(&self.setup.net, x, Order::Gradient, ws).g;
+        self.counterexample_given(p, &g, ws)
+    }
+
+    /// [`Self::counterexample_at`] given ∇V at `p` in the portable intervals (a judge has
+    /// it from its mean-value centre).
+    fn counterexample_given(
+        &self,
+        p: [f64; 2],
+        g_portable: &[Interval; 2],
+        ws: &mut Ws,
+    ) -> Option<Counterexample> {
         if !self.shape.contains_point(p) {
             return None;
         }
@@ -219,8 +232,7 @@ impl DecreaseJudge<'_> {
         // real D̃, so where the portable upper bound is below `below` for every κ, so is
         // the true D̃ and inari's lower bound cannot reach `below` (docs/soundness.md §1).
         let x = [iv(p[0], p[0]), iv(p[1], p[1])];
-        let g = jet_portable(&self.setup.net, x, Order::Gradient, ws).g;
-        if (self.kappas.iter()).all(|&k| self.tilde_at(x, &g, k).sup() < self.below) {
+        if (self.kappas.iter()).all(|&k| self.tilde_at(x, g_portable, k).sup() < self.below) {
             return None;
         }
         if self.cap.is_some() || self.floor.is_some() {
@@ -329,7 +341,7 @@ impl Judge for DecreaseJudge<'_> {
                 bound: pad(worst, true, below),
             };
         }
-        if let Some(cex) = self.counterexample_at(cp, ws) {
+        if let Some(cex) = self.counterexample_given(cp, &jc.g, ws) {
             return Judgement::Counterexample(Box::new(cex));
         }
         let dim = if contrib[0].is_finite() && contrib[1].is_finite() && contrib != [0.0, 0.0] {

@@ -196,6 +196,7 @@ pub(crate) fn logistic(z: Iv) -> Iv {
 mod tests {
     use super::*;
     use crate::eval::{ONE as I1, pt, span};
+    use crate::ival::lcg;
 
     fn args() -> Vec<f64> {
         let mut v = vec![
@@ -226,10 +227,7 @@ mod tests {
         ];
         let mut s = 0x1234_5678_9abc_def0_u64;
         for _ in 0..20_000 {
-            s = s
-                .wrapping_mul(6364136223846793005)
-                .wrapping_add(1442695040888963407);
-            let u = (s >> 11) as f64 / (1u64 << 53) as f64;
+            let u = (lcg(&mut s) >> 11) as f64 / (1u64 << 53) as f64;
             let e = ((s >> 3) % 12) as i32 - 8;
             v.push((2.0 * u - 1.0) * 10f64.powi(e));
         }

@@ -241,6 +241,15 @@ pub(crate) fn affine(w: &[f64], x: &[Iv], b: f64) -> Iv {
     acc
 }
 
+/// The tests' seeded stream (Knuth's MMIX linear congruential step): the next state.
+#[cfg(test)]
+pub(crate) fn lcg(s: &mut u64) -> u64 {
+    *s = s
+        .wrapping_mul(6364136223846793005)
+        .wrapping_add(1442695040888963407);
+    *s
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -264,10 +273,7 @@ mod tests {
         ];
         let mut s = 0x9e37_79b9_7f4a_7c15_u64;
         for _ in 0..60 {
-            s = s
-                .wrapping_mul(6364136223846793005)
-                .wrapping_add(1442695040888963407);
-            let u = (s >> 11) as f64 / (1u64 << 53) as f64;
+            let u = (lcg(&mut s) >> 11) as f64 / (1u64 << 53) as f64;
             ends.push((u - 0.5) * 10f64.powi(((s >> 3) % 9) as i32 - 4));
         }
         let mut out = vec![];
@@ -327,12 +333,7 @@ mod tests {
             .filter(|i| i.lo.is_finite() && i.hi.is_finite() && i.hi.abs().max(i.lo.abs()) < 1e150)
             .collect();
         let mut s = 11_u64;
-        let mut next = || {
-            s = s
-                .wrapping_mul(6364136223846793005)
-                .wrapping_add(1442695040888963407);
-            s
-        };
+        let mut next = || lcg(&mut s);
         let unit = |r: u64| (r >> 11) as f64 / (1u64 << 53) as f64 - 0.5;
         for trial in 0..5_000 {
             let n = 1 + trial % 40;

@@ -118,6 +118,7 @@ pub(crate) fn tan(z: Interval) -> Interval {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::ival::lcg;
 
     fn pt(x: f64) -> Interval {
         Interval::try_from((x, x)).unwrap()
@@ -129,10 +130,7 @@ mod tests {
         ];
         let mut s = 0x2545_f491_4f6c_dd1d_u64;
         for _ in 0..20_000 {
-            s = s
-                .wrapping_mul(6364136223846793005)
-                .wrapping_add(1442695040888963407);
-            let u = (s >> 11) as f64 / (1u64 << 53) as f64;
+            let u = (lcg(&mut s) >> 11) as f64 / (1u64 << 53) as f64;
             v.push(1.6 * u * 10f64.powi(-(((s >> 3) % 6) as i32)));
         }
         let n = v.len();

@@ -61,6 +61,7 @@ pub fn affine(w: &[f64], x: &[Ivl], b: f64) -> Option<Ivl> {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::rng::Rng;
 
     /// The operation-by-operation sum: each product and addition stepped outward.
     fn stepwise(w: &[f64], x: &[Ivl], b: f64) -> Ivl {
@@ -69,22 +70,15 @@ mod tests {
             .fold(Ivl::point(b), |acc, (wk, xk)| acc + xk.scale(*wk))
     }
 
-    fn rng(s: &mut u64) -> f64 {
-        *s = s
-            .wrapping_mul(6364136223846793005)
-            .wrapping_add(1442695040888963407);
-        (*s >> 11) as f64 / (1u64 << 53) as f64
-    }
-
     /// Exact sums (in 128-bit integers, on numbers with few significant bits) lie inside,
     /// cancellation included; and the bound is at most twice as wide as the stepwise sum's.
     #[test]
     fn encloses_exact_sums() {
-        let mut s = 7_u64;
+        let mut s = Rng::new(7);
         for trial in 0..20_000 {
             let n = 1 + (trial % 64);
             // Multiples of 2⁻²⁰ below 2¹⁰: products and sums are exact in i128 at scale 2⁻⁴⁰.
-            let q = |s: &mut u64| ((rng(s) - 0.5) * 2f64.powi(30)).round() / 2f64.powi(20);
+            let q = |s: &mut Rng| ((s.uniform() - 0.5) * 2f64.powi(30)).round() / 2f64.powi(20);
             let w: Vec<f64> = (0..n).map(|_| q(&mut s)).collect();
             let x: Vec<Ivl> = (0..n)
                 .map(|_| {
