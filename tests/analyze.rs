@@ -123,6 +123,71 @@ fn d_tilde(net: &Network, x: [f64; 2], kappa: f64, t: f64) -> f64 {
 }
 
 /// The shipped 2-6-1: every certified side contains what dense sampling sees.
+/// The searches start from the refuted ends (`gallop` in src/analyze/bisect.rs): the 2-6-1's
+/// whole analysis took 308 proofs when every figure was bisected from its safe end and 106
+/// with the gallop; the brackets still close to the tolerance, and the direct limits' other
+/// ends are refuted at a state, not merely unproved.
+#[test]
+fn regression_figures_are_searched_from_their_refuted_ends() {
+    let m = shipped("paper_car_2x6.json");
+    let setup = Setup::new(m.network.clone(), paper(), None);
+    let opts = Options {
+        start: Some([0.0, -0.4]),
+        ..Options::default()
+    };
+    let a = analyze(&setup, &opts).analysis;
+    assert!(a.proofs <= 115, "{} proofs", a.proofs);
+    let tol = opts.tol;
+    let u = a.u_req.sign_aware.as_ref().unwrap().tan.value;
+    assert!(u[1] - u[0] <= tol * setup.tan_max.sup(), "{u:?}");
+    for f in [&a.beta_star, &a.beta_in] {
+        let v = f.as_ref().unwrap().value;
+        assert!(v[1] - v[0] <= tol * v[1].abs(), "{v:?}");
+    }
+    for [k, refuted] in
+        [a.curvature_limit.direct.a, a.curvature_limit.direct.roa].map(Option::unwrap)
+    {
+        assert!(
+            0.0 < k && k < refuted && refuted - k <= tol * k,
+            "[{k}, {refuted}]"
+        );
+    }
+    // On A, against sampling: the critical curvature at each state of a grid (by bisection on
+    // D̃ at ±κ) is above the proved end, and its least value is close to the refuted end
+    // (found at a state, not the range's end 1/r_out = 1.25).
+    let [k, refuted] = a.curvature_limit.direct.a.unwrap();
+    let net = &m.network;
+    let critical = |x: [f64; 2]| {
+        let fails = |kap: f64| d_tilde(net, x, kap, 1.0).max(d_tilde(net, x, -kap, 1.0)) >= 0.0;
+        let (mut lo, mut hi) = (0.0, (1.0 / x[0].abs()).min(1e3) * (1.0 - 1e-9));
+        if !fails(hi) {
+            return hi;
+        }
+        for _ in 0..40 {
+            let mid = 0.5 * (lo + hi);
+            if fails(mid) { hi = mid } else { lo = mid }
+        }
+        hi
+    };
+    let n = 100;
+    let least = (0..=n)
+        .flat_map(|i| {
+            (0..=n).map(move |j| {
+                [
+                    -0.8 + 1.6 * i as f64 / n as f64,
+                    -0.8 + 1.6 * j as f64 / n as f64,
+                ]
+            })
+        })
+        .filter(|x| (0.2..=0.8).contains(&x[0].hypot(x[1])))
+        .map(critical)
+        .fold(f64::INFINITY, f64::min);
+    assert!(
+        k <= least && least <= refuted * 1.02,
+        "proved {k}, refuted {refuted}, sampled {least}"
+    );
+}
+
 #[test]
 fn shipped_figures_contain_dense_samples() {
     let m = shipped("paper_car_2x6.json");

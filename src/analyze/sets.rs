@@ -9,11 +9,12 @@
 //! - the direct curvature limit ≥ k: D̃ < 0 on the region for κ = ±k.
 //! - max D over S_c ∩ A ≤ −δ: D̃ < −δ/v on A ∩ {V ≤ c} (decrease judge with a level cap).
 
+mod direct;
 mod margin;
 
 pub use margin::Margin;
 
-use super::bisect::bisect;
+use super::bisect::{bisect, gallop};
 use super::{Extent, Figure, FromStart, PaperUReq, Roa, Sound, UReq};
 use crate::bnb::{Budget, Search, Silent};
 use crate::conditions::decrease::DecreaseJudge;
@@ -128,23 +129,35 @@ impl<'a> Analyzer<'a> {
         dist: Option<Disturbance>,
     ) -> Option<Search> {
         self.proofs += 1;
-        let l = self.setup.params.wheelbase.hi;
-        let authority = tan_steer.map_or(self.setup.authority, |t| iv(t, t) / iv(l, l));
-        let v_lo = self.setup.params.speed.lo;
-        let j = DecreaseJudge {
-            authority,
-            kappas,
-            below,
-            cap,
-            dist: dist.map_or(self.setup.dist, |w| dist_weights(Some(w), v_lo)),
-            ..DecreaseJudge::new(self.setup)
-        };
+        let j = self.decrease_judge(tan_steer, kappas, below, cap, dist);
         ok(bnb::search(
             &j,
             self.setup.region.root(),
             &self.budget,
             &Silent,
         ))
+    }
+
+    /// The judge of [`Self::decrease_proof`] (its counterexample check confirms refuted ends).
+    fn decrease_judge(
+        &self,
+        tan_steer: Option<f64>,
+        kappas: Vec<f64>,
+        below: f64,
+        cap: Option<f64>,
+        dist: Option<Disturbance>,
+    ) -> DecreaseJudge<'a> {
+        let l = self.setup.params.wheelbase.hi;
+        let authority = tan_steer.map_or(self.setup.authority, |t| iv(t, t) / iv(l, l));
+        let v_lo = self.setup.params.speed.lo;
+        DecreaseJudge {
+            authority,
+            kappas,
+            below,
+            cap,
+            dist: dist.map_or(self.setup.dist, |w| dist_weights(Some(w), v_lo)),
+            ..DecreaseJudge::new(self.setup)
+        }
     }
 
     pub fn value_at(&self, p: [f64; 2]) -> [f64; 2] {
@@ -180,7 +193,7 @@ impl<'a> Analyzer<'a> {
         let top = jet(net, [iv(-r, r), iv(-r, r)], Order::Value, &mut ws)
             .v
             .sup();
-        let br = bisect(top.max(att).next_up(), att, self.tol(att), |b| {
+        let br = gallop(att, top.max(att).next_up(), self.tol(att), |b| {
             self.level_proof(disc, disc.root(), Side::Below, b)
         });
         let (b, s) = br.proved?;
@@ -243,7 +256,7 @@ impl<'a> Analyzer<'a> {
         let bottom = jet(net, [iv(-r, r), iv(-r, r)], Order::Value, &mut iws)
             .v
             .inf();
-        let br = bisect(bottom.min(att).next_down(), att, self.tol(att), |lv| {
+        let br = gallop(att, bottom.min(att).next_down(), self.tol(att), |lv| {
             self.level_proof(circle, circle.root(), Side::Above, lv)
         });
         let w = [r * phi.cos(), r * phi.sin()];
@@ -306,7 +319,7 @@ impl<'a> Analyzer<'a> {
         };
         let t_max = s.tan_max.sup();
         let tol = self.tol(t_max);
-        let br = bisect(t_max, t_lo, tol, |t| {
+        let br = gallop(t_lo, t_max, tol, |t| {
             self.decrease_proof(Some(t), vec![0.0], 0.0, cap, None)
         });
         let (t_hi, search) = br.proved?;
@@ -507,6 +520,7 @@ impl<'a> Analyzer<'a> {
         for dim in 0..2 {
             for side in 0..2 {
                 let inner_v = inner[dim][side];
+                // The inner extent is attained (a point of S_c): the outer one starts there.
                 let start = if inner_v.is_finite() { inner_v } else { 0.0 };
                 let root_for = |b: f64| {
                     let mut root = Box2::square(r);
@@ -524,9 +538,13 @@ impl<'a> Analyzer<'a> {
                     root
                 };
                 let safe = if side == 1 { r } else { -r };
-                let br = bisect(safe, start, tol, |b| {
-                    self.level_proof(disc, root_for(b), Side::Above, c_out)
-                });
+                let prove =
+                    |a: &mut Self, b: f64| a.level_proof(disc, root_for(b), Side::Above, c_out);
+                let br = if inner_v.is_finite() {
+                    gallop(start, safe, tol, |b| prove(self, b))
+                } else {
+                    bisect(safe, start, tol, |b| prove(self, b))
+                };
                 if let Some((b, s)) = br.proved {
                     outer[dim][side] = b;
                     let name = format!("{prefix}.{}.{}", ["d", "theta"][dim], ["min", "max"][side]);
@@ -671,7 +689,7 @@ impl<'a> Analyzer<'a> {
         let bottom = jet(net, [iv(-r, r), iv(-r, r)], Order::Value, &mut ws)
             .v
             .inf();
-        let (m, sm) = bisect(bottom.min(att).next_down(), att, self.tol(att), |b| {
+        let (m, sm) = gallop(att, bottom.min(att).next_down(), self.tol(att), |b| {
             self.level_proof(shape, shape.root(), Side::Above, b)
         })
         .proved?;
@@ -697,7 +715,7 @@ impl<'a> Analyzer<'a> {
         if !(worst < 0.0) {
             return None;
         }
-        let (delta, sd) = bisect(0.0, -worst, self.tol(worst), |dl| {
+        let (delta, sd) = gallop(-worst, 0.0, self.tol(worst), |dl| {
             self.decrease_proof(None, s.kappas.clone(), -dl, Some(c), None)
         })
         .proved?;
@@ -810,35 +828,5 @@ impl<'a> Analyzer<'a> {
             deviation,
             theta,
         }
-    }
-
-    /// The direct curvature limit: [largest k proved, smallest k not proved], bisected to
-    /// the relative tolerance (so the same statement always gets the same bracket).
-    /// `region` names the figure: `curvature.direct.{region}`.
-    pub fn direct_limit(&mut self, region: &str, cap: Option<f64>, d_max: f64) -> Option<[f64; 2]> {
-        let kmax = (1.0 / d_max) * (1.0 - 1e-9);
-        let rel = self.opts.tol;
-        let kap = |k: f64| if k == 0.0 { vec![0.0] } else { vec![-k, k] };
-        let br = super::bisect::bisect_relative(kmax, rel, |k| {
-            self.decrease_proof(None, kap(k), 0.0, cap, None)
-        });
-        let (k, search) = br.proved?;
-        let name = format!("curvature.direct.{region}");
-        let claim = FigureClaim::Decrease {
-            tan_steer: None,
-            kappas: kap(k),
-            below: 0.0,
-            cap,
-            disturbance: None,
-            set: None,
-            floor: None,
-        };
-        self.record(
-            &name,
-            [k, br.unproved],
-            Sound::Lower,
-            vec![proof(claim, &search)],
-        );
-        Some([k, br.unproved])
     }
 }

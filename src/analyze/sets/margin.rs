@@ -13,9 +13,9 @@
 //! is invariant: the state converges into S_c, not to 0. Its attained end is V at a state of
 //! the inner disc where the robust decrease fails (re-checked with intervals).
 
-use super::bisect;
 use super::{Analyzer, ok, proof};
 use crate::analyze::Figure;
+use crate::analyze::bisect::{bisect_relative, gallop, gallop_relative};
 use crate::bnb::{self, Search, Silent};
 use crate::conditions::decrease::DecreaseJudge;
 use crate::conditions::{Ws, dist_weights};
@@ -68,7 +68,7 @@ impl Analyzer<'_> {
         let (att, witness) = self.failing_level(disc);
         let top = bi.next_up();
         let tol = self.tol(top);
-        let br = bisect(top, att, tol, |c| self.floor_proof(disc, c));
+        let br = gallop(att, top, tol, |c| self.floor_proof(disc, c));
         let (c, search) = br.proved?;
         let claim = FigureClaim::Decrease {
             tan_steer: None,
@@ -154,9 +154,11 @@ impl Analyzer<'_> {
         let refuted = self.refuting_scale(cap, dir, hints);
         let top = refuted.map_or(4.0, |(l, _)| l);
         let rel = self.opts.tol;
-        let br = crate::analyze::bisect::bisect_relative(top, rel, |l| {
-            self.margin_proof(cap, dir.scaled(l))
-        });
+        let prove = |a: &mut Self, l: f64| a.margin_proof(cap, dir.scaled(l));
+        let br = match refuted {
+            Some((r, _)) => gallop_relative(r, rel, |l| prove(self, l)),
+            None => bisect_relative(top, rel, |l| prove(self, l)),
+        };
         let (l, search) = br.proved?;
         let upper = match refuted {
             Some((r, _)) if br.unproved >= r => r,
