@@ -32,30 +32,153 @@ const ETA: f64 = 5e-324; // 2⁻¹⁰⁷⁴
 /// b + Σₖ wₖ xₖ enclosed, or `None` when the argument above does not cover the inputs.
 #[inline]
 pub fn affine(w: &[f64], x: &[Ivl], b: f64) -> Option<Ivl> {
-    let n = w.len().min(x.len());
-    if n > MAX_TERMS || !b.is_finite() {
-        return None;
+    let [r] = affine_n(w, [x], [b]);
+    r
+}
+
+/// The running sums of C channels: ŝ (lower and upper end) and the sums of their |ŝₖ|.
+struct Sums<const C: usize> {
+    lo: [f64; C],
+    hi: [f64; C],
+    t_lo: [f64; C],
+    t_hi: [f64; C],
+}
+
+/// [`affine`] for C input vectors sharing the row `w` (a layer's value, gradient and Hessian
+/// channels) in one pass: each channel's operations are those of [`affine`] on it, in the
+/// same order, so the results are the same bit for bit; only the C dependency chains of
+/// fused multiply-adds run side by side instead of one after the other.
+///
+/// An infinite end needs no test of its own: it enters the running sum of its end (each end
+/// of xₖ feeds one of the two), fma(wₖ, ±∞, s) is ±∞ or NaN for every wₖ (0·∞ is NaN), and a
+/// non-finite running sum stays non-finite, so that channel's result is `None`.
+#[inline]
+pub fn affine_n<const C: usize>(w: &[f64], x: [&[Ivl]; C], b: [f64; C]) -> [Option<Ivl>; C] {
+    let n = x.iter().fold(w.len(), |n, xc| n.min(xc.len()));
+    if C > 1 && x.iter().any(|xc| xc.len().min(w.len()) != n) {
+        // Channels of different lengths: each on its own, as `affine` would.
+        return std::array::from_fn(|c| affine(w, x[c], b[c]));
     }
-    let (mut lo, mut hi) = (b, b);
-    let (mut t_lo, mut t_hi) = (0.0_f64, 0.0_f64);
-    let mut finite = true;
-    for (wk, xk) in w[..n].iter().zip(&x[..n]) {
-        finite &= xk.lo.is_finite() & xk.hi.is_finite();
-        let (e_lo, e_hi) = if *wk >= 0.0 {
-            (xk.lo, xk.hi)
-        } else {
-            (xk.hi, xk.lo)
-        };
-        lo = wk.mul_add(e_lo, lo);
-        hi = wk.mul_add(e_hi, hi);
-        t_lo += lo.abs();
-        t_hi += hi.abs();
+    if n > MAX_TERMS {
+        return [None; C];
     }
+    let (w, x) = (&w[..n], x.map(|xc| &xc[..n]));
+    let s = sums(w, x, b);
     let tail = (n + 1) as f64 * ETA;
-    let (e_lo, e_hi) = (U2 * t_lo + tail, U2 * t_hi + tail);
-    let r = Ivl::new((lo - e_lo).next_down(), (hi + e_hi).next_up());
-    (finite && r.lo.is_finite() && r.hi.is_finite() && e_lo.is_finite() && e_hi.is_finite())
-        .then_some(r)
+    std::array::from_fn(|c| {
+        let (e_lo, e_hi) = (U2 * s.t_lo[c] + tail, U2 * s.t_hi[c] + tail);
+        let r = Ivl::new((s.lo[c] - e_lo).next_down(), (s.hi[c] + e_hi).next_up());
+        let ok = b[c].is_finite() && r.lo.is_finite() && r.hi.is_finite();
+        (ok && e_lo.is_finite() && e_hi.is_finite()).then_some(r)
+    })
+}
+
+/// The running sums, with AVX2 where the build has it (two channels per register; the same
+/// operations lane by lane), else [`sums_scalar`].
+#[inline(always)]
+fn sums<const C: usize>(w: &[f64], x: [&[Ivl]; C], b: [f64; C]) -> Sums<C> {
+    #[cfg(all(
+        target_arch = "x86_64",
+        target_feature = "avx2",
+        target_feature = "fma"
+    ))]
+    if C <= 6 {
+        return avx2::sums(w, x, b);
+    }
+    sums_scalar(w, x, b)
+}
+
+/// ŝₖ = fma(wₖ, eₖ, ŝₖ₋₁) per end and channel, with eₖ the end of xₖ that minimises (lower)
+/// or maximises (upper) wₖ eₖ, and T = Σ|ŝₖ| rounded to nearest.
+#[inline(always)]
+fn sums_scalar<const C: usize>(w: &[f64], x: [&[Ivl]; C], b: [f64; C]) -> Sums<C> {
+    let mut s = Sums {
+        lo: b,
+        hi: b,
+        t_lo: [0.0; C],
+        t_hi: [0.0; C],
+    };
+    for (k, wk) in w.iter().enumerate() {
+        for (c, xc) in x.iter().enumerate() {
+            let xk = xc[k];
+            let (e_lo, e_hi) = if *wk >= 0.0 {
+                (xk.lo, xk.hi)
+            } else {
+                (xk.hi, xk.lo)
+            };
+            s.lo[c] = wk.mul_add(e_lo, s.lo[c]);
+            s.hi[c] = wk.mul_add(e_hi, s.hi[c]);
+            s.t_lo[c] += s.lo[c].abs();
+            s.t_hi[c] += s.hi[c].abs();
+        }
+    }
+    s
+}
+
+/// [`sums_scalar`] with the channels in pairs, [lo_a, hi_a, lo_b, hi_b] in one 256-bit
+/// register: per lane the same fma, |·| and addition in the same order, so the same sums.
+/// The end swap for wₖ < 0 (or NaN: `!(wₖ ≥ 0)`, as the scalar test) is a lane permute and a
+/// blend. An odd channel count pairs the last channel with itself.
+#[cfg(all(
+    target_arch = "x86_64",
+    target_feature = "avx2",
+    target_feature = "fma"
+))]
+mod avx2 {
+    use super::{Ivl, Sums};
+    use std::arch::x86_64::*;
+
+    const _: () = assert!(std::mem::size_of::<Ivl>() == 16 && std::mem::align_of::<Ivl>() == 8);
+
+    #[inline(always)]
+    pub(super) fn sums<const C: usize>(w: &[f64], x: [&[Ivl]; C], b: [f64; C]) -> Sums<C> {
+        let pairs = C.div_ceil(2);
+        let chan = |p: usize, h: usize| (2 * p + h).min(C - 1);
+        // SAFETY: the build enables AVX2 and FMA (cfg above); every load reads one `Ivl`
+        // (`#[repr(C)]` lo, hi) at an index below n = w.len() = x[c].len() (the caller
+        // truncated all to n), through a pointer from a live slice.
+        unsafe {
+            let mut acc = [_mm256_setzero_pd(); 3];
+            let mut t = [_mm256_setzero_pd(); 3];
+            for p in 0..pairs {
+                let (a, c) = (b[chan(p, 0)], b[chan(p, 1)]);
+                acc[p] = _mm256_set_pd(c, c, a, a);
+            }
+            let abs = _mm256_castsi256_pd(_mm256_set1_epi64x(i64::MAX));
+            let zero = _mm256_setzero_pd();
+            for (k, wk) in w.iter().enumerate() {
+                let wv = _mm256_set1_pd(*wk);
+                let neg = _mm256_cmp_pd::<_CMP_NGE_UQ>(wv, zero);
+                for p in 0..pairs {
+                    let lo = _mm_loadu_pd(x[chan(p, 0)].as_ptr().add(k).cast::<f64>());
+                    let hi = _mm_loadu_pd(x[chan(p, 1)].as_ptr().add(k).cast::<f64>());
+                    let v = _mm256_set_m128d(hi, lo);
+                    let e = _mm256_blendv_pd(v, _mm256_permute_pd::<0b0101>(v), neg);
+                    acc[p] = _mm256_fmadd_pd(wv, e, acc[p]);
+                    t[p] = _mm256_add_pd(t[p], _mm256_and_pd(acc[p], abs));
+                }
+            }
+            let mut s = Sums {
+                lo: [0.0; C],
+                hi: [0.0; C],
+                t_lo: [0.0; C],
+                t_hi: [0.0; C],
+            };
+            for p in 0..pairs {
+                let (mut av, mut tv) = ([0.0; 4], [0.0; 4]);
+                _mm256_storeu_pd(av.as_mut_ptr(), acc[p]);
+                _mm256_storeu_pd(tv.as_mut_ptr(), t[p]);
+                for h in 0..2 {
+                    let c = 2 * p + h;
+                    if c < C {
+                        (s.lo[c], s.hi[c]) = (av[2 * h], av[2 * h + 1]);
+                        (s.t_lo[c], s.t_hi[c]) = (tv[2 * h], tv[2 * h + 1]);
+                    }
+                }
+            }
+            s
+        }
+    }
 }
 
 #[cfg(test)]
@@ -111,6 +234,90 @@ mod tests {
                 wid(r) <= 2.0 * wid(st) + 1e-300,
                 "{r:?} much wider than {st:?}"
             );
+        }
+    }
+
+    /// The channels of [`affine_n`] (AVX2 on this build where available, pairs of channels per
+    /// register) give, bit for bit, what the scalar loop gives on each channel alone: mixed
+    /// signs, zero, −0 and NaN weights, infinite and subnormal ends, one to seven channels.
+    #[test]
+    fn affine_n_is_affine_per_channel_bit_for_bit() {
+        let mut s = Rng::new(11);
+        let pick = |s: &mut Rng| -> f64 {
+            match (s.uniform() * 40.0) as u32 {
+                0 => 0.0,
+                1 => -0.0,
+                2 => f64::INFINITY,
+                3 => f64::NEG_INFINITY,
+                4 => 5e-324,
+                5 => 1e300,
+                _ => (s.uniform() - 0.5) * 8.0,
+            }
+        };
+        fn reference(w: &[f64], x: &[Ivl], b: f64) -> Option<Ivl> {
+            let n = w.len().min(x.len());
+            let sc = sums_scalar(&w[..n], [&x[..n]], [b]);
+            let tail = (n + 1) as f64 * ETA;
+            let (e_lo, e_hi) = (U2 * sc.t_lo[0] + tail, U2 * sc.t_hi[0] + tail);
+            let r = Ivl::new((sc.lo[0] - e_lo).next_down(), (sc.hi[0] + e_hi).next_up());
+            let finite = x[..n]
+                .iter()
+                .all(|xk| xk.lo.is_finite() && xk.hi.is_finite());
+            (finite && b.is_finite() && r.lo.is_finite() && r.hi.is_finite() && e_lo.is_finite())
+                .then_some(r)
+        }
+        fn check<const C: usize>(w: &[f64], xs: &[Vec<Ivl>], b: &[f64]) {
+            let x: [&[Ivl]; C] = std::array::from_fn(|c| &xs[c][..]);
+            let bc: [f64; C] = std::array::from_fn(|c| b[c]);
+            let got = affine_n(w, x, bc);
+            for c in 0..C {
+                let want = reference(w, &xs[c], b[c]);
+                let same = match (got[c], want) {
+                    (Some(g), Some(r)) => {
+                        g.lo.to_bits() == r.lo.to_bits() && g.hi.to_bits() == r.hi.to_bits()
+                    }
+                    (None, None) => true,
+                    _ => false,
+                };
+                assert!(same, "C = {C}, channel {c}: {:?} vs {want:?}", got[c]);
+            }
+        }
+        for trial in 0..4_000 {
+            let n = trial % 70;
+            let mut w: Vec<f64> = (0..n).map(|_| pick(&mut s)).collect();
+            if trial % 13 == 0 && n > 0 {
+                w[n / 2] = f64::NAN;
+            }
+            let xs: Vec<Vec<Ivl>> = (0..7)
+                .map(|_| {
+                    (0..n)
+                        .map(|_| {
+                            let (a, c) = (pick(&mut s), pick(&mut s));
+                            if trial % 3 == 0 {
+                                Ivl::new(a.min(c), a.max(c))
+                            } else {
+                                let m = (s.uniform() - 0.5) * 2.0;
+                                Ivl::new(m, m + s.uniform() * 1e-3)
+                            }
+                        })
+                        .collect()
+                })
+                .collect();
+            let b: Vec<f64> = (0..7)
+                .map(|_| {
+                    if trial % 17 == 0 {
+                        pick(&mut s)
+                    } else {
+                        s.uniform() - 0.5
+                    }
+                })
+                .collect();
+            check::<1>(&w, &xs, &b);
+            check::<2>(&w, &xs, &b);
+            check::<3>(&w, &xs, &b);
+            check::<5>(&w, &xs, &b);
+            check::<6>(&w, &xs, &b);
+            check::<7>(&w, &xs, &b);
         }
     }
 

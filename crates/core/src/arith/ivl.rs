@@ -6,8 +6,10 @@
 
 use clfcert_cert::Range;
 
-/// A closed interval [lo, hi] of reals (lo ≤ hi; ±∞ endpoints mean unbounded).
+/// A closed interval [lo, hi] of reals (lo ≤ hi; ±∞ endpoints mean unbounded). `repr(C)`:
+/// the affine maps load (lo, hi) as a pair (`dot`).
 #[derive(Clone, Copy, Debug, PartialEq)]
+#[repr(C)]
 pub struct Ivl {
     pub lo: f64,
     pub hi: f64,

@@ -49,6 +49,16 @@ pub trait Algebra {
         }
         acc
     }
+    /// [`Algebra::affine`] of C vectors sharing the row `w` (a layer's value, gradient and
+    /// Hessian channels): the same results as C calls, which an algebra may interleave.
+    fn affine_n<const C: usize>(
+        &mut self,
+        w: &[f64],
+        x: [&[Self::S]; C],
+        b: [f64; C],
+    ) -> [Self::S; C] {
+        std::array::from_fn(|c| self.affine(w, x[c], b[c]))
+    }
     /// σ(z) and, up to `order`, σ′(z), σ″(z) (Clarke-sound at kinks).
     fn activation(&mut self, act: Activation, z: &Self::S, order: Order) -> ActJet<Self::S>;
 }
@@ -102,9 +112,25 @@ impl Algebra for F64 {
     }
     #[inline(always)]
     fn affine(&mut self, w: &[f64], x: &[f64], b: f64) -> f64 {
-        w.iter()
-            .zip(x)
-            .fold(b, |acc, (wi, xi)| wi.mul_add(*xi, acc))
+        let [r] = self.affine_n(w, [x], [b]);
+        r
+    }
+    /// Each channel's fused multiply-adds in the order of [`Algebra::affine`] (the same
+    /// results bit for bit), the C chains side by side.
+    #[inline(always)]
+    fn affine_n<const C: usize>(&mut self, w: &[f64], x: [&[f64]; C], b: [f64; C]) -> [f64; C] {
+        let n = x.iter().fold(w.len(), |n, xc| n.min(xc.len()));
+        if C > 1 && x.iter().any(|xc| xc.len().min(w.len()) != n) {
+            return std::array::from_fn(|c| self.affine(w, x[c], b[c]));
+        }
+        let (w, x) = (&w[..n], x.map(|xc| &xc[..n]));
+        let mut acc = b;
+        for (k, wk) in w.iter().enumerate() {
+            for c in 0..C {
+                acc[c] = wk.mul_add(x[c][k], acc[c]);
+            }
+        }
+        acc
     }
     #[inline]
     fn activation(&mut self, act: Activation, z: &f64, _order: Order) -> ActJet<f64> {
@@ -167,12 +193,21 @@ impl Algebra for Portable {
     /// apply (infinite ends, overflow).
     #[inline]
     fn affine(&mut self, w: &[f64], x: &[Ivl], b: f64) -> Ivl {
-        dot::affine(w, x, b).unwrap_or_else(|| {
-            let mut acc = Ivl::point(b);
-            for (wi, xi) in w.iter().zip(x) {
-                acc = acc + xi.scale(*wi);
-            }
-            acc
+        let [r] = self.affine_n(w, [x], [b]);
+        r
+    }
+    /// [`dot::affine_n`]: the channels in one pass, each with its own error bound.
+    #[inline]
+    fn affine_n<const C: usize>(&mut self, w: &[f64], x: [&[Ivl]; C], b: [f64; C]) -> [Ivl; C] {
+        let r = dot::affine_n(w, x, b);
+        std::array::from_fn(|c| {
+            r[c].unwrap_or_else(|| {
+                let mut acc = Ivl::point(b[c]);
+                for (wi, xi) in w.iter().zip(x[c]) {
+                    acc = acc + xi.scale(*wi);
+                }
+                acc
+            })
         })
     }
     #[inline]

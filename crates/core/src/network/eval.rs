@@ -132,20 +132,30 @@ impl Evaluate for Network {
             let n_in = layer.inputs;
             for j in 0..layer.outputs {
                 let w = layer.row(j);
-                let z = alg.affine(w, &prev.v[..n_in], layer.bias[j]);
+                let (b, v) = (layer.bias[j], &prev.v[..n_in]);
+                let [g0, g1] = [&prev.g[0][..n_in], &prev.g[1][..n_in]];
+                let [h0, h1, h2] = [&prev.h[0][..n_in], &prev.h[1][..n_in], &prev.h[2][..n_in]];
+                // All channels of the row in one pass (the same enclosures as one by one).
+                let (z, zg, zh) = match order {
+                    Order::Value => (alg.affine(w, v, b), None, None),
+                    Order::Gradient => {
+                        let [z, a, c] = alg.affine_n(w, [v, g0, g1], [b, 0.0, 0.0]);
+                        (z, Some([a, c]), None)
+                    }
+                    Order::Hessian => {
+                        let [z, a, c, p, q, r] =
+                            alg.affine_n(w, [v, g0, g1, h0, h1, h2], [b, 0.0, 0.0, 0.0, 0.0, 0.0]);
+                        (z, Some([a, c]), Some([p, q, r]))
+                    }
+                };
                 let act = alg.activation(layer.activation, &z, order);
                 out.v[j] = act.v;
-                if !grad {
+                let Some(zg) = zg else {
                     continue;
-                }
-                let zg = [
-                    alg.affine(w, &prev.g[0][..n_in], 0.0),
-                    alg.affine(w, &prev.g[1][..n_in], 0.0),
-                ];
+                };
                 let identity = layer.activation == Activation::Identity;
-                if hess {
-                    for (c, &(k, l)) in HESS.iter().enumerate() {
-                        let zh = alg.affine(w, &prev.h[c][..n_in], 0.0);
+                if let Some(zh) = zh {
+                    for (c, (&(k, l), zh)) in HESS.iter().zip(zh).enumerate() {
                         out.h[c][j] = if identity {
                             zh
                         } else {
