@@ -53,6 +53,10 @@ pub(crate) trait Arith:
         }
         acc
     }
+    /// [`Arith::affine`] of C vectors sharing the row `w`: the same results as C calls.
+    fn affine_n<const C: usize>(w: &[f64], x: [&[Self]; C], b: [f64; C]) -> [Self; C] {
+        std::array::from_fn(|c| Self::affine(w, x[c], b[c]))
+    }
     fn sqr(self) -> Self;
     fn tanh(self) -> Self;
     fn logistic(self) -> Self;
@@ -74,6 +78,9 @@ impl Arith for Iv {
     }
     fn affine(w: &[f64], x: &[Iv], b: f64) -> Iv {
         crate::ival::affine(w, x, b)
+    }
+    fn affine_n<const C: usize>(w: &[f64], x: [&[Iv]; C], b: [f64; C]) -> [Iv; C] {
+        crate::ival::affine_n(w, x, b)
     }
     fn sqr(self) -> Iv {
         Iv::sqr(self)
@@ -183,10 +190,22 @@ fn forward<A: Arith>(net: &Network, x: [Interval; 2], order: u8) -> Taylor {
         let mut next: Vec<Vec<A>> = vec![Vec::with_capacity(layer.outputs); used];
         for j in 0..layer.outputs {
             let w = &layer.weight[j * layer.inputs..(j + 1) * layer.inputs];
-            let mut z = [z0; 6];
-            for (c, zc) in z.iter_mut().enumerate().take(used) {
-                *zc = A::affine(w, &ch[c], if c == 0 { layer.bias[j] } else { 0.0 });
-            }
+            // Every channel of the row in one pass (the same sums as one at a time).
+            let b = layer.bias[j];
+            let z = match used {
+                1 => {
+                    let [v] = A::affine_n(w, [&ch[0]], [b]);
+                    [v, z0, z0, z0, z0, z0]
+                }
+                3 => {
+                    let [v, a, c] = A::affine_n(w, [&ch[0], &ch[1], &ch[2]], [b, 0.0, 0.0]);
+                    [v, a, c, z0, z0, z0]
+                }
+                _ => {
+                    let x = [&ch[0], &ch[1], &ch[2], &ch[3], &ch[4], &ch[5]].map(|c| &c[..]);
+                    A::affine_n(w, x, [b, 0.0, 0.0, 0.0, 0.0, 0.0])
+                }
+            };
             let (s0, s1, s2) = act(layer.activation, z[0]);
             next[0].push(s0);
             if order >= 1 {

@@ -207,38 +207,66 @@ impl std::ops::Div for Iv {
 /// so |ŝₙ − end| ≤ u Σₖ(|p̂ₖ| + |ŝₖ|) + nη/2. The 2n non-negative terms summed to nearest
 /// give T with Σ ≤ T(1 + u)^{2n} ≤ T(1 + 2.02nu), so E = 2u·T + (n + 1)η (2u·T exact or
 /// within η/2, the sum at least (1 − u) times its exact value) bounds the error for
-/// n ≤ 10⁶; the end is ŝₙ ∓ E stepped once outward. An infinite end times a weight w ≠ 0
-/// makes the sums non-finite, and those, more terms or an overflow fall back to the
-/// operation-by-operation sum; times w = 0 it gives 0·∞ = NaN, which min/max drop, so the
-/// term is 0, the set-arithmetic product.
+/// n ≤ 10⁶; the end is ŝₙ ∓ E stepped once outward. The end eₖ is picked by the sign of
+/// wₖ (rounding to nearest is monotone, so w·lo ≤ w·hi for w ≥ 0 after rounding too). An
+/// infinite end makes a product infinite or, times w = 0, NaN; the sums are then not finite
+/// and, as with more terms or an overflow, the operation-by-operation sum runs, whose
+/// products take 0·∞ as 0 (the set-arithmetic product).
 pub(crate) fn affine(w: &[f64], x: &[Iv], b: f64) -> Iv {
-    let n = w.len().min(x.len());
-    let (mut lo, mut hi, mut t_lo, mut t_hi) = (b, b, 0.0_f64, 0.0_f64);
-    for (wk, xk) in w[..n].iter().zip(&x[..n]) {
-        // An infinite end makes a product infinite (then the sums and T are not finite
-        // and the fallback below runs) or, times w = 0, NaN, which min/max drop: the
-        // term is then 0, as it is in set arithmetic.
-        let (p, q) = (wk * xk.lo, wk * xk.hi);
-        let (p_lo, p_hi) = (p.min(q), p.max(q));
-        lo += p_lo;
-        hi += p_hi;
-        t_lo += p_lo.abs() + lo.abs();
-        t_hi += p_hi.abs() + hi.abs();
+    let [r] = affine_n(w, [x], [b]);
+    r
+}
+
+/// [`affine`] for C vectors sharing the row `w` (a layer's value, gradient and Hessian
+/// channels) in one pass: each channel's operations are [`affine`]'s on it, in the same
+/// order, so each result is the one the channel alone gives, bit for bit; the C chains of
+/// dependent additions only run side by side.
+pub(crate) fn affine_n<const C: usize>(w: &[f64], x: [&[Iv]; C], b: [f64; C]) -> [Iv; C] {
+    let n = x.iter().fold(w.len(), |n, xc| n.min(xc.len()));
+    if C > 1 && x.iter().any(|xc| xc.len().min(w.len()) != n) {
+        return std::array::from_fn(|c| affine(w, x[c], b[c]));
     }
+    let (w, x) = (&w[..n], x.map(|xc| &xc[..n]));
+    // Per channel the running sums [lo, hi] and their error sums [T_lo, T_hi].
+    let mut s = b.map(|b| [b, b]);
+    let mut t = [[0.0_f64; 2]; C];
+    for (k, wk) in w.iter().enumerate() {
+        for ((s, t), xc) in s.iter_mut().zip(&mut t).zip(&x) {
+            // The products w·lo and w·hi rounded to nearest, in order (rounding is monotone,
+            // so the sign of w orders them). An infinite end makes a product infinite or,
+            // times w = 0, NaN: the sums or T are then not finite and the fallback below,
+            // which takes 0·∞ as 0 (set arithmetic), runs.
+            let e = if *wk >= 0.0 {
+                [xc[k].lo, xc[k].hi]
+            } else {
+                [xc[k].hi, xc[k].lo]
+            };
+            let p = [wk * e[0], wk * e[1]];
+            s[0] += p[0];
+            s[1] += p[1];
+            t[0] += p[0].abs() + s[0].abs();
+            t[1] += p[1].abs() + s[1].abs();
+        }
+    }
+    let (lo, hi) = (s.map(|s| s[0]), s.map(|s| s[1]));
+    let (t_lo, t_hi) = (t.map(|t| t[0]), t.map(|t| t[1]));
     let tail = (n as f64 + 1.0) * 5e-324;
-    let (e_lo, e_hi) = (f64::EPSILON * t_lo + tail, f64::EPSILON * t_hi + tail);
-    let r = Iv {
-        lo: (lo - e_lo).next_down(),
-        hi: (hi + e_hi).next_up(),
-    };
-    if n <= 1_000_000 && [b, t_lo, t_hi, r.lo, r.hi].iter().all(|v| v.is_finite()) {
-        return r;
-    }
-    let mut acc = Iv::pt(b);
-    for (wk, xk) in w.iter().zip(x) {
-        acc += xk.scale(*wk);
-    }
-    acc
+    std::array::from_fn(|c| {
+        let (e_lo, e_hi) = (f64::EPSILON * t_lo[c] + tail, f64::EPSILON * t_hi[c] + tail);
+        let r = Iv {
+            lo: (lo[c] - e_lo).next_down(),
+            hi: (hi[c] + e_hi).next_up(),
+        };
+        let ends = [b[c], t_lo[c], t_hi[c], r.lo, r.hi];
+        if n <= 1_000_000 && ends.iter().all(|v| v.is_finite()) {
+            return r;
+        }
+        let mut acc = Iv::pt(b[c]);
+        for (wk, xk) in w.iter().zip(x[c]) {
+            acc += xk.scale(*wk);
+        }
+        acc
+    })
 }
 
 /// The tests' seeded stream (Knuth's MMIX linear congruential step): the next state.
@@ -324,6 +352,78 @@ mod tests {
 
     /// The one-bound sum contains the exact sum (rationals) on random rows with
     /// cancellation, tiny, subnormal and huge terms.
+    /// The single-channel sum as first written (products ordered by min/max): the reference
+    /// of the test below.
+    fn affine_reference(w: &[f64], x: &[Iv], b: f64) -> Iv {
+        let (mut lo, mut hi, mut t_lo, mut t_hi) = (b, b, 0.0_f64, 0.0_f64);
+        for (wk, xk) in w.iter().zip(x) {
+            let (p, q) = (wk * xk.lo, wk * xk.hi);
+            let (p_lo, p_hi) = (p.min(q), p.max(q));
+            lo += p_lo;
+            hi += p_hi;
+            t_lo += p_lo.abs() + lo.abs();
+            t_hi += p_hi.abs() + hi.abs();
+        }
+        let tail = (w.len().min(x.len()) as f64 + 1.0) * 5e-324;
+        let (e_lo, e_hi) = (f64::EPSILON * t_lo + tail, f64::EPSILON * t_hi + tail);
+        Iv {
+            lo: (lo - e_lo).next_down(),
+            hi: (hi + e_hi).next_up(),
+        }
+    }
+
+    /// The channels of `affine_n` give, bit for bit, what `affine` gives on each alone, and
+    /// with finite ends and weights what the first single-channel loop gave (ordinary, tiny,
+    /// huge, subnormal and zero ends; ±0 weights).
+    #[test]
+    fn affine_n_is_affine_per_channel_bit_for_bit() {
+        let pool = samples();
+        let mut s = 5_u64;
+        let mut next = || lcg(&mut s);
+        let unit = |r: u64| (r >> 11) as f64 / (1u64 << 53) as f64 - 0.5;
+        let bits = |i: Iv| (i.lo.to_bits(), i.hi.to_bits());
+        for trial in 0..3_000 {
+            let n = trial % 50;
+            let w: Vec<f64> = (0..n)
+                .map(|k| match (trial + k) % 23 {
+                    0 => 0.0,
+                    1 => -0.0,
+                    2 if trial % 7 == 0 => f64::NAN,
+                    _ => unit(next()) * 4.0,
+                })
+                .collect();
+            let xs: Vec<Vec<Iv>> = (0..6)
+                .map(|_| {
+                    (0..n)
+                        .map(|_| pool[(next() % pool.len() as u64) as usize])
+                        .collect()
+                })
+                .collect();
+            let b: [f64; 6] = std::array::from_fn(|_| unit(next()));
+            let x: [&[Iv]; 6] = std::array::from_fn(|c| &xs[c][..]);
+            let all = affine_n(&w, x, b);
+            let three = affine_n(&w, [x[0], x[1], x[2]], [b[0], b[1], b[2]]);
+            for c in 0..6 {
+                let one = affine(&w, x[c], b[c]);
+                assert_eq!(
+                    bits(all[c]),
+                    bits(one),
+                    "channel {c}: {:?} vs {one:?}",
+                    all[c]
+                );
+                if c < 3 {
+                    assert_eq!(bits(three[c]), bits(one));
+                }
+                let finite = w.iter().all(|v| v.is_finite())
+                    && x[c].iter().all(|i| i.lo.is_finite() && i.hi.is_finite());
+                let r = affine_reference(&w, x[c], b[c]);
+                if finite && r.lo.is_finite() && r.hi.is_finite() {
+                    assert_eq!(bits(one), bits(r), "channel {c}: {one:?} vs {r:?}");
+                }
+            }
+        }
+    }
+
     #[test]
     fn affine_contains_the_exact_sum() {
         use rug::Rational;
