@@ -32,93 +32,106 @@ const ETA: f64 = 5e-324; // 2⁻¹⁰⁷⁴
 /// b + Σₖ wₖ xₖ enclosed, or `None` when the argument above does not cover the inputs.
 #[inline]
 pub fn affine(w: &[f64], x: &[Ivl], b: f64) -> Option<Ivl> {
-    let [r] = affine_n(w, [x], [b]);
+    let [r] = affine_terms([w], [x], [b]);
     r
 }
 
-/// The running sums of C channels: ŝ (lower and upper end) and the sums of their |ŝₖ|.
-struct Sums<const C: usize> {
-    lo: [f64; C],
-    hi: [f64; C],
-    t_lo: [f64; C],
-    t_hi: [f64; C],
+/// [`affine`] for C input vectors sharing the row `w` (a layer's value, gradient and Hessian
+/// channels): [`affine_terms`] with the row repeated.
+#[inline]
+pub fn affine_n<const C: usize>(w: &[f64], x: [&[Ivl]; C], b: [f64; C]) -> [Option<Ivl>; C] {
+    affine_terms([w; C], x, b)
 }
 
-/// [`affine`] for C input vectors sharing the row `w` (a layer's value, gradient and Hessian
-/// channels) in one pass: each channel's operations are those of [`affine`] on it, in the
-/// same order, so the results are the same bit for bit; only the C dependency chains of
-/// fused multiply-adds run side by side instead of one after the other.
+/// The running sums of M terms: ŝ (lower and upper end) and the sums of their |ŝₖ|.
+struct Sums<const M: usize> {
+    lo: [f64; M],
+    hi: [f64; M],
+    t_lo: [f64; M],
+    t_hi: [f64; M],
+}
+
+/// M affine maps bᵢ + Σₖ wᵢₖ xᵢₖ (rows and channels of a layer) in one pass: each term's
+/// operations are those of [`affine`] on it, in the same order, so the results are the same
+/// bit for bit; only the M dependency chains of fused multiply-adds run side by side
+/// instead of one after the other.
 ///
 /// An infinite end needs no test of its own: it enters the running sum of its end (each end
 /// of xₖ feeds one of the two), fma(wₖ, ±∞, s) is ±∞ or NaN for every wₖ (0·∞ is NaN), and a
-/// non-finite running sum stays non-finite, so that channel's result is `None`.
+/// non-finite running sum stays non-finite, so that term's result is `None`.
 #[inline]
-pub fn affine_n<const C: usize>(w: &[f64], x: [&[Ivl]; C], b: [f64; C]) -> [Option<Ivl>; C] {
-    let n = x.iter().fold(w.len(), |n, xc| n.min(xc.len()));
-    if C > 1 && x.iter().any(|xc| xc.len().min(w.len()) != n) {
-        // Channels of different lengths: each on its own, as `affine` would.
-        return std::array::from_fn(|c| affine(w, x[c], b[c]));
+pub fn affine_terms<const M: usize>(
+    w: [&[f64]; M],
+    x: [&[Ivl]; M],
+    b: [f64; M],
+) -> [Option<Ivl>; M] {
+    let len = |i: usize| w[i].len().min(x[i].len());
+    let n = len(0);
+    if M > 1 && (1..M).any(|i| len(i) != n) {
+        // Sums of different lengths: each on its own, as `affine` would.
+        return std::array::from_fn(|i| affine(w[i], x[i], b[i]));
     }
     if n > MAX_TERMS {
-        return [None; C];
+        return [None; M];
     }
-    let (w, x) = (&w[..n], x.map(|xc| &xc[..n]));
+    let (w, x) = (w.map(|wi| &wi[..n]), x.map(|xi| &xi[..n]));
     let s = sums(w, x, b);
     let tail = (n + 1) as f64 * ETA;
-    std::array::from_fn(|c| {
-        let (e_lo, e_hi) = (U2 * s.t_lo[c] + tail, U2 * s.t_hi[c] + tail);
-        let r = Ivl::new((s.lo[c] - e_lo).next_down(), (s.hi[c] + e_hi).next_up());
-        let ok = b[c].is_finite() && r.lo.is_finite() && r.hi.is_finite();
+    std::array::from_fn(|i| {
+        let (e_lo, e_hi) = (U2 * s.t_lo[i] + tail, U2 * s.t_hi[i] + tail);
+        let r = Ivl::new((s.lo[i] - e_lo).next_down(), (s.hi[i] + e_hi).next_up());
+        let ok = b[i].is_finite() && r.lo.is_finite() && r.hi.is_finite();
         (ok && e_lo.is_finite() && e_hi.is_finite()).then_some(r)
     })
 }
 
-/// The running sums, with AVX2 where the build has it (two channels per register; the same
+/// The running sums, with AVX2 where the build has it (two terms per register; the same
 /// operations lane by lane), else [`sums_scalar`].
 #[inline(always)]
-fn sums<const C: usize>(w: &[f64], x: [&[Ivl]; C], b: [f64; C]) -> Sums<C> {
+fn sums<const M: usize>(w: [&[f64]; M], x: [&[Ivl]; M], b: [f64; M]) -> Sums<M> {
     #[cfg(all(
         target_arch = "x86_64",
         target_feature = "avx2",
         target_feature = "fma"
     ))]
-    if C <= 6 {
+    if M <= 12 {
         return avx2::sums(w, x, b);
     }
     sums_scalar(w, x, b)
 }
 
-/// ŝₖ = fma(wₖ, eₖ, ŝₖ₋₁) per end and channel, with eₖ the end of xₖ that minimises (lower)
+/// ŝₖ = fma(wₖ, eₖ, ŝₖ₋₁) per end and term, with eₖ the end of xₖ that minimises (lower)
 /// or maximises (upper) wₖ eₖ, and T = Σ|ŝₖ| rounded to nearest.
 #[inline(always)]
-fn sums_scalar<const C: usize>(w: &[f64], x: [&[Ivl]; C], b: [f64; C]) -> Sums<C> {
+fn sums_scalar<const M: usize>(w: [&[f64]; M], x: [&[Ivl]; M], b: [f64; M]) -> Sums<M> {
     let mut s = Sums {
         lo: b,
         hi: b,
-        t_lo: [0.0; C],
-        t_hi: [0.0; C],
+        t_lo: [0.0; M],
+        t_hi: [0.0; M],
     };
-    for (k, wk) in w.iter().enumerate() {
-        for (c, xc) in x.iter().enumerate() {
-            let xk = xc[k];
-            let (e_lo, e_hi) = if *wk >= 0.0 {
+    for k in 0..w[0].len() {
+        for (i, (wi, xi)) in w.iter().zip(&x).enumerate() {
+            let (wk, xk) = (wi[k], xi[k]);
+            let (e_lo, e_hi) = if wk >= 0.0 {
                 (xk.lo, xk.hi)
             } else {
                 (xk.hi, xk.lo)
             };
-            s.lo[c] = wk.mul_add(e_lo, s.lo[c]);
-            s.hi[c] = wk.mul_add(e_hi, s.hi[c]);
-            s.t_lo[c] += s.lo[c].abs();
-            s.t_hi[c] += s.hi[c].abs();
+            s.lo[i] = wk.mul_add(e_lo, s.lo[i]);
+            s.hi[i] = wk.mul_add(e_hi, s.hi[i]);
+            s.t_lo[i] += s.lo[i].abs();
+            s.t_hi[i] += s.hi[i].abs();
         }
     }
     s
 }
 
-/// [`sums_scalar`] with the channels in pairs, [lo_a, hi_a, lo_b, hi_b] in one 256-bit
-/// register: per lane the same fma, |·| and addition in the same order, so the same sums.
-/// The end swap for wₖ < 0 (or NaN: `!(wₖ ≥ 0)`, as the scalar test) is a lane permute and a
-/// blend. An odd channel count pairs the last channel with itself.
+/// [`sums_scalar`] with the terms in pairs, [lo_a, hi_a, lo_b, hi_b] in one 256-bit register
+/// and the weights as [w_a, w_a, w_b, w_b]: per lane the same fma, |·| and addition in the
+/// same order, so the same sums. The end swap for wₖ < 0 (or NaN: `!(wₖ ≥ 0)`, as the scalar
+/// test) is a lane permute and a blend. An odd term count pairs the last term with itself.
+/// Terms sharing one row (the channels of a neuron) broadcast its weight once per k.
 #[cfg(all(
     target_arch = "x86_64",
     target_feature = "avx2",
@@ -131,27 +144,49 @@ mod avx2 {
     const _: () = assert!(std::mem::size_of::<Ivl>() == 16 && std::mem::align_of::<Ivl>() == 8);
 
     #[inline(always)]
-    pub(super) fn sums<const C: usize>(w: &[f64], x: [&[Ivl]; C], b: [f64; C]) -> Sums<C> {
-        let pairs = C.div_ceil(2);
-        let chan = |p: usize, h: usize| (2 * p + h).min(C - 1);
-        // SAFETY: the build enables AVX2 and FMA (cfg above); every load reads one `Ivl`
-        // (`#[repr(C)]` lo, hi) at an index below n = w.len() = x[c].len() (the caller
-        // truncated all to n), through a pointer from a live slice.
+    pub(super) fn sums<const M: usize>(w: [&[f64]; M], x: [&[Ivl]; M], b: [f64; M]) -> Sums<M> {
+        if w.iter().all(|wi| std::ptr::eq(wi.as_ptr(), w[0].as_ptr())) {
+            kernel::<M, true>(w, x, b)
+        } else {
+            kernel::<M, false>(w, x, b)
+        }
+    }
+
+    #[inline(always)]
+    fn kernel<const M: usize, const SHARED: bool>(
+        w: [&[f64]; M],
+        x: [&[Ivl]; M],
+        b: [f64; M],
+    ) -> Sums<M> {
+        // SAFETY: the build enables AVX2 and FMA (cfg above); every load reads one f64 or
+        // one `Ivl` (`#[repr(C)]` lo, hi) at an index below n = w[i].len() = x[i].len()
+        // (the caller truncated all to n), through a pointer from a live slice.
         unsafe {
-            let mut acc = [_mm256_setzero_pd(); 3];
-            let mut t = [_mm256_setzero_pd(); 3];
+            let pairs = M.div_ceil(2);
+            let term = |p: usize, h: usize| (2 * p + h).min(M - 1);
+            let mut acc = [_mm256_setzero_pd(); 6];
+            let mut t = [_mm256_setzero_pd(); 6];
             for p in 0..pairs {
-                let (a, c) = (b[chan(p, 0)], b[chan(p, 1)]);
+                let (a, c) = (b[term(p, 0)], b[term(p, 1)]);
                 acc[p] = _mm256_set_pd(c, c, a, a);
             }
             let abs = _mm256_castsi256_pd(_mm256_set1_epi64x(i64::MAX));
             let zero = _mm256_setzero_pd();
-            for (k, wk) in w.iter().enumerate() {
-                let wv = _mm256_set1_pd(*wk);
-                let neg = _mm256_cmp_pd::<_CMP_NGE_UQ>(wv, zero);
+            let weight = |i: usize, k: usize| *w[i].get_unchecked(k);
+            for k in 0..w[0].len() {
+                let shared_w = _mm256_set1_pd(weight(0, k));
+                let shared_neg = _mm256_cmp_pd::<_CMP_NGE_UQ>(shared_w, zero);
                 for p in 0..pairs {
-                    let lo = _mm_loadu_pd(x[chan(p, 0)].as_ptr().add(k).cast::<f64>());
-                    let hi = _mm_loadu_pd(x[chan(p, 1)].as_ptr().add(k).cast::<f64>());
+                    let (a, c) = (term(p, 0), term(p, 1));
+                    let (wv, neg) = if SHARED {
+                        (shared_w, shared_neg)
+                    } else {
+                        let wv =
+                            _mm256_set_pd(weight(c, k), weight(c, k), weight(a, k), weight(a, k));
+                        (wv, _mm256_cmp_pd::<_CMP_NGE_UQ>(wv, zero))
+                    };
+                    let lo = _mm_loadu_pd(x[a].as_ptr().add(k).cast::<f64>());
+                    let hi = _mm_loadu_pd(x[c].as_ptr().add(k).cast::<f64>());
                     let v = _mm256_set_m128d(hi, lo);
                     let e = _mm256_blendv_pd(v, _mm256_permute_pd::<0b0101>(v), neg);
                     acc[p] = _mm256_fmadd_pd(wv, e, acc[p]);
@@ -159,20 +194,20 @@ mod avx2 {
                 }
             }
             let mut s = Sums {
-                lo: [0.0; C],
-                hi: [0.0; C],
-                t_lo: [0.0; C],
-                t_hi: [0.0; C],
+                lo: [0.0; M],
+                hi: [0.0; M],
+                t_lo: [0.0; M],
+                t_hi: [0.0; M],
             };
             for p in 0..pairs {
                 let (mut av, mut tv) = ([0.0; 4], [0.0; 4]);
                 _mm256_storeu_pd(av.as_mut_ptr(), acc[p]);
                 _mm256_storeu_pd(tv.as_mut_ptr(), t[p]);
                 for h in 0..2 {
-                    let c = 2 * p + h;
-                    if c < C {
-                        (s.lo[c], s.hi[c]) = (av[2 * h], av[2 * h + 1]);
-                        (s.t_lo[c], s.t_hi[c]) = (tv[2 * h], tv[2 * h + 1]);
+                    let i = 2 * p + h;
+                    if i < M {
+                        (s.lo[i], s.hi[i]) = (av[2 * h], av[2 * h + 1]);
+                        (s.t_lo[i], s.t_hi[i]) = (tv[2 * h], tv[2 * h + 1]);
                     }
                 }
             }
@@ -256,7 +291,7 @@ mod tests {
         };
         fn reference(w: &[f64], x: &[Ivl], b: f64) -> Option<Ivl> {
             let n = w.len().min(x.len());
-            let sc = sums_scalar(&w[..n], [&x[..n]], [b]);
+            let sc = sums_scalar([&w[..n]], [&x[..n]], [b]);
             let tail = (n + 1) as f64 * ETA;
             let (e_lo, e_hi) = (U2 * sc.t_lo[0] + tail, U2 * sc.t_hi[0] + tail);
             let r = Ivl::new((sc.lo[0] - e_lo).next_down(), (sc.hi[0] + e_hi).next_up());
@@ -281,6 +316,22 @@ mod tests {
                 };
                 assert!(same, "C = {C}, channel {c}: {:?} vs {want:?}", got[c]);
             }
+            // The same C sums with a weight row of their own each (rows of a layer): the
+            // weights reversed for odd terms.
+            let rev: Vec<f64> = w.iter().rev().copied().collect();
+            let ws: [&[f64]; C] = std::array::from_fn(|c| if c % 2 == 1 { &rev[..] } else { w });
+            let got = affine_terms(ws, x, bc);
+            for c in 0..C {
+                let want = reference(ws[c], &xs[c], b[c]);
+                let same = match (got[c], want) {
+                    (Some(g), Some(r)) => {
+                        g.lo.to_bits() == r.lo.to_bits() && g.hi.to_bits() == r.hi.to_bits()
+                    }
+                    (None, None) => true,
+                    _ => false,
+                };
+                assert!(same, "M = {C}, term {c}: {:?} vs {want:?}", got[c]);
+            }
         }
         for trial in 0..4_000 {
             let n = trial % 70;
@@ -288,7 +339,7 @@ mod tests {
             if trial % 13 == 0 && n > 0 {
                 w[n / 2] = f64::NAN;
             }
-            let xs: Vec<Vec<Ivl>> = (0..7)
+            let xs: Vec<Vec<Ivl>> = (0..13)
                 .map(|_| {
                     (0..n)
                         .map(|_| {
@@ -303,7 +354,7 @@ mod tests {
                         .collect()
                 })
                 .collect();
-            let b: Vec<f64> = (0..7)
+            let b: Vec<f64> = (0..13)
                 .map(|_| {
                     if trial % 17 == 0 {
                         pick(&mut s)
@@ -318,6 +369,8 @@ mod tests {
             check::<5>(&w, &xs, &b);
             check::<6>(&w, &xs, &b);
             check::<7>(&w, &xs, &b);
+            check::<12>(&w, &xs, &b);
+            check::<13>(&w, &xs, &b);
         }
     }
 

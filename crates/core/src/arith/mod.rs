@@ -59,6 +59,16 @@ pub trait Algebra {
     ) -> [Self::S; C] {
         std::array::from_fn(|c| self.affine(w, x[c], b[c]))
     }
+    /// [`Algebra::affine_n`] for R rows over the same C vectors (R neurons of a layer):
+    /// the same results as R calls, which an algebra may interleave.
+    fn affine_rows<const R: usize, const C: usize>(
+        &mut self,
+        w: [&[f64]; R],
+        x: [&[Self::S]; C],
+        b: [[f64; C]; R],
+    ) -> [[Self::S; C]; R] {
+        std::array::from_fn(|r| self.affine_n(w[r], x, b[r]))
+    }
     /// σ(z) and, up to `order`, σ′(z), σ″(z) (Clarke-sound at kinks).
     fn activation(&mut self, act: Activation, z: &Self::S, order: Order) -> ActJet<Self::S>;
 }
@@ -115,19 +125,39 @@ impl Algebra for F64 {
         let [r] = self.affine_n(w, [x], [b]);
         r
     }
-    /// Each channel's fused multiply-adds in the order of [`Algebra::affine`] (the same
-    /// results bit for bit), the C chains side by side.
     #[inline(always)]
     fn affine_n<const C: usize>(&mut self, w: &[f64], x: [&[f64]; C], b: [f64; C]) -> [f64; C] {
-        let n = x.iter().fold(w.len(), |n, xc| n.min(xc.len()));
-        if C > 1 && x.iter().any(|xc| xc.len().min(w.len()) != n) {
-            return std::array::from_fn(|c| self.affine(w, x[c], b[c]));
+        let [r] = self.affine_rows([w], x, [b]);
+        r
+    }
+    /// Each sum's fused multiply-adds in the order of [`Algebra::affine`] (the same results
+    /// bit for bit), the R·C chains side by side.
+    #[inline(always)]
+    fn affine_rows<const R: usize, const C: usize>(
+        &mut self,
+        w: [&[f64]; R],
+        x: [&[f64]; C],
+        b: [[f64; C]; R],
+    ) -> [[f64; C]; R] {
+        let len = |r: usize, c: usize| w[r].len().min(x[c].len());
+        let n = len(0, 0);
+        if (0..R).any(|r| (0..C).any(|c| len(r, c) != n)) {
+            // Sums of different lengths: each on its own, as `affine` would.
+            return std::array::from_fn(|r| {
+                std::array::from_fn(|c| {
+                    let m = len(r, c);
+                    self.affine_rows([&w[r][..m]], [&x[c][..m]], [[b[r][c]]])[0][0]
+                })
+            });
         }
-        let (w, x) = (&w[..n], x.map(|xc| &xc[..n]));
+        let (w, x) = (w.map(|wr| &wr[..n]), x.map(|xc| &xc[..n]));
         let mut acc = b;
-        for (k, wk) in w.iter().enumerate() {
-            for c in 0..C {
-                acc[c] = wk.mul_add(x[c][k], acc[c]);
+        for k in 0..n {
+            for (acc_r, wr) in acc.iter_mut().zip(&w) {
+                let wk = wr[k];
+                for (a, xc) in acc_r.iter_mut().zip(&x) {
+                    *a = wk.mul_add(xc[k], *a);
+                }
             }
         }
         acc
@@ -137,6 +167,35 @@ impl Algebra for F64 {
         let (v, d1, d2) = activation::eval_f64(act, *z);
         ActJet { v, d1, d2 }
     }
+}
+
+/// b + Σ wᵢ xᵢ operation by operation (each product and sum stepped outward): where the
+/// one-bound argument of [`dot`] does not apply (infinite ends, overflow).
+fn stepwise(w: &[f64], x: &[Ivl], b: f64) -> Ivl {
+    let mut acc = Ivl::point(b);
+    for (wi, xi) in w.iter().zip(x) {
+        acc = acc + xi.scale(*wi);
+    }
+    acc
+}
+
+/// The R·C = M sums of [`Algebra::affine_rows`] as one [`dot::affine_terms`] call (term
+/// r·C + c is row r on channel c).
+#[inline(always)]
+fn rows_at_once<const R: usize, const C: usize, const M: usize>(
+    w: [&[f64]; R],
+    x: [&[Ivl]; C],
+    b: [[f64; C]; R],
+) -> [[Ivl; C]; R] {
+    debug_assert_eq!(R * C, M);
+    let r = dot::affine_terms::<M>(
+        std::array::from_fn(|i| w[i / C]),
+        std::array::from_fn(|i| x[i % C]),
+        std::array::from_fn(|i| b[i / C][i % C]),
+    );
+    std::array::from_fn(|ro| {
+        std::array::from_fn(|c| r[ro * C + c].unwrap_or_else(|| stepwise(w[ro], x[c], b[ro][c])))
+    })
 }
 
 /// The portable intervals of [`ivl`]: the runtime monitor's arithmetic.
@@ -200,15 +259,23 @@ impl Algebra for Portable {
     #[inline]
     fn affine_n<const C: usize>(&mut self, w: &[f64], x: [&[Ivl]; C], b: [f64; C]) -> [Ivl; C] {
         let r = dot::affine_n(w, x, b);
-        std::array::from_fn(|c| {
-            r[c].unwrap_or_else(|| {
-                let mut acc = Ivl::point(b[c]);
-                for (wi, xi) in w.iter().zip(x[c]) {
-                    acc = acc + xi.scale(*wi);
-                }
-                acc
-            })
-        })
+        std::array::from_fn(|c| r[c].unwrap_or_else(|| stepwise(w, x[c], b[c])))
+    }
+    /// [`dot::affine_terms`] over every row and channel at once (4 or 12 sums), else row by
+    /// row.
+    #[inline]
+    fn affine_rows<const R: usize, const C: usize>(
+        &mut self,
+        w: [&[f64]; R],
+        x: [&[Ivl]; C],
+        b: [[f64; C]; R],
+    ) -> [[Ivl; C]; R] {
+        match R * C {
+            4 => rows_at_once::<R, C, 4>(w, x, b),
+            6 => rows_at_once::<R, C, 6>(w, x, b),
+            12 => rows_at_once::<R, C, 12>(w, x, b),
+            _ => std::array::from_fn(|r| self.affine_n(w[r], x, b[r])),
+        }
     }
     #[inline]
     fn activation(&mut self, act: Activation, z: &Ivl, order: Order) -> ActJet<Ivl> {

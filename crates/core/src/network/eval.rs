@@ -10,7 +10,7 @@
 use crate::activation::Order;
 use crate::arith::{Algebra, F64};
 use clfcert_input::activation::Activation;
-use clfcert_input::network::Network;
+use clfcert_input::network::{Layer, Network};
 
 /// Value, gradient (∂/∂d, ∂/∂θ) and Hessian (dd, dθ, θθ) of V; entries beyond the order
 /// evaluated hold zeros.
@@ -129,54 +129,14 @@ impl Evaluate for Network {
 
         for layer in &self.layers()[1..] {
             let (prev, out) = (&ws.cur, &mut ws.next);
-            let n_in = layer.inputs;
-            for j in 0..layer.outputs {
-                let w = layer.row(j);
-                let (b, v) = (layer.bias[j], &prev.v[..n_in]);
-                let [g0, g1] = [&prev.g[0][..n_in], &prev.g[1][..n_in]];
-                let [h0, h1, h2] = [&prev.h[0][..n_in], &prev.h[1][..n_in], &prev.h[2][..n_in]];
-                // All channels of the row in one pass (the same enclosures as one by one).
-                let (z, zg, zh) = match order {
-                    Order::Value => (alg.affine(w, v, b), None, None),
-                    Order::Gradient => {
-                        let [z, a, c] = alg.affine_n(w, [v, g0, g1], [b, 0.0, 0.0]);
-                        (z, Some([a, c]), None)
-                    }
-                    Order::Hessian => {
-                        let [z, a, c, p, q, r] =
-                            alg.affine_n(w, [v, g0, g1, h0, h1, h2], [b, 0.0, 0.0, 0.0, 0.0, 0.0]);
-                        (z, Some([a, c]), Some([p, q, r]))
-                    }
+            let mut j = 0;
+            while j < layer.outputs {
+                let left = layer.outputs - j;
+                j += match order {
+                    Order::Value if left >= 4 => rows::<A, 4>(alg, layer, j, prev, out, order),
+                    Order::Gradient if left >= 2 => rows::<A, 2>(alg, layer, j, prev, out, order),
+                    _ => rows::<A, 1>(alg, layer, j, prev, out, order),
                 };
-                let act = alg.activation(layer.activation, &z, order);
-                out.v[j] = act.v;
-                let Some(zg) = zg else {
-                    continue;
-                };
-                let identity = layer.activation == Activation::Identity;
-                if let Some(zh) = zh {
-                    for (c, (&(k, l), zh)) in HESS.iter().zip(zh).enumerate() {
-                        out.h[c][j] = if identity {
-                            zh
-                        } else {
-                            let prod = if k == l {
-                                alg.sqr(&zg[k])
-                            } else {
-                                alg.mul(&zg[k], &zg[l])
-                            };
-                            let a = alg.mul(&act.d2, &prod);
-                            let b = alg.mul(&act.d1, &zh);
-                            alg.add(&a, &b)
-                        };
-                    }
-                }
-                for (k, zk) in zg.iter().enumerate() {
-                    out.g[k][j] = if identity {
-                        zk.clone()
-                    } else {
-                        alg.mul(&act.d1, zk)
-                    };
-                }
             }
             std::mem::swap(&mut ws.cur, &mut ws.next);
         }
@@ -192,5 +152,123 @@ impl Evaluate for Network {
                 pick(&out.h[2], hess),
             ],
         }
+    }
+}
+
+/// Rows j..j+R of `layer` into `out`; returns R.
+#[inline(always)]
+fn rows<A: Algebra, const R: usize>(
+    alg: &mut A,
+    layer: &Layer,
+    j: usize,
+    prev: &Buffers<A::S>,
+    out: &mut Buffers<A::S>,
+    order: Order,
+) -> usize {
+    for (r, p) in pre_rows::<A, R>(alg, layer, j, prev, order)
+        .into_iter()
+        .enumerate()
+    {
+        finish_row(alg, layer.activation, p, j + r, out);
+    }
+    R
+}
+
+/// A row's pre-activation z = w·a + b with ∂z/∂x and ∂²z/∂x² up to the order evaluated.
+struct Pre<S> {
+    z: S,
+    g: Option<[S; 2]>,
+    h: Option<[S; 3]>,
+}
+
+/// The pre-activations of rows j..j+R of `layer` from the previous layer's buffers: every
+/// channel of every row in one pass ([`Algebra::affine_rows`], [`Algebra::affine_n`]), the
+/// same enclosures as one sum at a time. (Rows are taken 4 at a time in the value order and
+/// 2 in the gradient order, one in the Hessian order, whose six channels already fill the
+/// pass: 4, 6 and 6 sums side by side.)
+fn pre_rows<A: Algebra, const R: usize>(
+    alg: &mut A,
+    layer: &Layer,
+    j: usize,
+    prev: &Buffers<A::S>,
+    order: Order,
+) -> [Pre<A::S>; R] {
+    let n = layer.inputs;
+    let w: [&[f64]; R] = std::array::from_fn(|r| layer.row(j + r));
+    let bias = |r: usize| layer.bias[j + r];
+    let (v, g0, g1) = (&prev.v[..n], &prev.g[0][..n], &prev.g[1][..n]);
+    match order {
+        Order::Value => alg
+            .affine_rows(w, [v], std::array::from_fn(|r| [bias(r)]))
+            .map(|[z]| Pre {
+                z,
+                g: None,
+                h: None,
+            }),
+        Order::Gradient => alg
+            .affine_rows(w, [v, g0, g1], std::array::from_fn(|r| [bias(r), 0.0, 0.0]))
+            .map(|[z, a, c]| Pre {
+                z,
+                g: Some([a, c]),
+                h: None,
+            }),
+        Order::Hessian => {
+            let h = [&prev.h[0][..n], &prev.h[1][..n], &prev.h[2][..n]];
+            std::array::from_fn(|r| {
+                let x = [v, g0, g1, h[0], h[1], h[2]];
+                let [z, a, c, p, q, t] = alg.affine_n(w[r], x, [bias(r), 0.0, 0.0, 0.0, 0.0, 0.0]);
+                Pre {
+                    z,
+                    g: Some([a, c]),
+                    h: Some([p, q, t]),
+                }
+            })
+        }
+    }
+}
+
+/// Row j's outputs from its pre-activation: a = σ(z), ∂a/∂x = σ′(z) ∂z/∂x and
+/// ∂²a/∂x_k∂x_l = σ″(z) ∂z/∂x_k ∂z/∂x_l + σ′(z) ∂²z/∂x_k∂x_l (z itself for the identity).
+#[inline(always)]
+fn finish_row<A: Algebra>(
+    alg: &mut A,
+    activation: Activation,
+    pre: Pre<A::S>,
+    j: usize,
+    out: &mut Buffers<A::S>,
+) {
+    let order = match (&pre.g, &pre.h) {
+        (None, _) => Order::Value,
+        (Some(_), None) => Order::Gradient,
+        (Some(_), Some(_)) => Order::Hessian,
+    };
+    let act = alg.activation(activation, &pre.z, order);
+    out.v[j] = act.v;
+    let Some(zg) = pre.g else {
+        return;
+    };
+    let identity = activation == Activation::Identity;
+    if let Some(zh) = pre.h {
+        for (c, (&(k, l), zh)) in HESS.iter().zip(zh).enumerate() {
+            out.h[c][j] = if identity {
+                zh
+            } else {
+                let prod = if k == l {
+                    alg.sqr(&zg[k])
+                } else {
+                    alg.mul(&zg[k], &zg[l])
+                };
+                let a = alg.mul(&act.d2, &prod);
+                let b = alg.mul(&act.d1, &zh);
+                alg.add(&a, &b)
+            };
+        }
+    }
+    for (k, zk) in zg.iter().enumerate() {
+        out.g[k][j] = if identity {
+            zk.clone()
+        } else {
+            alg.mul(&act.d1, zk)
+        };
     }
 }
