@@ -122,11 +122,10 @@ fn d_tilde(net: &Network, x: [f64; 2], kappa: f64, t: f64) -> f64 {
         - t / 0.3 * j.g[1].abs()
 }
 
-/// The shipped 2-6-1: every certified side contains what dense sampling sees.
 /// The searches start from the refuted ends (`gallop` in src/analyze/bisect.rs): the 2-6-1's
 /// whole analysis took 308 proofs when every figure was bisected from its safe end and 106
-/// with the gallop; the brackets still close to the tolerance, and the direct limits' other
-/// ends are refuted at a state, not merely unproved.
+/// with the gallop; the brackets still close to the tolerance, and the direct limit on A
+/// lies between the proved end and the least critical curvature of a dense grid.
 #[test]
 fn regression_figures_are_searched_from_their_refuted_ends() {
     let m = shipped("paper_car_2x6.json");
@@ -188,6 +187,7 @@ fn regression_figures_are_searched_from_their_refuted_ends() {
     );
 }
 
+/// The shipped 2-6-1: every certified side contains what dense sampling sees.
 #[test]
 fn shipped_figures_contain_dense_samples() {
     let m = shipped("paper_car_2x6.json");

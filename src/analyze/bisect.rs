@@ -55,10 +55,11 @@ pub fn bisect_relative<P>(
     bisect_until(0.0, unsafe_, relative(rel, unsafe_), prove)
 }
 
-/// From a tight `refuted` end toward `safe`: tries `refuted` moved by `tol`, 2·tol, 4·tol, …
-/// (the last try is `safe` itself) until one is proved, then bisects the bracket left to
-/// `tol`. `None` proved only when `safe` itself failed. Falls back to [`bisect`] when `tol`
-/// or `refuted` is not a positive / finite number.
+/// From a tight `refuted` end toward `safe`: tries `refuted` moved by `tol`, then each try
+/// a step further from the last failure, the step doubling (offsets tol, 3·tol, 7·tol, …;
+/// the last try is `safe` itself), until one is proved, then bisects the bracket left to
+/// `tol`. `None` proved only when `safe` itself failed (or after 64 failed proofs). Falls
+/// back to [`bisect`] when `tol` or `refuted` is not a positive / finite number.
 pub fn gallop<P>(
     refuted: f64,
     safe: f64,
@@ -117,13 +118,27 @@ fn gallop_until<P>(
         return bisect_until(safe, refuted, close, prove);
     }
     let dir = if safe >= refuted { 1.0 } else { -1.0 };
-    let (mut b, mut step, mut steps) = (refuted, first, 0);
+    // `tried`: whether `b` is a value a proof failed at (the refuted end itself is not tried).
+    let (mut b, mut step, mut steps, mut tried) = (refuted, first, 0, false);
     loop {
         let mut m = b + dir * step;
         if !(dir * (safe - m) > 0.0) {
             m = safe;
         }
-        if m == b || steps == MAX_PROOFS {
+        if m == b && (tried || b != safe) {
+            if b == safe {
+                // The safe end itself failed.
+                return Bracket {
+                    proved: None,
+                    unproved: b,
+                    steps,
+                };
+            }
+            // The step is below half an ulp of b: a larger one (it reaches `safe` at last).
+            step *= 2.0;
+            continue;
+        }
+        if steps == MAX_PROOFS {
             return Bracket {
                 proved: None,
                 unproved: b,
@@ -134,7 +149,7 @@ fn gallop_until<P>(
         if let Some(s) = prove(m) {
             return narrow((m, s), b, steps, &close, &mut prove);
         }
-        b = m;
+        (b, tried) = (m, true);
         step *= 2.0;
     }
 }
@@ -240,6 +255,24 @@ mod tests {
         let br = gallop_relative(1.0, 1e-3, below(0.2, &m));
         let (a, ()) = br.proved.unwrap();
         assert!(a <= 0.2 && 0.2 < br.unproved && br.unproved - a <= 1e-3 * a);
+    }
+
+    /// Review findings: a step below half an ulp of the refuted end grows until it moves
+    /// (it once returned "nothing proved" after no proof at all), and a refuted end equal to
+    /// the safe one still tries the safe end.
+    #[test]
+    fn regression_gallop_with_a_step_below_an_ulp_or_at_the_safe_end() {
+        let n = Cell::new(0);
+        let br = gallop(1e17, 0.0, 1.0, below(5e16, &n));
+        let (a, ()) = br.proved.expect("5e16 and below are provable");
+        assert!(a <= 5e16 && br.steps <= MAX_PROOFS);
+        let m = Cell::new(0);
+        let br = gallop(2.0, 2.0, 0.1, below(3.0, &m));
+        assert_eq!(br.proved.map(|p| p.0), Some(2.0));
+        assert_eq!(m.get(), 1);
+        let k = Cell::new(0);
+        let none = gallop(2.0, 2.0, 0.1, below(1.0, &k));
+        assert!(none.proved.is_none() && k.get() == 1);
     }
 
     #[test]

@@ -96,6 +96,8 @@ impl Default for Smt {
 
 impl Algebra for Smt {
     type S = Term;
+    /// Terms are named in call order and stored queries are compared as text.
+    const ORDERED: bool = true;
     fn cst(&mut self, c: f64) -> Term {
         Term {
             e: rat(c),

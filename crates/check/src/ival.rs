@@ -350,8 +350,6 @@ mod tests {
         }
     }
 
-    /// The one-bound sum contains the exact sum (rationals) on random rows with
-    /// cancellation, tiny, subnormal and huge terms.
     /// The single-channel sum as first written (products ordered by min/max): the reference
     /// of the test below.
     fn affine_reference(w: &[f64], x: &[Iv], b: f64) -> Iv {
@@ -424,6 +422,8 @@ mod tests {
         }
     }
 
+    /// The one-bound sum contains the exact sum (rationals) on random rows with
+    /// cancellation, tiny, subnormal and huge terms.
     #[test]
     fn affine_contains_the_exact_sum() {
         use rug::Rational;

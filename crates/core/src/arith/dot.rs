@@ -274,7 +274,8 @@ mod tests {
 
     /// The channels of [`affine_n`] (AVX2 on this build where available, pairs of channels per
     /// register) give, bit for bit, what the scalar loop gives on each channel alone: mixed
-    /// signs, zero, −0 and NaN weights, infinite and subnormal ends, one to seven channels.
+    /// signs, zero, −0 and NaN weights, infinite and subnormal ends; 1, 2, 3, 5, 6, 7, 12 and 13 sums (13 runs
+    /// the scalar loop), sharing a row and with rows of their own.
     #[test]
     fn affine_n_is_affine_per_channel_bit_for_bit() {
         let mut s = Rng::new(11);

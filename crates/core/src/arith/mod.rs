@@ -21,6 +21,10 @@ use clfcert_input::activation::Activation;
 
 pub trait Algebra {
     type S: Clone + std::fmt::Debug;
+    /// Whether results depend on the order of calls (an algebra recording side conditions,
+    /// z3, names its terms in call order): the evaluator then keeps the call sequence of
+    /// the first versions, one sum at a time, instead of forming several sums together.
+    const ORDERED: bool = false;
     /// The exact value of the binary64 number `c`.
     fn cst(&mut self, c: f64) -> Self::S;
     fn add(&mut self, a: &Self::S, b: &Self::S) -> Self::S;

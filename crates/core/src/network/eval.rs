@@ -7,7 +7,7 @@
 //! quantity is an enclosure over the whole input box; with Clarke-sound σ′ (see
 //! [`crate::activation`]) the gradient enclosure contains Clarke's generalized gradient.
 
-use crate::activation::Order;
+use crate::activation::{ActJet, Order};
 use crate::arith::{Algebra, F64};
 use clfcert_input::activation::Activation;
 use clfcert_input::network::{Layer, Network};
@@ -133,6 +133,7 @@ impl Evaluate for Network {
             while j < layer.outputs {
                 let left = layer.outputs - j;
                 j += match order {
+                    _ if A::ORDERED => row_in_order(alg, layer, j, prev, out, order),
                     Order::Value if left >= 4 => rows::<A, 4>(alg, layer, j, prev, out, order),
                     Order::Gradient if left >= 2 => rows::<A, 2>(alg, layer, j, prev, out, order),
                     _ => rows::<A, 1>(alg, layer, j, prev, out, order),
@@ -243,32 +244,88 @@ fn finish_row<A: Algebra>(
         (Some(_), Some(_)) => Order::Hessian,
     };
     let act = alg.activation(activation, &pre.z, order);
-    out.v[j] = act.v;
+    out.v[j] = act.v.clone();
     let Some(zg) = pre.g else {
         return;
     };
     let identity = activation == Activation::Identity;
     if let Some(zh) = pre.h {
-        for (c, (&(k, l), zh)) in HESS.iter().zip(zh).enumerate() {
-            out.h[c][j] = if identity {
-                zh
-            } else {
-                let prod = if k == l {
-                    alg.sqr(&zg[k])
-                } else {
-                    alg.mul(&zg[k], &zg[l])
-                };
-                let a = alg.mul(&act.d2, &prod);
-                let b = alg.mul(&act.d1, &zh);
-                alg.add(&a, &b)
-            };
+        for (c, zh) in zh.into_iter().enumerate() {
+            out.h[c][j] = hess_out(alg, identity, &act, &zg, c, zh);
         }
     }
     for (k, zk) in zg.iter().enumerate() {
-        out.g[k][j] = if identity {
-            zk.clone()
-        } else {
-            alg.mul(&act.d1, zk)
-        };
+        out.g[k][j] = grad_out(alg, identity, &act, zk);
     }
+}
+
+/// Row j as the first versions evaluated it, call for call: the value's sum, σ, then each
+/// derivative's sum followed by its chain rule. For an algebra that records side conditions
+/// in call order ([`Algebra::ORDERED`]: z3 names its terms so), the stored queries then stay
+/// byte-identical, and older certificates' z3 leaves still replay. Returns 1.
+fn row_in_order<A: Algebra>(
+    alg: &mut A,
+    layer: &Layer,
+    j: usize,
+    prev: &Buffers<A::S>,
+    out: &mut Buffers<A::S>,
+    order: Order,
+) -> usize {
+    let (w, n) = (layer.row(j), layer.inputs);
+    let z = alg.affine(w, &prev.v[..n], layer.bias[j]);
+    let act = alg.activation(layer.activation, &z, order);
+    out.v[j] = act.v.clone();
+    if order == Order::Value {
+        return 1;
+    }
+    let zg = [
+        alg.affine(w, &prev.g[0][..n], 0.0),
+        alg.affine(w, &prev.g[1][..n], 0.0),
+    ];
+    let identity = layer.activation == Activation::Identity;
+    if order == Order::Hessian {
+        for c in 0..HESS.len() {
+            let zh = alg.affine(w, &prev.h[c][..n], 0.0);
+            out.h[c][j] = hess_out(alg, identity, &act, &zg, c, zh);
+        }
+    }
+    for (k, zk) in zg.iter().enumerate() {
+        out.g[k][j] = grad_out(alg, identity, &act, zk);
+    }
+    1
+}
+
+/// ∂a/∂x_k = σ′(z) ∂z/∂x_k (∂z/∂x_k itself for the identity).
+#[inline(always)]
+fn grad_out<A: Algebra>(alg: &mut A, identity: bool, act: &ActJet<A::S>, zk: &A::S) -> A::S {
+    if identity {
+        zk.clone()
+    } else {
+        alg.mul(&act.d1, zk)
+    }
+}
+
+/// Hessian component c = (k, l): σ″(z) ∂z/∂x_k ∂z/∂x_l + σ′(z) ∂²z/∂x_k∂x_l (the second
+/// derivative of z itself for the identity).
+#[inline(always)]
+fn hess_out<A: Algebra>(
+    alg: &mut A,
+    identity: bool,
+    act: &ActJet<A::S>,
+    zg: &[A::S; 2],
+    c: usize,
+    zh: A::S,
+) -> A::S {
+    if identity {
+        return zh;
+    }
+    let (k, l) = HESS[c];
+    let prod = if k == l {
+        alg.sqr(&zg[k])
+    } else {
+        alg.mul(&zg[k], &zg[l])
+    };
+    let a = alg.mul(&act.d2, &prod);
+    let b = alg.mul(&act.d1, &zh);
+    alg.add(&a, &b)
 }
