@@ -82,6 +82,29 @@ pub fn gallop_relative<P>(
     gallop_until(refuted, 0.0, first, relative(rel, refuted), prove)
 }
 
+/// The refuted end of a search from a float estimate: the least value just above
+/// `estimate` (rounded up by 1e-9 relative and an ulp, then in steps of 1e-6, at most 8
+/// tries, below `limit`) at which `refutes` holds, an interval check at a state. `None`
+/// when no try is refuted.
+pub fn refuted_above(
+    estimate: f64,
+    limit: f64,
+    mut refutes: impl FnMut(f64) -> bool,
+) -> Option<f64> {
+    let mut x = estimate;
+    for _ in 0..8 {
+        x = (x * (1.0 + 1e-9)).max(f64::MIN_POSITIVE).next_up();
+        if !(x < limit) {
+            return None;
+        }
+        if refutes(x) {
+            return Some(x);
+        }
+        x *= 1.0 + 1e-6;
+    }
+    None
+}
+
 /// The stopping rule of the relative searches: the bracket [a proved, b not] is within `rel`
 /// of a, or within 1e-6 of `range`.
 fn relative(rel: f64, range: f64) -> impl Fn(f64, f64) -> bool {

@@ -7,7 +7,7 @@
 //! 1/d_max, where the curvature term stops being defined), the bisection from κ = 0 up.
 
 use super::{Analyzer, proof};
-use crate::analyze::bisect::{bisect_relative, gallop_relative};
+use crate::analyze::bisect::{bisect_relative, gallop_relative, refuted_above};
 use crate::conditions::Ws;
 use crate::sampling;
 use clfcert_cert::{FigureClaim, Sound};
@@ -89,18 +89,9 @@ impl Analyzer<'_> {
     /// refutes D̃ < 0 for κ = ±k, if a few steps up from the float estimate find one.
     fn confirm_curvature(&self, cap: Option<f64>, x: [f64; 2], k0: f64, kmax: f64) -> Option<f64> {
         let mut ws = Ws::new(&self.setup.net);
-        let mut k = k0;
-        for _ in 0..8 {
-            k = (k * (1.0 + 1e-9)).max(f64::MIN_POSITIVE).next_up();
-            if !(k < kmax) {
-                return None;
-            }
+        refuted_above(k0, kmax, |k| {
             let j = self.decrease_judge(None, kappas(k), 0.0, cap, None);
-            if j.counterexample_at(x, &mut ws).is_some() {
-                return Some(k);
-            }
-            k *= 1.0 + 1e-6;
-        }
-        None
+            j.counterexample_at(x, &mut ws).is_some()
+        })
     }
 }

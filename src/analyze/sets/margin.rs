@@ -15,10 +15,10 @@
 
 use super::{Analyzer, ok, proof};
 use crate::analyze::Figure;
-use crate::analyze::bisect::{bisect_relative, gallop, gallop_relative};
+use crate::analyze::bisect::{bisect_relative, gallop, gallop_relative, refuted_above};
 use crate::bnb::{self, Search, Silent};
+use crate::conditions::Ws;
 use crate::conditions::decrease::DecreaseJudge;
-use crate::conditions::{Ws, dist_weights};
 use crate::sampling;
 use clfcert_cert::{Disturbance, FigureClaim, Shape, Sound};
 use clfcert_core::activation::Order;
@@ -250,20 +250,10 @@ impl Analyzer<'_> {
         lambda: f64,
         ws: &mut Ws,
     ) -> Option<f64> {
-        let v_lo = self.setup.params.speed.lo;
-        let mut l = lambda;
-        for _ in 0..8 {
-            l = (l * (1.0 + 1e-9)).max(f64::MIN_POSITIVE).next_up();
-            let j = DecreaseJudge {
-                cap,
-                dist: dist_weights(Some(dir.scaled(l)), v_lo),
-                ..DecreaseJudge::new(self.setup)
-            };
-            if j.counterexample_at(x, ws).is_some() {
-                return Some(l);
-            }
-            l *= 1.0 + 1e-6;
-        }
-        None
+        let kappas = &self.setup.kappas;
+        refuted_above(lambda, f64::INFINITY, |l| {
+            let j = self.decrease_judge(None, kappas.clone(), 0.0, cap, Some(dir.scaled(l)));
+            j.counterexample_at(x, ws).is_some()
+        })
     }
 }

@@ -265,8 +265,8 @@ impl Algebra for Portable {
         let r = dot::affine_n(w, x, b);
         std::array::from_fn(|c| r[c].unwrap_or_else(|| stepwise(w, x[c], b[c])))
     }
-    /// [`dot::affine_terms`] over every row and channel at once (4 or 12 sums), else row by
-    /// row.
+    /// [`dot::affine_terms`] over every row and channel at once (the evaluator's 4 × 1 and
+    /// 2 × 3 blocks), else row by row.
     #[inline]
     fn affine_rows<const R: usize, const C: usize>(
         &mut self,
@@ -277,7 +277,6 @@ impl Algebra for Portable {
         match R * C {
             4 => rows_at_once::<R, C, 4>(w, x, b),
             6 => rows_at_once::<R, C, 6>(w, x, b),
-            12 => rows_at_once::<R, C, 12>(w, x, b),
             _ => std::array::from_fn(|r| self.affine_n(w[r], x, b[r])),
         }
     }

@@ -170,7 +170,7 @@ fn rows<A: Algebra, const R: usize>(
         .into_iter()
         .enumerate()
     {
-        finish_row(alg, layer.activation, p, j + r, out);
+        finish_row(alg, layer.activation, p, j + r, out, order);
     }
     R
 }
@@ -237,12 +237,8 @@ fn finish_row<A: Algebra>(
     pre: Pre<A::S>,
     j: usize,
     out: &mut Buffers<A::S>,
+    order: Order,
 ) {
-    let order = match (&pre.g, &pre.h) {
-        (None, _) => Order::Value,
-        (Some(_), None) => Order::Gradient,
-        (Some(_), Some(_)) => Order::Hessian,
-    };
     let act = alg.activation(activation, &pre.z, order);
     out.v[j] = act.v.clone();
     let Some(zg) = pre.g else {
