@@ -4,7 +4,8 @@
 //! spread, and the boxes and leaves, so growth with width and depth can be read off.
 //!
 //! Targets (issue 16, this machine): 2-6-1 < 2 ms, 2-16-16-1 < 25 ms, 2-64-64-1 < 0.5 s (all
-//! five conditions), audit <= 0.5x certify; docs/benchmarks.md has the figures.
+//! five conditions), audit <= 0.5x certify (printed: the audit's median over the median of
+//! the run it checks); docs/benchmarks.md has the figures.
 
 use std::path::Path;
 use std::process::Command;
@@ -51,6 +52,8 @@ fn main() {
         "{:<10} {:<28} {:>10} {:>10} {:>10} {:>8} {:>8}",
         "model", "conditions", "median", "min", "max", "boxes", "leaves"
     );
+    // The medians of the default run (all five conditions), which the audit checks.
+    let mut all_five = Vec::new();
     for (name, file, reps) in models {
         for (label, conds) in [
             ("decrease,positivity", "decrease,positivity"),
@@ -77,6 +80,9 @@ fn main() {
                 last = v;
             }
             let (med, lo, hi) = stats(times);
+            if conds.contains("controller") {
+                all_five.push(med);
+            }
             let boxes = last["boxes"].as_u64().unwrap_or(0);
             let leaves: u64 = last["conditions"].as_array().map_or(0, |a| {
                 a.iter().map(|c| c["leaves"].as_u64().unwrap_or(0)).sum()
@@ -91,8 +97,8 @@ fn main() {
     }
     let dir = std::env::temp_dir().join(format!("clfcert-bench-{}", std::process::id()));
     std::fs::create_dir_all(&dir).unwrap();
-    println!("\nclfcert audit (the independent checker), whole process");
-    for (name, file, reps) in models {
+    println!("\nclfcert audit (the independent checker), whole process; ÷ certify (all five)");
+    for ((name, file, reps), certify) in models.into_iter().zip(all_five) {
         let cert = dir.join(format!("{name}.json"));
         let c = cert.to_str().unwrap();
         run(&[
@@ -113,10 +119,11 @@ fn main() {
         }
         let (med, lo, hi) = stats(times);
         println!(
-            "{name:<10} {:>8.1}ms (min {:.1}, max {:.1})",
+            "{name:<10} {:>8.1}ms (min {:.1}, max {:.1})   ÷ certify {:.2}",
             med * 1e3,
             lo * 1e3,
-            hi * 1e3
+            hi * 1e3,
+            med / certify
         );
     }
     let _ = std::fs::remove_dir_all(&dir);

@@ -11,17 +11,34 @@ use clfcert_input::network::Network;
 use inari::Interval;
 use rayon::prelude::*;
 
-/// κ cos θ / (1 − dκ) and its partials ∂/∂d, ∂/∂θ.
-pub(crate) fn curvature(d: Interval, t: Interval, kappa: f64) -> [Interval; 3] {
+/// sin θ and cos θ over a θ range (the checker's own enclosures, `trig.rs`): once per
+/// box, for every curvature.
+#[derive(Clone, Copy)]
+pub(crate) struct SinCos {
+    pub sin: Interval,
+    pub cos: Interval,
+}
+
+impl SinCos {
+    pub(crate) fn of(t: Interval) -> SinCos {
+        SinCos {
+            sin: sin(t),
+            cos: cos(t),
+        }
+    }
+}
+
+/// κ cos θ / (1 − dκ) and its partials ∂/∂d, ∂/∂θ, with `t` θ's sine and cosine.
+pub(crate) fn curvature(d: Interval, t: SinCos, kappa: f64) -> [Interval; 3] {
     if kappa == 0.0 {
         return [ZERO; 3];
     }
     let k = pt(kappa);
     let den = ONE - d * k;
     [
-        k * cos(t) / den,
-        k * k * cos(t) / den.sqr(),
-        -(k * sin(t)) / den,
+        k * t.cos / den,
+        k * k * t.cos / den.sqr(),
+        -(k * t.sin) / den,
     ]
 }
 
@@ -67,11 +84,13 @@ pub(crate) enum Goal<'d> {
     Below(f64),
 }
 
-/// V's Taylor data over a box (to second order for the mean-value form) and, for the
-/// mean-value form, the box's centre and V's first-order data there.
+/// V's Taylor data over a box (to second order for the mean-value form) and θ's sine and
+/// cosine there; for the mean-value form, the same at the box's centre (to first order).
+/// None of it depends on the curvature, so it is computed once per leaf.
 pub(crate) struct Evals {
     tb: Taylor,
-    centre: Option<([Interval; 2], Taylor)>,
+    sc: SinCos,
+    centre: Option<([Interval; 2], Taylor, SinCos)>,
 }
 
 impl Evals {
@@ -79,9 +98,13 @@ impl Evals {
         let tb = taylor(net, x, if mvf { 2 } else { 1 });
         let centre = mvf.then(|| {
             let cp = [pt(x[0].mid()), pt(x[1].mid())];
-            (cp, taylor(net, cp, 1))
+            (cp, taylor(net, cp, 1), SinCos::of(cp[1]))
         });
-        Evals { tb, centre }
+        Evals {
+            tb,
+            sc: SinCos::of(x[1]),
+            centre,
+        }
     }
 }
 
@@ -146,18 +169,18 @@ impl<'a> Checker<'a> {
     /// form, and the mean-value form when `mvf`; the smaller is returned.
     fn decrease_sup(&self, x: [Interval; 2], ev: &Evals, kappa: f64, dec: &Dec) -> f64 {
         let tb = ev.tb;
-        let [phi, phi_d, phi_t] = curvature(x[0], x[1], kappa);
-        let (s, co) = (sin(x[1]), cos(x[1]));
+        let [phi, phi_d, phi_t] = curvature(x[0], ev.sc, kappa);
+        let (s, co) = (ev.sc.sin, ev.sc.cos);
         // The steering and the yaw-rate disturbance both act through |V_θ|: (T/L − w_θ)|V_θ|.
         let a = dec.dist.map_or(dec.authority, |w| dec.authority - w[1]);
         let w_d = dec.dist.map(|w| w[0]);
         let slip = w_d.map_or(ZERO, |w| w * tb.g[0].abs());
         let natural = (tb.g[0] * s - tb.g[1] * phi - a * tb.g[1].abs() + slip).sup();
-        let Some((cp, tc)) = ev.centre else {
+        let Some((cp, tc, tcs)) = ev.centre else {
             return natural;
         };
-        let [phic, _, _] = curvature(cp[0], cp[1], kappa);
-        let (sc, dx) = (sin(cp[1]), [x[0] - cp[0], x[1] - cp[1]]);
+        let [phic, _, _] = curvature(cp[0], tcs, kappa);
+        let (sc, dx) = (tcs.sin, [x[0] - cp[0], x[1] - cp[1]]);
         let [hdd, hdt, htt] = tb.h;
         // g = V_d sin θ − V_θ φ (+ w_d |V_d| where V_d keeps its sign) and its gradient.
         let mut gd = hdd * s - hdt * phi - tb.g[1] * phi_d;
@@ -214,31 +237,39 @@ impl<'a> Checker<'a> {
         tan(self.steer(k, x))
     }
 
-    /// sup of (∇V·f)/v over the box for the linear law (natural, then mean-value).
-    fn closed_sup(&self, k: &LinearController, x: [Interval; 2], ev: &Evals, kappa: f64) -> f64 {
+    /// sup of (∇V·f)/v over the box for the linear law (natural, then mean-value), with
+    /// `tau` tan(k·x) over the box and at its centre (`taus`).
+    fn closed_sup(
+        &self,
+        k: &LinearController,
+        x: [Interval; 2],
+        ev: &Evals,
+        taus: [Interval; 2],
+        kappa: f64,
+    ) -> f64 {
         let lie = |tb: &Taylor, sin_t: Interval, tan_u: Interval, phi: Interval| {
             tb.g[0] * sin_t + tb.g[1] * (tan_u * self.inv_l - phi)
         };
         let tb = ev.tb;
-        let (sin_t, tau) = (sin(x[1]), self.tan_law(k, x));
-        let [phi, phi_d, phi_t] = curvature(x[0], x[1], kappa);
+        let (sin_t, tau) = (ev.sc.sin, taus[0]);
+        let [phi, phi_d, phi_t] = curvature(x[0], ev.sc, kappa);
         // The disturbance's share, natural over the box (0 without one).
         let dist = dist_sup(self.dec.dist, tb.g);
         let natural = (lie(&tb, sin_t, tau, phi) + dist).sup();
-        let Some((cp, tc)) = ev.centre else {
+        let Some((cp, tc, tcs)) = ev.centre else {
             return natural;
         };
-        let [phic, _, _] = curvature(cp[0], cp[1], kappa);
+        let [phic, _, _] = curvature(cp[0], tcs, kappa);
         let sec2 = ONE + tau.sqr();
         let m = self.inv_l;
         let rate = tau * m - phi;
         let [hdd, hdt, htt] = tb.h;
         let hd = hdd * sin_t + hdt * rate + tb.g[1] * (sec2 * pt(k.k[0]) * m - phi_d);
         let ht = hdt * sin_t
-            + tb.g[0] * cos(x[1])
+            + tb.g[0] * ev.sc.cos
             + htt * rate
             + tb.g[1] * (sec2 * pt(k.k[1]) * m - phi_t);
-        let at_centre = lie(&tc, sin(cp[1]), self.tan_law(k, cp), phic);
+        let at_centre = lie(&tc, tcs.sin, taus[1], phic);
         let bound = (at_centre + hd * (x[0] - cp[0]) + ht * (x[1] - cp[1]) + dist).sup();
         natural.min(bound)
     }
@@ -292,11 +323,19 @@ impl<'a> Checker<'a> {
                 if !(bound < below) {
                     return Some(strict(below, false));
                 }
-                // The network over the box (and at its centre) once for every κ.
+                // The network over the box (and at its centre) once for every κ, and the
+                // law's tangent there.
                 let ev = Evals::new(self.net, x, mvf);
+                let taus = match goal {
+                    Goal::Closed(k) => {
+                        let centre = ev.centre.map_or(ZERO, |(cp, _, _)| self.tan_law(&k, cp));
+                        [self.tan_law(&k, x), centre]
+                    }
+                    _ => [ZERO; 2],
+                };
                 for &kappa in kappas {
                     let s = match goal {
-                        Goal::Closed(k) => self.closed_sup(&k, x, &ev, kappa),
+                        Goal::Closed(k) => self.closed_sup(&k, x, &ev, taus, kappa),
                         Goal::Decrease(dec) => self.decrease_sup(x, &ev, kappa, dec),
                         _ => unreachable!("decrease goals only"),
                     };
@@ -487,7 +526,7 @@ impl<'a> Checker<'a> {
             .kappas
             .iter()
             .map(|&k| {
-                let [phi, _, _] = curvature(x[0], x[1], k);
+                let [phi, _, _] = curvature(x[0], SinCos::of(x[1]), k);
                 let d = tb.g[0] * x[1].sin() - tb.g[1] * phi - self.dec.authority * tb.g[1].abs();
                 (d + dist).inf()
             })
@@ -503,7 +542,7 @@ impl<'a> Checker<'a> {
         let dist = dist_sup(self.dec.dist, tb.g);
         let mut best = f64::NEG_INFINITY;
         for &kappa in &self.dec.kappas {
-            let [phi, _, _] = curvature(x[0], x[1], kappa);
+            let [phi, _, _] = curvature(x[0], SinCos::of(x[1]), kappa);
             for l in [self.p.wheelbase.lo, self.p.wheelbase.hi] {
                 let lie = tb.g[0] * x[1].sin() + tb.g[1] * (tan / pt(l) - phi);
                 best = best.max((lie + dist).inf());

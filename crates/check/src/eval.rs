@@ -45,20 +45,36 @@ pub(crate) trait Arith:
     fn inari(self) -> Interval;
     fn num(x: f64) -> Self;
     fn scale(self, w: f64) -> Self;
-    /// b + Σₖ wₖ xₖ.
-    fn affine(w: &[f64], x: &[Self], b: f64) -> Self {
-        let mut acc = Self::num(b);
-        for (wk, xk) in w.iter().zip(x) {
-            acc += xk.scale(*wk);
-        }
-        acc
-    }
-    /// [`Arith::affine`] of C vectors sharing the row `w`: the same results as C calls.
-    fn affine_n<const C: usize>(w: &[f64], x: [&[Self]; C], b: [f64; C]) -> [Self; C] {
-        std::array::from_fn(|c| Self::affine(w, x[c], b[c]))
+    /// The affine map of a layer (`weight` row-major, one row per bias) on C channels of
+    /// its neuron-major inputs (`x[k][c]`), the bias on channel 0 only: bⱼ + Σₖ wⱼₖ xₖ⁰ and
+    /// Σₖ wⱼₖ xₖᶜ for the derivatives' channels.
+    fn affine_layer<const C: usize>(
+        weight: &[f64],
+        bias: &[f64],
+        x: &[[Self; C]],
+    ) -> Vec<[Self; C]> {
+        let n = x.len();
+        let row = |j: usize| weight.get(j * n..(j + 1) * n).unwrap_or(&[]);
+        let sum = |j: usize, c: usize, b: f64| {
+            let mut acc = Self::num(b);
+            for (wk, xk) in row(j).iter().zip(x) {
+                acc += xk[c].scale(*wk);
+            }
+            acc
+        };
+        let bias_of = |b: f64, c: usize| if c == 0 { b } else { 0.0 };
+        let rows = bias.iter().enumerate();
+        rows.map(|(j, &b)| std::array::from_fn(|c| sum(j, c, bias_of(b, c))))
+            .collect()
     }
     fn sqr(self) -> Self;
     fn tanh(self) -> Self;
+    /// tanh of each of `z`, in place: what [`Arith::tanh`] gives on each.
+    fn tanh_all(z: &mut [Self]) {
+        for v in z {
+            *v = v.tanh();
+        }
+    }
     fn logistic(self) -> Self;
     fn exp(self) -> Self;
 }
@@ -76,17 +92,17 @@ impl Arith for Iv {
     fn scale(self, w: f64) -> Iv {
         Iv::scale(self, w)
     }
-    fn affine(w: &[f64], x: &[Iv], b: f64) -> Iv {
-        crate::ival::affine(w, x, b)
-    }
-    fn affine_n<const C: usize>(w: &[f64], x: [&[Iv]; C], b: [f64; C]) -> [Iv; C] {
-        crate::ival::affine_n(w, x, b)
+    fn affine_layer<const C: usize>(weight: &[f64], bias: &[f64], x: &[[Iv; C]]) -> Vec<[Iv; C]> {
+        crate::ival::affine_layer(weight, bias, x)
     }
     fn sqr(self) -> Iv {
         Iv::sqr(self)
     }
     fn tanh(self) -> Iv {
         exp::tanh(self)
+    }
+    fn tanh_all(z: &mut [Iv]) {
+        exp::tanh_all(z)
     }
     fn logistic(self) -> Iv {
         exp::logistic(self)
@@ -123,13 +139,14 @@ impl Arith for Interval {
     }
 }
 
-/// σ, σ′, σ″ over z; at a kink of Relu/LeakyRelu σ′ is Clarke's [α, 1] and σ″ unbounded.
-fn act<A: Arith>(a: Activation, z: A) -> (A, A, A) {
+/// σ, σ′, σ″ over z (`tanh` is tanh z where the layer's were computed together); at a
+/// kink of Relu/LeakyRelu σ′ is Clarke's [α, 1] and σ″ unbounded.
+fn act<A: Arith>(a: Activation, z: A, tanh: Option<A>) -> (A, A, A) {
     let (zero, one) = (A::num(0.0), A::num(1.0));
     match a {
         Activation::Identity => (z, one, zero),
         Activation::Tanh => {
-            let t = z.tanh();
+            let t = tanh.unwrap_or_else(|| z.tanh());
             let d1 = one - t.sqr();
             (t, d1, (t * d1).scale(-2.0))
         }
@@ -172,60 +189,69 @@ pub(crate) fn taylor_exact(net: &Network, x: [Interval; 2], order: u8) -> Taylor
     forward::<Interval>(net, x, order)
 }
 
-/// Forward-mode value, gradient and Hessian through the layers. The channels of a layer's
-/// outputs: 0 the values, 1–2 the gradient (d, θ), 3–5 the Hessian (dd, dθ, θθ).
+/// Forward-mode value, gradient and Hessian through the layers, to `order`.
 fn forward<A: Arith>(net: &Network, x: [Interval; 2], order: u8) -> Taylor {
-    let (z0, i1) = (A::num(0.0), A::num(1.0));
-    let used = [1, 3, 6][usize::from(order.min(2))];
-    let mut ch: Vec<Vec<A>> = vec![
-        vec![A::of(x[0]), A::of(x[1])],
-        vec![i1, z0],
-        vec![z0, i1],
-        vec![z0; 2],
-        vec![z0; 2],
-        vec![z0; 2],
-    ];
-    ch.truncate(used);
-    for layer in net.layers() {
-        let mut next: Vec<Vec<A>> = vec![Vec::with_capacity(layer.outputs); used];
-        for j in 0..layer.outputs {
-            let w = &layer.weight[j * layer.inputs..(j + 1) * layer.inputs];
-            // Every channel of the row in one pass (the same sums as one at a time).
-            let b = layer.bias[j];
-            let z = match used {
-                1 => {
-                    let [v] = A::affine_n(w, [&ch[0]], [b]);
-                    [v, z0, z0, z0, z0, z0]
-                }
-                3 => {
-                    let [v, a, c] = A::affine_n(w, [&ch[0], &ch[1], &ch[2]], [b, 0.0, 0.0]);
-                    [v, a, c, z0, z0, z0]
-                }
-                _ => {
-                    let x = [&ch[0], &ch[1], &ch[2], &ch[3], &ch[4], &ch[5]].map(|c| &c[..]);
-                    A::affine_n(w, x, [b, 0.0, 0.0, 0.0, 0.0, 0.0])
-                }
-            };
-            let (s0, s1, s2) = act(layer.activation, z[0]);
-            next[0].push(s0);
-            if order >= 1 {
-                next[1].push(s1 * z[1]);
-                next[2].push(s1 * z[2]);
-            }
-            if order >= 2 {
-                let identity = layer.activation == Activation::Identity;
-                let hess = |cross: A, zh: A| if identity { zh } else { s2 * cross + s1 * zh };
-                next[3].push(hess(z[1].sqr(), z[3]));
-                next[4].push(hess(z[1] * z[2], z[4]));
-                next[5].push(hess(z[2].sqr(), z[5]));
-            }
-        }
-        ch = next;
+    match order {
+        0 => forward_c::<A, 1>(net, x),
+        1 => forward_c::<A, 3>(net, x),
+        _ => forward_c::<A, 6>(net, x),
     }
-    let out = |c: usize| if c < used { ch[c][0].inari() } else { ZERO };
+}
+
+/// [`forward`] with the first C channels of every neuron (1: the value; 3: and the gradient
+/// (d, θ); 6: and the Hessian (dd, dθ, θθ)), kept neuron-major: `cur[i][c]`.
+fn forward_c<A: Arith, const C: usize>(net: &Network, x: [Interval; 2]) -> Taylor {
+    let (z0, i1) = (A::num(0.0), A::num(1.0));
+    let input = |i: usize| -> [A; C] {
+        std::array::from_fn(|c| match c {
+            0 => A::of(x[i]),
+            1 | 2 if c == i + 1 => i1,
+            _ => z0,
+        })
+    };
+    let mut cur: Vec<[A; C]> = vec![input(0), input(1)];
+    for layer in net.layers() {
+        // Every row and channel of the layer in one pass (the same sums as one at a time).
+        let mut next = A::affine_layer(&layer.weight, &layer.bias, &cur);
+        // The layer's tanh side by side (the same enclosures as one at a time).
+        let mut tanh: Vec<A> = vec![];
+        if layer.activation == Activation::Tanh {
+            tanh = next.iter().map(|z| z[0]).collect();
+            A::tanh_all(&mut tanh);
+        }
+        for (j, z) in next.iter_mut().enumerate() {
+            *z = activate(layer.activation, *z, tanh.get(j).copied());
+        }
+        cur = next;
+    }
+    let out = |c: usize| {
+        cur.first()
+            .and_then(|v| v.get(c))
+            .map_or(ZERO, |v| v.inari())
+    };
     Taylor {
         v: out(0),
         g: [out(1), out(2)],
         h: [out(3), out(4), out(5)],
     }
+}
+
+/// A neuron's channels after its activation σ: σ(z), σ′(z)·∇z, and
+/// σ″(z)·∇z∇zᵀ + σ′(z)·∇²z (just ∇²z for the identity).
+fn activate<A: Arith, const C: usize>(a: Activation, z: [A; C], tanh: Option<A>) -> [A; C] {
+    let (s0, s1, s2) = act(a, z[0], tanh);
+    let mut y = z;
+    y[0] = s0;
+    if C >= 3 {
+        y[1] = s1 * z[1];
+        y[2] = s1 * z[2];
+    }
+    if C >= 6 {
+        let identity = a == Activation::Identity;
+        let hess = |cross: A, zh: A| if identity { zh } else { s2 * cross + s1 * zh };
+        y[3] = hess(z[1].sqr(), z[3]);
+        y[4] = hess(z[1] * z[2], z[4]);
+        y[5] = hess(z[2].sqr(), z[5]);
+    }
+    y
 }

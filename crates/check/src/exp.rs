@@ -74,25 +74,34 @@ const HORNER_ERR: Iv = Iv {
 };
 
 /// Σ_{j=from}^{DEGREE} r^(j − from) / j! at a point |r| ≤ ρ by Horner's rule in binary64
-/// (each step one product and one sum rounded to nearest), enclosed with `HORNER_ERR`.
-fn horner(r: f64, from: usize) -> Iv {
+/// (each step one product and one sum rounded to nearest), not yet enclosed: an end adds
+/// or subtracts `HORNER_ERR`. `full` is from = 0; otherwise from = 1, whose steps the full
+/// sum repeats before its last one (c₀).
+fn horner(r: f64, full: bool) -> f64 {
     let c = &*RECIP_FACT;
     let mut p = c[DEGREE];
-    for cj in c[from..DEGREE].iter().rev() {
+    for cj in c[usize::from(!full)..DEGREE].iter().rev() {
         p = p * r + cj;
     }
-    Iv::pt(p) + HORNER_ERR
+    p
 }
 
-/// The same over an interval R ⊆ [−ρ, ρ]: the polynomial is increasing there (its
-/// derivative is at least 1/2 − ρ/3 − ρ²/8 − … > 0), so its values at R's ends bound it.
-fn series(r: Iv, from: usize) -> Iv {
-    if r.lo == r.hi {
-        return horner(r.lo, from);
+/// [`horner`] for many arguments side by side: lane i runs horner(r[i], full[i])'s
+/// operations in the same order, so each result is horner's bit for bit. Only the chains
+/// of dependent operations, latency-bound one at a time, run together.
+fn horner_lanes(r: &[f64], full: &[bool], p: &mut [f64]) {
+    let c = &*RECIP_FACT;
+    let n = r.len().min(full.len()).min(p.len());
+    let (r, full, p) = (&r[..n], &full[..n], &mut p[..n]);
+    p.fill(c[DEGREE]);
+    for cj in c[1..DEGREE].iter().rev() {
+        for (p, r) in p.iter_mut().zip(r) {
+            *p = *p * r + cj;
+        }
     }
-    Iv {
-        lo: horner(r.lo, from).lo,
-        hi: horner(r.hi, from).hi,
+    for ((p, r), f) in p.iter_mut().zip(r).zip(full) {
+        let last = *p * r + c[0];
+        *p = if *f { last } else { *p };
     }
 }
 
@@ -101,61 +110,276 @@ fn pow2(k: i32) -> f64 {
     f64::from_bits(((k + 1023) as u64) << 52)
 }
 
+/// The lower or the upper end of an enclosure.
+#[derive(Clone, Copy, PartialEq, Eq, Debug)]
+enum End {
+    Lo,
+    Hi,
+}
+
+impl End {
+    /// The other end: what a negation or a decreasing map turns this one into.
+    fn flip(self) -> End {
+        match self {
+            End::Lo => End::Hi,
+            End::Hi => End::Lo,
+        }
+    }
+
+    /// A sum (difference) of two numbers rounded to nearest, stepped once outward at this
+    /// end: the end of an interval sum whose operands' ends these are (`ival.rs`).
+    fn out(self, v: f64) -> f64 {
+        match self {
+            End::Lo => v.next_down(),
+            End::Hi => v.next_up(),
+        }
+    }
+
+    /// The product w·v (the set product, 0·∞ = 0) stepped outward: the end of an interval
+    /// scaled by w whose end (the same one for w ≥ 0, the other for w < 0) v is.
+    fn scale(self, w: f64, v: f64) -> f64 {
+        self.out(if w == 0.0 || v == 0.0 { 0.0 } else { w * v })
+    }
+
+    /// +a at the upper end, −a at the lower: the end of [v − a, v + a] for a ≥ 0.
+    fn widen(self, v: f64, a: f64) -> f64 {
+        self.out(match self {
+            End::Lo => v - a,
+            End::Hi => v + a,
+        })
+    }
+}
+
+/// e^y or e^y − 1 at a point y up to its Horner sum: what is left once it is known. Each
+/// end of the enclosure is computed on its own (`end`): an interval operation's end
+/// depends only on its operands' ends, so this is, end by end and bit for bit, the
+/// interval chain `sum ± HORNER_ERR ± E, scaled` (tested against that chain).
+#[derive(Clone, Copy)]
+enum Pending {
+    /// The enclosure, no sum needed: beyond the range, or MPFR's where the reduction is
+    /// too coarse.
+    Done(Iv),
+    /// e^y − 1 = y · (Σ_{j=1}^{13} y^(j−1)/j! + E/y) for |y| ≤ ρ: one sum, at y, from 1.
+    Small(f64),
+    /// e^y = 2^k (Σ_{j=0}^{13} r^j/j! + E) for r in the reduced interval R: the sum at R's
+    /// lower end for the lower end, at its upper end for the upper end. The polynomial is
+    /// increasing on [−ρ, ρ] (its derivative is at least 1/2 − ρ/3 − ρ²/8 − … > 0), so its
+    /// values at R's ends bound it.
+    Reduced { k: i32, r: Iv },
+}
+
+impl Pending {
+    /// e^y.
+    fn exp(y: f64) -> Pending {
+        if y.is_nan() {
+            return Pending::Done(ENTIRE);
+        }
+        if y > 709.8 {
+            return Pending::Done(Iv {
+                lo: f64::MAX,
+                hi: f64::INFINITY,
+            });
+        }
+        if y < -745.2 {
+            return Pending::Done(Iv {
+                lo: 0.0,
+                hi: f64::from_bits(1),
+            });
+        }
+        let k = (y / std::f64::consts::LN_2).round();
+        let r = Iv::pt(y) - Iv::of(Interval::LN_2).scale(k);
+        if !(r.lo >= -RHO && r.hi <= RHO) {
+            let mpfr = Interval::try_from((y, y)).map_or(Interval::ENTIRE, |x| x.exp());
+            return Pending::Done(Iv::of(mpfr));
+        }
+        Pending::Reduced { k: k as i32, r } // |k| ≤ 1076
+    }
+
+    /// e^y − 1: the series without its constant term near 0, else e^y − 1.
+    fn expm1(y: f64) -> Pending {
+        if y.abs() <= RHO {
+            Pending::Small(y)
+        } else {
+            Pending::exp(y)
+        }
+    }
+
+    /// The Horner sum the end `e` needs, (argument, full); none for `Done`.
+    fn sum(self, e: End) -> Option<(f64, bool)> {
+        match self {
+            Pending::Done(_) => None,
+            Pending::Small(y) => Some((y, false)),
+            Pending::Reduced { r, .. } => Some((if e == End::Hi { r.hi } else { r.lo }, true)),
+        }
+    }
+
+    /// The end `e` of the enclosure of e^y (of e^y − 1 when `m1`; `Small` is always
+    /// e^y − 1), `p` being the Horner sum that `sum(e)` names (ignored for `Done`).
+    fn end(self, m1: bool, e: End, p: f64) -> f64 {
+        let v = match self {
+            Pending::Done(v) => {
+                if e == End::Lo {
+                    v.lo
+                } else {
+                    v.hi
+                }
+            }
+            Pending::Small(y) => {
+                // (p ± HORNER_ERR ± E/y) · y: a negative y takes the sum's other end.
+                let se = if y < 0.0 { e.flip() } else { e };
+                let s = se.widen(se.widen(p, HORNER_ERR.hi), REMAINDER_EXPM1.hi);
+                return e.scale(y, s);
+            }
+            Pending::Reduced { k, .. } => {
+                let s = e.widen(e.widen(p, HORNER_ERR.hi), REMAINDER.hi);
+                let (k1, k2) = (k / 2, k - k / 2);
+                e.scale(pow2(k2), e.scale(pow2(k1), s))
+            }
+        };
+        if m1 { e.out(v - 1.0) } else { v }
+    }
+
+    /// Both ends, each Horner sum computed as it is needed.
+    fn finish(self, m1: bool) -> Iv {
+        let at = |e: End| {
+            let p = self.sum(e).map_or(0.0, |(r, f)| horner(r, f));
+            self.end(m1, e, p)
+        };
+        Iv {
+            lo: at(End::Lo),
+            hi: at(End::Hi),
+        }
+    }
+}
+
 /// An enclosure of e^y for a point y.
 pub(crate) fn exp_point(y: f64) -> Iv {
-    if y.is_nan() {
-        return ENTIRE;
-    }
-    if y > 709.8 {
-        return Iv {
-            lo: f64::MAX,
-            hi: f64::INFINITY,
-        };
-    }
-    if y < -745.2 {
-        return Iv {
-            lo: 0.0,
-            hi: f64::from_bits(1),
-        };
-    }
-    let k = (y / std::f64::consts::LN_2).round();
-    let r = Iv::pt(y) - Iv::of(Interval::LN_2).scale(k);
-    if !(r.lo >= -RHO && r.hi <= RHO) {
-        return Iv::of(Interval::try_from((y, y)).map_or(Interval::ENTIRE, |x| x.exp()));
-    }
-    let k = k as i32; // |k| ≤ 1076
-    let (k1, k2) = (k / 2, k - k / 2);
-    (series(r, 0) + REMAINDER).scale(pow2(k1)).scale(pow2(k2))
+    Pending::exp(y).finish(false)
 }
 
-/// An enclosure of e^y − 1 for a point y.
-fn expm1_point(y: f64) -> Iv {
-    if y.abs() <= RHO {
-        // y · (Σ_{j=1}^{13} y^(j−1)/j! + E/y), |E/y| ≤ e^ρ |y|^13/14! < 3e-17.
-        (series(Iv::pt(y), 1) + REMAINDER_EXPM1).scale(y)
-    } else {
-        exp_point(y) - ONE
-    }
-}
-
-/// An enclosure of tanh x for a point x.
-fn tanh_point(x: f64) -> Iv {
+/// tanh at a point x > 0, before its series: the enclosure where none is needed, else
+/// the pending m = expm1(−2x) that `tanh_end` finishes.
+fn tanh_pending(x: f64) -> Result<Pending, Iv> {
     if x == 0.0 {
-        return Iv::pt(0.0);
+        return Err(Iv::pt(0.0));
     }
     if x.is_nan() {
-        return Iv { lo: -1.0, hi: 1.0 };
+        return Err(Iv { lo: -1.0, hi: 1.0 });
     }
-    let t = if x.abs() >= 20.0 {
-        Iv {
+    if x >= 20.0 {
+        return Err(Iv {
             lo: 1.0_f64.next_down(),
             hi: 1.0,
-        }
-    } else {
-        let m = expm1_point(-2.0 * x.abs()); // −2|x| is exact
-        (-m / (Iv::pt(2.0) + m)).meet(Iv { lo: 0.0, hi: 1.0 })
+        });
+    }
+    Ok(Pending::expm1(-2.0 * x)) // −2x is exact
+}
+
+/// The end `e` of the enclosure of tanh x for x > 0 (or 0, or NaN): tanh x = −m/(2 + m)
+/// with m = expm1(−2x) ∈ (−1, 0], met with [0, 1]. The quotient decreases in m, so its
+/// lower end takes m's upper end and its upper end m's lower end; `p` is the Horner sum
+/// of that end of m (`tanh_sum`).
+///
+/// With M = [m₋, m₊] and D = 2 + M (> 1 − 2⁻⁵²): the upper end is (−m₋)/D₋ stepped up
+/// (−m₋ > 0 is the quotient's greatest numerator over its least denominator), and at most
+/// one. The lower end is (−m₊)/D₊ stepped down when −m₊ > 0; when −m₊ ≤ 0 (x so small
+/// that m's enclosure reaches 0) the least quotient is ≤ 0, which the meet makes 0.
+fn tanh_end(pending: Result<Pending, Iv>, e: End, p: f64) -> f64 {
+    let m = match pending {
+        Err(t) => return if e == End::Lo { t.lo } else { t.hi },
+        Ok(m) => m.end(true, e.flip(), p),
     };
-    if x < 0.0 { -t } else { t }
+    match e {
+        End::Hi => {
+            let d = End::Lo.out(2.0 + m);
+            End::Hi.out(-m / d).min(1.0)
+        }
+        End::Lo if -m > 0.0 => {
+            let d = End::Hi.out(2.0 + m);
+            End::Lo.out(-m / d).max(0.0)
+        }
+        End::Lo => 0.0,
+    }
+}
+
+/// The Horner sum the end `e` of tanh x (x > 0) needs: that of m's other end.
+fn tanh_sum(pending: Result<Pending, Iv>, e: End) -> Option<(f64, bool)> {
+    pending.ok().and_then(|m| m.sum(e.flip()))
+}
+
+/// The end `e` of the enclosure of tanh x for any x: odd, so a negative x takes the
+/// other end of tanh |x|, negated. Returns the pending and the end of tanh |x| it needs.
+fn tanh_request(x: f64, e: End) -> (Result<Pending, Iv>, End, bool) {
+    if x < 0.0 {
+        (tanh_pending(-x), e.flip(), true)
+    } else {
+        (tanh_pending(x), e, false)
+    }
+}
+
+/// The ends of [a, b] that tanh (increasing, limits ±1) is needed at: the lower at a
+/// unless a = −∞, the upper at b unless b = +∞ (at a when a = b).
+fn tanh_points(z: Iv) -> [Option<(f64, End)>; 2] {
+    [
+        (z.lo != f64::NEG_INFINITY).then_some((z.lo, End::Lo)),
+        (z.hi != f64::INFINITY).then_some((z.hi, End::Hi)),
+    ]
+}
+
+/// Assembles tanh over z from its ends' values (`None`: the limit).
+fn tanh_of(v: [Option<f64>; 2]) -> Iv {
+    Iv {
+        lo: v[0].unwrap_or(-1.0),
+        hi: v[1].unwrap_or(1.0),
+    }
+}
+
+/// One end of tanh at a point, its Horner sum computed here.
+fn tanh_at(x: f64, e: End) -> f64 {
+    let (pending, pe, neg) = tanh_request(x, e);
+    let p = tanh_sum(pending, pe).map_or(0.0, |(r, f)| horner(r, f));
+    let v = tanh_end(pending, pe, p);
+    if neg { -v } else { v }
+}
+
+/// tanh over an interval: tanh is increasing, so [T(a)₋, T(b)₊] for point enclosures T,
+/// each end computed alone.
+pub(crate) fn tanh(z: Iv) -> Iv {
+    tanh_of(tanh_points(z).map(|q| q.map(|(x, e)| tanh_at(x, e))))
+}
+
+/// [`tanh`] over each interval of `z`, in place: each result is `tanh`'s bit for bit (the
+/// same operations on it), but the Horner sums of up to `CHUNK` intervals, one per end,
+/// are evaluated side by side (`horner_lanes`) rather than one chain after another.
+pub(crate) fn tanh_all(z: &mut [Iv]) {
+    const CHUNK: usize = 32;
+    type Request = (Result<Pending, Iv>, End, bool);
+    for chunk in z.chunks_mut(CHUNK) {
+        let mut req = [[None::<Request>; 2]; CHUNK];
+        let (mut r, mut full) = ([0.0; 2 * CHUNK], [false; 2 * CHUNK]);
+        for ((z, q), i) in chunk.iter().zip(&mut req).zip(0..) {
+            for ((pt, slot), j) in tanh_points(*z).into_iter().zip(q).zip(0..) {
+                let Some((x, e)) = pt else { continue };
+                let rq = tanh_request(x, e);
+                if let Some((a, f)) = tanh_sum(rq.0, rq.1) {
+                    (r[2 * i + j], full[2 * i + j]) = (a, f);
+                }
+                *slot = Some(rq);
+            }
+        }
+        let mut p = [0.0; 2 * CHUNK];
+        let n = 2 * chunk.len();
+        horner_lanes(&r[..n], &full[..n], &mut p[..n]);
+        for ((z, q), i) in chunk.iter_mut().zip(&req).zip(0..) {
+            let v = std::array::from_fn(|j| {
+                q[j].map(|(pending, pe, neg)| {
+                    let t = tanh_end(pending, pe, p[2 * i + j]);
+                    if neg { -t } else { t }
+                })
+            });
+            *z = tanh_of(v);
+        }
+    }
 }
 
 /// f over [a, b] for an increasing f from enclosures at points, with f's limits at ±∞.
@@ -176,11 +400,6 @@ fn increasing(z: Iv, at: impl Fn(f64) -> Iv, limits: (f64, f64)) -> Iv {
     Iv { lo, hi }
 }
 
-/// tanh over an interval.
-pub(crate) fn tanh(z: Iv) -> Iv {
-    increasing(z, tanh_point, (-1.0, 1.0))
-}
-
 /// e^z over an interval.
 pub(crate) fn exp(z: Iv) -> Iv {
     increasing(z, exp_point, (0.0, f64::INFINITY))
@@ -190,6 +409,134 @@ pub(crate) fn exp(z: Iv) -> Iv {
 pub(crate) fn logistic(z: Iv) -> Iv {
     let at = |x: f64| (ONE + exp_point(-x)).recip().meet(Iv { lo: 0.0, hi: 1.0 });
     increasing(z, at, (0.0, 1.0))
+}
+
+/// The enclosures as first written, one interval operation after another: the reference
+/// the end-by-end evaluation is tested against, bit for bit.
+#[cfg(test)]
+mod reference {
+    use super::{DEGREE, HORNER_ERR, ONE, RECIP_FACT, REMAINDER, REMAINDER_EXPM1, RHO};
+    use crate::ival::{ENTIRE, Iv};
+    use inari::Interval;
+
+    /// Σ_{j=from}^{DEGREE} r^(j − from) / j! at a point |r| ≤ ρ by Horner's rule in binary64
+    /// (each step one product and one sum rounded to nearest), enclosed with `HORNER_ERR`.
+    fn horner(r: f64, from: usize) -> Iv {
+        let c = &*RECIP_FACT;
+        let mut p = c[DEGREE];
+        for cj in c[from..DEGREE].iter().rev() {
+            p = p * r + cj;
+        }
+        Iv::pt(p) + HORNER_ERR
+    }
+
+    /// The same over an interval R ⊆ [−ρ, ρ]: the polynomial is increasing there (its
+    /// derivative is at least 1/2 − ρ/3 − ρ²/8 − … > 0), so its values at R's ends bound it.
+    fn series(r: Iv, from: usize) -> Iv {
+        if r.lo == r.hi {
+            return horner(r.lo, from);
+        }
+        Iv {
+            lo: horner(r.lo, from).lo,
+            hi: horner(r.hi, from).hi,
+        }
+    }
+
+    /// 2^k as a binary64 number, for |k| ≤ 1022.
+    fn pow2(k: i32) -> f64 {
+        f64::from_bits(((k + 1023) as u64) << 52)
+    }
+
+    /// An enclosure of e^y for a point y.
+    pub(crate) fn exp_point(y: f64) -> Iv {
+        if y.is_nan() {
+            return ENTIRE;
+        }
+        if y > 709.8 {
+            return Iv {
+                lo: f64::MAX,
+                hi: f64::INFINITY,
+            };
+        }
+        if y < -745.2 {
+            return Iv {
+                lo: 0.0,
+                hi: f64::from_bits(1),
+            };
+        }
+        let k = (y / std::f64::consts::LN_2).round();
+        let r = Iv::pt(y) - Iv::of(Interval::LN_2).scale(k);
+        if !(r.lo >= -RHO && r.hi <= RHO) {
+            return Iv::of(Interval::try_from((y, y)).map_or(Interval::ENTIRE, |x| x.exp()));
+        }
+        let k = k as i32; // |k| ≤ 1076
+        let (k1, k2) = (k / 2, k - k / 2);
+        (series(r, 0) + REMAINDER).scale(pow2(k1)).scale(pow2(k2))
+    }
+
+    /// An enclosure of e^y − 1 for a point y.
+    fn expm1_point(y: f64) -> Iv {
+        if y.abs() <= RHO {
+            // y · (Σ_{j=1}^{13} y^(j−1)/j! + E/y), |E/y| ≤ e^ρ |y|^13/14! < 3e-17.
+            (series(Iv::pt(y), 1) + REMAINDER_EXPM1).scale(y)
+        } else {
+            exp_point(y) - ONE
+        }
+    }
+
+    /// An enclosure of tanh x for a point x.
+    fn tanh_point(x: f64) -> Iv {
+        if x == 0.0 {
+            return Iv::pt(0.0);
+        }
+        if x.is_nan() {
+            return Iv { lo: -1.0, hi: 1.0 };
+        }
+        let t = if x.abs() >= 20.0 {
+            Iv {
+                lo: 1.0_f64.next_down(),
+                hi: 1.0,
+            }
+        } else {
+            let m = expm1_point(-2.0 * x.abs()); // −2|x| is exact
+            (-m / (Iv::pt(2.0) + m)).meet(Iv { lo: 0.0, hi: 1.0 })
+        };
+        if x < 0.0 { -t } else { t }
+    }
+
+    /// f over [a, b] for an increasing f from enclosures at points, with f's limits at ±∞.
+    fn increasing(z: Iv, at: impl Fn(f64) -> Iv, limits: (f64, f64)) -> Iv {
+        let (a, b) = (z.lo, z.hi);
+        let lo = if a == f64::NEG_INFINITY {
+            limits.0
+        } else {
+            at(a).lo
+        };
+        let hi = if b == f64::INFINITY {
+            limits.1
+        } else if a == b {
+            at(a).hi
+        } else {
+            at(b).hi
+        };
+        Iv { lo, hi }
+    }
+
+    /// tanh over an interval.
+    pub(crate) fn tanh(z: Iv) -> Iv {
+        increasing(z, tanh_point, (-1.0, 1.0))
+    }
+
+    /// e^z over an interval.
+    pub(crate) fn exp(z: Iv) -> Iv {
+        increasing(z, exp_point, (0.0, f64::INFINITY))
+    }
+
+    /// The logistic function 1/(1 + e^{−z}) over an interval.
+    pub(crate) fn logistic(z: Iv) -> Iv {
+        let at = |x: f64| (ONE + exp_point(-x)).recip().meet(Iv { lo: 0.0, hi: 1.0 });
+        increasing(z, at, (0.0, 1.0))
+    }
 }
 
 #[cfg(test)]
@@ -268,6 +615,92 @@ mod tests {
     }
 
     const TINY: f64 = 4.0 * 5e-324;
+
+    /// Intervals for the bit-for-bit tests: every pair of the special ends, and random
+    /// ones at every scale, of widths 0, a few ulps, 0.01 and up to 2.
+    fn intervals() -> Vec<Iv> {
+        let special = [
+            0.0,
+            -0.0,
+            5e-324,
+            1e-300,
+            1e-17,
+            0.175,
+            0.17500000000000002,
+            0.35,
+            0.3466,
+            19.999,
+            20.0,
+            25.0,
+            709.7,
+            745.1,
+            1e308,
+            f64::INFINITY,
+            f64::NAN,
+        ];
+        let mut v = vec![];
+        for &a in &special {
+            for &b in &special {
+                for (a, b) in [(a, b), (-a, b), (a, -b), (-a, -b)] {
+                    v.push(Iv { lo: a, hi: b });
+                }
+            }
+        }
+        let mut s = 77_u64;
+        for _ in 0..100_000 {
+            let u = (lcg(&mut s) >> 11) as f64 / (1u64 << 53) as f64;
+            let a = (2.0 * u - 1.0) * 10f64.powi(((s >> 3) % 10) as i32 - 7) * 3.0;
+            let w = match (s >> 20) % 4 {
+                0 => 0.0,
+                1 => a.abs() * 1e-15,
+                2 => 0.01,
+                _ => u * 2.0,
+            };
+            v.push(Iv { lo: a, hi: a + w });
+        }
+        v
+    }
+
+    /// tanh (alone and side by side), exp and the logistic function end by end give the
+    /// interval chain's enclosures bit for bit.
+    #[test]
+    fn ends_are_the_interval_chain_bit_for_bit() {
+        let bits = |i: Iv| (i.lo.to_bits(), i.hi.to_bits());
+        let z = intervals();
+        let mut all = z.clone();
+        tanh_all(&mut all);
+        for (z, all) in z.iter().zip(&all) {
+            let want = reference::tanh(*z);
+            assert_eq!(
+                bits(tanh(*z)),
+                bits(want),
+                "tanh {z:?}: {:?} vs {want:?}",
+                tanh(*z)
+            );
+            assert_eq!(
+                bits(*all),
+                bits(want),
+                "tanh_all {z:?}: {all:?} vs {want:?}"
+            );
+            if z.lo.abs() < 800.0 || z.lo.is_nan() {
+                assert_eq!(
+                    bits(exp_point(z.lo)),
+                    bits(reference::exp_point(z.lo)),
+                    "{z:?}"
+                );
+            }
+            assert_eq!(bits(exp(*z)), bits(reference::exp(*z)), "exp {z:?}");
+            assert_eq!(bits(logistic(*z)), bits(reference::logistic(*z)), "σ {z:?}");
+        }
+        // Chunks of every length, and layers longer than one chunk.
+        for n in [0, 1, 31, 32, 33, 100] {
+            let mut v = z[5000..5000 + n].to_vec();
+            tanh_all(&mut v);
+            for (a, b) in v.iter().zip(&z[5000..]) {
+                assert_eq!(bits(*a), bits(reference::tanh(*b)));
+            }
+        }
+    }
 
     #[test]
     fn remainder_bounds() {

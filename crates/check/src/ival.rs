@@ -166,6 +166,9 @@ impl std::ops::Mul for Iv {
         if y.lo == y.hi {
             return self.scale(y.lo);
         }
+        if let Some(r) = self.mul_signed(y).or_else(|| y.mul_signed(self)) {
+            return r;
+        }
         let p = [
             prod(self.lo, y.lo),
             prod(self.lo, y.hi),
@@ -179,11 +182,39 @@ impl std::ops::Mul for Iv {
     }
 }
 
+impl Iv {
+    /// x·y for x ≥ 0 (none for another x, or a NaN end): the two of the four end products that are the
+    /// least and the greatest for y's signs. Rounding is monotone, so they are also the
+    /// least and the greatest of the four rounded products: `mul`'s result bit for bit,
+    /// with two products instead of four and no comparisons of them.
+    #[inline(always)]
+    fn mul_signed(self, y: Iv) -> Option<Iv> {
+        // No NaN end (every comparison with one is false), x ≥ 0.
+        if !(self.lo >= 0.0 && self.hi >= self.lo && y.hi >= y.lo) {
+            return None;
+        }
+        let (lo, hi) = if y.lo >= 0.0 {
+            (prod(self.lo, y.lo), prod(self.hi, y.hi))
+        } else if y.hi <= 0.0 {
+            (prod(self.hi, y.lo), prod(self.lo, y.hi))
+        } else {
+            (prod(self.hi, y.lo), prod(self.hi, y.hi))
+        };
+        Some(Iv::out(lo, hi))
+    }
+}
+
 impl std::ops::Div for Iv {
     type Output = Iv;
     fn div(self, y: Iv) -> Iv {
         if !(y.lo > 0.0 || y.hi < 0.0) {
             return ENTIRE;
+        }
+        if self.lo >= 0.0 && y.lo > 0.0 && self.hi.is_finite() && y.hi.is_finite() {
+            // x ≥ 0 over y > 0, all finite: lo/y.hi and hi/y.lo are the least and the
+            // greatest of the four exact quotients, so (rounding being monotone) of the four
+            // rounded ones too: the same enclosure with two divisions.
+            return Iv::out(self.lo / y.hi, self.hi / y.lo);
         }
         let q = [
             self.lo / y.lo,
@@ -212,61 +243,152 @@ impl std::ops::Div for Iv {
 /// infinite end makes a product infinite or, times w = 0, NaN; the sums are then not finite
 /// and, as with more terms or an overflow, the operation-by-operation sum runs, whose
 /// products take 0·∞ as 0 (the set-arithmetic product).
+#[cfg(test)]
 pub(crate) fn affine(w: &[f64], x: &[Iv], b: f64) -> Iv {
-    let [r] = affine_n(w, [x], [b]);
-    r
+    let x: Vec<[Iv; 1]> = x.iter().map(|v| [*v]).collect();
+    affine_layer(&w[..w.len().min(x.len())], &[b], &x)[0][0]
 }
 
-/// [`affine`] for C vectors sharing the row `w` (a layer's value, gradient and Hessian
-/// channels) in one pass: each channel's operations are [`affine`]'s on it, in the same
-/// order, so each result is the one the channel alone gives, bit for bit; the C chains of
-/// dependent additions only run side by side.
-pub(crate) fn affine_n<const C: usize>(w: &[f64], x: [&[Iv]; C], b: [f64; C]) -> [Iv; C] {
-    let n = x.iter().fold(w.len(), |n, xc| n.min(xc.len()));
-    if C > 1 && x.iter().any(|xc| xc.len().min(w.len()) != n) {
-        return std::array::from_fn(|c| affine(w, x[c], b[c]));
-    }
-    let (w, x) = (&w[..n], x.map(|xc| &xc[..n]));
-    // Per channel the running sums [lo, hi] and their error sums [T_lo, T_hi].
-    let mut s = b.map(|b| [b, b]);
-    let mut t = [[0.0_f64; 2]; C];
-    for (k, wk) in w.iter().enumerate() {
-        for ((s, t), xc) in s.iter_mut().zip(&mut t).zip(&x) {
-            // The products w·lo and w·hi rounded to nearest, in order (rounding is monotone,
-            // so the sign of w orders them). An infinite end makes a product infinite or,
-            // times w = 0, NaN: the sums or T are then not finite and the fallback below,
-            // which takes 0·∞ as 0 (set arithmetic), runs.
-            let e = if *wk >= 0.0 {
-                [xc[k].lo, xc[k].hi]
-            } else {
-                [xc[k].hi, xc[k].lo]
-            };
-            let p = [wk * e[0], wk * e[1]];
-            s[0] += p[0];
-            s[1] += p[1];
-            t[0] += p[0].abs() + s[0].abs();
-            t[1] += p[1].abs() + s[1].abs();
+/// [`affine`] for every row of a layer (`weight` row-major, one row per bias) on C
+/// channels of its neuron-major inputs (`x[k]` holds input k's channels), the bias on
+/// channel 0 only (the value; the derivatives' sums start at 0). Each channel's
+/// operations are [`affine`]'s on it, in the same order, so each result is the one the
+/// channel alone gives, bit for bit: only the layout differs. The ends of up to three
+/// channels lie side by side ([`Flat`]), so a step's sums are one run of contiguous lanes,
+/// and the chains of dependent additions run together.
+pub(crate) fn affine_layer<const C: usize>(
+    weight: &[f64],
+    bias: &[f64],
+    x: &[[Iv; C]],
+) -> Vec<[Iv; C]> {
+    let n = x.len();
+    let flat = Flat::new(x);
+    let rows = bias
+        .len()
+        .min(weight.len().checked_div(n).unwrap_or(bias.len()));
+    (0..rows)
+        .map(|j| {
+            let w = &weight[j * n..(j + 1) * n];
+            let sums = flat.sums(w, bias[j]);
+            std::array::from_fn(|c| {
+                // A non-finite sum: operation by operation.
+                sums.get(c).copied().flatten().unwrap_or_else(|| {
+                    let mut acc = Iv::pt(if c == 0 { bias[j] } else { 0.0 });
+                    for (wk, xk) in w.iter().zip(x) {
+                        acc += xk[c].scale(*wk);
+                    }
+                    acc
+                })
+            })
+        })
+        .collect()
+}
+
+/// The most channels [`Flat`] lays side by side (value, gradient, Hessian).
+const MAX_CHANNELS: usize = 6;
+
+/// A layer's inputs, flat: input k's channel c has its lower end at `ends[2(k·C + c)]`
+/// and its upper end next to it; `swapped` holds each pair the other way round. A step
+/// with a weight w ≥ 0 reads `ends`, one with w < 0 (or NaN) `swapped`: either way the
+/// two products w·e come out in order (rounding to nearest is monotone), with no choice
+/// made per term, and a step's 2C sums are one run of contiguous lanes.
+struct Flat {
+    lanes: usize,
+    ends: Vec<f64>,
+    swapped: Vec<f64>,
+}
+
+impl Flat {
+    fn new<const C: usize>(x: &[[Iv; C]]) -> Flat {
+        let lanes = 2 * C.min(MAX_CHANNELS);
+        let mut ends = Vec::with_capacity(lanes * x.len());
+        let mut swapped = Vec::with_capacity(ends.capacity());
+        for v in x.iter().flat_map(|xk| &xk[..lanes / 2]) {
+            ends.extend([v.lo, v.hi]);
+            swapped.extend([v.hi, v.lo]);
+        }
+        Flat {
+            lanes,
+            ends,
+            swapped,
         }
     }
-    let (lo, hi) = (s.map(|s| s[0]), s.map(|s| s[1]));
-    let (t_lo, t_hi) = (t.map(|t| t[0]), t.map(|t| t[1]));
-    let tail = (n as f64 + 1.0) * 5e-324;
-    std::array::from_fn(|c| {
-        let (e_lo, e_hi) = (f64::EPSILON * t_lo[c] + tail, f64::EPSILON * t_hi[c] + tail);
-        let r = Iv {
-            lo: (lo[c] - e_lo).next_down(),
-            hi: (hi[c] + e_hi).next_up(),
+
+    /// b + Σₖ wₖ xₖ⁰ and Σₖ wₖ xₖᶜ for the other channels; None where the sums are not
+    /// finite (an infinite end makes a product infinite or, times w = 0, NaN, and then the
+    /// sums or T are not finite: the caller's operation-by-operation sum, which takes 0·∞
+    /// as 0, runs).
+    fn sums(&self, w: &[f64], b: f64) -> [Option<Iv>; MAX_CHANNELS] {
+        // Per lane (a channel's end) the running sum and its error sum T.
+        let mut s = [0.0_f64; 2 * MAX_CHANNELS];
+        (s[0], s[1]) = (b, b);
+        let mut t = [0.0_f64; 2 * MAX_CHANNELS];
+        let (ends, swapped) = (&self.ends[..], &self.swapped[..]);
+        let n = match self.lanes {
+            2 => lanes_of::<2>(w, ends, swapped, &mut s, &mut t),
+            4 => lanes_of::<4>(w, ends, swapped, &mut s, &mut t),
+            6 => lanes_of::<6>(w, ends, swapped, &mut s, &mut t),
+            8 => lanes_of::<8>(w, ends, swapped, &mut s, &mut t),
+            10 => lanes_of::<10>(w, ends, swapped, &mut s, &mut t),
+            _ => lanes_of::<12>(w, ends, swapped, &mut s, &mut t),
         };
-        let ends = [b[c], t_lo[c], t_hi[c], r.lo, r.hi];
-        if n <= 1_000_000 && ends.iter().all(|v| v.is_finite()) {
-            return r;
+        let tail = (n as f64 + 1.0) * 5e-324;
+        std::array::from_fn(|c| {
+            if 2 * c >= self.lanes {
+                return None;
+            }
+            let (lo, hi, t_lo, t_hi) = (s[2 * c], s[2 * c + 1], t[2 * c], t[2 * c + 1]);
+            let (e_lo, e_hi) = (f64::EPSILON * t_lo + tail, f64::EPSILON * t_hi + tail);
+            let r = Iv {
+                lo: (lo - e_lo).next_down(),
+                hi: (hi + e_hi).next_up(),
+            };
+            let ends = [if c == 0 { b } else { 0.0 }, t_lo, t_hi, r.lo, r.hi];
+            (n <= 1_000_000 && ends.iter().all(|v| v.is_finite())).then_some(r)
+        })
+    }
+}
+
+/// [`lanes`] on the first L lanes of `s` and `t`; returns the number of terms.
+fn lanes_of<const L: usize>(
+    w: &[f64],
+    ends: &[f64],
+    swapped: &[f64],
+    s: &mut [f64; 2 * MAX_CHANNELS],
+    t: &mut [f64; 2 * MAX_CHANNELS],
+) -> usize {
+    let mut a: [f64; L] = std::array::from_fn(|l| s[l]);
+    let mut b: [f64; L] = std::array::from_fn(|l| t[l]);
+    let n = lanes(w, ends, swapped, &mut a, &mut b);
+    s[..L].copy_from_slice(&a);
+    t[..L].copy_from_slice(&b);
+    n
+}
+
+/// The sums of L lanes over the terms k: sₗ += wₖ·eₖₗ, tₗ += |wₖ·eₖₗ| + |sₗ|, with eₖ
+/// input k's row of `ends` (wₖ ≥ 0) or of `swapped`. Kept apart (and in this form) so
+/// that the compiler keeps the lanes in vector registers.
+#[inline(never)]
+fn lanes<const L: usize>(
+    w: &[f64],
+    ends: &[f64],
+    swapped: &[f64],
+    s: &mut [f64; L],
+    t: &mut [f64; L],
+) -> usize {
+    let n = w.len().min(ends.len() / L).min(swapped.len() / L);
+    let (mut sl, mut tl) = (*s, *t);
+    for (k, &wk) in w[..n].iter().enumerate() {
+        let e = if wk >= 0.0 { ends } else { swapped };
+        let e = &e[k * L..k * L + L];
+        for l in 0..L {
+            let p = wk * e[l];
+            sl[l] += p;
+            tl[l] += p.abs() + sl[l].abs();
         }
-        let mut acc = Iv::pt(b[c]);
-        for (wk, xk) in w.iter().zip(x[c]) {
-            acc += xk.scale(*wk);
-        }
-        acc
-    })
+    }
+    (*s, *t) = (sl, tl);
+    n
 }
 
 /// The tests' seeded stream (Knuth's MMIX linear congruential step): the next state.
@@ -370,19 +492,25 @@ mod tests {
         }
     }
 
-    /// The channels of `affine_n` give, bit for bit, what `affine` gives on each alone, and
-    /// with finite ends and weights what the first single-channel loop gave (ordinary, tiny,
-    /// huge, subnormal and zero ends; ±0 weights).
+    /// The first M channels of neuron-major inputs.
+    fn first<const M: usize>(x: &[[Iv; 6]]) -> Vec<[Iv; M]> {
+        x.iter().map(|v| std::array::from_fn(|c| v[c])).collect()
+    }
+
+    /// Every row and channel of `affine_layer` (6, 5, 3 and 1 channels: groups of 3, 2
+    /// and 1) gives, bit for bit, what `affine` gives on the channel alone, and with finite
+    /// ends and weights what the first single-channel loop gave (ordinary, tiny, huge,
+    /// subnormal, zero and infinite ends; ±0 and NaN weights).
     #[test]
-    fn affine_n_is_affine_per_channel_bit_for_bit() {
+    fn affine_layer_is_affine_per_row_and_channel_bit_for_bit() {
         let pool = samples();
         let mut s = 5_u64;
         let mut next = || lcg(&mut s);
         let unit = |r: u64| (r >> 11) as f64 / (1u64 << 53) as f64 - 0.5;
         let bits = |i: Iv| (i.lo.to_bits(), i.hi.to_bits());
         for trial in 0..3_000 {
-            let n = trial % 50;
-            let w: Vec<f64> = (0..n)
+            let (n, rows) = (trial % 50, 1 + trial % 3);
+            let w: Vec<f64> = (0..n * rows)
                 .map(|k| match (trial + k) % 23 {
                     0 => 0.0,
                     1 => -0.0,
@@ -397,26 +525,37 @@ mod tests {
                         .collect()
                 })
                 .collect();
-            let b: [f64; 6] = std::array::from_fn(|_| unit(next()));
-            let x: [&[Iv]; 6] = std::array::from_fn(|c| &xs[c][..]);
-            let all = affine_n(&w, x, b);
-            let three = affine_n(&w, [x[0], x[1], x[2]], [b[0], b[1], b[2]]);
-            for c in 0..6 {
-                let one = affine(&w, x[c], b[c]);
-                assert_eq!(
-                    bits(all[c]),
-                    bits(one),
-                    "channel {c}: {:?} vs {one:?}",
-                    all[c]
-                );
-                if c < 3 {
-                    assert_eq!(bits(three[c]), bits(one));
-                }
-                let finite = w.iter().all(|v| v.is_finite())
-                    && x[c].iter().all(|i| i.lo.is_finite() && i.hi.is_finite());
-                let r = affine_reference(&w, x[c], b[c]);
-                if finite && r.lo.is_finite() && r.hi.is_finite() {
-                    assert_eq!(bits(one), bits(r), "channel {c}: {one:?} vs {r:?}");
+            let b: Vec<f64> = (0..rows).map(|_| unit(next())).collect();
+            let six: Vec<[Iv; 6]> = (0..n).map(|k| std::array::from_fn(|c| xs[c][k])).collect();
+            let l6 = affine_layer(&w, &b, &six);
+            let l5 = affine_layer(&w, &b, &first::<5>(&six));
+            let l3 = affine_layer(&w, &b, &first::<3>(&six));
+            let l1 = affine_layer(&w, &b, &first::<1>(&six));
+            assert_eq!(
+                (l6.len(), l5.len(), l3.len(), l1.len()),
+                (rows, rows, rows, rows)
+            );
+            for j in 0..rows {
+                let wj = &w[j * n..(j + 1) * n];
+                for c in 0..6 {
+                    let bc = if c == 0 { b[j] } else { 0.0 };
+                    let one = affine(wj, &xs[c], bc);
+                    assert_eq!(bits(l6[j][c]), bits(one), "row {j} channel {c}");
+                    if c < 5 {
+                        assert_eq!(bits(l5[j][c]), bits(one), "5: row {j} channel {c}");
+                    }
+                    if c < 3 {
+                        assert_eq!(bits(l3[j][c]), bits(one), "3: row {j} channel {c}");
+                    }
+                    if c == 0 {
+                        assert_eq!(bits(l1[j][0]), bits(one), "1: row {j}");
+                    }
+                    let finite = wj.iter().all(|v| v.is_finite())
+                        && xs[c].iter().all(|i| i.lo.is_finite() && i.hi.is_finite());
+                    let r = affine_reference(wj, &xs[c], bc);
+                    if finite && r.lo.is_finite() && r.hi.is_finite() {
+                        assert_eq!(bits(one), bits(r), "row {j} channel {c}: {one:?} vs {r:?}");
+                    }
                 }
             }
         }
@@ -464,6 +603,45 @@ mod tests {
         assert_eq!((r.lo, r.hi), (f64::NEG_INFINITY, f64::INFINITY));
         let r = affine(&[0.0, 1.0], &[ENTIRE, Iv::pt(1.0)], 0.0);
         assert!(r.lo <= 1.0 && 1.0 <= r.hi && r.hi - r.lo < 1e-15, "{r:?}");
+    }
+
+    /// The product by signs is the four-product one bit for bit, on every pair of the
+    /// sample intervals (zero, infinite, subnormal and NaN ends included).
+    #[test]
+    fn products_by_signs_are_the_four_products_bit_for_bit() {
+        let four = |x: Iv, y: Iv| {
+            let p = [
+                prod(x.lo, y.lo),
+                prod(x.lo, y.hi),
+                prod(x.hi, y.lo),
+                prod(x.hi, y.hi),
+            ];
+            Iv::out(
+                p[0].min(p[1]).min(p[2].min(p[3])),
+                p[0].max(p[1]).max(p[2].max(p[3])),
+            )
+        };
+        let mut v = samples();
+        v.push(Iv {
+            lo: f64::NAN,
+            hi: 1.0,
+        });
+        v.push(Iv {
+            lo: 0.0,
+            hi: f64::NAN,
+        });
+        let bits = |i: Iv| (i.lo.to_bits(), i.hi.to_bits());
+        let mut signed = 0;
+        for &x in &v {
+            for &y in &v {
+                if x.lo == x.hi || y.lo == y.hi {
+                    continue; // the scaling paths
+                }
+                signed += usize::from(x.mul_signed(y).is_some() || y.mul_signed(x).is_some());
+                assert_eq!(bits(x * y), bits(four(x, y)), "{x:?} * {y:?}");
+            }
+        }
+        assert!(signed > v.len() * v.len() / 8, "{signed}");
     }
 
     #[test]
