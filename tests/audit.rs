@@ -207,7 +207,7 @@ fn edited_model_or_vehicle_files_are_caught() {
 /// Random 2-3-1 networks: whatever the verdicts, the certificate written by the prover is
 /// accepted by a fresh checker after a round trip through JSON.
 fn random_net(seed: u64, act: Activation) -> Network {
-    let mut r = Rng(seed);
+    let mut r = common::Rng::new(seed);
     let mut g = || r.normal();
     let w1: Vec<f64> = (0..6).map(|_| g()).collect();
     let b1: Vec<f64> = (0..3).map(|_| 0.3 * g()).collect();

@@ -165,7 +165,7 @@ fn the_funnel_holds_in_closed_loop_simulation() {
             v * (u.tan() / l - k * x[1].cos() / (1.0 - x[0] * k)),
         ]
     };
-    let mut rng = common::Rng(7);
+    let mut rng = common::Rng::new(7);
     let mut starts = vec![[-0.1, 0.2]];
     while starts.len() < 6 {
         let x = [rng.uniform() * 0.6 - 0.3, rng.uniform() * 0.6 - 0.3];

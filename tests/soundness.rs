@@ -153,7 +153,7 @@ fn mutate(net: &Network, f: impl Fn(usize, usize, f64, bool) -> f64) -> Network 
 /// steering limits and disturbances across the margin.
 fn ci_mutants() -> Vec<(&'static str, Network, Params)> {
     let base = shipped("paper_car_2x6.json").network;
-    let mut rng = Rng(2026);
+    let mut rng = Rng::new(2026);
     let mut mutants: Vec<(&'static str, Network, Params)> = Vec::new();
     for &scale in &[0.003, 0.01, 0.03, 0.1, 0.3] {
         for _ in 0..20 {
@@ -219,7 +219,7 @@ fn ci_mutants() -> Vec<(&'static str, Network, Params)> {
 fn more_mutants() -> Vec<(&'static str, Network, Params)> {
     use clfcert_input::activation::Activation;
     let base = shipped("paper_car_2x6.json").network;
-    let mut rng = Rng(7001);
+    let mut rng = Rng::new(7001);
     let mut m: Vec<(&'static str, Network, Params)> = Vec::new();
     for _ in 0..150 {
         let (li, k) = (rng.below(2), rng.below(12));

@@ -113,31 +113,10 @@ pub fn path(p: &str) -> PathBuf {
     root().join(Path::new(p))
 }
 
-/// A deterministic random stream (splitmix64).
-pub struct Rng(pub u64);
-
-impl Rng {
-    pub fn next_u64(&mut self) -> u64 {
-        self.0 = self.0.wrapping_add(0x9E3779B97F4A7C15);
-        let mut z = self.0;
-        z = (z ^ (z >> 30)).wrapping_mul(0xBF58476D1CE4E5B9);
-        z = (z ^ (z >> 27)).wrapping_mul(0x94D049BB133111EB);
-        z ^ (z >> 31)
-    }
-    /// Uniform in [0, 1).
-    pub fn uniform(&mut self) -> f64 {
-        (self.next_u64() >> 11) as f64 / (1u64 << 53) as f64
-    }
-    /// Uniform in 0..n (n > 0).
-    pub fn below(&mut self, n: usize) -> usize {
-        (self.next_u64() % n as u64) as usize
-    }
-    /// Standard normal (Box–Muller).
-    pub fn normal(&mut self) -> f64 {
-        let (u, v) = (self.uniform().max(1e-300), self.uniform());
-        (-2.0 * u.ln()).sqrt() * (2.0 * std::f64::consts::PI * v).cos()
-    }
-}
+/// The workspace's one seeded stream (splitmix64, `clfcert_core::rng`); not every test
+/// binary that includes this module uses it.
+#[allow(unused_imports)]
+pub use clfcert::simulate::Rng;
 
 /// V and ∇V at a point in MPFR at 256 bits: an evaluation independent of the prover's and
 /// far more precise, to re-check counterexamples.

@@ -411,11 +411,14 @@ pub(crate) fn logistic(z: Iv) -> Iv {
     increasing(z, at, (0.0, 1.0))
 }
 
-/// The enclosures as first written, one interval operation after another: the reference
-/// the end-by-end evaluation is tested against, bit for bit.
+/// The enclosures as first written, one interval operation after another (with the same
+/// `increasing` and `pow2`): the reference the end-by-end evaluation is tested against,
+/// bit for bit.
 #[cfg(test)]
 mod reference {
-    use super::{DEGREE, HORNER_ERR, ONE, RECIP_FACT, REMAINDER, REMAINDER_EXPM1, RHO};
+    use super::{
+        DEGREE, HORNER_ERR, ONE, RECIP_FACT, REMAINDER, REMAINDER_EXPM1, RHO, increasing, pow2,
+    };
     use crate::ival::{ENTIRE, Iv};
     use inari::Interval;
 
@@ -440,11 +443,6 @@ mod reference {
             lo: horner(r.lo, from).lo,
             hi: horner(r.hi, from).hi,
         }
-    }
-
-    /// 2^k as a binary64 number, for |k| ≤ 1022.
-    fn pow2(k: i32) -> f64 {
-        f64::from_bits(((k + 1023) as u64) << 52)
     }
 
     /// An enclosure of e^y for a point y.
@@ -502,24 +500,6 @@ mod reference {
             (-m / (Iv::pt(2.0) + m)).meet(Iv { lo: 0.0, hi: 1.0 })
         };
         if x < 0.0 { -t } else { t }
-    }
-
-    /// f over [a, b] for an increasing f from enclosures at points, with f's limits at ±∞.
-    fn increasing(z: Iv, at: impl Fn(f64) -> Iv, limits: (f64, f64)) -> Iv {
-        let (a, b) = (z.lo, z.hi);
-        let lo = if a == f64::NEG_INFINITY {
-            limits.0
-        } else {
-            at(a).lo
-        };
-        let hi = if b == f64::INFINITY {
-            limits.1
-        } else if a == b {
-            at(a).hi
-        } else {
-            at(b).hi
-        };
-        Iv { lo, hi }
     }
 
     /// tanh over an interval.
