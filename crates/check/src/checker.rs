@@ -567,3 +567,155 @@ impl<'a> Checker<'a> {
         taylor_exact(self.net, x, 0).v
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use clfcert_cert::Disturbance;
+    use std::path::Path;
+
+    /// The sups as first written, with θ's sine and cosine and the law's tangent computed
+    /// for every curvature: the reference the per-leaf evaluation is tested against.
+    impl Checker<'_> {
+        fn decrease_sup_ref(&self, x: [Interval; 2], ev: &Evals, kappa: f64, dec: &Dec) -> f64 {
+            let tb = ev.tb;
+            let [phi, phi_d, phi_t] = curvature(x[0], SinCos::of(x[1]), kappa);
+            let (s, co) = (sin(x[1]), cos(x[1]));
+            // The steering and the yaw-rate disturbance both act through |V_θ|: (T/L − w_θ)|V_θ|.
+            let a = dec.dist.map_or(dec.authority, |w| dec.authority - w[1]);
+            let w_d = dec.dist.map(|w| w[0]);
+            let slip = w_d.map_or(ZERO, |w| w * tb.g[0].abs());
+            let natural = (tb.g[0] * s - tb.g[1] * phi - a * tb.g[1].abs() + slip).sup();
+            let Some((cp, tc, _)) = ev.centre else {
+                return natural;
+            };
+            let [phic, _, _] = curvature(cp[0], SinCos::of(cp[1]), kappa);
+            let (sc, dx) = (sin(cp[1]), [x[0] - cp[0], x[1] - cp[1]]);
+            let [hdd, hdt, htt] = tb.h;
+            // g = V_d sin θ − V_θ φ (+ w_d |V_d| where V_d keeps its sign) and its gradient.
+            let mut gd = hdd * s - hdt * phi - tb.g[1] * phi_d;
+            let mut gt = hdt * s + tb.g[0] * co - htt * phi - tb.g[1] * phi_t;
+            let mut gc = tc.g[0] * sc - tc.g[1] * phic;
+            // The part of w_d |V_d| not in g: its sup over the box.
+            let mut rest = ZERO;
+            if let Some(w) = w_d {
+                let vd = tb.g[0];
+                if vd.inf() > 0.0 || vd.sup() < 0.0 {
+                    let sw = pt(if vd.inf() > 0.0 { 1.0 } else { -1.0 }) * w;
+                    gc += sw * tc.g[0];
+                    gd += sw * hdd;
+                    gt += sw * hdt;
+                } else {
+                    let change = (hdd * dx[0] + hdt * dx[1]).mag();
+                    rest = w * (pt(tc.g[0].mag()) + pt(change));
+                }
+            }
+            let vt = tb.g[1];
+            let bound = if vt.inf() > 0.0 || vt.sup() < 0.0 {
+                let sa = pt(if vt.inf() > 0.0 { 1.0 } else { -1.0 }) * a;
+                (gc - sa * tc.g[1] + (gd - sa * hdt) * dx[0] + (gt - sa * htt) * dx[1]).sup()
+            } else {
+                let g_sup = (gc + gd * dx[0] + gt * dx[1]).sup();
+                let change = (hdt * dx[0] + htt * dx[1]).mag();
+                let abs_lo = (pt(tc.g[1].mig()) - pt(change)).inf().max(0.0);
+                if a.inf() >= 0.0 {
+                    (pt(g_sup) - a * pt(abs_lo)).sup()
+                } else {
+                    // The disturbance outweighs the steering: −a|V_θ| grows with |V_θ|.
+                    let abs_hi = (pt(tc.g[1].mag()) + pt(change)).sup();
+                    (pt(g_sup) - a * span(abs_lo, abs_hi)).sup()
+                }
+            };
+            let bound = if dec.dist.is_some() {
+                (pt(bound) + rest).sup()
+            } else {
+                bound
+            };
+            natural.min(bound)
+        }
+
+        /// sup of (∇V·f)/v over the box for the linear law (natural, then mean-value).
+        fn closed_sup_ref(
+            &self,
+            k: &LinearController,
+            x: [Interval; 2],
+            ev: &Evals,
+            kappa: f64,
+        ) -> f64 {
+            let lie = |tb: &Taylor, sin_t: Interval, tan_u: Interval, phi: Interval| {
+                tb.g[0] * sin_t + tb.g[1] * (tan_u * self.inv_l - phi)
+            };
+            let tb = ev.tb;
+            let (sin_t, tau) = (sin(x[1]), self.tan_law(k, x));
+            let [phi, phi_d, phi_t] = curvature(x[0], SinCos::of(x[1]), kappa);
+            // The disturbance's share, natural over the box (0 without one).
+            let dist = dist_sup(self.dec.dist, tb.g);
+            let natural = (lie(&tb, sin_t, tau, phi) + dist).sup();
+            let Some((cp, tc, _)) = ev.centre else {
+                return natural;
+            };
+            let [phic, _, _] = curvature(cp[0], SinCos::of(cp[1]), kappa);
+            let sec2 = ONE + tau.sqr();
+            let m = self.inv_l;
+            let rate = tau * m - phi;
+            let [hdd, hdt, htt] = tb.h;
+            let hd = hdd * sin_t + hdt * rate + tb.g[1] * (sec2 * pt(k.k[0]) * m - phi_d);
+            let ht = hdt * sin_t
+                + tb.g[0] * cos(x[1])
+                + htt * rate
+                + tb.g[1] * (sec2 * pt(k.k[1]) * m - phi_t);
+            let at_centre = lie(&tc, sin(cp[1]), self.tan_law(k, cp), phic);
+            let bound = (at_centre + hd * (x[0] - cp[0]) + ht * (x[1] - cp[1]) + dist).sup();
+            natural.min(bound)
+        }
+    }
+
+    fn fixture(file: &str) -> (Network, Params) {
+        let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../certificates");
+        let model = clfcert_input::model::load_model(&root.join(file)).expect("model");
+        let p = clfcert_input::vehicle::load_vehicle(&root.join("paper_car.toml")).expect("car");
+        (model.network, p)
+    }
+
+    /// The leaf's sups (decrease, closed loop; natural and mean-value; with and without a
+    /// disturbance; κ = 0, the vehicle's endpoints and others) are the first version's bit
+    /// for bit on boxes of every width, from a point to the whole annulus.
+    #[test]
+    fn sups_per_leaf_are_the_per_curvature_ones_bit_for_bit() {
+        let (net, mut p) = fixture("paper_car_2x6.json");
+        let k = LinearController { k: [-1.2, -2.5] };
+        let mut s = 19_u64;
+        let mut unit = || (crate::ival::lcg(&mut s) >> 11) as f64 / (1u64 << 53) as f64;
+        for dist in [
+            None,
+            Some(Disturbance {
+                d: 0.01,
+                theta: 0.02,
+            }),
+        ] {
+            p.disturbance = dist;
+            let ch = Checker::new(&net, &p, None, None);
+            for trial in 0..400 {
+                let w = [0.0, 1e-9, 1e-4, 0.05, 0.4, 1.6][trial % 6];
+                let c = [unit() * 1.6 - 0.8, unit() * 1.6 - 0.8];
+                let x = [
+                    span(c[0] - w / 2.0, c[0] + w / 2.0),
+                    span(c[1] - w / 2.0, c[1] + w / 2.0),
+                ];
+                for mvf in [false, true] {
+                    let ev = Evals::new(&net, x, mvf);
+                    let centre = ev.centre.map_or(ZERO, |(cp, _, _)| ch.tan_law(&k, cp));
+                    let taus = [ch.tan_law(&k, x), centre];
+                    for kappa in [0.0, 0.25, -0.25, 1.3, -0.7] {
+                        let new = ch.decrease_sup(x, &ev, kappa, &ch.dec);
+                        let old = ch.decrease_sup_ref(x, &ev, kappa, &ch.dec);
+                        assert_eq!(new.to_bits(), old.to_bits(), "decrease {x:?} {kappa} {mvf}");
+                        let new = ch.closed_sup(&k, x, &ev, taus, kappa);
+                        let old = ch.closed_sup_ref(&k, x, &ev, kappa);
+                        assert_eq!(new.to_bits(), old.to_bits(), "closed {x:?} {kappa} {mvf}");
+                    }
+                }
+            }
+        }
+    }
+}

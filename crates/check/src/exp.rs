@@ -280,10 +280,10 @@ fn tanh_pending(x: f64) -> Result<Pending, Iv> {
 /// lower end takes m's upper end and its upper end m's lower end; `p` is the Horner sum
 /// of that end of m (`tanh_sum`).
 ///
-/// With M = [m₋, m₊] and D = 2 + M (> 1 − 2⁻⁵²): the upper end is (−m₋)/D₋ stepped up
+/// With M = [m₋, m₊] and D = 2 + M (≥ 1 − 2⁻⁵¹ > 0): the upper end is (−m₋)/D₋ stepped up
 /// (−m₋ > 0 is the quotient's greatest numerator over its least denominator), and at most
-/// one. The lower end is (−m₊)/D₊ stepped down when −m₊ > 0; when −m₊ ≤ 0 (x so small
-/// that m's enclosure reaches 0) the least quotient is ≤ 0, which the meet makes 0.
+/// one. The lower end is (−m₊)/D₊ stepped down when −m₊ > 0; should m's enclosure reach 0
+/// (−m₊ ≤ 0; not seen even at x = 2⁻¹⁰⁷⁴) the least quotient is ≤ 0, which the meet makes 0.
 fn tanh_end(pending: Result<Pending, Iv>, e: End, p: f64) -> f64 {
     let m = match pending {
         Err(t) => return if e == End::Lo { t.lo } else { t.hi },
@@ -318,7 +318,8 @@ fn tanh_request(x: f64, e: End) -> (Result<Pending, Iv>, End, bool) {
 }
 
 /// The ends of [a, b] that tanh (increasing, limits ±1) is needed at: the lower at a
-/// unless a = −∞, the upper at b unless b = +∞ (at a when a = b).
+/// unless a = −∞, the upper at b unless b = +∞ (b is a when a = b; for [−0, +0] both give
+/// 0).
 fn tanh_points(z: Iv) -> [Option<(f64, End)>; 2] {
     [
         (z.lo != f64::NEG_INFINITY).then_some((z.lo, End::Lo)),

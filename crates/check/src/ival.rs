@@ -210,7 +210,8 @@ impl std::ops::Div for Iv {
         if !(y.lo > 0.0 || y.hi < 0.0) {
             return ENTIRE;
         }
-        if self.lo >= 0.0 && y.lo > 0.0 && self.hi.is_finite() && y.hi.is_finite() {
+        let ordered = self.hi >= self.lo && y.hi >= y.lo; // and no NaN end
+        if ordered && self.lo >= 0.0 && y.lo > 0.0 && self.hi.is_finite() && y.hi.is_finite() {
             // x ≥ 0 over y > 0, all finite: lo/y.hi and hi/y.lo are the least and the
             // greatest of the four exact quotients, so (rounding being monotone) of the four
             // rounded ones too: the same enclosure with two divisions.
@@ -253,9 +254,9 @@ pub(crate) fn affine(w: &[f64], x: &[Iv], b: f64) -> Iv {
 /// channels of its neuron-major inputs (`x[k]` holds input k's channels), the bias on
 /// channel 0 only (the value; the derivatives' sums start at 0). Each channel's
 /// operations are [`affine`]'s on it, in the same order, so each result is the one the
-/// channel alone gives, bit for bit: only the layout differs. The ends of up to three
-/// channels lie side by side ([`Flat`]), so a step's sums are one run of contiguous lanes,
-/// and the chains of dependent additions run together.
+/// channel alone gives, bit for bit: only the layout differs. The ends of all C channels
+/// (up to six) lie side by side ([`Flat`]), so a step's sums are one run of contiguous
+/// lanes, and the chains of dependent additions run together.
 pub(crate) fn affine_layer<const C: usize>(
     weight: &[f64],
     bias: &[f64],
@@ -492,15 +493,48 @@ mod tests {
         }
     }
 
+    /// One channel's sum written plainly from the argument above, the operation-by-operation
+    /// fallback included: the independent reference for every input, infinite ends and NaN
+    /// weights too.
+    fn affine_plain(w: &[f64], x: &[Iv], b: f64) -> Iv {
+        let (mut lo, mut hi, mut t_lo, mut t_hi) = (b, b, 0.0_f64, 0.0_f64);
+        for (wk, xk) in w.iter().zip(x) {
+            let (e0, e1) = if *wk >= 0.0 {
+                (xk.lo, xk.hi)
+            } else {
+                (xk.hi, xk.lo)
+            };
+            let (p, q) = (wk * e0, wk * e1);
+            lo += p;
+            hi += q;
+            t_lo += p.abs() + lo.abs();
+            t_hi += q.abs() + hi.abs();
+        }
+        let tail = (w.len().min(x.len()) as f64 + 1.0) * 5e-324;
+        let r = Iv {
+            lo: (lo - (f64::EPSILON * t_lo + tail)).next_down(),
+            hi: (hi + (f64::EPSILON * t_hi + tail)).next_up(),
+        };
+        if [b, t_lo, t_hi, r.lo, r.hi].iter().all(|v| v.is_finite()) {
+            return r;
+        }
+        let mut acc = Iv::pt(b);
+        for (wk, xk) in w.iter().zip(x) {
+            acc += xk.scale(*wk);
+        }
+        acc
+    }
+
     /// The first M channels of neuron-major inputs.
     fn first<const M: usize>(x: &[[Iv; 6]]) -> Vec<[Iv; M]> {
         x.iter().map(|v| std::array::from_fn(|c| v[c])).collect()
     }
 
-    /// Every row and channel of `affine_layer` (6, 5, 3 and 1 channels: groups of 3, 2
-    /// and 1) gives, bit for bit, what `affine` gives on the channel alone, and with finite
-    /// ends and weights what the first single-channel loop gave (ordinary, tiny, huge,
-    /// subnormal, zero and infinite ends; ±0 and NaN weights).
+    /// Every row and channel of `affine_layer` (6, 5, 3 and 1 channels, 12, 10, 6 and 2
+    /// lanes) gives, bit for bit, what `affine` gives on the channel alone, which is what the
+    /// plain per-channel loop gives on every input (ordinary, tiny, huge, subnormal, zero and
+    /// infinite ends; ±0 and NaN weights), and with finite ends and weights what the first
+    /// single-channel loop gave.
     #[test]
     fn affine_layer_is_affine_per_row_and_channel_bit_for_bit() {
         let pool = samples();
@@ -540,6 +574,12 @@ mod tests {
                 for c in 0..6 {
                     let bc = if c == 0 { b[j] } else { 0.0 };
                     let one = affine(wj, &xs[c], bc);
+                    let plain = affine_plain(wj, &xs[c], bc);
+                    assert_eq!(
+                        bits(one),
+                        bits(plain),
+                        "row {j} channel {c}: {one:?} vs {plain:?}"
+                    );
                     assert_eq!(bits(l6[j][c]), bits(one), "row {j} channel {c}");
                     if c < 5 {
                         assert_eq!(bits(l5[j][c]), bits(one), "5: row {j} channel {c}");
@@ -642,6 +682,37 @@ mod tests {
             }
         }
         assert!(signed > v.len() * v.len() / 8, "{signed}");
+    }
+
+    /// The quotient by signs is the four-quotient one bit for bit, on every pair of the
+    /// sample intervals (inverted ones too).
+    #[test]
+    fn quotients_by_signs_are_the_four_quotients_bit_for_bit() {
+        let four = |x: Iv, y: Iv| {
+            if !(y.lo > 0.0 || y.hi < 0.0) {
+                return ENTIRE;
+            }
+            let q = [x.lo / y.lo, x.lo / y.hi, x.hi / y.lo, x.hi / y.hi];
+            Iv::out(
+                q[0].min(q[1]).min(q[2].min(q[3])),
+                q[0].max(q[1]).max(q[2].max(q[3])),
+            )
+        };
+        let mut v = samples();
+        v.push(Iv { lo: 2.0, hi: 1.0 });
+        v.push(Iv {
+            lo: 4.67e-117,
+            hi: 5.02e-132,
+        });
+        let bits = |i: Iv| (i.lo.to_bits(), i.hi.to_bits());
+        let mut fast = 0;
+        for &x in &v {
+            for &y in &v {
+                fast += usize::from(x.lo >= 0.0 && y.lo > 0.0 && x.hi.is_finite());
+                assert_eq!(bits(x / y), bits(four(x, y)), "{x:?} / {y:?}");
+            }
+        }
+        assert!(fast > v.len() * v.len() / 10, "{fast}");
     }
 
     #[test]
