@@ -101,7 +101,9 @@ def test_the_gil_is_released_during_a_proof(m6, car):
     t = threading.Thread(target=tick)
     t.start()
     t0 = time.perf_counter()
-    r = clfcert.certify(big, car, conditions=["decrease"], threads=1)
+    # All five conditions on one thread: about 0.7 s here (decrease alone had become 0.19 s,
+    # under the 0.2 s this test needs to mean anything).
+    r = clfcert.certify(big, car, threads=1)
     t1 = time.perf_counter()
     stop.set()
     t.join()
@@ -110,7 +112,7 @@ def test_the_gil_is_released_during_a_proof(m6, car):
     assert r.seconds > 0.2 and len(during) > 0.2 * (t1 - t0) / 0.001, (len(during), t1 - t0)
 
 
-def test_ctrl_c_interrupts_a_proof(m6, car):
+def test_ctrl_c_interrupts_the_proofs(m6, car):
     import _thread
 
     big = clfcert.load_model(repo("certificates/paper_car_2x64x64.json"))
@@ -118,7 +120,9 @@ def test_ctrl_c_interrupts_a_proof(m6, car):
     t0 = time.perf_counter()
     timer.start()
     with pytest.raises(KeyboardInterrupt):
-        clfcert.certify(big, car)  # seconds of work
+        # About 7 s of proofs here (a certify of this model had become 0.3-0.4 s, and then
+        # finished before the interrupt).
+        clfcert.analyze(big, car, direct=False)
     elapsed = time.perf_counter() - t0
     timer.cancel()
     assert elapsed < 1.5, elapsed
