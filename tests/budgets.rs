@@ -167,7 +167,9 @@ fn a_cancelled_run_stops_soon_and_is_inconclusive() {
     let t0 = Instant::now();
     let outcome = std::thread::scope(|s| {
         let run = s.spawn(|| certify(&setup, &opts, &Silent));
-        std::thread::sleep(Duration::from_millis(100));
+        // Soon: the whole run is about 0.2 s on two idle cores now (it was seconds when this
+        // test waited 100 ms), and a run that ends first is certified, not interrupted.
+        std::thread::sleep(Duration::from_millis(20));
         guard.cancel();
         run.join().unwrap()
     });
