@@ -189,3 +189,38 @@ fn a_cancelled_run_stops_soon_and_is_inconclusive() {
     );
     assert!(took < Duration::from_secs(2), "{took:?}");
 }
+
+/// Regression: `analyze` (Python's `timeout`) ran past its deadline by a second and more on
+/// the 2-64-64-1: each figure left still ran its float worst-point search, and the SIVIA
+/// paving of S_c ran to the end, neither looking at the budget. Now both stop with it (a
+/// stopped paving leaves the undecided boxes as boundary boxes).
+#[test]
+fn analyze_stops_at_its_deadline() {
+    use clfcert::analyze::{Options, analyze};
+    let m = common::shipped("paper_car_2x64x64.json");
+    let p =
+        clfcert_input::vehicle::load_vehicle(&common::path("certificates/paper_car.toml")).unwrap();
+    let setup = Setup::new(m.network.clone(), p, None);
+    for secs in [0.3, 0.8] {
+        let t0 = Instant::now();
+        let opts = Options {
+            budget: Budget {
+                deadline: Some(t0 + Duration::from_secs_f64(secs)),
+                ..Budget::default()
+            },
+            ..Options::default()
+        };
+        let done = analyze(&setup, &opts);
+        let took = t0.elapsed();
+        // The whole analysis takes seconds; what is over the deadline is the work between
+        // two looks at the budget (0.15 s measured on two idle cores).
+        assert!(
+            took < Duration::from_secs_f64(secs + 0.8),
+            "{secs} s: {took:?}"
+        );
+        let paving = &done.analysis.roa.as_ref().map(|r| &r.paving);
+        if let Some(pv) = paving {
+            assert!(pv.area[0] <= pv.area[1], "{:?}", pv.area);
+        }
+    }
+}

@@ -104,6 +104,28 @@ impl<'a> Analyzer<'a> {
         }
     }
 
+    /// A figure's float worst-point search ([`sampling::maximize`]). Once the budget has run
+    /// out (the deadline passed, or the run was cancelled) it evaluates `f` at the shape's
+    /// first candidate point instead: every proof stops at once then, so the figure cannot be
+    /// proved anyway, and the search would run past the deadline (dozens of them, one per
+    /// figure and step). A point from the search only proposes; it never proves.
+    pub(super) fn maximize(
+        &self,
+        shape: &Shape,
+        n: usize,
+        f: &sampling::Objective,
+    ) -> ([f64; 2], f64) {
+        let net = &self.setup.net;
+        if self.budget.expired().is_none() {
+            return sampling::maximize(shape, n, net, f);
+        }
+        let p = sampling::candidates(shape, 1)
+            .first()
+            .copied()
+            .unwrap_or([0.0, 0.0]);
+        (p, f(&mut Workspace::new(net, 0.0), p))
+    }
+
     /// V > level (Above) or V < level (Below) on root ∩ shape.
     fn level_proof(&mut self, shape: Shape, root: Box2, side: Side, level: f64) -> Option<Search> {
         self.proofs += 1;
@@ -185,7 +207,7 @@ impl<'a> Analyzer<'a> {
         let r = self.setup.params.r_in;
         let disc = Shape::Disc { r };
         let net = &self.setup.net;
-        let (p, _) = sampling::maximize(&disc, 48, net, &|ws, x| {
+        let (p, _) = self.maximize(&disc, 48, &|ws, x| {
             net.eval(&mut F64, x, Order::Value, ws).v
         });
         let att = self.value_at(p)[0];
@@ -298,7 +320,7 @@ impl<'a> Analyzer<'a> {
             }
             (j.g[0] * x[1].sin() + wf[0] * j.g[0].abs()).max(0.0) / j.g[1].abs() + wf[1]
         };
-        let (p, _) = sampling::maximize(&region, 48, net, &f);
+        let (p, _) = self.maximize(&region, 48, &f);
         let mut ws = Ws::new(net);
         let x = [iv(p[0], p[0]), iv(p[1], p[1])];
         let j = jet(net, x, Order::Gradient, &mut ws);
@@ -590,7 +612,8 @@ impl<'a> Analyzer<'a> {
         }
     }
 
-    /// SIVIA paving of S_c to a resolution of r_out/64.
+    /// SIVIA paving of S_c to a resolution of r_out/64; when the budget runs out the boxes
+    /// not yet decided are boundary boxes.
     pub fn paving(&self, c: f64) -> Paving {
         let r = self.setup.params.r_out;
         let disc = self.disc();
@@ -601,6 +624,13 @@ impl<'a> Analyzer<'a> {
         let min = r / 64.0;
         let r2 = clfcert_core::arith::Ivl::point(r).sqr();
         while let Some(b) = stack.pop() {
+            if self.budget.expired().is_some() {
+                // Out of budget: what is left is undecided (still a paving: the inside
+                // boxes are proved inside, and the rest covers what may be).
+                boundary.push(b);
+                boundary.append(&mut stack);
+                break;
+            }
             if disc.overlap(&b) == Overlap::Disjoint {
                 continue;
             }
@@ -682,7 +712,7 @@ impl<'a> Analyzer<'a> {
         // m: a proved lower bound of V on A.
         let value =
             |ws: &mut Workspace<f64>, x: [f64; 2]| -net.eval(&mut F64, x, Order::Value, ws).v;
-        let (pm, _) = sampling::maximize(&shape, 48, net, &value);
+        let (pm, _) = self.maximize(&shape, 48, &value);
         let att = self.value_at(pm)[1];
         let mut ws = Ws::new(net);
         let r = s.params.r_out;
@@ -711,7 +741,7 @@ impl<'a> Analyzer<'a> {
                 })
                 .fold(f64::NEG_INFINITY, f64::max)
         };
-        let (_, worst) = sampling::maximize(&shape, 48, net, &f);
+        let (_, worst) = self.maximize(&shape, 48, &f);
         if !(worst < 0.0) {
             return None;
         }

@@ -9,7 +9,6 @@
 use super::{Analyzer, proof};
 use crate::analyze::bisect::{bisect_relative, gallop_relative, refuted_above};
 use crate::conditions::Ws;
-use crate::sampling;
 use clfcert_cert::{FigureClaim, Sound};
 use clfcert_core::activation::Order;
 use clfcert_core::arith::F64;
@@ -78,7 +77,7 @@ impl Analyzer<'_> {
             let den = (j.g[1] * fx.cos_t - a * x[0]).abs();
             -(a / den).min(kmax)
         };
-        let (p, neg) = sampling::maximize(&s.region, 48, net, &f);
+        let (p, neg) = self.maximize(&s.region, 48, &f);
         if !(neg.is_finite() && -neg < kmax) {
             return None;
         }

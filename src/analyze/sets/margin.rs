@@ -19,7 +19,6 @@ use crate::analyze::bisect::{bisect_relative, gallop, gallop_relative, refuted_a
 use crate::bnb::{self, Search, Silent};
 use crate::conditions::Ws;
 use crate::conditions::decrease::DecreaseJudge;
-use crate::sampling;
 use clfcert_cert::{Disturbance, FigureClaim, Shape, Sound};
 use clfcert_core::activation::Order;
 use clfcert_core::arith::F64;
@@ -120,7 +119,7 @@ impl Analyzer<'_> {
                 .fold(f64::NEG_INFINITY, f64::max);
             if d >= 0.0 { j.v } else { f64::NEG_INFINITY }
         };
-        let (p, _) = sampling::maximize(&disc, 64, net, &f);
+        let (p, _) = self.maximize(&disc, 64, &f);
         let mut ws = Ws::new(net);
         let j = DecreaseJudge {
             shape: disc,
@@ -222,7 +221,7 @@ impl Analyzer<'_> {
             let per = c[0] * j.g[0].abs() + c[1] * j.g[1].abs();
             if d >= 0.0 { 0.0 } else { d / per }
         };
-        let (p, _) = sampling::maximize(&s.region, 64, net, &f);
+        let (p, _) = self.maximize(&s.region, 64, &f);
         let mut ws = clfcert_core::network::Workspace::new(net, 0.0);
         let mut iws = Ws::new(net);
         let mut best: Option<(f64, [f64; 2])> = None;
