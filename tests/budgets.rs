@@ -218,9 +218,9 @@ fn analyze_stops_at_its_deadline() {
             took < Duration::from_secs_f64(secs + 0.8),
             "{secs} s: {took:?}"
         );
-        let paving = &done.analysis.roa.as_ref().map(|r| &r.paving);
-        if let Some(pv) = paving {
-            assert!(pv.area[0] <= pv.area[1], "{:?}", pv.area);
+        if let Some(roa) = &done.analysis.roa {
+            let area = roa.paving.area;
+            assert!(area[0] <= area[1], "{area:?}");
         }
     }
 }

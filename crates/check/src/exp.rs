@@ -86,7 +86,7 @@ fn horner(r: f64, full: bool) -> f64 {
     p
 }
 
-/// [`horner`] for many arguments side by side: lane i runs horner(r[i], full[i])'s
+/// [`horner`] for many arguments side by side: lane i runs `horner(r[i], full[i])`'s
 /// operations in the same order, so each result is horner's bit for bit. Only the chains
 /// of dependent operations, latency-bound one at a time, run together.
 fn horner_lanes(r: &[f64], full: &[bool], p: &mut [f64]) {

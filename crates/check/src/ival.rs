@@ -230,6 +230,13 @@ impl std::ops::Div for Iv {
     }
 }
 
+/// One sum, b + Σₖ wₖ xₖ, through [`affine_layer`] (one row, one channel): for the tests.
+#[cfg(test)]
+pub(crate) fn affine(w: &[f64], x: &[Iv], b: f64) -> Iv {
+    let x: Vec<[Iv; 1]> = x.iter().map(|v| [*v]).collect();
+    affine_layer(&w[..w.len().min(x.len())], &[b], &x)[0][0]
+}
+
 /// b + Σₖ wₖ xₖ for numbers wₖ, b and intervals xₖ, with one error bound per end instead
 /// of a step outward per operation (docs/soundness.md §10, "affine maps"). Each end is a
 /// sum of exact products, b + Σₖ wₖ eₖ with eₖ the end of xₖ that makes the product
@@ -244,19 +251,14 @@ impl std::ops::Div for Iv {
 /// infinite end makes a product infinite or, times w = 0, NaN; the sums are then not finite
 /// and, as with more terms or an overflow, the operation-by-operation sum runs, whose
 /// products take 0·∞ as 0 (the set-arithmetic product).
-#[cfg(test)]
-pub(crate) fn affine(w: &[f64], x: &[Iv], b: f64) -> Iv {
-    let x: Vec<[Iv; 1]> = x.iter().map(|v| [*v]).collect();
-    affine_layer(&w[..w.len().min(x.len())], &[b], &x)[0][0]
-}
-
-/// [`affine`] for every row of a layer (`weight` row-major, one row per bias) on C
+///
+/// This is done for every row of a layer (`weight` row-major, one row per bias) on C
 /// channels of its neuron-major inputs (`x[k]` holds input k's channels), the bias on
-/// channel 0 only (the value; the derivatives' sums start at 0). Each channel's
-/// operations are [`affine`]'s on it, in the same order, so each result is the one the
-/// channel alone gives, bit for bit: only the layout differs. The ends of all C channels
-/// (up to six) lie side by side ([`Flat`]), so a step's sums are one run of contiguous
-/// lanes, and the chains of dependent additions run together.
+/// channel 0 only (the value; the derivatives' sums start at 0). Each channel's operations
+/// are the ones above, in the same order, so each result is the one the channel alone
+/// gives, bit for bit: only the layout differs. The ends of all C channels (up to six) lie
+/// side by side ([`Flat`]), so a step's sums are one run of contiguous lanes, and the
+/// chains of dependent additions run together.
 pub(crate) fn affine_layer<const C: usize>(
     weight: &[f64],
     bias: &[f64],
