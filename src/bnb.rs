@@ -263,13 +263,18 @@ impl Search {
             .map(|l| l.b)
             .collect()
     }
+    /// True when every box is closed or dropped and no counterexample was found.
+    pub fn complete(&self) -> bool {
+        self.stopped.is_none() && self.counterexample.is_none()
+    }
+    /// The boxes of the leaves closed with a proved bound.
+    pub fn closed_boxes(&self) -> Vec<Box2> {
+        let leaves = self.tree.leaves().into_iter();
+        leaves.filter(|l| l.by.closes()).map(|l| l.b).collect()
+    }
     /// The largest (`max = true`) or smallest bound over the closed leaves.
     pub fn extreme_bound(&self, max: bool) -> Option<f64> {
-        let closed = self
-            .tree
-            .leaves()
-            .into_iter()
-            .filter(|l| matches!(l.by, Method::Interval | Method::MeanValue | Method::Smt));
+        let closed = self.tree.leaves().into_iter().filter(|l| l.by.closes());
         let bounds = closed.map(|l| l.bound);
         if max {
             bounds.reduce(f64::max)

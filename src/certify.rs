@@ -1,9 +1,18 @@
 //! `clfcert certify`: proves each asked condition, or refutes it, or says it is open.
 //!
-//! Per condition: a float search proposes the point closest to failure; interval
-//! arithmetic checks it (a counterexample ends the condition as refuted; otherwise it is
-//! the attained side of the margin). Then branch and bound covers the set. The certified
-//! side of the margin is the worst bound over the closed leaves.
+//! Per cover condition (decrease, positivity, controller_decrease): branch and bound in
+//! intervals covers the set first. The certified side of the margin is the worst bound over
+//! the closed leaves. A float search proposes the point closest to failure, which interval
+//! arithmetic then evaluates:
+//! - when the intervals have closed every box, the search starts near the closed leaves
+//!   ([`sampling::maximize_near`]), and its point is the attained side of the margin;
+//! - otherwise the full search ([`sampling::maximize`]) runs, and a counterexample at its
+//!   point ends the condition as refuted, in place of what the intervals found; if there is
+//!   none, z3 takes the boxes left open. This is the order of the proof before the intervals
+//!   went first (a refuted condition's verdict and counterexample are the same), so `train`,
+//!   whose next round learns from them, trains the same networks.
+//!
+//! `roa` searches first: its float estimates choose the level the covers prove.
 
 use crate::bnb::{Budget, Progress, Search, Stop};
 use crate::conditions::controller::{ControllerJudge, max_steering, worst_point};
@@ -171,32 +180,41 @@ impl Outcome {
     }
 }
 
+/// The float search's finding at its worst point: a rigorous counterexample, or the point
+/// (the attained side of a margin).
+type Attempt<'a> = dyn Fn() -> Result<[f64; 2], Counterexample> + 'a;
+
 /// Covers `root` with the chosen engine (z3 on the residual boxes, a cross-check if asked),
-/// accumulating z3's figures into `r`.
+/// accumulating z3's figures into `r`. The interval branch and bound runs first; only where
+/// it has not closed every box does the float search (`attempt`) run, before z3, and its
+/// counterexample ends the condition (the module doc). Returns the search and the float
+/// search's point, if it ran.
 fn cover<J: bnb::Judge + Residual>(
     judge: &J,
     root: clfcert_cert::Box2,
     opts: &Options,
     progress: &dyn Progress,
     r: &mut ConditionResult,
-) -> Search {
+    attempt: &Attempt,
+) -> Result<(Search, Option<[f64; 2]>), Counterexample> {
     let z = Z3Options {
         deadline: opts.budget.deadline,
         cancel: opts.budget.cancel,
         ..opts.z3.unwrap_or_default()
     };
-    let search = match opts.engine {
+    let (search, point) = match opts.engine {
         Engine::Interval => {
-            let mut s = bnb::search_part(judge, root, opts.shard, &opts.budget, progress);
+            let (mut s, point) = intervals_first(judge, root, opts, progress, attempt)?;
             if opts.z3.is_some() {
                 r.z3.add(&resolve_open(judge, &mut s, &z, progress));
             }
-            s
+            (s, point)
         }
         Engine::Z3 { depth } => {
+            let point = attempt()?;
             let (s, st) = z3_engine(judge, root, depth, &z, progress);
             r.z3.add(&st);
-            s
+            (s, Some(point))
         }
     };
     if opts.cross_check > 0 && opts.engine == Engine::Interval {
@@ -212,7 +230,44 @@ fn cover<J: bnb::Judge + Residual>(
             None => r.cross_check = Some(cc),
         }
     }
-    search
+    Ok((search, point))
+}
+
+/// The interval branch and bound over `root`; if it leaves a box open or finds a
+/// counterexample, then the float search (`attempt`), whose counterexample takes
+/// precedence. Returns the search and the float search's point, if it ran.
+fn intervals_first<J: bnb::Judge>(
+    judge: &J,
+    root: clfcert_cert::Box2,
+    opts: &Options,
+    progress: &dyn Progress,
+    attempt: &Attempt,
+) -> Result<(Search, Option<[f64; 2]>), Counterexample> {
+    let s = bnb::search_part(judge, root, opts.shard, &opts.budget, progress);
+    if s.complete() {
+        return Ok((s, None));
+    }
+    attempt().map(|p| (s, Some(p)))
+}
+
+/// The witness of a certified maximum: the float search's point if it ran, else the best
+/// point near the proof's closed leaves ([`sampling::maximize_near`]); only a point proved
+/// to lie in the region (the checker asks for that).
+fn witness(
+    setup: &Setup,
+    opts: &Options,
+    search: &Search,
+    point: Option<[f64; 2]>,
+    f: &sampling::Objective,
+) -> Option<[f64; 2]> {
+    let near = || {
+        let (region, boxes) = (&setup.region, search.closed_boxes());
+        let net = &setup.net;
+        Some(sampling::maximize_near(region, opts.samples, net, f, &boxes, &opts.budget).0)
+    };
+    point
+        .or_else(near)
+        .filter(|&p| setup.region.contains_point(p))
 }
 
 fn finish(mut r: ConditionResult, search: Search) -> ConditionResult {
@@ -309,23 +364,27 @@ fn decrease(setup: &Setup, opts: &Options, progress: &dyn Progress) -> Condition
         return r;
     }
     let f = decrease_f64(setup, &judge.kappas);
-    let (p, _) = sampling::maximize(&setup.region, opts.samples, &setup.net, &f);
-    if let Some(c) = judge.counterexample_at(p, &mut ws) {
-        r.counterexample = Some(c);
-        r.verdict = Verdict::Refuted;
-        return r;
-    }
-    let attained = judge
-        .kappas
-        .iter()
-        .map(|&k| judge.at_point(p, k, &mut ws).inf())
-        .fold(f64::NEG_INFINITY, f64::max);
+    let attempt = || {
+        let (p, _) = sampling::maximize(&setup.region, opts.samples, &setup.net, &f, &opts.budget);
+        judge
+            .counterexample_at(p, &mut Ws::new(&setup.net))
+            .map_or(Ok(p), Err)
+    };
     let root = setup.region.root();
-    let search = cover(&judge, root, opts, progress, &mut r);
+    let (search, point) = match cover(&judge, root, opts, progress, &mut r, &attempt) {
+        Ok(found) => found,
+        Err(c) => return refuted(r.kind, c),
+    };
     let certified = search.extreme_bound(true);
+    let p = witness(setup, opts, &search, point, &f);
     r = finish(r, search);
     if r.verdict == Verdict::Certified {
-        if let Some(hi) = certified {
+        if let (Some(hi), Some(p)) = (certified, p) {
+            let attained = judge
+                .kappas
+                .iter()
+                .map(|&k| judge.at_point(p, k, &mut ws).inf())
+                .fold(f64::NEG_INFINITY, f64::max);
             r.margin = Some([
                 setup.scale_by_speed(attained.min(hi), false),
                 setup.scale_by_speed(hi, true),
@@ -333,6 +392,14 @@ fn decrease(setup: &Setup, opts: &Options, progress: &dyn Progress) -> Condition
             r.witness = Some(p);
         }
     }
+    r
+}
+
+/// A condition refuted by the float search's point, with nothing else to show.
+fn refuted(kind: ConditionKind, c: Counterexample) -> ConditionResult {
+    let mut r = ConditionResult::new(kind);
+    r.counterexample = Some(c);
+    r.verdict = Verdict::Refuted;
     r
 }
 
@@ -345,28 +412,33 @@ fn positivity(setup: &Setup, opts: &Options, progress: &dyn Progress) -> Conditi
         level: 0.0,
         refute: true,
     };
-    let mut ws = Ws::new(&setup.net);
     let value =
         |ws: &mut Workspace<f64>, p: [f64; 2]| setup.net.eval(&mut F64, p, Order::Value, ws).v;
-    let (p, _) = sampling::maximize(&setup.region, opts.samples, &setup.net, &|ws, p| {
-        -value(ws, p)
-    });
-    let vp = judge.value_at(p, &mut ws);
-    if setup.region.contains_point(p) && vp.sup() <= 0.0 {
-        r.counterexample = Some(Counterexample {
-            state: p,
-            value: [vp.inf(), vp.sup()],
-            at: String::new(),
-            circle_angle: None,
-        });
-        r.verdict = Verdict::Refuted;
-        return r;
-    }
-    let search = cover(&judge, setup.region.root(), opts, progress, &mut r);
+    let f = |ws: &mut Workspace<f64>, p: [f64; 2]| -value(ws, p);
+    let attempt = || {
+        let (p, _) = sampling::maximize(&setup.region, opts.samples, &setup.net, &f, &opts.budget);
+        let vp = judge.value_at(p, &mut Ws::new(&setup.net));
+        if setup.region.contains_point(p) && vp.sup() <= 0.0 {
+            return Err(Counterexample {
+                state: p,
+                value: [vp.inf(), vp.sup()],
+                at: String::new(),
+                circle_angle: None,
+            });
+        }
+        Ok(p)
+    };
+    let root = setup.region.root();
+    let (search, point) = match cover(&judge, root, opts, progress, &mut r, &attempt) {
+        Ok(found) => found,
+        Err(c) => return refuted(r.kind, c),
+    };
     let certified = search.extreme_bound(false);
+    let p = witness(setup, opts, &search, point, &f);
     r = finish(r, search);
     if r.verdict == Verdict::Certified {
-        if let Some(lo) = certified {
+        if let (Some(lo), Some(p)) = (certified, p) {
+            let vp = judge.value_at(p, &mut Ws::new(&setup.net));
             r.margin = Some([lo, vp.sup().max(lo)]);
             r.witness = Some(p);
         }
@@ -381,9 +453,8 @@ fn roa(setup: &Setup, opts: &Options, progress: &dyn Progress) -> ConditionResul
     let mut ws = Ws::new(&setup.net);
     let net = &setup.net;
     // Float estimates: the largest V on the disc, the smallest on the circle (by angle).
-    let (pin, vin) = sampling::maximize(&disc, opts.samples, net, &|ws, x| {
-        net.eval(&mut F64, x, Order::Value, ws).v
-    });
+    let value = |ws: &mut Workspace<f64>, x| net.eval(&mut F64, x, Order::Value, ws).v;
+    let (pin, vin) = sampling::maximize(&disc, opts.samples, net, &value, &opts.budget);
     let n_phi = 16 * opts.samples;
     let (mut phi_best, mut vout) = (0.0, f64::INFINITY);
     for i in 0..n_phi {
@@ -435,8 +506,14 @@ fn roa(setup: &Setup, opts: &Options, progress: &dyn Progress) -> ConditionResul
     }
     let tau = 0.5 * (vin.max(v_in.inf()) + vout.min(v_out.sup()));
     let (j_disc, j_circle) = (lj(disc, Side::Below, tau), lj(circle, Side::Above, tau));
-    let s_disc = cover(&j_disc, disc.root(), opts, progress, &mut r);
-    let s_circle = cover(&j_circle, circle.root(), opts, progress, &mut r);
+    // The float search has run: its point is what the covers report.
+    let found = || Ok(pin);
+    let s_disc = cover(&j_disc, disc.root(), opts, progress, &mut r, &found);
+    let s_circle = cover(&j_circle, circle.root(), opts, progress, &mut r, &found);
+    let (s_disc, s_circle) = match (s_disc, s_circle) {
+        (Ok(d), Ok(c)) => (d.0, c.0),
+        (Err(c), _) | (_, Err(c)) => return refuted(r.kind, c),
+    };
     r.boxes = s_disc.boxes + s_circle.boxes;
     let done = s_disc.stopped.is_none() && s_circle.stopped.is_none();
     if done {
@@ -535,23 +612,22 @@ fn controller_decrease(
         }
         worst
     };
-    let (p, _) = sampling::maximize(&setup.region, opts.samples, &setup.net, &f);
-    if let Some(c) = judge.counterexample_at(p, &mut ws) {
-        r.counterexample = Some(c);
-        r.verdict = Verdict::Refuted;
-        return r;
-    }
-    let search = bnb::search_part(
-        &judge,
-        setup.region.root(),
-        opts.shard,
-        &opts.budget,
-        progress,
-    );
+    let attempt = || {
+        let (p, _) = sampling::maximize(&setup.region, opts.samples, &setup.net, &f, &opts.budget);
+        judge
+            .counterexample_at(p, &mut Ws::new(&setup.net))
+            .map_or(Ok(p), Err)
+    };
+    let root = setup.region.root();
+    let (search, point) = match intervals_first(&judge, root, opts, progress, &attempt) {
+        Ok(found) => found,
+        Err(c) => return refuted(r.kind, c),
+    };
     let certified = search.extreme_bound(true);
+    let p = witness(setup, opts, &search, point, &f);
     r = finish(r, search);
     if r.verdict == Verdict::Certified {
-        if let Some(hi) = certified {
+        if let (Some(hi), Some(p)) = (certified, p) {
             let att = judge.at_point(p, &mut ws).min(hi);
             r.margin = Some([
                 setup.scale_by_speed(att, false),

@@ -147,7 +147,7 @@ fn hi_of(lo: f64, hi: f64) -> f64 {
 fn closed_bounds(c: &Cover) -> impl Iterator<Item = f64> + '_ {
     c.leaves
         .iter()
-        .filter(|l| matches!(l.by, Method::Interval | Method::MeanValue | Method::Smt))
+        .filter(|l| l.by.closes())
         .filter_map(|l| l.bound)
 }
 

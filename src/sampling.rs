@@ -2,7 +2,8 @@
 //! never decides a verdict; it only proposes points that interval arithmetic then checks
 //! (a counterexample, or the attained side of a margin).
 
-use clfcert_cert::Shape;
+use crate::bnb::Budget;
+use clfcert_cert::{Box2, Shape};
 use clfcert_core::network::Workspace;
 use clfcert_core::region::{BoxOps, ShapeOps};
 use clfcert_input::network::Network;
@@ -124,7 +125,7 @@ const DIRECTIONS: [[f64; 2]; 16] = {
 };
 
 /// Pattern search from `p0` (float), staying in the shape; stops when the step is below
-/// 1e-8 of the shape's size, or after 60 rounds.
+/// 1e-8 of the shape's size, after 60 rounds, or once the budget has run out.
 fn refine(
     shape: &Shape,
     f: &Objective,
@@ -132,11 +133,12 @@ fn refine(
     p0: [f64; 2],
     v0: f64,
     step0: f64,
+    budget: &Budget,
 ) -> ([f64; 2], f64) {
     let (mut best, mut val, mut step) = (p0, v0, step0);
     let stop = 1e-8 * shape.root().width(0);
     for _ in 0..60 {
-        if step <= stop {
+        if step <= stop || budget.expired().is_some() {
             break;
         }
         let mut moved = false;
@@ -156,43 +158,134 @@ fn refine(
     (best, val)
 }
 
+/// A candidate start of a search: a point, and the size of the cell it stands for. Starts
+/// are kept more than twice the larger of their two sizes apart.
+type Candidate = ([f64; 2], f64);
+
 /// The point maximizing `f` (float): the 16 best candidates of an n×n grid and of the
 /// boundary circles, at least four grid steps apart, as starting points, each refined by a
 /// pattern search, the best kept; finally [`settle`]d into the shape. Returns the point and
 /// its float value.
-pub fn maximize(shape: &Shape, n: usize, net: &Network, f: &Objective) -> ([f64; 2], f64) {
+pub fn maximize(
+    shape: &Shape,
+    n: usize,
+    net: &Network,
+    f: &Objective,
+    budget: &Budget,
+) -> ([f64; 2], f64) {
+    let step = shape.root().width(0) / n as f64;
+    let grid: Vec<Candidate> = candidates(shape, n)
+        .into_iter()
+        .map(|p| (p, 2.0 * step))
+        .collect();
+    search(shape, net, f, &grid, 16, step, budget)
+}
+
+/// Starts of [`maximize_near`].
+const NEAR_STARTS: usize = 4;
+
+/// [`maximize`] for the attained side of a margin a proof has already bounded: the
+/// candidates are the grid's and, from each given box (the proof's closed leaves), its
+/// centre and the centre's radial projection onto each boundary circle the box meets; the
+/// best [`NEAR_STARTS`] of them, not sixteen, are refined. The leaves are finest where the
+/// bound was hardest to prove, so fewer starts find as good a point (measured on the shipped
+/// models: as good or better on every one, docs/benchmarks.md).
+pub fn maximize_near(
+    shape: &Shape,
+    n: usize,
+    net: &Network,
+    f: &Objective,
+    boxes: &[Box2],
+    budget: &Budget,
+) -> ([f64; 2], f64) {
+    let step = shape.root().width(0) / n as f64;
+    let size = |b: &Box2| b.width(0).max(b.width(1));
+    let mut pts: Vec<Candidate> = candidates(shape, n)
+        .into_iter()
+        .map(|p| (p, 2.0 * step))
+        .collect();
+    pts.extend(
+        (boxes.iter()).flat_map(|b| near_points(shape, b).into_iter().map(move |p| (p, size(b)))),
+    );
+    search(shape, net, f, &pts, NEAR_STARTS, step, budget)
+}
+
+/// The float values of `f` at the candidates (`pts` is never empty); the best `starts` of
+/// them, apart as [`Candidate`] says, refined by [`polish`] from the initial step `step`.
+/// Once the budget has run out, `f` at the first candidate: the search only proposes, and a
+/// proof past its budget stops at once anyway.
+fn search(
+    shape: &Shape,
+    net: &Network,
+    f: &Objective,
+    pts: &[Candidate],
+    starts: usize,
+    step: f64,
+    budget: &Budget,
+) -> ([f64; 2], f64) {
     use rayon::prelude::*;
-    let pts = candidates(shape, n);
-    let mut vals: Vec<([f64; 2], f64)> = pts
+    if budget.expired().is_some() {
+        return (pts[0].0, f(&mut Workspace::new(net, 0.0), pts[0].0));
+    }
+    let mut vals: Vec<(usize, f64)> = pts
         .par_iter()
-        .map_init(|| Workspace::new(net, 0.0), |ws, &p| (p, f(ws, p)))
+        .enumerate()
+        .map_init(|| Workspace::new(net, 0.0), |ws, (i, q)| (i, f(ws, q.0)))
         .filter(|(_, v)| !v.is_nan())
         .collect();
     if vals.is_empty() {
         let mut ws = Workspace::new(net, 0.0);
-        return (pts[0], f(&mut ws, pts[0]));
+        return (pts[0].0, f(&mut ws, pts[0].0));
     }
+    // Stable: ties stay in candidate order.
     vals.sort_by(|a, b| b.1.total_cmp(&a.1));
-    let step = shape.root().width(0) / n as f64;
-    let mut starts: Vec<([f64; 2], f64)> = Vec::new();
-    for &(p, v) in &vals {
-        if starts.len() == 16 {
+    let mut chosen: Vec<Candidate> = Vec::new();
+    for &(i, _) in &vals {
+        if chosen.len() == starts {
             break;
         }
-        if starts
-            .iter()
-            .all(|(q, _)| (p[0] - q[0]).hypot(p[1] - q[1]) > 4.0 * step)
-        {
-            starts.push((p, v));
+        let (p, w) = pts[i];
+        let apart = |&(q, v): &Candidate| (p[0] - q[0]).hypot(p[1] - q[1]) > 2.0 * w.max(v);
+        if chosen.iter().all(apart) {
+            chosen.push(pts[i]);
         }
     }
-    polish(
-        shape,
-        net,
-        f,
-        &starts.iter().map(|s| s.0).collect::<Vec<_>>(),
-        step,
-    )
+    let starts: Vec<[f64; 2]> = chosen.iter().map(|c| c.0).collect();
+    polish(shape, net, f, &starts, step, budget)
+}
+
+/// The candidates of [`maximize_near`] in one box: its centre (projected into the shape),
+/// and the centre's radial projection onto each of the shape's circles that passes through
+/// the box (float tests; candidates only).
+fn near_points(shape: &Shape, b: &Box2) -> Vec<[f64; 2]> {
+    let c = b.center();
+    let radii = match *shape {
+        Shape::Annulus { r_in, r_out } => vec![r_in, r_out],
+        Shape::Disc { r } | Shape::Circle { r } => vec![r],
+    };
+    // The least and greatest |x| over the box.
+    let near = |k: usize| {
+        let d = b.dim(k);
+        if d.lo > 0.0 {
+            d.lo
+        } else if d.hi < 0.0 {
+            d.hi
+        } else {
+            0.0
+        }
+    };
+    let far = |k: usize| b.dim(k).lo.abs().max(b.dim(k).hi.abs());
+    let (lo, hi, r) = (
+        near(0).hypot(near(1)),
+        far(0).hypot(far(1)),
+        c[0].hypot(c[1]),
+    );
+    let meets = |&rad: &f64| rad > 0.0 && r > 0.0 && lo <= rad && rad <= hi;
+    let on = radii
+        .into_iter()
+        .filter(meets)
+        .map(|rad| [c[0] * rad / r, c[1] * rad / r]);
+    std::iter::once(project(shape, c)).chain(on).collect()
 }
 
 /// Refines each start by a pattern search (initial step `step`) and returns the best point,
@@ -203,6 +296,7 @@ pub fn polish(
     f: &Objective,
     starts: &[[f64; 2]],
     step: f64,
+    budget: &Budget,
 ) -> ([f64; 2], f64) {
     use rayon::prelude::*;
     let (best, _) = starts
@@ -212,7 +306,7 @@ pub fn polish(
             |ws, &p| {
                 let p = project(shape, p);
                 let v = f(ws, p);
-                refine(shape, f, ws, p, v, step)
+                refine(shape, f, ws, p, v, step, budget)
             },
         )
         .filter(|(_, v)| !v.is_nan())
@@ -223,4 +317,133 @@ pub fn polish(
     let best = settle(shape, best);
     let mut ws = Workspace::new(net, 0.0);
     (best, f(&mut ws, best))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::cancel::CancelGuard;
+    use clfcert_cert::Range;
+    use clfcert_input::activation::Activation;
+    use clfcert_input::network::Layer;
+    use std::sync::atomic::{AtomicUsize, Ordering};
+    use std::time::Instant;
+
+    const ANNULUS: Shape = Shape::Annulus {
+        r_in: 0.2,
+        r_out: 0.8,
+    };
+
+    /// The searches' objectives here do not read the network; it only sizes the workspace.
+    fn net() -> Network {
+        let layer = Layer {
+            inputs: 2,
+            outputs: 1,
+            weight: vec![0.0, 0.0],
+            bias: vec![0.0],
+            activation: Activation::Identity,
+        };
+        Network::new(vec![layer]).unwrap()
+    }
+
+    /// The root square cut into n×n boxes (a stand-in for a proof's leaves).
+    fn boxes(n: usize) -> Vec<Box2> {
+        let root = ANNULUS.root();
+        let w = root.width(0) / n as f64;
+        let at = |i: usize| root.d.lo + w * i as f64;
+        let range = |i: usize| Range {
+            lo: at(i),
+            hi: at(i + 1),
+        };
+        let square = |i, k| Box2 {
+            d: range(i),
+            t: range(k),
+        };
+        (0..n * n).map(|j| square(j / n, j % n)).collect()
+    }
+
+    /// Largest on the inner circle, at the angle 1 rad: −|x| with a tilt along the circle.
+    fn inner_ridge(_: &mut Workspace<f64>, p: [f64; 2]) -> f64 {
+        -p[0].hypot(p[1]) + 0.05 * (p[1].atan2(p[0]) - 1.0).cos()
+    }
+
+    #[test]
+    fn the_search_near_the_leaves_finds_a_maximum_on_the_inner_circle() {
+        let budget = Budget::default();
+        let (p, v) = maximize_near(&ANNULUS, 48, &net(), &inner_ridge, &boxes(16), &budget);
+        assert!(ANNULUS.contains_point(p), "{p:?}");
+        let best = [0.2 * 1f64.cos(), 0.2 * 1f64.sin()];
+        assert!((p[0] - best[0]).hypot(p[1] - best[1]) < 1e-5, "{p:?}");
+        let (_, full) = maximize(&ANNULUS, 48, &net(), &inner_ridge, &budget);
+        assert!(v >= full - 1e-9, "near {v}, full search {full}");
+    }
+
+    #[test]
+    fn a_box_across_a_boundary_circle_adds_the_centres_projection_onto_it() {
+        let b = |d: [f64; 2], t: [f64; 2]| Box2 {
+            d: Range { lo: d[0], hi: d[1] },
+            t: Range { lo: t[0], hi: t[1] },
+        };
+        // Across the inner circle, near the d axis: the centre (≈ (0.2, 0.01), just outside
+        // the circle) and its radial projection onto the circle.
+        let bx = b([0.15, 0.25], [-0.03, 0.05]);
+        let (c, r) = (bx.center(), bx.center()[0].hypot(bx.center()[1]));
+        let on = [c[0] * 0.2 / r, c[1] * 0.2 / r];
+        assert_eq!(near_points(&ANNULUS, &bx), vec![c, on]);
+        // Inside A, no circle passes through the box: the centre alone.
+        assert_eq!(near_points(&ANNULUS, &b([0.4, 0.5], [0.0, 0.1])).len(), 1);
+        // Across both circles: both projections; centred at the origin: none.
+        assert_eq!(
+            near_points(&ANNULUS, &b([0.1, 0.9], [-0.05, 0.05])).len(),
+            3
+        );
+        assert_eq!(near_points(&ANNULUS, &ANNULUS.root()).len(), 1);
+    }
+
+    #[test]
+    fn an_expired_budget_evaluates_once() {
+        let calls = AtomicUsize::new(0);
+        let f = |ws: &mut Workspace<f64>, p: [f64; 2]| {
+            calls.fetch_add(1, Ordering::Relaxed);
+            inner_ridge(ws, p)
+        };
+        let budget = Budget {
+            deadline: Some(Instant::now()),
+            ..Budget::default()
+        };
+        maximize(&ANNULUS, 48, &net(), &f, &budget);
+        assert_eq!(calls.swap(0, Ordering::Relaxed), 1);
+        maximize_near(&ANNULUS, 48, &net(), &f, &boxes(8), &budget);
+        assert_eq!(calls.load(Ordering::Relaxed), 1);
+    }
+
+    /// Cancelled once the grid is evaluated, each start may finish the round it is in (16
+    /// points) and no more; uncancelled, the refinement takes thousands of points.
+    #[test]
+    fn a_budget_running_out_stops_the_refinement() {
+        let grid = candidates(&ANNULUS, 48).len();
+        let run = |cancel_after: usize| {
+            let guard = CancelGuard::new();
+            let calls = AtomicUsize::new(0);
+            let f = |ws: &mut Workspace<f64>, p: [f64; 2]| {
+                if calls.fetch_add(1, Ordering::Relaxed) + 1 == cancel_after {
+                    guard.cancel();
+                }
+                inner_ridge(ws, p)
+            };
+            let budget = Budget {
+                cancel: guard.token(),
+                ..Budget::default()
+            };
+            maximize(&ANNULUS, 48, &net(), &f, &budget);
+            calls.into_inner()
+        };
+        let stopped = run(grid);
+        assert!(
+            stopped <= grid + 16 * (1 + 16) + 1,
+            "{stopped} after {grid}"
+        );
+        let full = run(usize::MAX);
+        assert!(full > grid + 1000, "{full}");
+    }
 }

@@ -104,26 +104,18 @@ impl<'a> Analyzer<'a> {
         }
     }
 
-    /// A figure's float worst-point search ([`sampling::maximize`]). Once the budget has run
-    /// out (the deadline passed, or the run was cancelled) it evaluates `f` at the shape's
-    /// first candidate point instead: every proof stops at once then, so the figure cannot be
-    /// proved anyway, and the search would run past the deadline (dozens of them, one per
-    /// figure and step). A point from the search only proposes; it never proves.
+    /// A figure's float worst-point search ([`sampling::maximize`]) within the run's budget:
+    /// once it has run out, the search evaluates `f` at one point only (every proof stops at
+    /// once then, so the figure cannot be proved anyway, and the searches, dozens of them, one
+    /// per figure and step, would run past the deadline). A point from the search only
+    /// proposes; it never proves.
     pub(super) fn maximize(
         &self,
         shape: &Shape,
         n: usize,
         f: &sampling::Objective,
     ) -> ([f64; 2], f64) {
-        let net = &self.setup.net;
-        if self.budget.expired().is_none() {
-            return sampling::maximize(shape, n, net, f);
-        }
-        let p = sampling::candidates(shape, 1)
-            .first()
-            .copied()
-            .unwrap_or([0.0, 0.0]);
-        (p, f(&mut Workspace::new(net, 0.0), p))
+        sampling::maximize(shape, n, &self.setup.net, f, &self.budget)
     }
 
     /// V > level (Above) or V < level (Below) on root ∩ shape.
