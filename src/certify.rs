@@ -15,6 +15,7 @@
 //! `roa` searches first: its float estimates choose the level the covers prove.
 
 use crate::bnb::{Budget, Progress, Search, Stop};
+use crate::conditions::cache::JetCache;
 use crate::conditions::controller::{ControllerJudge, max_steering, worst_point};
 use crate::conditions::decrease::DecreaseJudge;
 use crate::conditions::level::{LevelJudge, Side};
@@ -297,11 +298,13 @@ pub fn certify(setup: &Setup, opts: &Options, progress: &dyn Progress) -> Outcom
     )
     .v;
     let mut results: Vec<ConditionResult> = Vec::new();
+    // A quarter of the memory budget for the jets the conditions share.
+    let jets = JetCache::new(opts.budget.max_memory / 4);
     for kind in opts.claim.required() {
         progress.begin(kind.name());
         let t = Instant::now();
         let mut r = match kind {
-            ConditionKind::Decrease => decrease(setup, opts, progress),
+            ConditionKind::Decrease => decrease(setup, opts, progress, &jets),
             ConditionKind::Positivity => positivity(setup, opts, progress),
             ConditionKind::Roa => roa(setup, opts, progress),
             ConditionKind::ControllerBound => controller_bound(setup),
@@ -310,7 +313,7 @@ pub fn certify(setup: &Setup, opts: &Options, progress: &dyn Progress) -> Outcom
                     .iter()
                     .find(|c| c.kind == ConditionKind::ControllerBound)
                     .map_or_else(|| controller_bound(setup).verdict, |c| c.verdict);
-                controller_decrease(setup, opts, progress, bound_ok)
+                controller_decrease(setup, opts, progress, bound_ok, &jets)
             }
         };
         r.seconds = t.elapsed().as_secs_f64();
@@ -345,9 +348,17 @@ fn decrease_f64<'a>(
     }
 }
 
-fn decrease(setup: &Setup, opts: &Options, progress: &dyn Progress) -> ConditionResult {
+fn decrease(
+    setup: &Setup,
+    opts: &Options,
+    progress: &dyn Progress,
+    jets: &JetCache,
+) -> ConditionResult {
     let mut r = ConditionResult::new(ConditionKind::Decrease);
-    let judge = DecreaseJudge::new(setup);
+    let judge = DecreaseJudge {
+        jets: Some(jets),
+        ..DecreaseJudge::new(setup)
+    };
     let mut ws = Ws::new(&setup.net);
     if setup.params.r_in == 0.0 {
         if let Some(c) = judge.counterexample_at([0.0, 0.0], &mut ws) {
@@ -580,6 +591,7 @@ fn controller_decrease(
     opts: &Options,
     progress: &dyn Progress,
     bound: Verdict,
+    jets: &JetCache,
 ) -> ConditionResult {
     let mut r = ConditionResult::new(ConditionKind::ControllerDecrease);
     let Some(k) = setup.controller else {
@@ -597,6 +609,7 @@ fn controller_decrease(
         setup,
         k,
         shape: setup.region,
+        jets: Some(jets),
     };
     let mut ws = Ws::new(&setup.net);
     let kappas = setup.kappas.clone();

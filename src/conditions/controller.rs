@@ -8,6 +8,7 @@
 //!   With a disturbance, w_d |V_d| + w_θ |V_θ| is added (natural form over the box, also in
 //!   the mean-value bound, as the checker does).
 
+use super::cache::{self, JetCache};
 use super::{Setup, Ws, dist_term, ivx, jet, jet_portable, pad, sin_cos};
 use crate::bnb::{Judge, Judgement};
 use crate::interval::{Inari, iv};
@@ -36,6 +37,8 @@ pub struct ControllerJudge<'a> {
     pub setup: &'a Setup,
     pub k: LinearController,
     pub shape: Shape,
+    /// The run's shared jets, if any ([`super::cache`]).
+    pub jets: Option<&'a JetCache>,
 }
 
 impl ControllerJudge<'_> {
@@ -147,7 +150,7 @@ impl Judge for ControllerJudge<'_> {
         let x = ivx(&e);
         // The Hessian at once: most judged boxes go on to the mean-value form, and its
         // jet holds the value and gradient the natural form needs (the same numbers).
-        let j2 = jet(&s.net, x, Order::Hessian, ws);
+        let j2 = cache::hessian(self.jets, &s.net, x, ws);
         let j1 = &j2;
         let nat: Vec<f64> = s
             .kappas
@@ -164,7 +167,7 @@ impl Judge for ControllerJudge<'_> {
         // Mean-value form (docs/soundness.md): ∂h/∂x from the Hessian of V and sec² u.
         let cp = e.center();
         let c = [iv(cp[0], cp[0]), iv(cp[1], cp[1])];
-        let jc = jet_portable(&s.net, c, Order::Gradient, ws);
+        let jc = cache::gradient(self.jets, &s.net, c, ws);
         let (st, ct) = sin_cos(x[1]);
         let (_, tau) = self.tan_u(&x);
         let sec2 = iv(1.0, 1.0) + tau.sqr();

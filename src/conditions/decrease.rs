@@ -8,6 +8,7 @@
 //!    where V_θ has one sign on E; otherwise sup D̃ ≤ sup g − (T/L)·inf |V_θ| with
 //!    g = V_d sin θ − V_θ φ and inf |V_θ| ≥ |V_θ(c)| − |∇V_θ(E)·(E − c)|.
 
+use super::cache::{self, JetCache};
 use super::{Setup, Ws, ivx, jet, jet_portable, pad, sin_cos};
 use crate::bnb::{Judge, Judgement};
 use crate::interval::{Inari, iv};
@@ -36,6 +37,8 @@ pub struct DecreaseJudge<'a> {
     pub floor: Option<f64>,
     /// The disturbance weights (`Setup::dist`; `analyze` varies them for the margin).
     pub dist: Option<[Interval; 2]>,
+    /// The run's shared jets, if any ([`super::cache`]).
+    pub jets: Option<&'a JetCache>,
 }
 
 impl<'a> DecreaseJudge<'a> {
@@ -49,6 +52,7 @@ impl<'a> DecreaseJudge<'a> {
             cap: None,
             floor: None,
             dist: setup.dist,
+            jets: None,
         }
     }
 }
@@ -288,7 +292,7 @@ impl Judge for DecreaseJudge<'_> {
         };
         // The Hessian at once: most judged boxes go on to the mean-value form, and its
         // jet holds the value and gradient the natural form needs (the same numbers).
-        let j2 = jet(&s.net, x, Order::Hessian, ws);
+        let j2 = cache::hessian(self.jets, &s.net, x, ws);
         let j1 = &j2;
         if self.cap.is_some_and(|cap| j1.v.inf() > cap)
             || self.floor.is_some_and(|f| j1.v.sup() < f)
@@ -322,7 +326,7 @@ impl Judge for DecreaseJudge<'_> {
         }
         let cp = e.center();
         let c = [iv(cp[0], cp[0]), iv(cp[1], cp[1])];
-        let jc = jet_portable(&s.net, c, Order::Gradient, ws);
+        let jc = cache::gradient(self.jets, &s.net, c, ws);
         let mut open = false;
         let mut contrib = [0.0f64; 2];
         for (k, nat) in pending {

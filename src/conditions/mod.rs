@@ -8,6 +8,7 @@
 //! All enclosures here are inari intervals; the activations come from
 //! [`crate::activation`], sin/cos from [`crate::elementary`].
 
+pub mod cache;
 pub mod controller;
 pub mod decrease;
 pub mod level;

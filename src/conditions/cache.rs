@@ -1,0 +1,205 @@
+//! Jets shared between the proofs of one run.
+//!
+//! A jet depends only on the network and the interval it is taken over. The decrease and
+//! controller_decrease searches split the same root at the same binary64 midpoints, so they
+//! judge many of the same boxes: on the paper's models 90 % of decrease's boxes come again
+//! in controller_decrease (1209 of 1361 on the 2-16-16-1, 2437 of 2853 on the 2-64-64-1).
+//! The cache hands the second search the jets the first computed. A hit returns exactly the
+//! jet the evaluation would (it is the same deterministic computation on the same bits), so
+//! trees, bounds and verdicts are the same with or without it.
+
+use super::{Ws, jet, jet_portable};
+use clfcert_core::activation::Order;
+use clfcert_core::network::Jet;
+use clfcert_input::network::Network;
+use inari::Interval;
+use std::collections::HashMap;
+use std::sync::Mutex;
+
+/// The bits of an interval pair, the key of its jets.
+type Key = [u64; 4];
+
+/// What one entry may cost: its key and jet, twice (a map grows by doubling).
+const ENTRY_BYTES: usize = 2 * (std::mem::size_of::<Key>() + std::mem::size_of::<Jet<Interval>>());
+
+/// The order-2 jets over boxes and the order-1 jets at points of one run, each map capped
+/// (beyond its cap a jet is computed and not kept).
+pub struct JetCache {
+    boxes: Mutex<HashMap<Key, Jet<Interval>>>,
+    points: Mutex<HashMap<Key, Jet<Interval>>>,
+    cap: usize,
+}
+
+impl JetCache {
+    /// A cache whose two maps take at most `max_bytes` together.
+    pub fn new(max_bytes: usize) -> JetCache {
+        JetCache {
+            boxes: Mutex::new(HashMap::new()),
+            points: Mutex::new(HashMap::new()),
+            cap: max_bytes / 2 / ENTRY_BYTES,
+        }
+    }
+
+    /// [`jet`] of order 2 (the Hessian) over the box `x`.
+    pub fn hessian(&self, net: &Network, x: [Interval; 2], ws: &mut Ws) -> Jet<Interval> {
+        self.get(&self.boxes, x, || jet(net, x, Order::Hessian, ws))
+    }
+
+    /// [`jet_portable`] of order 1 (the gradient) at the point `c`.
+    pub fn gradient(&self, net: &Network, c: [Interval; 2], ws: &mut Ws) -> Jet<Interval> {
+        self.get(&self.points, c, || {
+            jet_portable(net, c, Order::Gradient, ws)
+        })
+    }
+
+    /// How many jets are kept.
+    pub fn len(&self) -> usize {
+        let n = |m: &Mutex<HashMap<Key, Jet<Interval>>>| m.lock().map_or(0, |m| m.len());
+        n(&self.boxes) + n(&self.points)
+    }
+
+    /// True when no jet is kept.
+    pub fn is_empty(&self) -> bool {
+        self.len() == 0
+    }
+
+    fn get(
+        &self,
+        map: &Mutex<HashMap<Key, Jet<Interval>>>,
+        x: [Interval; 2],
+        compute: impl FnOnce() -> Jet<Interval>,
+    ) -> Jet<Interval> {
+        let key = [x[0].inf(), x[0].sup(), x[1].inf(), x[1].sup()].map(f64::to_bits);
+        // A poisoned lock (a panicking worker) only costs the cache.
+        if let Some(j) = map.lock().ok().and_then(|m| m.get(&key).cloned()) {
+            return j;
+        }
+        let j = compute();
+        if let Ok(mut m) = map.lock() {
+            if m.len() < self.cap {
+                m.insert(key, j.clone());
+            }
+        }
+        j
+    }
+}
+
+/// The judges' jets: through the run's cache when there is one.
+pub fn hessian(
+    cache: Option<&JetCache>,
+    net: &Network,
+    x: [Interval; 2],
+    ws: &mut Ws,
+) -> Jet<Interval> {
+    match cache {
+        Some(c) => c.hessian(net, x, ws),
+        None => jet(net, x, Order::Hessian, ws),
+    }
+}
+
+/// The judges' centre jets: through the run's cache when there is one.
+pub fn gradient(
+    cache: Option<&JetCache>,
+    net: &Network,
+    c: [Interval; 2],
+    ws: &mut Ws,
+) -> Jet<Interval> {
+    match cache {
+        Some(k) => k.gradient(net, c, ws),
+        None => jet_portable(net, c, Order::Gradient, ws),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::bnb::Judge;
+    use crate::conditions::Setup;
+    use crate::conditions::controller::ControllerJudge;
+    use crate::conditions::decrease::DecreaseJudge;
+    use clfcert_cert::{Box2, Range};
+    use clfcert_core::region::ShapeOps;
+    use std::path::Path;
+
+    fn setup() -> Setup {
+        let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("certificates");
+        let m = clfcert_input::model::load_model(&dir.join("paper_car_2x16x16.json")).unwrap();
+        let p = clfcert_input::vehicle::load_vehicle(&dir.join("paper_car.toml")).unwrap();
+        Setup::new(m.network, p, m.controller)
+    }
+
+    /// Boxes of the root square cut into n×n, for n = 4, 8, 16 (the first levels of a
+    /// search and some leaves).
+    fn boxes(s: &Setup) -> Vec<Box2> {
+        let root = s.region.root();
+        let mut v = Vec::new();
+        for n in [4, 8, 16] {
+            let w = (root.d.hi - root.d.lo) / n as f64;
+            let r = |i: usize| Range {
+                lo: root.d.lo + w * i as f64,
+                hi: root.d.lo + w * (i + 1) as f64,
+            };
+            v.extend((0..n * n).map(|j| Box2 {
+                d: r(j / n),
+                t: r(j % n),
+            }));
+        }
+        v
+    }
+
+    /// Every judgement through the cache (on a miss, then on a hit, and with a cache that
+    /// keeps nothing) is the judgement without it, bit for bit.
+    #[test]
+    fn judgements_through_the_cache_are_the_uncached_ones() {
+        let s = setup();
+        let k = s.controller.unwrap();
+        let (full, none) = (JetCache::new(1 << 26), JetCache::new(0));
+        let dec = |jets| DecreaseJudge {
+            jets,
+            ..DecreaseJudge::new(&s)
+        };
+        let ctl = |jets| ControllerJudge {
+            setup: &s,
+            k,
+            shape: s.region,
+            jets,
+        };
+        let mut ws = Ws::new(&s.net);
+        for b in boxes(&s) {
+            let want = format!("{:?}", dec(None).judge(&b, &mut ws));
+            for jets in [Some(&full), Some(&full), Some(&none)] {
+                assert_eq!(format!("{:?}", dec(jets).judge(&b, &mut ws)), want, "{b:?}");
+            }
+            let want = format!("{:?}", ctl(None).judge(&b, &mut ws));
+            for jets in [Some(&full), Some(&full), Some(&none)] {
+                assert_eq!(format!("{:?}", ctl(jets).judge(&b, &mut ws)), want, "{b:?}");
+            }
+        }
+        assert!(full.len() > 300, "{} jets kept", full.len());
+        assert!(none.is_empty());
+    }
+
+    #[test]
+    fn a_hit_is_the_evaluation() {
+        let s = setup();
+        let cache = JetCache::new(1 << 20);
+        let mut ws = Ws::new(&s.net);
+        let x = [
+            crate::interval::iv(0.3, 0.35),
+            crate::interval::iv(-0.1, 0.0),
+        ];
+        let want = format!("{:?}", jet(&s.net, x, Order::Hessian, &mut ws));
+        for _ in 0..2 {
+            assert_eq!(format!("{:?}", cache.hessian(&s.net, x, &mut ws)), want);
+        }
+        let c = [
+            crate::interval::iv(0.3, 0.3),
+            crate::interval::iv(-0.05, -0.05),
+        ];
+        let want = format!("{:?}", jet_portable(&s.net, c, Order::Gradient, &mut ws));
+        for _ in 0..2 {
+            assert_eq!(format!("{:?}", cache.gradient(&s.net, c, &mut ws)), want);
+        }
+        assert_eq!(cache.len(), 2);
+    }
+}
