@@ -2,6 +2,7 @@
 //! one cover: every leaf closed, dropped or (for a partial certificate) left to another part.
 
 use crate::eval::{ONE, Taylor, ZERO, pt, span, taylor, taylor_exact};
+use crate::memo::Memo;
 use crate::problem::{Fault, LeafFault, Place, Problem};
 use crate::sets::{Set, covers_square, meets, rebuild};
 use crate::smt::{SmtGoal, SmtReplay};
@@ -86,7 +87,9 @@ pub(crate) enum Goal<'d> {
 
 /// V's Taylor data over a box (to second order for the mean-value form) and θ's sine and
 /// cosine there; for the mean-value form, the same at the box's centre (to first order).
-/// None of it depends on the curvature, so it is computed once per leaf.
+/// None of it depends on the curvature, so it is computed once per leaf, and none of it on
+/// the condition, so once per box of the audit ([`crate::memo`]).
+#[derive(Clone)]
 pub(crate) struct Evals {
     tb: Taylor,
     sc: SinCos,
@@ -94,7 +97,7 @@ pub(crate) struct Evals {
 }
 
 impl Evals {
-    fn new(net: &Network, x: [Interval; 2], mvf: bool) -> Evals {
+    pub(crate) fn new(net: &Network, x: [Interval; 2], mvf: bool) -> Evals {
         let tb = taylor(net, x, if mvf { 2 } else { 1 });
         let centre = mvf.then(|| {
             let cp = [pt(x[0].mid()), pt(x[1].mid())];
@@ -121,6 +124,8 @@ pub(crate) struct Checker<'a> {
     /// A partial certificate (`certify --shard`): the initial boxes of the other parts are
     /// `shard` leaves in its condition covers.
     pub shard: Option<Shard>,
+    /// The leaves' evaluations, shared between the covers.
+    memo: Memo,
 }
 
 /// The result of checking one cover.
@@ -162,6 +167,7 @@ impl<'a> Checker<'a> {
             inv_l: span(p.wheelbase.lo, p.wheelbase.hi).recip(),
             smt,
             shard,
+            memo: Memo::new(),
         }
     }
 
@@ -325,7 +331,7 @@ impl<'a> Checker<'a> {
                 }
                 // The network over the box (and at its centre) once for every κ, and the
                 // law's tangent there.
-                let ev = Evals::new(self.net, x, mvf);
+                let ev = self.memo.evals(self.net, x, mvf);
                 let taus = match goal {
                     Goal::Closed(k) => {
                         let centre = ev.centre.map_or(ZERO, |(cp, _, _)| self.tan_law(&k, cp));
@@ -717,5 +723,37 @@ mod tests {
                 }
             }
         }
+    }
+
+    /// Evaluations from the memo (on a miss and on a hit) give every leaf sup bit for bit as
+    /// a fresh evaluation does, on boxes of every width and for both forms.
+    #[test]
+    fn memo_evaluations_give_the_fresh_sups_bit_for_bit() {
+        let (net, p) = fixture("paper_car_2x16x16.json");
+        let k = LinearController { k: [-0.57, -0.8] };
+        let ch = Checker::new(&net, &p, None, None);
+        let mut s = 23_u64;
+        let mut unit = || (crate::ival::lcg(&mut s) >> 11) as f64 / (1u64 << 53) as f64;
+        let sups = |ev: &Evals, x: [Interval; 2]| {
+            let centre = ev.centre.map_or(ZERO, |(cp, _, _)| ch.tan_law(&k, cp));
+            let taus = [ch.tan_law(&k, x), centre];
+            let d = ch.decrease_sup(x, ev, 0.25, &ch.dec);
+            [d, ch.closed_sup(&k, x, ev, taus, -0.25)].map(f64::to_bits)
+        };
+        for trial in 0..300 {
+            let w = [1e-6, 0.01, 0.1, 0.4][trial % 4];
+            let c = [unit() * 1.6 - 0.8, unit() * 1.6 - 0.8];
+            let x = [
+                span(c[0] - w / 2.0, c[0] + w / 2.0),
+                span(c[1] - w / 2.0, c[1] + w / 2.0),
+            ];
+            for mvf in [false, true] {
+                let fresh = sups(&Evals::new(&net, x, mvf), x);
+                for _ in 0..2 {
+                    assert_eq!(sups(&ch.memo.evals(&net, x, mvf), x), fresh, "{x:?} {mvf}");
+                }
+            }
+        }
+        assert_eq!(ch.memo.len(), 600);
     }
 }
