@@ -17,6 +17,7 @@ pub use margin::Margin;
 use super::bisect::{bisect, gallop};
 use super::{Extent, Figure, FromStart, PaperUReq, Roa, Sound, UReq};
 use crate::bnb::{Budget, Search, Silent};
+use crate::conditions::cache::JetCache;
 use crate::conditions::decrease::DecreaseJudge;
 use crate::conditions::level::{LevelJudge, Side};
 use crate::conditions::{Setup, Ws, dist_weights, jet, sin_cos};
@@ -56,6 +57,9 @@ pub struct Analyzer<'a> {
     pub notes: Vec<String>,
     /// The figures with their proofs, for the certificate.
     pub records: Vec<FigureCert>,
+    /// The jets its decrease proofs share: they differ in the authority, the curvatures,
+    /// the level or the cap, never in the network or the boxes' midpoints.
+    jets: JetCache,
 }
 
 fn proof(claim: FigureClaim, s: &Search) -> ClaimProof {
@@ -86,6 +90,7 @@ impl<'a> Analyzer<'a> {
             proofs: 0,
             notes: vec![],
             records: vec![],
+            jets: JetCache::new(budget.max_memory / 4),
         }
     }
 
@@ -160,7 +165,7 @@ impl<'a> Analyzer<'a> {
         below: f64,
         cap: Option<f64>,
         dist: Option<Disturbance>,
-    ) -> DecreaseJudge<'a> {
+    ) -> DecreaseJudge<'_> {
         let l = self.setup.params.wheelbase.hi;
         let authority = tan_steer.map_or(self.setup.authority, |t| iv(t, t) / iv(l, l));
         let v_lo = self.setup.params.speed.lo;
@@ -170,6 +175,7 @@ impl<'a> Analyzer<'a> {
             below,
             cap,
             dist: dist.map_or(self.setup.dist, |w| dist_weights(Some(w), v_lo)),
+            jets: Some(&self.jets),
             ..DecreaseJudge::new(self.setup)
         }
     }

@@ -97,6 +97,7 @@ impl Analyzer<'_> {
         let j = DecreaseJudge {
             shape: disc,
             floor: Some(floor),
+            jets: Some(&self.jets),
             ..DecreaseJudge::new(self.setup)
         };
         ok(bnb::search(&j, disc.root(), &self.budget, &Silent))
