@@ -267,10 +267,26 @@ impl Search {
     pub fn complete(&self) -> bool {
         self.stopped.is_none() && self.counterexample.is_none()
     }
-    /// The boxes of the leaves closed with a proved bound.
-    pub fn closed_boxes(&self) -> Vec<Box2> {
-        let leaves = self.tree.leaves().into_iter();
-        leaves.filter(|l| l.by.closes()).map(|l| l.b).collect()
+    /// The boxes of at most `n` leaves closed with a proved bound, those with the largest
+    /// bounds (`max`) or the smallest, in the tree's order.
+    pub fn worst_closed(&self, max: bool, n: usize) -> Vec<Box2> {
+        let leaves = self.tree.leaves().into_iter().filter(|l| l.by.closes());
+        let mut v: Vec<(usize, f64, Box2)> =
+            leaves.enumerate().map(|(i, l)| (i, l.bound, l.b)).collect();
+        if v.len() > n {
+            let worse = |a: &(usize, f64, Box2), b: &(usize, f64, Box2)| {
+                let by = if max {
+                    b.1.total_cmp(&a.1)
+                } else {
+                    a.1.total_cmp(&b.1)
+                };
+                by.then(a.0.cmp(&b.0))
+            };
+            v.sort_by(worse);
+            v.truncate(n);
+            v.sort_by_key(|e| e.0);
+        }
+        v.into_iter().map(|e| e.2).collect()
     }
     /// The largest (`max = true`) or smallest bound over the closed leaves.
     pub fn extreme_bound(&self, max: bool) -> Option<f64> {
@@ -546,6 +562,35 @@ mod tests {
             .install(|| search(&Strip, root, &budget, &Silent));
         assert_eq!(s.tree.splits(), s2.tree.splits());
         assert_eq!(s.tree.splits().matches('.').count(), leaves.len());
+    }
+
+    /// The worst-bounded closed leaves, in the tree's order: Strip's bounds are −d_lo, so
+    /// the largest bounds are the leftmost closed leaves, the smallest the rightmost.
+    #[test]
+    fn worst_closed_leaves_are_the_extreme_bounds_in_tree_order() {
+        let budget = Budget {
+            min_width: 1e-3,
+            ..Budget::default()
+        };
+        let s = search(&Strip, Box2::square(1.0), &budget, &Silent);
+        let closed: Vec<(f64, Box2)> = (s.tree.leaves().into_iter())
+            .filter(|l| l.by.closes())
+            .map(|l| (l.bound, l.b))
+            .collect();
+        assert!(closed.len() > 3, "{}", closed.len());
+        assert_eq!(s.worst_closed(true, usize::MAX).len(), closed.len());
+        for max in [true, false] {
+            let worst = s.worst_closed(max, 2);
+            let mut bounds: Vec<f64> = closed.iter().map(|c| c.0).collect();
+            bounds.sort_by(|a, b| if max { b.total_cmp(a) } else { a.total_cmp(b) });
+            let cut = bounds[1];
+            let want: Vec<Box2> = (closed.iter())
+                .filter(|c| if max { c.0 >= cut } else { c.0 <= cut })
+                .map(|c| c.1)
+                .collect();
+            assert_eq!(worst.len(), 2);
+            assert_eq!(worst, want, "max = {max}");
+        }
     }
 
     #[test]

@@ -8,11 +8,15 @@
 //!   ([`sampling::maximize_near`]), and its point is the attained side of the margin;
 //! - otherwise the full search ([`sampling::maximize`]) runs, and a counterexample at its
 //!   point ends the condition as refuted, in place of what the intervals found; if there is
-//!   none, z3 takes the boxes left open. This is the order of the proof before the intervals
-//!   went first (a refuted condition's verdict and counterexample are the same), so `train`,
-//!   whose next round learns from them, trains the same networks.
+//!   none, z3 takes the boxes left open. Without a deadline this gives the result of the
+//!   order before the intervals went first (a refuted condition's verdict and counterexample
+//!   are the same), so `train`, whose next round learns from them, trains the same networks.
+//!   With a deadline, intervals that use it up leave the search no time: the condition is
+//!   inconclusive where the old order might have refuted it first.
 //!
-//! `roa` searches first: its float estimates choose the level the covers prove.
+//! `roa` searches first: its float estimates choose the level the covers prove. So do a
+//! part of a sharded proof (over the whole set, so that every part refutes a condition that
+//! fails anywhere, and the parts merge) and the z3 engine.
 
 use crate::bnb::{Budget, Progress, Search, Stop};
 use crate::conditions::cache::JetCache;
@@ -186,10 +190,10 @@ impl Outcome {
 type Attempt<'a> = dyn Fn() -> Result<[f64; 2], Counterexample> + 'a;
 
 /// Covers `root` with the chosen engine (z3 on the residual boxes, a cross-check if asked),
-/// accumulating z3's figures into `r`. The interval branch and bound runs first; only where
-/// it has not closed every box does the float search (`attempt`) run, before z3, and its
-/// counterexample ends the condition (the module doc). Returns the search and the float
-/// search's point, if it ran.
+/// accumulating z3's figures into `r`. With the interval engine, [`intervals_first`]; z3
+/// then takes the open boxes. The z3 engine runs the float search (`attempt`) first. A
+/// counterexample of the float search ends the condition (the module doc). Returns the
+/// search and the float search's point, if it ran.
 fn cover<J: bnb::Judge + Residual>(
     judge: &J,
     root: clfcert_cert::Box2,
@@ -197,7 +201,7 @@ fn cover<J: bnb::Judge + Residual>(
     progress: &dyn Progress,
     r: &mut ConditionResult,
     attempt: &Attempt,
-) -> Result<(Search, Option<[f64; 2]>), Counterexample> {
+) -> Result<(Search, Option<[f64; 2]>), Refutation> {
     let z = Z3Options {
         deadline: opts.budget.deadline,
         cancel: opts.budget.cancel,
@@ -212,7 +216,10 @@ fn cover<J: bnb::Judge + Residual>(
             (s, point)
         }
         Engine::Z3 { depth } => {
-            let point = attempt()?;
+            let point = attempt().map_err(|counterexample| Refutation {
+                counterexample,
+                boxes: 0,
+            })?;
             let (s, st) = z3_engine(judge, root, depth, &z, progress);
             r.z3.add(&st);
             (s, Some(point))
@@ -234,35 +241,60 @@ fn cover<J: bnb::Judge + Residual>(
     Ok((search, point))
 }
 
+/// The float search's counterexample, and the boxes the intervals had judged before it.
+struct Refutation {
+    counterexample: Counterexample,
+    boxes: usize,
+}
+
 /// The interval branch and bound over `root`; if it leaves a box open or finds a
 /// counterexample, then the float search (`attempt`), whose counterexample takes
-/// precedence. Returns the search and the float search's point, if it ran.
+/// precedence. A part of a sharded proof searches first, over the whole set as before:
+/// every part then refutes a condition that fails anywhere, and the parts merge. Returns the
+/// search and the float search's point, if it ran.
 fn intervals_first<J: bnb::Judge>(
     judge: &J,
     root: clfcert_cert::Box2,
     opts: &Options,
     progress: &dyn Progress,
     attempt: &Attempt,
-) -> Result<(Search, Option<[f64; 2]>), Counterexample> {
-    let s = bnb::search_part(judge, root, opts.shard, &opts.budget, progress);
+) -> Result<(Search, Option<[f64; 2]>), Refutation> {
+    let refutes = |boxes| {
+        move |counterexample| Refutation {
+            counterexample,
+            boxes,
+        }
+    };
+    if opts.shard.is_some() {
+        let p = attempt().map_err(refutes(0))?;
+        let s = bnb::search_part(judge, root, opts.shard, &opts.budget, progress);
+        return Ok((s, Some(p)));
+    }
+    let s = bnb::search_part(judge, root, None, &opts.budget, progress);
     if s.complete() {
         return Ok((s, None));
     }
-    attempt().map(|p| (s, Some(p)))
+    let p = attempt().map_err(refutes(s.boxes))?;
+    Ok((s, Some(p)))
 }
 
-/// The witness of a certified maximum: the float search's point if it ran, else the best
-/// point near the proof's closed leaves ([`sampling::maximize_near`]); only a point proved
-/// to lie in the region (the checker asks for that).
+/// At most this many closed leaves, the worst-bounded, seed the search for a certified
+/// margin's witness: its work and memory stay bounded on the biggest proofs.
+const NEAR_LEAVES: usize = 1 << 15;
+
+/// The witness of a certified extreme (`max`: a maximum, else a minimum; `f` is maximized
+/// either way): the float search's point if it ran, else the best point near the proof's
+/// worst-bounded closed leaves ([`sampling::maximize_near`]); only a point proved to lie in
+/// the region (the checker asks for that).
 fn witness(
     setup: &Setup,
     opts: &Options,
-    search: &Search,
+    (search, max): (&Search, bool),
     point: Option<[f64; 2]>,
     f: &sampling::Objective,
 ) -> Option<[f64; 2]> {
     let near = || {
-        let (region, boxes) = (&setup.region, search.closed_boxes());
+        let (region, boxes) = (&setup.region, search.worst_closed(max, NEAR_LEAVES));
         let net = &setup.net;
         Some(sampling::maximize_near(region, opts.samples, net, f, &boxes, &opts.budget).0)
     };
@@ -387,7 +419,7 @@ fn decrease(
         Err(c) => return refuted(r.kind, c),
     };
     let certified = search.extreme_bound(true);
-    let p = witness(setup, opts, &search, point, &f);
+    let p = witness(setup, opts, (&search, true), point, &f);
     r = finish(r, search);
     if r.verdict == Verdict::Certified {
         if let (Some(hi), Some(p)) = (certified, p) {
@@ -406,11 +438,13 @@ fn decrease(
     r
 }
 
-/// A condition refuted by the float search's point, with nothing else to show.
-fn refuted(kind: ConditionKind, c: Counterexample) -> ConditionResult {
+/// A condition refuted by the float search's point, with nothing else to show (the boxes
+/// the intervals judged before it are counted).
+fn refuted(kind: ConditionKind, why: Refutation) -> ConditionResult {
     let mut r = ConditionResult::new(kind);
-    r.counterexample = Some(c);
+    r.counterexample = Some(why.counterexample);
     r.verdict = Verdict::Refuted;
+    r.boxes = why.boxes;
     r
 }
 
@@ -445,7 +479,7 @@ fn positivity(setup: &Setup, opts: &Options, progress: &dyn Progress) -> Conditi
         Err(c) => return refuted(r.kind, c),
     };
     let certified = search.extreme_bound(false);
-    let p = witness(setup, opts, &search, point, &f);
+    let p = witness(setup, opts, (&search, false), point, &f);
     r = finish(r, search);
     if r.verdict == Verdict::Certified {
         if let (Some(lo), Some(p)) = (certified, p) {
@@ -637,7 +671,7 @@ fn controller_decrease(
         Err(c) => return refuted(r.kind, c),
     };
     let certified = search.extreme_bound(true);
-    let p = witness(setup, opts, &search, point, &f);
+    let p = witness(setup, opts, (&search, true), point, &f);
     r = finish(r, search);
     if r.verdict == Verdict::Certified {
         if let (Some(hi), Some(p)) = (certified, p) {

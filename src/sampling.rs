@@ -210,6 +210,9 @@ pub fn maximize_near(
     search(shape, net, f, &pts, NEAR_STARTS, step, budget)
 }
 
+/// Candidates evaluated between two looks at the budget.
+const CHUNK: usize = 1024;
+
 /// The float values of `f` at the candidates (`pts` is never empty); the best `starts` of
 /// them, apart as [`Candidate`] says, refined by [`polish`] from the initial step `step`.
 /// Once the budget has run out, `f` at the first candidate: the search only proposes, and a
@@ -227,18 +230,24 @@ fn search(
     if budget.expired().is_some() {
         return (pts[0].0, f(&mut Workspace::new(net, 0.0), pts[0].0));
     }
-    let mut vals: Vec<(usize, f64)> = pts
-        .par_iter()
-        .enumerate()
-        .map_init(|| Workspace::new(net, 0.0), |ws, (i, q)| (i, f(ws, q.0)))
-        .filter(|(_, v)| !v.is_nan())
-        .collect();
+    // In chunks, each in parallel, the budget looked at between them.
+    let mut vals: Vec<(usize, f64)> = Vec::new();
+    for (k, chunk) in pts.chunks(CHUNK).enumerate() {
+        if budget.expired().is_some() {
+            break;
+        }
+        let part = chunk.par_iter().enumerate().map_init(
+            || Workspace::new(net, 0.0),
+            |ws, (i, q)| (k * CHUNK + i, f(ws, q.0)),
+        );
+        vals.par_extend(part.filter(|(_, v)| !v.is_nan()));
+    }
     if vals.is_empty() {
         let mut ws = Workspace::new(net, 0.0);
         return (pts[0].0, f(&mut ws, pts[0].0));
     }
-    // Stable: ties stay in candidate order.
-    vals.sort_by(|a, b| b.1.total_cmp(&a.1));
+    // Best first, ties in candidate order.
+    vals.sort_by(|a, b| b.1.total_cmp(&a.1).then(a.0.cmp(&b.0)));
     let mut chosen: Vec<Candidate> = Vec::new();
     for &(i, _) in &vals {
         if chosen.len() == starts {

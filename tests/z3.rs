@@ -513,3 +513,63 @@ fn z3_encodes_the_robust_decrease() {
     let q0 = query(&nominal, shape, &far, Claim::Decrease { kappa: 0.0 }).unwrap();
     assert!(!q0.contains("wd") && !q0.contains("wt"));
 }
+
+/// Regression (review of 0c891f6): with the intervals first, a part that its intervals
+/// proved skipped the float search, so at κ = 1.1 (where decrease fails in parts 3 and 4
+/// only) parts 1 and 2 came out certified and `merge` refused the parts. Every part now
+/// searches the whole set first, refutes, and the parts merge into a refuted certificate.
+#[test]
+fn regression_every_shard_refutes_a_condition_that_fails_in_one_part() {
+    let dir = tempfile::tempdir().unwrap();
+    let part = |k: u32| {
+        dir.path()
+            .join(format!("p{k}.json"))
+            .to_string_lossy()
+            .into_owned()
+    };
+    let (m, car) = (
+        "certificates/paper_car_2x6.json",
+        "certificates/paper_car.toml",
+    );
+    for k in 1..=4 {
+        let o = clfcert(&[
+            "certify",
+            m,
+            "--vehicle",
+            car,
+            "--curvature",
+            "1.1",
+            "--conditions",
+            "decrease",
+            "-q",
+            "--shard",
+            &format!("{k}/4"),
+            "--certificate",
+            &part(k),
+        ]);
+        assert_eq!(
+            o.status.code(),
+            Some(1),
+            "part {k}: {}",
+            String::from_utf8_lossy(&o.stderr)
+        );
+    }
+    let whole = dir.path().join("whole.json").to_string_lossy().into_owned();
+    let o = clfcert(&[
+        "merge",
+        &part(1),
+        &part(2),
+        &part(3),
+        &part(4),
+        "-o",
+        &whole,
+    ]);
+    assert_eq!(
+        o.status.code(),
+        Some(0),
+        "{}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+    let c = clfcert_input::certificate::load_certificate(std::path::Path::new(&whole)).unwrap();
+    assert_eq!(c.verdict, Verdict::Refuted);
+}

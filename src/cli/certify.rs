@@ -50,7 +50,8 @@ pub struct Args {
     #[arg(long, value_name = "SECONDS")]
     pub timeout: Option<f64>,
     /// Memory the search tree of one condition may take, in MiB; a search that would need
-    /// more stops with its open boxes listed (inconclusive).
+    /// more stops with its open boxes listed (inconclusive). The jets the conditions share
+    /// take at most a quarter of it more (beyond that they are recomputed, not kept).
     #[arg(long, value_name = "MIB", default_value_t = 1024)]
     pub max_memory: usize,
     /// Leave boxes narrower than this open instead of splitting them.

@@ -6,7 +6,8 @@
 //! in controller_decrease (1209 of 1361 on the 2-16-16-1, 2437 of 2853 on the 2-64-64-1).
 //! The cache hands the second search the jets the first computed. A hit returns exactly the
 //! jet the evaluation would (it is the same deterministic computation on the same bits), so
-//! trees, bounds and verdicts are the same with or without it.
+//! trees, bounds and verdicts are the same with or without it. A cache belongs to one
+//! network: its users (one `certify` run, one `Analyzer`) hold their network fixed.
 
 use super::{Ws, jet, jet_portable};
 use clfcert_core::activation::Order;
@@ -19,8 +20,9 @@ use std::sync::Mutex;
 /// The bits of an interval pair, the key of its jets.
 type Key = [u64; 4];
 
-/// What one entry may cost: its key and jet, twice (a map grows by doubling).
-const ENTRY_BYTES: usize = 2 * (std::mem::size_of::<Key>() + std::mem::size_of::<Jet<Interval>>());
+/// What one entry may cost: its key and jet three times over (the map keeps an eighth of
+/// its slots free, and while it grows by doubling the old table and the new one coexist).
+const ENTRY_BYTES: usize = 3 * (std::mem::size_of::<Key>() + std::mem::size_of::<Jet<Interval>>());
 
 /// The order-2 jets over boxes and the order-1 jets at points of one run, each map capped
 /// (beyond its cap a jet is computed and not kept).

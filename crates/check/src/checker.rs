@@ -740,13 +740,22 @@ mod tests {
             let d = ch.decrease_sup(x, ev, 0.25, &ch.dec);
             [d, ch.closed_sup(&k, x, ev, taus, -0.25)].map(f64::to_bits)
         };
+        // Random boxes, and the boxes of 4×4, 8×8 and 16×16 grids, which share ends.
+        let mut boxes = Vec::new();
         for trial in 0..300 {
             let w = [1e-6, 0.01, 0.1, 0.4][trial % 4];
             let c = [unit() * 1.6 - 0.8, unit() * 1.6 - 0.8];
-            let x = [
+            boxes.push([
                 span(c[0] - w / 2.0, c[0] + w / 2.0),
                 span(c[1] - w / 2.0, c[1] + w / 2.0),
-            ];
+            ]);
+        }
+        for n in [4, 8, 16] {
+            let at = |i: usize| -0.8 + 1.6 * i as f64 / n as f64;
+            let r = |i: usize| span(at(i), at(i + 1));
+            boxes.extend((0..n * n).map(|j| [r(j / n), r(j % n)]));
+        }
+        for &x in &boxes {
             for mvf in [false, true] {
                 let fresh = sups(&Evals::new(&net, x, mvf), x);
                 for _ in 0..2 {
@@ -754,6 +763,6 @@ mod tests {
                 }
             }
         }
-        assert_eq!(ch.memo.len(), 600);
+        assert_eq!(ch.memo.len(), 2 * boxes.len());
     }
 }

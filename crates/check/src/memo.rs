@@ -7,7 +7,7 @@
 //! leaves are closed leaves of controller_decrease too, and the figures' covers repeat them
 //! again. Each box is evaluated once. A kept entry is what the evaluation would return (the
 //! same deterministic computation on the same bits), so every check is the same with or
-//! without it.
+//! without it. The memo belongs to one checker, whose network is fixed.
 
 use crate::checker::Evals;
 use clfcert_input::network::Network;
@@ -15,8 +15,9 @@ use inari::Interval;
 use std::collections::HashMap;
 use std::sync::Mutex;
 
-/// The boxes kept at most (≈ 300 bytes each); beyond, evaluations are not kept.
-const CAP: usize = 1 << 18;
+/// The boxes kept at most (≈ 330 bytes each, ≈ 1 KiB with the map's slack and growth: at
+/// most ≈ 64 MiB); beyond, evaluations are not kept.
+const CAP: usize = 1 << 16;
 
 /// The box's bits, and whether the mean-value data were asked for.
 type Key = ([u64; 4], bool);
