@@ -3,17 +3,17 @@
 //!
 //! | figure | its proofs | certified end implied |
 //! |---|---|---|
-//! | `beta_in` | V < b on the inner disc | value[1] ≥ b |
-//! | `beta_star` | V > b on the outer circle | value[0] ≤ b |
-//! | `u_req.tan`, `u_req.tan.roa` | D̃ < 0 with authority t/L_max, κ = 0 (on S_c ∩ A, c < β*) | value[1] ≥ t |
-//! | `curvature.direct.A`, `.roa`, `.mission`, `.level` | D̃ < 0 for κ = ±k (on S_c ∩ A), k·d_max < 1 with d_max from the set's extents | value[0] ≤ k |
-//! | `curvature.paper.*`, `.exact.*` | none: Prop. 1 recomputed from the u_req figure | value[0] ≤ formula |
-//! | `{roa,start,steady,steady_sampled,mission,level}.{d,theta}.{max,min}` | V > c on D_out ∩ {x ≥ b} (resp. ≤), c < β* | value[1] ≥ b (resp. value[0] ≤ b) |
-//! | `on_path.theta.max`, `.min` | V < β* on the segment {0} × [0, θ] (resp. [θ, 0]) | value[0] ≤ θ (resp. value[1] ≥ θ) |
-//! | `disturbance.{A,roa}.{d,theta}` | D̃ + w_d·|V_d| + w_θ·|V_θ| < 0 for the curvature endpoints with the stated disturbance (on S_c ∩ A, c < β*) | value[0] ≤ that disturbance's d (resp. theta) |
-//! | `ultimate.level` | D̃ + w_d·|V_d| + w_θ·|V_θ| < 0 with the vehicle's disturbance on the inner disc ∩ {V ≥ c}, c < β* | value[1] ≥ c |
+//! | `beta_in` | V < b on the inner disc | `value[1]` ≥ b |
+//! | `beta_star` | V > b on the outer circle | `value[0]` ≤ b |
+//! | `u_req.tan`, `u_req.tan.roa` | D̃ < 0 with authority t/L_max, κ = 0 (on S_c ∩ A, c < β*) | `value[1]` ≥ t |
+//! | `curvature.direct.A`, `.roa`, `.mission`, `.level` | D̃ < 0 for κ = ±k (on S_c ∩ A), k·d_max < 1 with d_max from the set's extents | `value[0]` ≤ k |
+//! | `curvature.paper.*`, `.exact.*` | none: Prop. 1 recomputed from the u_req figure | `value[0]` ≤ formula |
+//! | `{roa,start,steady,steady_sampled,mission,level}.{d,theta}.{max,min}` | V > c on D_out ∩ {x ≥ b} (resp. ≤), c < β* | `value[1]` ≥ b (resp. `value[0]` ≤ b) |
+//! | `on_path.theta.max`, `.min` | V < β* on the segment {0} × [0, θ] (resp. [θ, 0]) | `value[0]` ≤ θ (resp. `value[1]` ≥ θ) |
+//! | `disturbance.{A,roa}.{d,theta}` | D̃ + w_d·|V_d| + w_θ·|V_θ| < 0 for the curvature endpoints with the stated disturbance (on S_c ∩ A, c < β*) | `value[0]` ≤ that disturbance's d (resp. theta) |
+//! | `ultimate.level` | D̃ + w_d·|V_d| + w_θ·|V_θ| < 0 with the vehicle's disturbance on the inner disc ∩ {V ≥ c}, c < β* | `value[1]` ≥ c |
 //! | `ultimate.{d,theta}.{max,min}` | as `roa.*`, at a level c < β* | as `roa.*` |
-//! | `convergence_time_s` | V > m on A; D̃ < −δ on S_c ∩ A, c < β* | value[1] ≥ (c − m)/(v_lo δ) |
+//! | `convergence_time_s` | V > m on A; D̃ < −δ on S_c ∩ A, c < β* | `value[1]` ≥ (c − m)/(v_lo δ) |
 //!
 //! Not re-derived: the attained ends (informational), the ε of the sampled steady state
 //! (its set's level is only checked to lie below β*), and the start state's V (the level is
