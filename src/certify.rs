@@ -278,6 +278,18 @@ fn intervals_first<J: bnb::Judge>(
     Ok((s, Some(p)))
 }
 
+/// The full float search over the region ([`sampling::maximize`]) and `refutes`'s rigorous
+/// check of its point: a counterexample there, or the point.
+fn full_search(
+    setup: &Setup,
+    opts: &Options,
+    f: &sampling::Objective,
+    refutes: impl Fn([f64; 2], &mut Ws) -> Option<Counterexample>,
+) -> Result<[f64; 2], Counterexample> {
+    let (p, _) = sampling::maximize(&setup.region, opts.samples, &setup.net, f, &opts.budget);
+    refutes(p, &mut Ws::new(&setup.net)).map_or(Ok(p), Err)
+}
+
 /// At most this many closed leaves, the worst-bounded, seed the search for a certified
 /// margin's witness: its work and memory stay bounded on the biggest proofs.
 const NEAR_LEAVES: usize = 1 << 15;
@@ -407,12 +419,7 @@ fn decrease(
         return r;
     }
     let f = decrease_f64(setup, &judge.kappas);
-    let attempt = || {
-        let (p, _) = sampling::maximize(&setup.region, opts.samples, &setup.net, &f, &opts.budget);
-        judge
-            .counterexample_at(p, &mut Ws::new(&setup.net))
-            .map_or(Ok(p), Err)
-    };
+    let attempt = || full_search(setup, opts, &f, |p, ws| judge.counterexample_at(p, ws));
     let root = setup.region.root();
     let (search, point) = match cover(&judge, root, opts, progress, &mut r, &attempt) {
         Ok(found) => found,
@@ -461,17 +468,15 @@ fn positivity(setup: &Setup, opts: &Options, progress: &dyn Progress) -> Conditi
         |ws: &mut Workspace<f64>, p: [f64; 2]| setup.net.eval(&mut F64, p, Order::Value, ws).v;
     let f = |ws: &mut Workspace<f64>, p: [f64; 2]| -value(ws, p);
     let attempt = || {
-        let (p, _) = sampling::maximize(&setup.region, opts.samples, &setup.net, &f, &opts.budget);
-        let vp = judge.value_at(p, &mut Ws::new(&setup.net));
-        if setup.region.contains_point(p) && vp.sup() <= 0.0 {
-            return Err(Counterexample {
+        full_search(setup, opts, &f, |p, ws| {
+            let vp = judge.value_at(p, ws);
+            (setup.region.contains_point(p) && vp.sup() <= 0.0).then(|| Counterexample {
                 state: p,
                 value: [vp.inf(), vp.sup()],
                 at: String::new(),
                 circle_angle: None,
-            });
-        }
-        Ok(p)
+            })
+        })
     };
     let root = setup.region.root();
     let (search, point) = match cover(&judge, root, opts, progress, &mut r, &attempt) {
@@ -659,12 +664,7 @@ fn controller_decrease(
         }
         worst
     };
-    let attempt = || {
-        let (p, _) = sampling::maximize(&setup.region, opts.samples, &setup.net, &f, &opts.budget);
-        judge
-            .counterexample_at(p, &mut Ws::new(&setup.net))
-            .map_or(Ok(p), Err)
-    };
+    let attempt = || full_search(setup, opts, &f, |p, ws| judge.counterexample_at(p, ws));
     let root = setup.region.root();
     let (search, point) = match intervals_first(&judge, root, opts, progress, &attempt) {
         Ok(found) => found,

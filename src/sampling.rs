@@ -173,12 +173,15 @@ pub fn maximize(
     f: &Objective,
     budget: &Budget,
 ) -> ([f64; 2], f64) {
-    let step = shape.root().width(0) / n as f64;
-    let grid: Vec<Candidate> = candidates(shape, n)
-        .into_iter()
-        .map(|p| (p, 2.0 * step))
-        .collect();
+    let (grid, step) = grid(shape, n);
     search(shape, net, f, &grid, 16, step, budget)
+}
+
+/// The [`candidates`] of an n×n grid, each standing for two grid steps, and the step.
+fn grid(shape: &Shape, n: usize) -> (Vec<Candidate>, f64) {
+    let step = shape.root().width(0) / n as f64;
+    let pts = candidates(shape, n).into_iter().map(|p| (p, 2.0 * step));
+    (pts.collect(), step)
 }
 
 /// Starts of [`maximize_near`].
@@ -198,12 +201,8 @@ pub fn maximize_near(
     boxes: &[Box2],
     budget: &Budget,
 ) -> ([f64; 2], f64) {
-    let step = shape.root().width(0) / n as f64;
     let size = |b: &Box2| b.width(0).max(b.width(1));
-    let mut pts: Vec<Candidate> = candidates(shape, n)
-        .into_iter()
-        .map(|p| (p, 2.0 * step))
-        .collect();
+    let (mut pts, step) = grid(shape, n);
     pts.extend(
         (boxes.iter()).flat_map(|b| near_points(shape, b).into_iter().map(move |p| (p, size(b)))),
     );

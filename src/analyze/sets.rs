@@ -70,7 +70,7 @@ fn proof(claim: FigureClaim, s: &Search) -> ClaimProof {
 }
 
 fn ok(s: Search) -> Option<Search> {
-    (s.stopped.is_none() && s.counterexample.is_none()).then_some(s)
+    s.complete().then_some(s)
 }
 
 impl<'a> Analyzer<'a> {

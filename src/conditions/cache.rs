@@ -42,27 +42,11 @@ impl JetCache {
         }
     }
 
-    /// [`jet`] of order 2 (the Hessian) over the box `x`.
-    pub fn hessian(&self, net: &Network, x: [Interval; 2], ws: &mut Ws) -> Jet<Interval> {
-        self.get(&self.boxes, x, || jet(net, x, Order::Hessian, ws))
-    }
-
-    /// [`jet_portable`] of order 1 (the gradient) at the point `c`.
-    pub fn gradient(&self, net: &Network, c: [Interval; 2], ws: &mut Ws) -> Jet<Interval> {
-        self.get(&self.points, c, || {
-            jet_portable(net, c, Order::Gradient, ws)
-        })
-    }
-
     /// How many jets are kept.
-    pub fn len(&self) -> usize {
+    #[cfg(test)]
+    fn len(&self) -> usize {
         let n = |m: &Mutex<HashMap<Key, Jet<Interval>>>| m.lock().map_or(0, |m| m.len());
         n(&self.boxes) + n(&self.points)
-    }
-
-    /// True when no jet is kept.
-    pub fn is_empty(&self) -> bool {
-        self.len() == 0
     }
 
     fn get(
@@ -86,29 +70,32 @@ impl JetCache {
     }
 }
 
-/// The judges' jets: through the run's cache when there is one.
+/// [`jet`] of order 2 (the Hessian) over the box `x`, through the run's cache if any.
 pub fn hessian(
     cache: Option<&JetCache>,
     net: &Network,
     x: [Interval; 2],
     ws: &mut Ws,
 ) -> Jet<Interval> {
+    let mut eval = || jet(net, x, Order::Hessian, ws);
     match cache {
-        Some(c) => c.hessian(net, x, ws),
-        None => jet(net, x, Order::Hessian, ws),
+        Some(c) => c.get(&c.boxes, x, eval),
+        None => eval(),
     }
 }
 
-/// The judges' centre jets: through the run's cache when there is one.
+/// [`jet_portable`] of order 1 (the gradient) at the point `c`, through the run's cache if
+/// any.
 pub fn gradient(
     cache: Option<&JetCache>,
     net: &Network,
     c: [Interval; 2],
     ws: &mut Ws,
 ) -> Jet<Interval> {
+    let mut eval = || jet_portable(net, c, Order::Gradient, ws);
     match cache {
-        Some(k) => k.gradient(net, c, ws),
-        None => jet_portable(net, c, Order::Gradient, ws),
+        Some(k) => k.get(&k.points, c, eval),
+        None => eval(),
     }
 }
 
@@ -178,7 +165,7 @@ mod tests {
             }
         }
         assert!(full.len() > 300, "{} jets kept", full.len());
-        assert!(none.is_empty());
+        assert_eq!(none.len(), 0);
     }
 
     #[test]
@@ -192,7 +179,10 @@ mod tests {
         ];
         let want = format!("{:?}", jet(&s.net, x, Order::Hessian, &mut ws));
         for _ in 0..2 {
-            assert_eq!(format!("{:?}", cache.hessian(&s.net, x, &mut ws)), want);
+            assert_eq!(
+                format!("{:?}", hessian(Some(&cache), &s.net, x, &mut ws)),
+                want
+            );
         }
         let c = [
             crate::interval::iv(0.3, 0.3),
@@ -200,7 +190,10 @@ mod tests {
         ];
         let want = format!("{:?}", jet_portable(&s.net, c, Order::Gradient, &mut ws));
         for _ in 0..2 {
-            assert_eq!(format!("{:?}", cache.gradient(&s.net, c, &mut ws)), want);
+            assert_eq!(
+                format!("{:?}", gradient(Some(&cache), &s.net, c, &mut ws)),
+                want
+            );
         }
         assert_eq!(cache.len(), 2);
     }
