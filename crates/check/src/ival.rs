@@ -239,26 +239,29 @@ pub(crate) fn affine(w: &[f64], x: &[Iv], b: f64) -> Iv {
 
 /// b + Σₖ wₖ xₖ for numbers wₖ, b and intervals xₖ, with one error bound per end instead
 /// of a step outward per operation (docs/soundness.md §10, "affine maps"). Each end is a
-/// sum of exact products, b + Σₖ wₖ eₖ with eₖ the end of xₖ that makes the product
-/// smallest (largest). With p̂ₖ = wₖ eₖ and ŝₖ = ŝₖ₋₁ + p̂ₖ rounded to nearest, each
-/// product errs by at most u|p̂ₖ| + η/2 (u = 2⁻⁵³, η = 2⁻¹⁰⁷⁴: relative for normal results,
-/// absolute below) and each sum by at most u|ŝₖ| (a sum in the subnormal range is exact),
-/// so |ŝₙ − end| ≤ u Σₖ(|p̂ₖ| + |ŝₖ|) + nη/2. The 2n non-negative terms summed to nearest
-/// give T with Σ ≤ T(1 + u)^{2n} ≤ T(1 + 2.02nu), so E = 2u·T + (n + 1)η (2u·T exact or
-/// within η/2, the sum at least (1 − u) times its exact value) bounds the error for
-/// n ≤ 10⁶; the end is ŝₙ ∓ E stepped once outward. The end eₖ is picked by the sign of
-/// wₖ (rounding to nearest is monotone, so w·lo ≤ w·hi for w ≥ 0 after rounding too). An
-/// infinite end makes a product infinite or, times w = 0, NaN; the sums are then not finite
-/// and, as with more terms or an overflow, the operation-by-operation sum runs, whose
-/// products take 0·∞ as 0 (the set-arithmetic product).
+/// sum of exact products, S = b + Σₖ wₖ eₖ with eₖ the end of xₖ that makes the product
+/// smallest (largest), picked by the sign of wₖ (rounding to nearest is monotone, so
+/// w·lo ≤ w·hi for w ≥ 0 after rounding too). It is summed to nearest, p̂ₖ = wₖ eₖ and
+/// ŝₖ = ŝₖ₋₁ + p̂ₖ from ŝ₀ = b. Each product errs by at most u|wₖ eₖ| + η/2 (u = 2⁻⁵³,
+/// η = 2⁻¹⁰⁷⁴: relative for normal results, absolute below) and each sum by at most
+/// u|ŝₖ₋₁ + p̂ₖ| (a sum in the subnormal range is exact), where |ŝₖ₋₁ + p̂ₖ| ≤ (1 + u)ⁿσ
+/// with σ = |b| + Σ|p̂ₖ|. With M the largest magnitude of the channel's ends over all the
+/// inputs, |eₖ| ≤ M, so Σ|wₖ eₖ| ≤ R = |b| + M·Σ|wₖ| and σ ≤ (1 + u)R + nη/2: the error
+/// is at most (1 + 10⁻⁹)(n + 1)u·R + (n/2 + 1)η for n ≤ 10⁶. R̂ = |b| + Ŵ·M computed to
+/// nearest (Ŵ the sum of the |wₖ|, non-negative terms) is at least (1 − u)ⁿ⁺¹R − η/2, so
+/// E = 2u(n + 1)·R̂ + (n + 2)η, rounded as it is computed, bounds the error; the end is
+/// ŝₙ ∓ E stepped once outward. An infinite end makes M infinite and a NaN weight Ŵ NaN;
+/// then, as with more terms or an overflow, E or an end is not finite and the
+/// operation-by-operation sum runs, whose products take 0·∞ as 0 (the set-arithmetic
+/// product).
 ///
 /// This is done for every row of a layer (`weight` row-major, one row per bias) on C
 /// channels of its neuron-major inputs (`x[k]` holds input k's channels), the bias on
 /// channel 0 only (the value; the derivatives' sums start at 0). Each channel's operations
-/// are the ones above, in the same order, so each result is the one the channel alone
-/// gives, bit for bit: only the layout differs. The ends of all C channels (up to six) lie
-/// side by side ([`Flat`]), so a step's sums are one run of contiguous lanes, and the
-/// chains of dependent additions run together.
+/// are the ones above, in the same order, with the same Ŵ and its own M, so each result is
+/// the one the channel alone gives, bit for bit: only the layout differs. The ends of all C
+/// channels (up to six) lie side by side ([`Flat`]), so a step's sums are one run of
+/// contiguous lanes, and the chains of dependent additions run together.
 pub(crate) fn affine_layer<const C: usize>(
     weight: &[f64],
     bias: &[f64],
@@ -294,11 +297,13 @@ const MAX_CHANNELS: usize = 6;
 /// and its upper end next to it; `swapped` holds each pair the other way round. A step
 /// with a weight w ≥ 0 reads `ends`, one with w < 0 (or NaN) `swapped`: either way the
 /// two products w·e come out in order (rounding to nearest is monotone), with no choice
-/// made per term, and a step's 2C sums are one run of contiguous lanes.
+/// made per term, and a step's 2C sums are one run of contiguous lanes. `mag[c]` is M,
+/// the largest |end| of channel c over the inputs (NaN if an end is NaN).
 struct Flat {
     lanes: usize,
     ends: Vec<f64>,
     swapped: Vec<f64>,
+    mag: [f64; MAX_CHANNELS],
 }
 
 impl Flat {
@@ -306,92 +311,114 @@ impl Flat {
         let lanes = 2 * C.min(MAX_CHANNELS);
         let mut ends = Vec::with_capacity(lanes * x.len());
         let mut swapped = Vec::with_capacity(ends.capacity());
-        for v in x.iter().flat_map(|xk| &xk[..lanes / 2]) {
-            ends.extend([v.lo, v.hi]);
-            swapped.extend([v.hi, v.lo]);
+        let mut mag = [0.0_f64; MAX_CHANNELS];
+        for xk in x {
+            for (v, m) in xk[..lanes / 2].iter().zip(&mut mag) {
+                ends.extend([v.lo, v.hi]);
+                swapped.extend([v.hi, v.lo]);
+                for e in [v.lo.abs(), v.hi.abs()] {
+                    if e.is_nan() || e > *m {
+                        *m = e; // a NaN stays: no comparison with it is true
+                    }
+                }
+            }
         }
         Flat {
             lanes,
             ends,
             swapped,
+            mag,
         }
     }
 
-    /// b + Σₖ wₖ xₖ⁰ and Σₖ wₖ xₖᶜ for the other channels; None where the sums are not
-    /// finite (an infinite end makes a product infinite or, times w = 0, NaN, and then the
-    /// sums or T are not finite: the caller's operation-by-operation sum, which takes 0·∞
-    /// as 0, runs).
+    /// b + Σₖ wₖ xₖ⁰ and Σₖ wₖ xₖᶜ for the other channels; None where a sum or its error
+    /// bound is not finite (an infinite end or a NaN weight: the caller's
+    /// operation-by-operation sum, which takes 0·∞ as 0, runs).
     fn sums(&self, w: &[f64], b: f64) -> [Option<Iv>; MAX_CHANNELS] {
-        // Per lane (a channel's end) the running sum and its error sum T.
+        // Per lane (a channel's end) the running sum.
         let mut s = [0.0_f64; 2 * MAX_CHANNELS];
         (s[0], s[1]) = (b, b);
-        let mut t = [0.0_f64; 2 * MAX_CHANNELS];
         let (ends, swapped) = (&self.ends[..], &self.swapped[..]);
-        let n = match self.lanes {
-            2 => lanes_of::<2>(w, ends, swapped, &mut s, &mut t),
-            4 => lanes_of::<4>(w, ends, swapped, &mut s, &mut t),
-            6 => lanes_of::<6>(w, ends, swapped, &mut s, &mut t),
-            8 => lanes_of::<8>(w, ends, swapped, &mut s, &mut t),
-            10 => lanes_of::<10>(w, ends, swapped, &mut s, &mut t),
-            _ => lanes_of::<12>(w, ends, swapped, &mut s, &mut t),
+        let (n, w_abs) = match self.lanes {
+            2 => lanes_of::<2>(w, ends, swapped, &mut s),
+            4 => lanes_of::<4>(w, ends, swapped, &mut s),
+            6 => lanes_of::<6>(w, ends, swapped, &mut s),
+            8 => lanes_of::<8>(w, ends, swapped, &mut s),
+            10 => lanes_of::<10>(w, ends, swapped, &mut s),
+            _ => lanes_of::<12>(w, ends, swapped, &mut s),
         };
-        let tail = (n as f64 + 1.0) * 5e-324;
+        // (n + 2)η: the subnormal number whose bits are n + 2.
+        let (factor, tail) = (
+            f64::EPSILON * (n as f64 + 1.0),
+            f64::from_bits(n as u64 + 2),
+        );
         std::array::from_fn(|c| {
             if 2 * c >= self.lanes {
                 return None;
             }
-            let (lo, hi, t_lo, t_hi) = (s[2 * c], s[2 * c + 1], t[2 * c], t[2 * c + 1]);
-            let (e_lo, e_hi) = (f64::EPSILON * t_lo + tail, f64::EPSILON * t_hi + tail);
+            let b_c = if c == 0 { b } else { 0.0 };
+            let e = factor * (b_c.abs() + w_abs * self.mag[c]) + tail;
             let r = Iv {
-                lo: (lo - e_lo).next_down(),
-                hi: (hi + e_hi).next_up(),
+                lo: (s[2 * c] - e).next_down(),
+                hi: (s[2 * c + 1] + e).next_up(),
             };
-            let ends = [if c == 0 { b } else { 0.0 }, t_lo, t_hi, r.lo, r.hi];
-            (n <= 1_000_000 && ends.iter().all(|v| v.is_finite())).then_some(r)
+            (n <= 1_000_000 && [e, r.lo, r.hi].iter().all(|v| v.is_finite())).then_some(r)
         })
     }
 }
 
-/// [`lanes`] on the first L lanes of `s` and `t`; returns the number of terms.
+/// [`lanes`] on the first L lanes of `s`; returns the number of terms and Σ|wₖ|.
 fn lanes_of<const L: usize>(
     w: &[f64],
     ends: &[f64],
     swapped: &[f64],
     s: &mut [f64; 2 * MAX_CHANNELS],
-    t: &mut [f64; 2 * MAX_CHANNELS],
-) -> usize {
+) -> (usize, f64) {
     let mut a: [f64; L] = std::array::from_fn(|l| s[l]);
-    let mut b: [f64; L] = std::array::from_fn(|l| t[l]);
-    let n = lanes(w, ends, swapped, &mut a, &mut b);
+    let r = lanes(w, ends, swapped, &mut a);
     s[..L].copy_from_slice(&a);
-    t[..L].copy_from_slice(&b);
-    n
+    r
 }
 
-/// The sums of L lanes over the terms k: sₗ += wₖ·eₖₗ, tₗ += |wₖ·eₖₗ| + |sₗ|, with eₖ
-/// input k's row of `ends` (wₖ ≥ 0) or of `swapped`. Kept apart (and in this form) so
-/// that the compiler keeps the lanes in vector registers.
+/// The sums of L lanes over the terms k, sₗ += wₖ·eₖₗ with eₖ input k's row of `ends`
+/// (wₖ ≥ 0) or of `swapped`, and beside them Σ|wₖ| (to nearest, in order). Kept apart
+/// (and in this form) so that the compiler keeps the lanes in vector registers.
 #[inline(never)]
 fn lanes<const L: usize>(
     w: &[f64],
     ends: &[f64],
     swapped: &[f64],
     s: &mut [f64; L],
-    t: &mut [f64; L],
-) -> usize {
+) -> (usize, f64) {
     let n = w.len().min(ends.len() / L).min(swapped.len() / L);
-    let (mut sl, mut tl) = (*s, *t);
-    for (k, &wk) in w[..n].iter().enumerate() {
+    // Two chains, the even terms and the odd ones, added at the end: half the latency.
+    let (mut even, mut odd, mut w_abs) = (*s, [0.0_f64; L], 0.0_f64);
+    let pick = |k: usize, wk: f64| {
         let e = if wk >= 0.0 { ends } else { swapped };
-        let e = &e[k * L..k * L + L];
+        &e[k * L..k * L + L]
+    };
+    let pairs = w[..n].chunks_exact(2);
+    let rest = pairs.remainder();
+    for (i, wp) in pairs.enumerate() {
+        let (a, b) = (pick(2 * i, wp[0]), pick(2 * i + 1, wp[1]));
         for l in 0..L {
-            let p = wk * e[l];
-            sl[l] += p;
-            tl[l] += p.abs() + sl[l].abs();
+            even[l] += wp[0] * a[l];
+            odd[l] += wp[1] * b[l];
         }
+        w_abs += wp[0].abs();
+        w_abs += wp[1].abs();
     }
-    (*s, *t) = (sl, tl);
-    n
+    if let [wk] = rest {
+        let a = pick(n - 1, *wk);
+        for l in 0..L {
+            even[l] += wk * a[l];
+        }
+        w_abs += wk.abs();
+    }
+    for l in 0..L {
+        s[l] = even[l] + odd[l];
+    }
+    (n, w_abs)
 }
 
 /// The tests' seeded stream (Knuth's MMIX linear congruential step): the next state.
@@ -475,49 +502,43 @@ mod tests {
         }
     }
 
-    /// The single-channel sum as first written (products ordered by min/max): the reference
-    /// of the test below.
-    fn affine_reference(w: &[f64], x: &[Iv], b: f64) -> Iv {
-        let (mut lo, mut hi, mut t_lo, mut t_hi) = (b, b, 0.0_f64, 0.0_f64);
-        for (wk, xk) in w.iter().zip(x) {
-            let (p, q) = (wk * xk.lo, wk * xk.hi);
-            let (p_lo, p_hi) = (p.min(q), p.max(q));
-            lo += p_lo;
-            hi += p_hi;
-            t_lo += p_lo.abs() + lo.abs();
-            t_hi += p_hi.abs() + hi.abs();
-        }
-        let tail = (w.len().min(x.len()) as f64 + 1.0) * 5e-324;
-        let (e_lo, e_hi) = (f64::EPSILON * t_lo + tail, f64::EPSILON * t_hi + tail);
-        Iv {
-            lo: (lo - e_lo).next_down(),
-            hi: (hi + e_hi).next_up(),
-        }
-    }
-
-    /// One channel's sum written plainly from the argument above, the operation-by-operation
-    /// fallback included: the independent reference for every input, infinite ends and NaN
-    /// weights too.
+    /// One channel's sum written plainly from the argument above (the even and the odd
+    /// terms in two chains, the error bound from Σ|wₖ| and the largest |end|), the
+    /// operation-by-operation fallback included: the independent reference for every input,
+    /// infinite ends and NaN weights too.
     fn affine_plain(w: &[f64], x: &[Iv], b: f64) -> Iv {
-        let (mut lo, mut hi, mut t_lo, mut t_hi) = (b, b, 0.0_f64, 0.0_f64);
-        for (wk, xk) in w.iter().zip(x) {
+        let n = w.len().min(x.len());
+        let (mut lo, mut hi, mut lo_odd, mut hi_odd) = (b, b, 0.0_f64, 0.0_f64);
+        let (mut w_abs, mut m) = (0.0_f64, 0.0_f64);
+        for (k, (wk, xk)) in w.iter().zip(x).enumerate() {
             let (e0, e1) = if *wk >= 0.0 {
                 (xk.lo, xk.hi)
             } else {
                 (xk.hi, xk.lo)
             };
-            let (p, q) = (wk * e0, wk * e1);
-            lo += p;
-            hi += q;
-            t_lo += p.abs() + lo.abs();
-            t_hi += q.abs() + hi.abs();
+            if k % 2 == 0 {
+                lo += wk * e0;
+                hi += wk * e1;
+            } else {
+                lo_odd += wk * e0;
+                hi_odd += wk * e1;
+            }
+            w_abs += wk.abs();
         }
-        let tail = (w.len().min(x.len()) as f64 + 1.0) * 5e-324;
+        for xk in &x[..n] {
+            for e in [xk.lo.abs(), xk.hi.abs()] {
+                if e.is_nan() || e > m {
+                    m = e;
+                }
+            }
+        }
+        let e =
+            f64::EPSILON * (n as f64 + 1.0) * (b.abs() + w_abs * m) + f64::from_bits(n as u64 + 2);
         let r = Iv {
-            lo: (lo - (f64::EPSILON * t_lo + tail)).next_down(),
-            hi: (hi + (f64::EPSILON * t_hi + tail)).next_up(),
+            lo: (lo + lo_odd - e).next_down(),
+            hi: (hi + hi_odd + e).next_up(),
         };
-        if [b, t_lo, t_hi, r.lo, r.hi].iter().all(|v| v.is_finite()) {
+        if [e, r.lo, r.hi].iter().all(|v| v.is_finite()) {
             return r;
         }
         let mut acc = Iv::pt(b);
@@ -535,8 +556,7 @@ mod tests {
     /// Every row and channel of `affine_layer` (6, 5, 3 and 1 channels, 12, 10, 6 and 2
     /// lanes) gives, bit for bit, what `affine` gives on the channel alone, which is what the
     /// plain per-channel loop gives on every input (ordinary, tiny, huge, subnormal, zero and
-    /// infinite ends; ±0 and NaN weights), and with finite ends and weights what the first
-    /// single-channel loop gave.
+    /// infinite ends; ±0 and NaN weights).
     #[test]
     fn affine_layer_is_affine_per_row_and_channel_bit_for_bit() {
         let pool = samples();
@@ -592,12 +612,6 @@ mod tests {
                     if c == 0 {
                         assert_eq!(bits(l1[j][0]), bits(one), "1: row {j}");
                     }
-                    let finite = wj.iter().all(|v| v.is_finite())
-                        && xs[c].iter().all(|i| i.lo.is_finite() && i.hi.is_finite());
-                    let r = affine_reference(wj, &xs[c], bc);
-                    if finite && r.lo.is_finite() && r.hi.is_finite() {
-                        assert_eq!(bits(one), bits(r), "row {j} channel {c}: {one:?} vs {r:?}");
-                    }
                 }
             }
         }
@@ -640,6 +654,28 @@ mod tests {
         let r = affine(&[0.75; 1000], &[Iv::pt(5e-324); 1000], 0.0);
         let sum = exact(0.75) * exact(5e-324) * Rational::from(1000);
         assert!(exact(r.lo) <= sum && sum <= exact(r.hi), "{r:?}");
+        // Every sum rounding down by almost half an ulp: each term is 1 plus just under half
+        // an ulp of its chain's next sum (the even and the odd terms are two chains). The
+        // error is then ≈ n²u/5, a tenth of the bound: a bound a sixteenth as large fails.
+        for n in [1000, 4000] {
+            let mut chains = [0.0_f64; 2];
+            let terms: Vec<f64> = (0..n)
+                .map(|k| {
+                    let s = &mut chains[k % 2];
+                    let ulp = (*s + 1.0).next_up() - (*s + 1.0);
+                    let x = 1.0 + (ulp / 2.0 - f64::EPSILON).max(0.0);
+                    *s += x;
+                    x
+                })
+                .collect();
+            let x: Vec<Iv> = terms.iter().map(|t| Iv::pt(*t)).collect();
+            let r = affine(&vec![1.0; n], &x, 0.0);
+            let sum = terms.iter().fold(Rational::new(), |s, t| s + exact(*t));
+            assert!(exact(r.lo) <= sum && sum <= exact(r.hi), "{n}: {r:?}");
+            let err = (sum - exact(chains[0] + chains[1])).abs().to_f64();
+            let bound = r.hi - (chains[0] + chains[1]);
+            assert!(err > bound / 16.0, "{n}: error {err:e}, bound {bound:e}");
+        }
         // An infinite end falls back to the stepwise sum; times a zero weight it is 0.
         let r = affine(&[1.0, -2.0], &[ENTIRE, Iv::pt(1.0)], 0.0);
         assert_eq!((r.lo, r.hi), (f64::NEG_INFINITY, f64::INFINITY));
