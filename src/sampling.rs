@@ -190,7 +190,7 @@ const NEAR_STARTS: usize = 4;
 /// [`maximize`] for the attained side of a margin a proof has already bounded: the
 /// candidates are the grid's and, from each given box (the proof's closed leaves), its
 /// centre and the centre's radial projection onto each boundary circle the box meets; the
-/// best [`NEAR_STARTS`] of them, not sixteen, are refined. The leaves are finest where the
+/// best four of them (`NEAR_STARTS`), not sixteen, are refined. The leaves are finest where the
 /// bound was hardest to prove, so fewer starts find as good a point (measured on the shipped
 /// models: as good or better on every one, docs/benchmarks.md).
 pub fn maximize_near(

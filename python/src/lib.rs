@@ -3,8 +3,8 @@
 //! everything here; `clfcert/_clfcert.pyi` types it.
 //!
 //! Every long call (certify, audit, analyze, mission, building a monitor) runs with the GIL
-//! released and can be interrupted with Ctrl-C ([`run::interruptible`]). Errors are Python
-//! exceptions mapped from the typed Rust errors ([`errors`]); no Rust panic reaches Python.
+//! released and can be interrupted with Ctrl-C (`run::interruptible`). Errors are Python
+//! exceptions mapped from the typed Rust errors (the `errors` module); no Rust panic reaches Python.
 
 mod analyze;
 mod audit;

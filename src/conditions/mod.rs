@@ -6,7 +6,7 @@
 //! - [`controller`]: the learned linear law u = k·x (paper's form).
 //!
 //! All enclosures here are inari intervals; the activations come from
-//! [`crate::activation`], sin/cos from [`crate::elementary`].
+//! [`clfcert_core::activation`], sin/cos from [`clfcert_core::elementary`].
 
 pub mod cache;
 pub mod controller;

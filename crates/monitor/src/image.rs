@@ -56,7 +56,7 @@ pub struct Image {
     /// None: the monitor's default configuration was audited.
     #[serde(default)]
     pub config_sha256: Option<String>,
-    /// Ed25519 signature (hex) of [`DOMAIN`] + [`Image::body`].
+    /// Ed25519 signature (hex) of the domain tag `DOMAIN` (`"clfcert monitor image v2\n"`) + [`Image::body`].
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub signature: Option<String>,
 }
@@ -89,7 +89,7 @@ impl Image {
         }
     }
 
-    /// The text the signature covers (after [`DOMAIN`]): the image's JSON without it.
+    /// The text the signature covers (after `DOMAIN`): the image's JSON without it.
     pub fn body(&self) -> String {
         let unsigned = Image {
             signature: None,

@@ -34,7 +34,7 @@ const E_TANH: f64 = 3.9e-12;
 /// Enclosure radius of [`softplus`] on 0 ≤ x ≤ 36: truncation 0.13·(1/64)⁵/120 = 1.01e-12
 /// (|softplus⁽⁵⁾| = |logistic⁗| ≤ 0.1277); rounding ≤ γ₈·37 + 37u < 3.8e-14.
 const E_SOFTPLUS: f64 = 1.06e-12;
-/// Enclosure radius of [`sin`] and [`cos`] on |x| ≤ 4: truncation (1/128)⁵/120 = 2.43e-13,
+/// Enclosure radius of `sin` and `cos` on |x| ≤ 4: truncation (1/128)⁵/120 = 2.43e-13,
 /// rounding of coefficients and Horner ≤ 1.2e-15.
 const E_TRIG: f64 = 2.46e-13;
 

@@ -173,7 +173,7 @@ impl FastNet {
     }
 
     /// V(d, θ_k) for every θ_k, into `out`, evaluated as a batch: the activations are held
-    /// neuron-major ([neuron][candidate]) so that each neuron's row vectorises.
+    /// neuron-major (`[neuron][candidate]`) so that each neuron's row vectorises.
     pub fn batch_along_theta(&mut self, d: f64, thetas: &[f64], out: &mut [f64]) {
         let k = thetas.len();
         if k > BATCH {

@@ -1,5 +1,5 @@
 //! The path geometry the mission check and the monitor run on: rigorous pieces of a
-//! parsed path ([`pieces`]) and the funnel's plane geometry around them ([`geometry`]).
+//! parsed path ([`pieces`](mod@pieces)) and the funnel's plane geometry around them ([`geometry`]).
 
 pub mod geometry;
 pub mod pieces;

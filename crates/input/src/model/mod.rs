@@ -1,6 +1,6 @@
 //! Model files: the neural CLF and, optionally, the linear controller trained with it.
 //!
-//! Formats (`docs/formats.md`): JSON and TOML weight files in one schema ([`file`]), and
+//! Formats (`docs/formats.md`): JSON and TOML weight files in one schema (the `file` module), and
 //! ONNX ([`onnx`]). The format is chosen by extension (`.json`, `.toml`, `.onnx`), or by
 //! content when the extension says nothing. Every problem is reported as an
 //! [`InputError`] naming the file, the place in it and the problem.
