@@ -236,9 +236,12 @@ fn bad_train_arguments_are_refused_before_training() {
     let car = car.to_str().unwrap();
     let out = run(&["--vehicle", car, "--hidden", "0", "--out", "/tmp/x"]);
     assert_eq!(out.status.code(), Some(64));
+    // Regression: an --out in a missing directory exited 64 (usage), where every other
+    // command's unwritable output exits 73; it is still refused before training.
     let out = run(&["--vehicle", car, "--out", "/nonexistent/dir/x"]);
-    assert_eq!(out.status.code(), Some(64));
-    assert!(String::from_utf8_lossy(&out.stderr).contains("not a directory"));
+    assert_eq!(out.status.code(), Some(73));
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(err.contains("cannot write /nonexistent/dir/x") && err.contains("not a directory"));
     // Regression (review): a huge timeout overflowed the clock (a panic, exit 70).
     let out = run(&["--vehicle", car, "--timeout", "1e30", "--out", "/tmp/x"]);
     assert_eq!(out.status.code(), Some(64));

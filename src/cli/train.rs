@@ -152,7 +152,16 @@ pub fn run(a: Args) -> anyhow::Result<i32> {
         .map(PathBuf::from)
         .unwrap_or_else(|| PathBuf::from("."));
     if !dir.as_os_str().is_empty() && !dir.is_dir() {
-        return Err(Error::Usage(format!("--out: {} is not a directory", dir.display())).into());
+        // Before any training, with the status every command gives an output it cannot
+        // create (73).
+        return Err(Error::Write {
+            path: a.out.clone(),
+            source: std::io::Error::new(
+                std::io::ErrorKind::NotFound,
+                format!("{} is not a directory", dir.display()),
+            ),
+        }
+        .into());
     }
     let mut opts = Options {
         hidden: a.hidden.clone(),
