@@ -18,16 +18,17 @@ const KAP: f64 = 0.25;
 /// Integration substep of the true dynamics (s).
 const H: f64 = 2e-5;
 
-struct Rng(u64);
+/// The workspace's seeded stream (`clfcert_core::rng`) with the draws this test takes.
+struct Rng(clfcert_core::rng::Rng);
 impl Rng {
+    fn new(seed: u64) -> Rng {
+        Rng(clfcert_core::rng::Rng::new(seed))
+    }
     fn next(&mut self) -> u64 {
-        self.0 ^= self.0 << 13;
-        self.0 ^= self.0 >> 7;
-        self.0 ^= self.0 << 17;
-        self.0
+        self.0.next_u64()
     }
     fn f(&mut self) -> f64 {
-        (self.next() >> 11) as f64 / (1u64 << 53) as f64
+        self.0.uniform()
     }
     fn range(&mut self, a: f64, b: f64) -> f64 {
         a + (b - a) * self.f()
@@ -123,7 +124,7 @@ struct Stats {
 }
 
 fn run(sc: &Scenario, seed: u64, st: &mut Stats, mk: &dyn Fn() -> Monitor) {
-    let mut rng = Rng(seed.wrapping_mul(0x9E37_79B9_7F4A_7C15) | 1);
+    let mut rng = Rng::new(seed);
     let mut m = mk();
     let c = m.level;
     let lim = m.plant.max_steer;
