@@ -241,19 +241,21 @@ pub(crate) fn affine(w: &[f64], x: &[Iv], b: f64) -> Iv {
 /// of a step outward per operation (docs/soundness.md §10, "affine maps"). Each end is a
 /// sum of exact products, S = b + Σₖ wₖ eₖ with eₖ the end of xₖ that makes the product
 /// smallest (largest), picked by the sign of wₖ (rounding to nearest is monotone, so
-/// w·lo ≤ w·hi for w ≥ 0 after rounding too). It is summed to nearest, p̂ₖ = wₖ eₖ and
-/// ŝₖ = ŝₖ₋₁ + p̂ₖ from ŝ₀ = b. Each product errs by at most u|wₖ eₖ| + η/2 (u = 2⁻⁵³,
-/// η = 2⁻¹⁰⁷⁴: relative for normal results, absolute below) and each sum by at most
-/// u|ŝₖ₋₁ + p̂ₖ| (a sum in the subnormal range is exact), where |ŝₖ₋₁ + p̂ₖ| ≤ (1 + u)ⁿσ
-/// with σ = |b| + Σ|p̂ₖ|. With M the largest magnitude of the channel's ends over all the
-/// inputs, |eₖ| ≤ M, so Σ|wₖ eₖ| ≤ R = |b| + M·Σ|wₖ| and σ ≤ (1 + u)R + nη/2: the error
-/// is at most (1 + 10⁻⁹)(n + 1)u·R + (n/2 + 1)η for n ≤ 10⁶. R̂ = |b| + Ŵ·M computed to
-/// nearest (Ŵ the sum of the |wₖ|, non-negative terms) is at least (1 − u)ⁿ⁺¹R − η/2, so
-/// E = 2u(n + 1)·R̂ + (n + 2)η, rounded as it is computed, bounds the error; the end is
-/// ŝₙ ∓ E stepped once outward. An infinite end makes M infinite and a NaN weight Ŵ NaN;
-/// then, as with more terms or an overflow, E or an end is not finite and the
-/// operation-by-operation sum runs, whose products take 0·∞ as 0 (the set-arithmetic
-/// product).
+/// w·lo ≤ w·hi for w ≥ 0 after rounding too). It is summed to nearest, p̂ₖ = wₖ eₖ, in two
+/// chains (the even terms from b, the odd ones from 0) joined by one last addition. Each
+/// product errs by at most u|wₖ eₖ| + η/2 (u = 2⁻⁵³, η = 2⁻¹⁰⁷⁴: relative for normal
+/// results, absolute below). At most n additions round (the odd chain's first one adds to 0,
+/// which is exact, and the join is one more), each by at most u times the magnitude of its
+/// exact result, a sum of rounded partial sums of the terms, so at most (1 + u)ⁿσ with
+/// σ = |b| + Σ|p̂ₖ| (a sum in the subnormal range is exact). With M the largest magnitude of
+/// the channel's ends over all the inputs, |eₖ| ≤ M, so Σ|wₖ eₖ| ≤ R = |b| + M·Σ|wₖ| and
+/// σ ≤ (1 + u)R + nη/2: the error is at most (1 + 10⁻⁹)(n + 1)u·R + (n/2 + 1)η for
+/// n ≤ 10⁶. R̂ = |b| + Ŵ·M computed to nearest (Ŵ the sum of the |wₖ|, non-negative
+/// terms) is at least (1 − u)ⁿ⁺¹R − η/2, so E = 2u(n + 1)·R̂ + (n + 2)η, rounded as it is
+/// computed, bounds the error; the end is ŝₙ ∓ E stepped once outward. An infinite end
+/// makes M infinite and a NaN weight Ŵ NaN; then, as with more terms or an overflow, E or
+/// an end is not finite and the operation-by-operation sum runs, whose products take 0·∞
+/// as 0 (the set-arithmetic product).
 ///
 /// This is done for every row of a layer (`weight` row-major, one row per bias) on C
 /// channels of its neuron-major inputs (`x[k]` holds input k's channels), the bias on
