@@ -248,14 +248,17 @@ pub(crate) fn affine(w: &[f64], x: &[Iv], b: f64) -> Iv {
 /// which is exact, and the join is one more), each by at most u times the magnitude of its
 /// exact result, a sum of rounded partial sums of the terms, so at most (1 + u)ⁿσ with
 /// σ = |b| + Σ|p̂ₖ| (a sum in the subnormal range is exact). With M the largest magnitude of
-/// the channel's ends over all the inputs, |eₖ| ≤ M, so Σ|wₖ eₖ| ≤ R = |b| + M·Σ|wₖ| and
-/// σ ≤ (1 + u)R + nη/2: the error is at most (1 + 10⁻⁹)(n + 1)u·R + (n/2 + 1)η for
-/// n ≤ 10⁶. R̂ = |b| + Ŵ·M computed to nearest (Ŵ the sum of the |wₖ|, non-negative
+/// the channel's ends over all the inputs, |eₖ| ≤ M, so |b| + Σ|wₖ eₖ| ≤ R = |b| + M·Σ|wₖ|
+/// and σ ≤ (1 + u)R + nη/2: the error is at most (1 + 10⁻⁹)(n + 1)u·R + (n/2 + 1)η for
+/// n ≤ 10⁶ (the cross term nu(1 + u)ⁿ·nη/2 is below 10⁻⁴η). R̂ = |b| + Ŵ·M computed to nearest (Ŵ the sum of the |wₖ|, non-negative
 /// terms) is at least (1 − u)ⁿ⁺¹R − η/2, so E = 2u(n + 1)·R̂ + (n + 2)η, rounded as it is
-/// computed, bounds the error; the end is ŝₙ ∓ E stepped once outward. An infinite end
-/// makes M infinite and a NaN weight Ŵ NaN; then, as with more terms or an overflow, E or
-/// an end is not finite and the operation-by-operation sum runs, whose products take 0·∞
-/// as 0 (the set-arithmetic product).
+/// computed, bounds the error (the factor 2 absorbs the relative roundings of R̂ and E, the
+/// tail their absolute losses below the normal range); the end is ŝₙ ∓ E stepped once
+/// outward. An infinite end makes M infinite and a NaN weight Ŵ NaN; then, as with more
+/// terms or an overflow anywhere in a chain (±∞ plus a number stays ±∞, ∞ − ∞ is NaN), E or
+/// a sum ŝₙ is not finite and the operation-by-operation sum runs, whose products take 0·∞
+/// as 0 (the set-arithmetic product). The sums are tested before the outward step, which
+/// would turn +∞ into the largest finite number.
 ///
 /// This is done for every row of a layer (`weight` row-major, one row per bias) on C
 /// channels of its neuron-major inputs (`x[k]` holds input k's channels), the bias on
@@ -364,7 +367,10 @@ impl Flat {
                 lo: (s[2 * c] - e).next_down(),
                 hi: (s[2 * c + 1] + e).next_up(),
             };
-            (n <= 1_000_000 && [e, r.lo, r.hi].iter().all(|v| v.is_finite())).then_some(r)
+            let finite = [e, s[2 * c], s[2 * c + 1], r.lo, r.hi]
+                .iter()
+                .all(|v| v.is_finite());
+            (n <= 1_000_000 && finite).then_some(r)
         })
     }
 }
@@ -536,11 +542,12 @@ mod tests {
         }
         let e =
             f64::EPSILON * (n as f64 + 1.0) * (b.abs() + w_abs * m) + f64::from_bits(n as u64 + 2);
+        let (s_lo, s_hi) = (lo + lo_odd, hi + hi_odd);
         let r = Iv {
-            lo: (lo + lo_odd - e).next_down(),
-            hi: (hi + hi_odd + e).next_up(),
+            lo: (s_lo - e).next_down(),
+            hi: (s_hi + e).next_up(),
         };
-        if [e, r.lo, r.hi].iter().all(|v| v.is_finite()) {
+        if [e, s_lo, s_hi, r.lo, r.hi].iter().all(|v| v.is_finite()) {
             return r;
         }
         let mut acc = Iv::pt(b);
@@ -678,6 +685,17 @@ mod tests {
             let bound = r.hi - (chains[0] + chains[1]);
             assert!(err > bound / 16.0, "{n}: error {err:e}, bound {bound:e}");
         }
+        // Regression (review): a lane that overflows takes the stepwise sum even where the
+        // outward step would have made it finite (+∞ steps down to the largest number). Only
+        // an inverted interval reaches it (the lower lane overflows, the upper does not).
+        let big = Iv {
+            lo: 8.988465674311567e307,
+            hi: 0.0,
+        };
+        let r = affine(&[1.0, 1.0], &[big, big], 2.4075e293);
+        let stepwise = (Iv::pt(2.4075e293) + big.scale(1.0)) + big.scale(1.0);
+        let bits = |i: Iv| (i.lo.to_bits(), i.hi.to_bits());
+        assert_eq!(bits(r), bits(stepwise), "{r:?}");
         // An infinite end falls back to the stepwise sum; times a zero weight it is 0.
         let r = affine(&[1.0, -2.0], &[ENTIRE, Iv::pt(1.0)], 0.0);
         assert_eq!((r.lo, r.hi), (f64::NEG_INFINITY, f64::INFINITY));
