@@ -237,21 +237,22 @@ pub(crate) fn affine(w: &[f64], x: &[Iv], b: f64) -> Iv {
     affine_layer(&w[..w.len().min(x.len())], &[b], &x)[0][0]
 }
 
-/// b + Σₖ wₖ xₖ for numbers wₖ, b and intervals xₖ, with one error bound per end instead
-/// of a step outward per operation (docs/soundness.md §10, "affine maps"). Each end is a
-/// sum of exact products, S = b + Σₖ wₖ eₖ with eₖ the end of xₖ that makes the product
+/// b + Σₖ wₖ xₖ for numbers wₖ, b and intervals xₖ, with one error bound per end instead of
+/// a step outward per operation (docs/soundness.md §10, "affine maps"). Each end is a sum
+/// of exact products, S = b + Σₖ wₖ eₖ with eₖ the end of xₖ that makes the product
 /// smallest (largest), picked by the sign of wₖ (rounding to nearest is monotone, so
 /// w·lo ≤ w·hi for w ≥ 0 after rounding too). It is summed to nearest, p̂ₖ = wₖ eₖ, in two
 /// chains (the even terms from b, the odd ones from 0) joined by one last addition. Each
 /// product errs by at most u|wₖ eₖ| + η/2 (u = 2⁻⁵³, η = 2⁻¹⁰⁷⁴: relative for normal
-/// results, absolute below). At most n additions round (the odd chain's first one adds to 0,
-/// which is exact, and the join is one more), each by at most u times the magnitude of its
-/// exact result, a sum of rounded partial sums of the terms, so at most (1 + u)ⁿσ with
-/// σ = |b| + Σ|p̂ₖ| (a sum in the subnormal range is exact). With M the largest magnitude of
-/// the channel's ends over all the inputs, |eₖ| ≤ M, so |b| + Σ|wₖ eₖ| ≤ R = |b| + M·Σ|wₖ|
-/// and σ ≤ (1 + u)R + nη/2: the error is at most (1 + 10⁻⁹)(n + 1)u·R + (n/2 + 1)η for
-/// n ≤ 10⁶ (the cross term nu(1 + u)ⁿ·nη/2 is below 10⁻⁴η). R̂ = |b| + Ŵ·M computed to nearest (Ŵ the sum of the |wₖ|, non-negative
-/// terms) is at least (1 − u)ⁿ⁺¹R − η/2, so E = 2u(n + 1)·R̂ + (n + 2)η, rounded as it is
+/// results, absolute below). At most n additions round (the odd chain's first one adds to
+/// 0, which is exact, and the join is one more), each by at most u times the magnitude of
+/// its exact result, a sum of rounded partial sums of the terms, so at most (1 + u)ⁿσ with
+/// σ = |b| + Σ|p̂ₖ| (a sum in the subnormal range is exact). With M the largest magnitude
+/// of the channel's ends over all the inputs, |eₖ| ≤ M, so |b| + Σ|wₖ eₖ| ≤
+/// R = |b| + M·Σ|wₖ| and σ ≤ (1 + u)R + nη/2: the error is at most
+/// (1 + 10⁻⁹)(n + 1)u·R + (n/2 + 1)η for n ≤ 10⁶ (the cross term nu(1 + u)ⁿ·nη/2 is below
+/// 10⁻⁴η). R̂ = |b| + Ŵ·M computed to nearest (Ŵ the sum of the |wₖ|, non-negative terms)
+/// is at least (1 − u)ⁿ⁺¹R − η/2, so E = 2u(n + 1)·R̂ + (n + 2)η, rounded as it is
 /// computed, bounds the error (the factor 2 absorbs the relative roundings of R̂ and E, the
 /// tail their absolute losses below the normal range); the end is ŝₙ ∓ E stepped once
 /// outward. An infinite end makes M infinite and a NaN weight Ŵ NaN; then, as with more
