@@ -322,15 +322,18 @@ fn soundness_campaign_with_z3_on_residual_boxes() {
 
 use common::clfcert;
 
+/// The file of shard part k in `dir`.
+fn part_file(dir: &tempfile::TempDir, k: u32) -> String {
+    dir.path()
+        .join(format!("p{k}.json"))
+        .to_string_lossy()
+        .into_owned()
+}
+
 #[test]
 fn shards_merge_into_a_certificate_that_audits() {
     let dir = tempfile::tempdir().unwrap();
-    let part = |k: u32| {
-        dir.path()
-            .join(format!("p{k}.json"))
-            .to_string_lossy()
-            .into_owned()
-    };
+    let part = |k: u32| part_file(&dir, k);
     let m = "certificates/paper_car_2x6.json";
     let car = "certificates/paper_car.toml";
     for k in 1..=3 {
@@ -521,12 +524,7 @@ fn z3_encodes_the_robust_decrease() {
 #[test]
 fn regression_every_shard_refutes_a_condition_that_fails_in_one_part() {
     let dir = tempfile::tempdir().unwrap();
-    let part = |k: u32| {
-        dir.path()
-            .join(format!("p{k}.json"))
-            .to_string_lossy()
-            .into_owned()
-    };
+    let part = |k: u32| part_file(&dir, k);
     let (m, car) = (
         "certificates/paper_car_2x6.json",
         "certificates/paper_car.toml",
