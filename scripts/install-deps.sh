@@ -2,7 +2,7 @@
 # Installs what clfcert's build and tests need; idempotent (installs only what is missing,
 # runs apt-get update only then). Uses sudo when not root.
 #   libgmp-dev libmpfr-dev : MPFR for inari's rigorous elementary functions (checker)
-#   libz3-dev              : the z3 SMT solver the prover links against
+#   libz3-dev              : the z3 SMT solver the prover opens for residual boxes
 #   gcc, libc6-dev         : C toolchain for the -sys crates and the monitor's C example
 #   gcc-aarch64-linux-gnu, libc6-dev-arm64-cross, qemu-user :
 #                            the monitor for the car's aarch64 boards, built and tested under

@@ -14,7 +14,7 @@ use crate::conditions::decrease::DecreaseJudge;
 use crate::conditions::level::{LevelJudge, Side};
 use crate::conditions::{Setup, Ws};
 use crate::smt::encode::{Claim, query};
-use crate::smt::{Answer, solve};
+use crate::smt::{Answer, available, solve};
 use clfcert_cert::{Box2, Counterexample, Method, Shape};
 use clfcert_core::region::{BoxOps, ShapeOps};
 use rayon::prelude::*;
@@ -78,6 +78,10 @@ pub struct Z3Stats {
     /// Queries not sent because the deadline had passed (their boxes stay open).
     #[serde(default)]
     pub skipped: usize,
+    /// libz3 could not be opened ([`crate::smt::available`] says why): no query was sent
+    /// and the residual boxes stay open.
+    #[serde(default, skip_serializing_if = "std::ops::Not::not")]
+    pub unavailable: bool,
     pub seconds: f64,
 }
 
@@ -90,6 +94,7 @@ impl Z3Stats {
         self.unknown += o.unknown;
         self.closed += o.closed;
         self.skipped += o.skipped;
+        self.unavailable |= o.unavailable;
         self.seconds += o.seconds;
     }
 }
@@ -283,6 +288,13 @@ pub fn resolve_leaves<R: Residual>(
         .filter(|l| l.by == Method::Open)
         .map(|l| (l.node, l.b))
         .collect();
+    if !open.is_empty() && available().is_err() {
+        search.stopped = Some(Stop::MinWidth);
+        return Z3Stats {
+            unavailable: true,
+            ..Z3Stats::default()
+        };
+    }
     let done = AtomicUsize::new(0);
     progress.smt(0, open.len());
     let results: Vec<(u32, Graft, Option<Counterexample>, Z3Stats)> = open

@@ -50,6 +50,7 @@ fn the_checker_depends_on_no_prover_code_and_no_solver() {
             "clfcert-core",
             "z3",
             "z3-sys",
+            "libloading",
             "clarabel",
             "nalgebra",
             "plotters",
@@ -70,6 +71,7 @@ fn the_wire_format_and_the_readers_hold_no_arithmetic() {
         "inari",
         "rug",
         "z3",
+        "libloading",
     ];
     assert_none("clfcert-cert", &arithmetic);
     assert_none("clfcert-input", &arithmetic);
@@ -87,6 +89,7 @@ fn the_portable_core_links_no_solver_and_no_mpfr() {
             "gmp-mpfr-sys",
             "z3",
             "z3-sys",
+            "libloading",
         ],
     );
 }
@@ -103,6 +106,7 @@ fn the_monitor_links_no_solver_no_mpfr_and_no_checker() {
             "gmp-mpfr-sys",
             "z3",
             "z3-sys",
+            "libloading",
             "cc",
         ],
     );
@@ -134,7 +138,13 @@ fn the_report_is_written_from_the_checker_never_from_the_prover() {
     assert_none(
         "clfcert-report",
         &[
-            "clfcert", "z3", "z3-sys", "clarabel", "nalgebra", "plotters",
+            "clfcert",
+            "z3",
+            "z3-sys",
+            "libloading",
+            "clarabel",
+            "nalgebra",
+            "plotters",
         ],
     );
     let deps = tree("clfcert-report");
@@ -154,6 +164,7 @@ fn the_fuzz_harness_uses_the_readers_and_the_monitor_only() {
             "clfcert-check",
             "z3",
             "z3-sys",
+            "libloading",
             "inari",
             "gmp-mpfr-sys",
         ],
@@ -165,4 +176,12 @@ fn the_fuzz_harness_uses_the_readers_and_the_monitor_only() {
             "the fuzz harness should use {needed}"
         );
     }
+}
+
+/// The prover reaches z3 through its C API, opened at the first query (`src/smt/z3lib.rs`):
+/// no z3 binding crate links libz3 into every process.
+#[test]
+fn the_prover_opens_z3_at_run_time_and_links_no_z3_crate() {
+    assert_none("clfcert", &["z3", "z3-sys"]);
+    assert!(tree("clfcert").contains("libloading"));
 }

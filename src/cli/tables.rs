@@ -125,6 +125,13 @@ pub fn certify(r: &CertifyReport) -> String {
     let needed: Vec<&str> = r.claim.required().iter().map(|k| k.name()).collect();
     s += &format!("claim {} ({}): {}\n", r.claim, needed.join(", "), r.verdict);
     for c in &r.conditions {
+        if c.z3.unavailable {
+            let why = clfcert::smt::available().err().unwrap_or_default();
+            s += &format!(
+                "z3 ({}): not asked, its residual boxes stay open: {why}\n",
+                c.name.name()
+            );
+        }
         if c.z3.queries > 0 {
             s += &format!(
                 "z3 ({}): {} queries on residual boxes, {} closed, {} counterexamples, {} unconfirmed, {} unknown{} ({:.3} s)\n",

@@ -16,6 +16,7 @@ pub mod encode;
 pub mod relax;
 pub mod replay;
 pub mod term;
+mod z3lib;
 
 use std::fmt::Write;
 
@@ -109,35 +110,7 @@ pub enum Answer {
     Unknown(String),
 }
 
-/// Runs a query with z3 (a fresh solver on this thread's context), `timeout_ms` per query.
-pub fn solve(text: &str, timeout_ms: u32) -> Answer {
-    use z3::ast::Real;
-    let s = z3::Solver::new();
-    let mut p = z3::Params::new();
-    p.set_u32("timeout", timeout_ms);
-    s.set_params(&p);
-    s.from_string(text);
-    match s.check() {
-        z3::SatResult::Unsat => Answer::Unsat,
-        z3::SatResult::Unknown => {
-            Answer::Unknown(s.get_reason_unknown().unwrap_or_else(|| "unknown".into()))
-        }
-        z3::SatResult::Sat => {
-            let Some(model) = s.get_model() else {
-                return Answer::Unknown("no model".into());
-            };
-            let val = |name: &str| {
-                model
-                    .eval(&Real::new_const(name), true)
-                    .map_or(f64::NAN, |v| v.approx_f64())
-            };
-            Answer::Sat {
-                d: val("d"),
-                t: val("t"),
-            }
-        }
-    }
-}
+pub use z3lib::{available, solve};
 
 #[cfg(test)]
 mod tests {
@@ -170,5 +143,68 @@ mod tests {
         }
         q.assert(format!("(> {d} 0.0)"));
         assert_eq!(solve(&q.text(), 2000), Answer::Unsat);
+    }
+
+    /// A script z3 cannot parse is no verdict: with the error ignored, the assertions read
+    /// before the error (or none) would be checked alone.
+    #[test]
+    fn regression_a_query_that_does_not_parse_is_unknown() {
+        let bad =
+            "(declare-const d Real)\n(assert (< d 0.0))\n(assert (> d (oops 1.0)))\n(check-sat)\n";
+        match solve(bad, 2000) {
+            Answer::Unknown(why) => assert!(why.contains("parsing"), "{why}"),
+            a => panic!("a query that does not parse gave {a:?}"),
+        }
+        assert!(matches!(solve("(assert false", 2000), Answer::Unknown(_)));
+        assert!(matches!(
+            solve("(check-sat)\0(assert false)", 2000),
+            Answer::Unknown(_)
+        ));
+        // The context is still usable after an error.
+        let ok = "(declare-const d Real)\n(assert (< d 0.0))\n(assert (> d 0.0))\n(check-sat)\n";
+        assert_eq!(solve(ok, 2000), Answer::Unsat);
+    }
+
+    /// Queries from several threads at once, each on its own context, each answered right.
+    #[test]
+    fn threads_solve_at_once() {
+        let answers: Vec<Vec<Answer>> = std::thread::scope(|s| {
+            let hs: Vec<_> = (0..8)
+                .map(|i| {
+                    s.spawn(move || {
+                        let mut q = Query::new();
+                        let d = q.named("d");
+                        let t = q.named("t");
+                        q.assert(format!("(= (* {d} {d}) {}.0)", i + 1));
+                        q.assert(format!("(> {d} 0.0)"));
+                        q.assert(format!("(= {t} {i}.0)"));
+                        (0..5).map(|_| solve(&q.text(), 5000)).collect::<Vec<_>>()
+                    })
+                })
+                .collect();
+            hs.into_iter().map(|h| h.join().unwrap()).collect()
+        });
+        for (i, a) in answers
+            .iter()
+            .enumerate()
+            .flat_map(|(i, r)| r.iter().map(move |a| (i, a)))
+        {
+            match *a {
+                Answer::Sat { d, t } => {
+                    assert!(
+                        (d * d - (i + 1) as f64).abs() < 1e-12 && t == i as f64,
+                        "{i}: {d} {t}"
+                    );
+                }
+                ref a => panic!("{i}: {a:?}"),
+            }
+        }
+    }
+
+    #[test]
+    fn the_loaded_z3_is_4_8_or_later() {
+        let v = available().expect("libz3 opens");
+        let n: Vec<u32> = v.split('.').map(|x| x.parse().unwrap()).collect();
+        assert!(n[0] > 4 || (n[0] == 4 && n[1] >= 8), "{v}");
     }
 }
