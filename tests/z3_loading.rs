@@ -118,4 +118,7 @@ fn without_libz3_the_residual_boxes_stay_open_and_the_run_says_why() {
     let (code, out) = run(&audit, Some(&no_z3));
     assert_ne!(code, Some(0), "{out}");
     assert!(out.contains("z3 is not available"), "{out}");
+    // An empty CLFCERT_LIBZ3 is not set: the default library is opened.
+    let (code, out) = run(&audit, Some(std::path::Path::new("")));
+    assert_eq!(code, Some(0), "{out}");
 }

@@ -12,8 +12,9 @@
 //! that parsed without an error. A library that cannot be opened, a missing symbol, an
 //! older z3 or a parse error is [`Answer::Unknown`] with the reason, so the box stays open.
 //!
-//! Which library: `$CLFCERT_LIBZ3` when set (a path or a file name; nothing else is tried),
-//! else `libz3.so.4` then `libz3.so` (Debian's `libz3-4`/`libz3-dev`), `libz3.dylib` on macOS.
+//! Which library: `$CLFCERT_LIBZ3` when set and not empty (a path or a file name; nothing
+//! else is tried), else `libz3.so.4` then `libz3.so` (Debian's `libz3-4`/`libz3-dev`),
+//! `libz3.dylib` on macOS.
 
 use super::Answer;
 use libloading::Library;
@@ -95,7 +96,7 @@ const L_TRUE: c_int = 1;
 
 /// The library names tried in order.
 fn candidates() -> Vec<std::ffi::OsString> {
-    if let Some(path) = std::env::var_os("CLFCERT_LIBZ3") {
+    if let Some(path) = std::env::var_os("CLFCERT_LIBZ3").filter(|p| !p.is_empty()) {
         return vec![path];
     }
     let names: &[&str] = if cfg!(target_os = "macos") {
