@@ -62,6 +62,23 @@ pub struct Budget {
     pub max_memory: usize,
 }
 
+/// The deadline of a time budget of `seconds` from now (`None` without a budget, or for one
+/// past the clock's range); an error unless the budget is a positive number. Every command's
+/// `--timeout` and the Python functions' `timeout` go through it.
+pub fn deadline_in(seconds: Option<f64>) -> Result<Option<Instant>, String> {
+    let Some(s) = seconds else {
+        return Ok(None);
+    };
+    if !(s > 0.0 && s.is_finite()) {
+        return Err(format!(
+            "the time-out must be a positive number of seconds, not {s}"
+        ));
+    }
+    Ok(std::time::Duration::try_from_secs_f64(s)
+        .ok()
+        .and_then(|d| Instant::now().checked_add(d)))
+}
+
 /// The default memory cap of a search: 1 GiB.
 pub const DEFAULT_MAX_MEMORY: usize = 1 << 30;
 

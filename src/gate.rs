@@ -27,6 +27,7 @@ use clfcert_input::model::load_model;
 use clfcert_input::vehicle::load_vehicle;
 use serde::{Deserialize, Serialize};
 use std::path::Path;
+use std::time::Instant;
 
 #[derive(Debug, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -67,8 +68,9 @@ pub struct GateReport {
     pub unlisted: Vec<String>,
 }
 
-/// Runs the gate on `dir`; an unreadable manifest is an input error.
-pub fn gate(dir: &Path) -> Result<GateReport, InputError> {
+/// Runs the gate on `dir`, every audit within `deadline` (a model whose audit it cuts short
+/// fails); an unreadable manifest is an input error.
+pub fn gate(dir: &Path, deadline: Option<Instant>) -> Result<GateReport, InputError> {
     let mpath = dir.join("manifest.toml");
     let text = std::fs::read_to_string(&mpath)
         .map_err(|e| InputError::whole(&mpath, format!("cannot read: {e}")))?;
@@ -120,7 +122,7 @@ pub fn gate(dir: &Path) -> Result<GateReport, InputError> {
         .model
         .iter()
         .zip(&required)
-        .map(|(e, r)| check(dir, e, r))
+        .map(|(e, r)| check(dir, e, r, deadline))
         .collect();
     // Every file the manifest does not name is tried as a model, whatever its name (the
     // readers go by content when the extension says nothing): one that reads is unlisted.
@@ -146,8 +148,8 @@ pub fn gate(dir: &Path) -> Result<GateReport, InputError> {
     })
 }
 
-fn check(dir: &Path, e: &Entry, required: &Claim) -> ModelReport {
-    let t = std::time::Instant::now();
+fn check(dir: &Path, e: &Entry, required: &Claim, deadline: Option<Instant>) -> ModelReport {
+    let t = Instant::now();
     let mut problems = Vec::new();
     let mut verdict = None;
     let loaded = (
@@ -163,6 +165,7 @@ fn check(dir: &Path, e: &Entry, required: &Claim) -> ModelReport {
                 controller: model.controller,
                 path: None,
                 smt: None,
+                deadline,
             };
             let r = audit(&cert, &inputs);
             verdict = Some(r.verdict);
@@ -171,6 +174,12 @@ fn check(dir: &Path, e: &Entry, required: &Claim) -> ModelReport {
                 problems.push(format!(
                     "{}: {} leaves closed by z3 are not re-checked by the gate",
                     e.certificate, r.smt_unchecked
+                ));
+            }
+            if r.out_of_time {
+                problems.push(format!(
+                    "{}: the time budget (--timeout) ran out with {} leaves not re-checked",
+                    e.certificate, r.leaves_out_of_time
                 ));
             }
             if !r.valid && problems.is_empty() {

@@ -224,3 +224,113 @@ fn analyze_stops_at_its_deadline() {
         }
     }
 }
+
+/// `audit --timeout`: leaves the budget leaves are not re-checked, which is neither valid nor
+/// invalid (exit 2), and says so; a budget that suffices changes nothing.
+#[test]
+fn audit_timeout_leaves_the_rest_unchecked_and_exits_2() {
+    use clfcert_check::{Inputs, audit};
+    let m = common::shipped("paper_car_2x64x64.json");
+    let p = common::paper();
+    let cert = clfcert_input::certificate::load_certificate(&common::path(
+        "certificates/paper_car_2x64x64.cert.json",
+    ))
+    .unwrap();
+    let inputs = Inputs::new(&m, &p, m.controller);
+    // A deadline already past: no leaf is checked, and nothing is reported wrong.
+    let r = audit(&cert, &inputs.with_deadline(Some(Instant::now())));
+    assert!(
+        r.out_of_time && !r.valid && !r.claim_holds && !r.failed(),
+        "{r:?}"
+    );
+    assert!(r.leaves_out_of_time >= r.leaves_checked && r.leaves_checked > 0);
+    // Every cover's leaves were left; controller_bound, a closed form, was still checked.
+    let covers = r.conditions.iter().filter(|c| c.leaves > 0);
+    assert!(covers.clone().all(|c| !c.ok && c.out_of_time == c.leaves));
+    assert!(covers.count() >= 4);
+    // A budget that suffices: the audit of old.
+    let r = audit(
+        &cert,
+        &inputs.with_deadline(clfcert::bnb::deadline_in(Some(600.0)).unwrap()),
+    );
+    assert!(r.valid && r.claim_holds && !r.out_of_time && r.leaves_out_of_time == 0);
+    // The command: a 1 ms budget on a proof whose audit takes ~0.2 s.
+    let args = |t: &str| {
+        [
+            "audit",
+            "certificates/paper_car_2x64x64.cert.json",
+            "--model",
+            "certificates/paper_car_2x64x64.json",
+            "--vehicle",
+            "certificates/paper_car.toml",
+        ]
+        .iter()
+        .map(|s| s.to_string())
+        .chain([format!("--timeout={t}")])
+        .collect::<Vec<_>>()
+    };
+    let run = |t: &str| {
+        let a = args(t);
+        clfcert(&a.iter().map(String::as_str).collect::<Vec<_>>())
+    };
+    let (o, took) = run("0.001");
+    let out = String::from_utf8_lossy(&o.stdout);
+    assert_eq!(o.status.code(), Some(2), "{out}");
+    assert!(out.contains("the time budget (--timeout) ran out"), "{out}");
+    assert!(out.contains("not re-checked"), "{out}");
+    assert!(
+        took < Duration::from_secs(2),
+        "--timeout 0.001 took {took:?}"
+    );
+    let (o, _) = run("1e300");
+    assert_eq!(
+        o.status.code(),
+        Some(0),
+        "{}",
+        String::from_utf8_lossy(&o.stdout)
+    );
+    for bad in ["0", "-1", "nan", "inf"] {
+        let (o, _) = run(bad);
+        assert_eq!(o.status.code(), Some(64), "--timeout {bad}");
+        assert!(String::from_utf8_lossy(&o.stderr).contains("--timeout"));
+    }
+}
+
+/// Regression: `certify --timeout 1e300` panicked converting the budget to a `Duration`
+/// (an internal error, exit 70). A budget past the clock's range is no budget.
+#[test]
+fn regression_a_huge_timeout_is_no_budget_not_a_panic() {
+    let (o, _) = clfcert(&[
+        "certify",
+        "certificates/paper_car_2x6.json",
+        "--vehicle",
+        "certificates/paper_car.toml",
+        "--conditions",
+        "positivity",
+        "--timeout",
+        "1e300",
+        "-q",
+    ]);
+    assert_eq!(
+        o.status.code(),
+        Some(0),
+        "{}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+    assert_eq!(clfcert::bnb::deadline_in(Some(1e300)), Ok(None));
+    assert!(clfcert::bnb::deadline_in(Some(f64::NAN)).is_err());
+    assert!(clfcert::bnb::deadline_in(Some(-0.0)).is_err());
+    assert_eq!(clfcert::bnb::deadline_in(None), Ok(None));
+}
+
+/// `gate --timeout`: a model whose audit the budget cuts short fails the gate, by name.
+#[test]
+fn gate_timeout_fails_the_models_it_cuts_short() {
+    let (o, _) = clfcert(&["gate", "certificates", "--timeout", "0.000001"]);
+    let out = String::from_utf8_lossy(&o.stdout);
+    assert_eq!(o.status.code(), Some(1), "{out}");
+    assert!(out.contains("the time budget (--timeout) ran out"), "{out}");
+    assert!(out.contains("gate certificates: FAILED"), "{out}");
+    let r = clfcert::gate::gate(&common::path("certificates"), Some(Instant::now())).unwrap();
+    assert!(!r.ok && r.models.iter().all(|m| !m.ok));
+}

@@ -75,7 +75,7 @@ fn every_single_condition_deletion_is_rejected_by_audit_and_gate() {
         assert!(r.problems.iter().any(|x| x.to_string()
             == format!("claim: condition {} missing: the claim needs it", k.name())));
         let dir = gate_dir(&c.to_json(), &paper_vehicle(), Some("closed_loop"));
-        let g = gate(dir.path()).unwrap();
+        let g = gate(dir.path(), None).unwrap();
         assert!(!g.ok, "the gate passes without {}", k.name());
         assert!(
             g.models[0]
@@ -198,7 +198,7 @@ fn a_positivity_only_certificate_of_a_refuted_model_fails_the_gate() {
     assert!(String::from_utf8_lossy(&o.stdout).contains("claim positivity holds"));
     // The gate needs invariance by default: it fails and names what is missing.
     let text = std::fs::read_to_string(&c).unwrap();
-    let g = gate(gate_dir(&text, &vehicle, None).path()).unwrap();
+    let g = gate(gate_dir(&text, &vehicle, None).path(), None).unwrap();
     assert!(!g.ok);
     let problems = g.models[0].problems.join("\n");
     assert!(
@@ -212,7 +212,7 @@ fn a_positivity_only_certificate_of_a_refuted_model_fails_the_gate() {
     assert_eq!(o.status.code(), Some(1));
     // Asked for positivity only, the gate passes it.
     assert!(
-        gate(gate_dir(&text, &vehicle, Some("positivity")).path())
+        gate(gate_dir(&text, &vehicle, Some("positivity")).path(), None)
             .unwrap()
             .ok
     );
@@ -222,16 +222,26 @@ fn a_positivity_only_certificate_of_a_refuted_model_fails_the_gate() {
 fn the_manifest_names_the_claim_and_a_bad_one_is_an_input_error() {
     let text = std::fs::read_to_string(path("certificates/paper_car_2x6.cert.json")).unwrap();
     assert!(
-        gate(gate_dir(&text, &paper_vehicle(), Some("closed_loop")).path())
-            .unwrap()
-            .ok
+        gate(
+            gate_dir(&text, &paper_vehicle(), Some("closed_loop")).path(),
+            None
+        )
+        .unwrap()
+        .ok
     );
     assert!(
-        gate(gate_dir(&text, &paper_vehicle(), Some("invariance")).path())
-            .unwrap()
-            .ok
+        gate(
+            gate_dir(&text, &paper_vehicle(), Some("invariance")).path(),
+            None
+        )
+        .unwrap()
+        .ok
     );
-    let e = gate(gate_dir(&text, &paper_vehicle(), Some("everything")).path()).unwrap_err();
+    let e = gate(
+        gate_dir(&text, &paper_vehicle(), Some("everything")).path(),
+        None,
+    )
+    .unwrap_err();
     assert!(
         e.to_string().contains("require") && e.to_string().contains("everything"),
         "{e}"

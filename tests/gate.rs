@@ -17,7 +17,7 @@ fn copy_dir(from: &Path, to: &Path) {
 
 #[test]
 fn the_shipped_certificates_pass_the_gate() {
-    let r = gate(&common::path("certificates")).unwrap();
+    let r = gate(&common::path("certificates"), None).unwrap();
     assert!(r.ok, "{r:#?}");
     assert!(r.unlisted.is_empty());
     assert!(r.models.len() >= 6);
@@ -57,7 +57,7 @@ fn tampered_unlisted_and_unreadable_fail_naming_the_file() {
             std::fs::remove_file(&f).unwrap();
         }
     }
-    assert!(gate(dir.path()).unwrap().ok);
+    assert!(gate(dir.path(), None).unwrap().ok);
     // A weight changed in the last digit: the hash no longer matches.
     let m = dir.path().join("trained_2x6.json");
     let text = std::fs::read_to_string(&m).unwrap();
@@ -65,7 +65,7 @@ fn tampered_unlisted_and_unreadable_fail_naming_the_file() {
     let w = v["layers"][0]["weight"][0][0].as_f64().unwrap();
     v["layers"][0]["weight"][0][0] = serde_json::json!(w * (1.0 + 1e-12));
     std::fs::write(&m, serde_json::to_string(&v).unwrap()).unwrap();
-    let r = gate(dir.path()).unwrap();
+    let r = gate(dir.path(), None).unwrap();
     assert!(!r.ok);
     let bad: Vec<_> = r.models.iter().filter(|m| !m.ok).collect();
     assert_eq!(bad.len(), 1, "{bad:#?}");
@@ -81,7 +81,7 @@ fn tampered_unlisted_and_unreadable_fail_naming_the_file() {
         dir.path().join("trained_2x6.onnx"),
     )
     .unwrap();
-    let r = gate(dir.path()).unwrap();
+    let r = gate(dir.path(), None).unwrap();
     assert!(!r.ok);
     assert!(
         r.models
@@ -120,7 +120,7 @@ fn tampered_unlisted_and_unreadable_fail_naming_the_file() {
     assert!(cases >= 2 && xml.contains("failures=\"1\""), "{xml}");
     assert!(xml.contains("name=\"new_model.json\"") && xml.contains("not listed in manifest.toml"));
     std::fs::remove_file(dir.path().join("new_model.json")).unwrap();
-    assert!(gate(dir.path()).unwrap().ok);
+    assert!(gate(dir.path(), None).unwrap().ok);
     // Regression (review): an unlisted model is found whatever its name.
     for (name, from) in [
         ("UNCERTIFIED.ONNX", "paper_car_2x6.onnx"),
@@ -129,7 +129,7 @@ fn tampered_unlisted_and_unreadable_fail_naming_the_file() {
     ] {
         let f = dir.path().join(name);
         std::fs::copy(dir.path().join(from), &f).unwrap();
-        let r = gate(dir.path()).unwrap();
+        let r = gate(dir.path(), None).unwrap();
         assert_eq!(r.unlisted, vec![name.to_string()], "{name}");
         std::fs::remove_file(&f).unwrap();
     }
@@ -147,7 +147,7 @@ fn tampered_unlisted_and_unreadable_fail_naming_the_file() {
     );
     assert_ne!(with_export, manifest);
     std::fs::write(dir.path().join("manifest.toml"), &with_export).unwrap();
-    let r = gate(dir.path()).unwrap();
+    let r = gate(dir.path(), None).unwrap();
     assert!(!r.ok);
     assert!(
         r.models
@@ -163,7 +163,7 @@ fn tampered_unlisted_and_unreadable_fail_naming_the_file() {
         ),
     )
     .unwrap();
-    assert!(gate(dir.path()).is_err());
+    assert!(gate(dir.path(), None).is_err());
     // A broken manifest: bad input.
     std::fs::write(dir.path().join("manifest.toml"), "[[model]]\nmodel = 3\n").unwrap();
     let out = Command::new(env!("CARGO_BIN_EXE_clfcert"))

@@ -147,6 +147,7 @@ class AuditResult:
     verdict: Verdict
     problems: list[str]
     smt_unchecked: int
+    out_of_time: bool
     leaves_checked: int
     seconds: float
     report: dict[str, Any]
@@ -161,9 +162,11 @@ def audit(
     controller: Controller = None,
     with_z3: bool = False,
     z3_timeout_ms: int = 20_000,
+    timeout: Optional[float] = None,
 ) -> AuditResult:
     """Re-checks a certificate with the independent checker. A str starting with '{' is the
-    certificate's JSON, another str a path."""
+    certificate's JSON, another str a path. With `timeout` (seconds), the leaves left when it
+    runs out are not re-checked: the result is then not valid, with `out_of_time` set."""
 
 class Enclosure:
     lo: float

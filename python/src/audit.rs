@@ -7,6 +7,7 @@ use crate::model::Model;
 use crate::run::interruptible;
 use crate::source;
 use crate::vehicle::Vehicle;
+use clfcert::bnb::deadline_in;
 use clfcert::conditions::Setup;
 use clfcert::smt::replay::Z3Replay;
 use clfcert_cert::Certificate;
@@ -59,6 +60,9 @@ pub struct AuditResult {
     /// Leaves closed by z3 that were not re-checked (audit with `with_z3=True`).
     #[pyo3(get)]
     smt_unchecked: usize,
+    /// The time budget (`timeout`) ran out before every leaf was re-checked.
+    #[pyo3(get)]
+    out_of_time: bool,
     #[pyo3(get)]
     leaves_checked: usize,
     #[pyo3(get)]
@@ -75,6 +79,7 @@ impl AuditResult {
             verdict: r.verdict.as_str(),
             problems: r.all_problems().map(|p| p.to_string()).collect(),
             smt_unchecked: r.smt_unchecked,
+            out_of_time: r.out_of_time,
             leaves_checked: r.leaves_checked,
             seconds: r.seconds,
             report: serde_json::to_string(r).map_err(|e| errors::internal(e.to_string()))?,
@@ -108,7 +113,7 @@ impl AuditResult {
 
 /// Re-checks `certificate` against the model, the vehicle and (a mission) the path file.
 #[pyfunction]
-#[pyo3(signature = (certificate, model, vehicle, *, path = None, controller = None, with_z3 = false, z3_timeout_ms = 20_000))]
+#[pyo3(signature = (certificate, model, vehicle, *, path = None, controller = None, with_z3 = false, z3_timeout_ms = 20_000, timeout = None))]
 #[allow(clippy::too_many_arguments)]
 pub fn audit(
     py: Python<'_>,
@@ -119,7 +124,9 @@ pub fn audit(
     controller: Option<&Bound<'_, PyAny>>,
     with_z3: bool,
     z3_timeout_ms: u32,
+    timeout: Option<f64>,
 ) -> PyResult<AuditResult> {
+    let deadline = deadline_in(timeout).map_err(|e| errors::usage(format!("timeout: {e}")))?;
     let (_, cert) = self::certificate(certificate)?;
     let ctl = self::controller(model, controller)?;
     let loaded = path.map(path_file).transpose()?;
@@ -135,6 +142,7 @@ pub fn audit(
             controller: ctl,
             path: loaded.as_ref().map(|l| &l.path),
             smt: z3.as_ref().map(|r| r as &dyn SmtReplay),
+            deadline,
         };
         check(&cert, &inputs)
     })?;

@@ -5,7 +5,7 @@ use crate::model::Model;
 use crate::run::interruptible;
 use crate::source;
 use crate::vehicle::Vehicle;
-use clfcert::bnb::{Budget, Silent};
+use clfcert::bnb::{Budget, Silent, deadline_in};
 use clfcert::certify::{ConditionResult, Options, Outcome, certify as prove, default_claim};
 use clfcert::conditions::Setup;
 use clfcert::report::{BudgetReport, CertifyReport, RunInfo};
@@ -14,7 +14,6 @@ use clfcert_cert::{Claim, LinearController};
 use numpy::{PyArray1, PyArray2};
 use pyo3::prelude::*;
 use std::sync::OnceLock;
-use std::time::{Duration, Instant};
 
 /// The controller argument: None or `"model"` (the one stored in the model file, if any),
 /// False (no controller) or `(k1, k2)` for u = k1 d_e + k2 θ_e.
@@ -255,20 +254,14 @@ impl CertifyResult {
 
 /// The budget of a proof.
 pub fn budget(timeout: Option<f64>, max_boxes: usize, min_width: f64) -> PyResult<Budget> {
-    if let Some(t) = timeout
-        && !(t > 0.0 && t.is_finite())
-    {
-        return Err(errors::usage(
-            "timeout must be a positive number of seconds",
-        ));
-    }
+    let deadline = deadline_in(timeout).map_err(|e| errors::usage(format!("timeout: {e}")))?;
     if !(min_width > 0.0 && min_width.is_finite()) {
         return Err(errors::usage("min_width must be a positive number"));
     }
     Ok(Budget {
         max_boxes,
         min_width,
-        deadline: timeout.map(|t| Instant::now() + Duration::from_secs_f64(t)),
+        deadline,
         ..Budget::default()
     })
 }

@@ -52,6 +52,13 @@ def test_certify_writes_a_certificate_that_audits_and_the_cli_agrees(tmp_path, c
     edited["conditions"] = [c for c in edited["conditions"] if c["name"] != "decrease"]
     bad = clfcert.audit(json.dumps(edited), m6, car)
     assert not bad.valid and not bad.claim_holds and bad.problems
+    # A time budget: what it leaves is not re-checked (neither valid nor a problem).
+    short = clfcert.audit(cert, m6, car, timeout=1e-9)
+    assert short.out_of_time and not short.valid and short.problems == []
+    assert short.report["leaves_out_of_time"] > 0
+    assert clfcert.audit(cert, m6, car, timeout=600).valid
+    with pytest.raises(clfcert.UsageError, match="timeout"):
+        clfcert.audit(cert, m6, car, timeout=-1)
 
 
 def test_a_refuted_condition_carries_a_counterexample_as_numpy(m6):

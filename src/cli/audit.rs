@@ -32,11 +32,17 @@ pub struct Args {
     /// z3 time-out per query, in milliseconds.
     #[arg(long, default_value_t = 20_000)]
     pub z3_timeout: u32,
+    /// Stop re-checking after this many seconds: the leaves left are reported as not
+    /// re-checked and the audit exits 2 (z3 queries included).
+    #[arg(long, value_name = "SECONDS")]
+    pub timeout: Option<f64>,
     #[command(flatten)]
     pub view: View,
 }
 
 pub fn run(a: Args) -> anyhow::Result<i32> {
+    let deadline = clfcert::bnb::deadline_in(a.timeout)
+        .map_err(|e| clfcert::error::Error::Usage(format!("--timeout: {e}")))?;
     let cert = clfcert_input::certificate::load_certificate(&a.certificate)?;
     let model = inputs::model(&a.model)?;
     let params = inputs::params(&a.inputs)?;
@@ -57,6 +63,7 @@ pub fn run(a: Args) -> anyhow::Result<i32> {
         controller,
         path: path.as_ref(),
         smt: z3.as_ref().map(|r| r as &dyn SmtReplay),
+        deadline,
     };
     let report = audit(&cert, &inputs);
     if a.view.json {
@@ -106,6 +113,17 @@ pub fn run(a: Args) -> anyhow::Result<i32> {
             println!(
                 "  {} leaves closed by z3 were not re-checked (run audit --with-z3)",
                 report.smt_unchecked
+            );
+        }
+        if report.out_of_time {
+            println!(
+                "  the time budget (--timeout) ran out: {} leaves{} not re-checked",
+                report.leaves_out_of_time,
+                if cert.mission.is_some() && !report.mission_unchecked {
+                    " (and the mission section, if it had not begun)"
+                } else {
+                    ""
+                }
             );
         }
         if report.figures_checked > 0 {

@@ -5,7 +5,7 @@ use super::progress::Bar;
 use super::view::View;
 use super::{junit, tables};
 use clap::Args as ClapArgs;
-use clfcert::bnb::Budget;
+use clfcert::bnb::{Budget, deadline_in};
 use clfcert::certificate::write_atomic;
 use clfcert::certify::{Engine, Options, certify, default_claim};
 use clfcert::conditions::Setup;
@@ -14,7 +14,6 @@ use clfcert::report::{BudgetReport, CertifyReport, RunInfo};
 use clfcert::residual::Z3Options;
 use clfcert_cert::{Claim, Shard};
 use std::path::PathBuf;
-use std::time::{Duration, Instant};
 
 #[derive(ClapArgs)]
 pub struct Args {
@@ -103,17 +102,11 @@ pub fn run(a: Args) -> anyhow::Result<i32> {
     if !(a.min_width > 0.0 && a.min_width.is_finite()) {
         return Err(usage("--min-width must be a positive number"));
     }
-    if let Some(t) = a.timeout {
-        if !(t > 0.0 && t.is_finite()) {
-            return Err(usage("--timeout must be a positive number of seconds"));
-        }
-    }
+    let deadline = deadline_in(a.timeout).map_err(|e| usage(format!("--timeout: {e}")))?;
     let budget = Budget {
         max_boxes: a.max_boxes,
         min_width: a.min_width,
-        deadline: a
-            .timeout
-            .map(|t| Instant::now() + Duration::from_secs_f64(t)),
+        deadline,
         max_memory: a.max_memory.saturating_mul(1 << 20),
         ..Budget::default()
     };

@@ -15,12 +15,18 @@ pub struct Args {
     /// Also write the result as JUnit XML (one test case per model) for CI systems.
     #[arg(long, value_name = "FILE")]
     pub junit: Option<PathBuf>,
+    /// Fail every model whose audit is not done after this many seconds (counted from the
+    /// start, over the whole gate).
+    #[arg(long, value_name = "SECONDS")]
+    pub timeout: Option<f64>,
     #[command(flatten)]
     pub view: View,
 }
 
 pub fn run(a: Args) -> anyhow::Result<i32> {
-    let r = gate(&a.dir)?;
+    let deadline = clfcert::bnb::deadline_in(a.timeout)
+        .map_err(|e| clfcert::error::Error::Usage(format!("--timeout: {e}")))?;
+    let r = gate(&a.dir, deadline)?;
     if let Some(f) = &a.junit {
         let xml = super::junit::gate(&r, &a.dir.display().to_string());
         clfcert::certificate::write_atomic(f, xml.as_bytes())?;

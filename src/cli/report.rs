@@ -100,6 +100,7 @@ pub fn write(cert: &Certificate, r: &Request, out: &Path) -> anyhow::Result<Audi
         controller: r.controller,
         path: r.path,
         smt: Some(&z3 as &dyn SmtReplay),
+        deadline: None,
     };
     let report = audit(cert, &inputs);
     let subject = Subject {

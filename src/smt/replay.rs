@@ -10,6 +10,7 @@ use super::{Answer, solve};
 use crate::conditions::Setup;
 use clfcert_cert::{Box2, Shape};
 use clfcert_check::{SmtGoal, SmtReplay};
+use std::time::Instant;
 
 /// Re-runs stored queries with z3, each with its own time-out.
 pub struct Z3Replay {
@@ -32,8 +33,29 @@ impl Z3Replay {
     }
 }
 
+impl Z3Replay {
+    /// The time-out of the next query: the per-query one, cut to the time left.
+    fn query_timeout(&self, deadline: Option<Instant>) -> Result<u32, String> {
+        let Some(d) = deadline else {
+            return Ok(self.timeout_ms);
+        };
+        let left = d.saturating_duration_since(Instant::now()).as_millis();
+        if left == 0 {
+            return Err("the audit's time budget ran out".into());
+        }
+        Ok(left.min(u128::from(self.timeout_ms)) as u32)
+    }
+}
+
 impl SmtReplay for Z3Replay {
-    fn replay(&self, set: Shape, b: &Box2, goal: SmtGoal, stored: &str) -> Result<(), String> {
+    fn replay(
+        &self,
+        set: Shape,
+        b: &Box2,
+        goal: SmtGoal,
+        stored: &str,
+        deadline: Option<Instant>,
+    ) -> Result<(), String> {
         let claim = match goal {
             SmtGoal::Decrease { kappa } => Claim::Decrease { kappa },
             SmtGoal::Above(l) => Claim::Above(l),
@@ -44,10 +66,36 @@ impl SmtReplay for Z3Replay {
             Some(text) if text != stored => {
                 Err("the stored query is not the one the leaf's claim gives".into())
             }
-            Some(text) => match solve(&text, self.timeout_ms) {
+            Some(text) => match solve(&text, self.query_timeout(deadline)?) {
                 Answer::Unsat => Ok(()),
                 other => Err(format!("z3 now answers {other:?}, not unsat")),
             },
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use std::time::Duration;
+
+    #[test]
+    fn a_query_gets_at_most_the_time_left() {
+        let m = clfcert_input::model::load_model(
+            &std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
+                .join("certificates/paper_car_2x6.json"),
+        )
+        .unwrap();
+        let p = clfcert_input::vehicle::load_vehicle(
+            &std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("certificates/paper_car.toml"),
+        )
+        .unwrap();
+        let r = Z3Replay::new(&m, &p, None, 20_000);
+        assert_eq!(r.query_timeout(None), Ok(20_000));
+        let soon = Instant::now() + Duration::from_millis(500);
+        assert!(matches!(r.query_timeout(Some(soon)), Ok(t) if (1..=500).contains(&t)));
+        let later = Instant::now() + Duration::from_secs(3600);
+        assert_eq!(r.query_timeout(Some(later)), Ok(20_000));
+        assert!(r.query_timeout(Some(Instant::now())).is_err());
     }
 }

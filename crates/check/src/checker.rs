@@ -11,6 +11,8 @@ use clfcert_cert::{Cover, Disturbance, Leaf, LinearController, Method, Params, S
 use clfcert_input::network::Network;
 use inari::Interval;
 use rayon::prelude::*;
+use std::sync::atomic::{AtomicUsize, Ordering};
+use std::time::Instant;
 
 /// sin θ and cos θ over a θ range (the checker's own enclosures, `trig.rs`): once per
 /// box, for every curvature.
@@ -126,6 +128,10 @@ pub(crate) struct Checker<'a> {
     pub shard: Option<Shard>,
     /// The leaves' evaluations, shared between the covers.
     memo: Memo,
+    /// The audit's time budget: no leaf is checked after it (`audit --timeout`).
+    pub deadline: Option<Instant>,
+    /// The leaves of every cover left unchecked because the budget ran out.
+    out_of_time: AtomicUsize,
 }
 
 /// The result of checking one cover.
@@ -136,6 +142,8 @@ pub(crate) struct CoverCheck {
     pub unchecked: Vec<Place>,
     /// The extreme bound over the closed leaves (max, or min for an `Above` goal).
     pub extreme: Option<f64>,
+    /// Leaves not checked because the time budget ran out.
+    pub out_of_time: usize,
     pub problems: Vec<Problem>,
 }
 
@@ -144,6 +152,8 @@ enum LeafCheck {
     Fault(LeafFault),
     /// Closed by z3, not re-checked (no replay given).
     Unchecked,
+    /// Not checked: the time budget ran out first.
+    OutOfTime,
 }
 
 impl<'a> Checker<'a> {
@@ -168,7 +178,19 @@ impl<'a> Checker<'a> {
             smt,
             shard,
             memo: Memo::new(),
+            deadline: None,
+            out_of_time: AtomicUsize::new(0),
         }
+    }
+
+    /// True once the time budget has run out.
+    pub(crate) fn out_of_time(&self) -> bool {
+        self.deadline.is_some_and(|d| Instant::now() >= d)
+    }
+
+    /// How many leaves, over every cover checked so far, the budget left unchecked.
+    pub(crate) fn leaves_out_of_time(&self) -> usize {
+        self.out_of_time.load(Ordering::Relaxed)
     }
 
     /// sup D̃ (robust: + w_d |V_d| + w_θ |V_θ|) over the box x for curvature κ: the natural
@@ -419,8 +441,13 @@ impl<'a> Checker<'a> {
             return LeafCheck::Unchecked;
         };
         for (g, stored) in goals.iter().zip(&leaf.smt) {
-            if let Err(e) = replay.replay(set.shape(), &leaf.b, *g, stored) {
-                return smt(e);
+            if let Err(e) = replay.replay(set.shape(), &leaf.b, *g, stored, self.deadline) {
+                // A replay cut short by the budget is not a verdict on the leaf.
+                return if self.out_of_time() {
+                    LeafCheck::OutOfTime
+                } else {
+                    smt(e)
+                };
             }
         }
         LeafCheck::Ok
@@ -456,6 +483,7 @@ impl<'a> Checker<'a> {
             open: 0,
             unchecked: vec![],
             extreme: None,
+            out_of_time: 0,
             problems: vec![],
         };
         let at = Place::Cover {
@@ -488,6 +516,7 @@ impl<'a> Checker<'a> {
             .par_iter()
             .zip(&owners)
             .map(|(leaf, &(depth, owner))| match (leaf.by, sharded, owner) {
+                _ if self.out_of_time() => LeafCheck::OutOfTime,
                 // Left to another part: exactly an initial box that part owns.
                 (Method::Shard, Some(sh), Some(i)) if depth == sh.depth && !sh.owns(i) => {
                     LeafCheck::Ok
@@ -505,9 +534,12 @@ impl<'a> Checker<'a> {
             match res {
                 LeafCheck::Ok => {}
                 LeafCheck::Unchecked => out.unchecked.push(place()),
+                LeafCheck::OutOfTime => out.out_of_time += 1,
                 LeafCheck::Fault(f) => out.problems.push(Problem::new(place(), Fault::Leaf(f))),
             }
         }
+        self.out_of_time
+            .fetch_add(out.out_of_time, Ordering::Relaxed);
         out.leaves = cover.leaves.len();
         out.open = cover.leaves.iter().filter(|l| l.by == Method::Open).count();
         let bounds = cover

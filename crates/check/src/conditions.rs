@@ -23,6 +23,9 @@ pub struct ConditionAudit {
     pub smt_unchecked: usize,
     /// Which leaves those are.
     pub smt_unchecked_leaves: Vec<Place>,
+    /// Leaves not checked because the audit's time budget ran out (`audit --timeout`).
+    #[serde(default)]
+    pub out_of_time: usize,
     pub problems: Vec<Problem>,
     /// The time the re-check took (s).
     #[serde(default)]
@@ -44,6 +47,7 @@ impl ConditionAudit {
         self.open += c.open;
         self.smt_unchecked += c.unchecked.len();
         self.smt_unchecked_leaves.extend(c.unchecked);
+        self.out_of_time += c.out_of_time;
         self.problems.extend(c.problems);
     }
 }
@@ -62,6 +66,7 @@ pub(crate) fn condition(
         open: 0,
         smt_unchecked: 0,
         smt_unchecked_leaves: vec![],
+        out_of_time: 0,
         problems: vec![],
         seconds: 0.0,
     };
@@ -160,7 +165,7 @@ pub(crate) fn condition(
             why: "the proof's kind does not fit the condition".into(),
         }),
     }
-    a.ok = a.problems.is_empty() && a.smt_unchecked == 0;
+    a.ok = a.problems.is_empty() && a.smt_unchecked == 0 && a.out_of_time == 0;
     a
 }
 

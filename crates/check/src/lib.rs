@@ -48,6 +48,7 @@ use clfcert_input::model::Model;
 use clfcert_input::path::Path;
 use eval::ZERO;
 use serde::{Deserialize, Serialize};
+use std::time::Instant;
 
 /// The result of an audit.
 #[derive(Clone, Debug, Serialize, Deserialize)]
@@ -75,6 +76,13 @@ pub struct AuditReport {
     /// A mission certificate audited without its path file: the mission section was not
     /// re-checked.
     pub mission_unchecked: bool,
+    /// The time budget ran out (`audit --timeout`): `leaves_out_of_time` leaves, and the
+    /// mission section if it had not begun, were not re-checked. The certificate is then
+    /// neither valid nor invalid as far as this audit can tell.
+    #[serde(default)]
+    pub out_of_time: bool,
+    #[serde(default)]
+    pub leaves_out_of_time: usize,
     pub seconds: f64,
 }
 
@@ -105,6 +113,8 @@ pub struct Inputs<'a> {
     pub path: Option<&'a Path>,
     /// A re-runner of the leaves closed by z3 (without one they are not re-checked).
     pub smt: Option<&'a dyn SmtReplay>,
+    /// The time budget: no leaf is checked, and no z3 query runs, after it.
+    pub deadline: Option<Instant>,
 }
 
 impl<'a> Inputs<'a> {
@@ -120,6 +130,7 @@ impl<'a> Inputs<'a> {
             controller,
             path: None,
             smt: None,
+            deadline: None,
         }
     }
 
@@ -137,6 +148,11 @@ impl<'a> Inputs<'a> {
             smt: Some(smt),
             ..self
         }
+    }
+
+    /// With a time budget that ends at `deadline` (`None`: no budget).
+    pub fn with_deadline(self, deadline: Option<Instant>) -> Inputs<'a> {
+        Inputs { deadline, ..self }
     }
 }
 
@@ -202,7 +218,7 @@ fn claim(cert: &Certificate) -> Vec<Problem> {
 
 /// Re-verifies `cert` against its inputs (docs/certificate.md, "What audit checks").
 pub fn audit(cert: &Certificate, inputs: &Inputs) -> AuditReport {
-    let start = std::time::Instant::now();
+    let start = Instant::now();
     let mut problems = binding(cert, inputs);
     problems.extend(claim(cert));
     let worst = Verdict::worst(cert.conditions.iter().map(|c| c.verdict));
@@ -218,8 +234,10 @@ pub fn audit(cert: &Certificate, inputs: &Inputs) -> AuditReport {
     // Only check the proofs when the inputs match: otherwise they are about something else.
     let bound = problems.iter().all(|p| !p.at.is_binding());
     let mut conditions = Vec::new();
+    let (mut leaves_out_of_time, mut mission_out_of_time) = (0, false);
     if bound {
-        let ch = Checker::new(&inputs.model.network, inputs.params, inputs.smt, cert.shard);
+        let mut ch = Checker::new(&inputs.model.network, inputs.params, inputs.smt, cert.shard);
+        ch.deadline = inputs.deadline;
         let v0 = ch.value_exact([ZERO, ZERO]);
         if !(cert.v0[0] <= v0.inf() && v0.sup() <= cert.v0[1]) {
             problems.push(Problem::new(
@@ -234,7 +252,7 @@ pub fn audit(cert: &Certificate, inputs: &Inputs) -> AuditReport {
             .conditions
             .iter()
             .map(|c| {
-                let t = std::time::Instant::now();
+                let t = Instant::now();
                 let mut a = conditions::condition(&ch, c, inputs.controller);
                 a.seconds = t.elapsed().as_secs_f64();
                 a
@@ -251,14 +269,22 @@ pub fn audit(cert: &Certificate, inputs: &Inputs) -> AuditReport {
         }
         problems.extend(figures::check(&ch, cert));
         if let (Some(m), Some(path)) = (&cert.mission, inputs.path) {
-            problems.extend(mission::check(&ch, cert, m, path));
+            // The mission section runs to its end once begun (its work is bounded by the
+            // path's pieces and the certificate's level sets).
+            mission_out_of_time = ch.out_of_time();
+            if !mission_out_of_time {
+                problems.extend(mission::check(&ch, cert, m, path));
+            }
         }
+        leaves_out_of_time = ch.leaves_out_of_time();
     }
     let mission_unchecked = cert.mission.is_some() && inputs.path.is_none();
+    let out_of_time = leaves_out_of_time > 0 || mission_out_of_time;
     let valid = bound
         && problems.is_empty()
         && conditions.iter().all(|c: &ConditionAudit| c.ok)
-        && !mission_unchecked;
+        && !mission_unchecked
+        && !out_of_time;
     let partial = cert.shard.is_some();
     AuditReport {
         claim_holds: valid && !partial && cert.verdict == Verdict::Certified,
@@ -266,6 +292,8 @@ pub fn audit(cert: &Certificate, inputs: &Inputs) -> AuditReport {
         partial,
         smt_unchecked: conditions.iter().map(|c| c.smt_unchecked).sum(),
         mission_unchecked,
+        out_of_time,
+        leaves_out_of_time,
         figures_checked: cert.figures.len(),
         valid,
         verdict: cert.verdict,

@@ -7,6 +7,7 @@
 //! Without one such leaves are counted as not re-checked, and the audit is not valid.
 
 use clfcert_cert::{Box2, Shape};
+use std::time::Instant;
 
 /// What a z3 query of a leaf must refute.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -23,6 +24,14 @@ pub enum SmtGoal {
 /// Re-runs the stored query of a leaf closed by z3.
 pub trait SmtReplay: Sync {
     /// `Ok` when `stored` is the query of `goal` on `b` ∩ `set` for the certificate's model
-    /// and parameters and the solver answers `unsat` to it again; otherwise the reason.
-    fn replay(&self, set: Shape, b: &Box2, goal: SmtGoal, stored: &str) -> Result<(), String>;
+    /// and parameters and the solver answers `unsat` to it again; otherwise the reason. The
+    /// solver must give up by `deadline` (the audit's budget), if there is one.
+    fn replay(
+        &self,
+        set: Shape,
+        b: &Box2,
+        goal: SmtGoal,
+        stored: &str,
+        deadline: Option<Instant>,
+    ) -> Result<(), String>;
 }
