@@ -14,7 +14,9 @@
 //! - **Monotonicity.** On [−1.5, 1.5] ⊂ (−π/2, π/2), sin and tan increase, so
 //!   f([a, b]) ⊆ [lo f(a), hi f(b)]; cos increases on [−1.5, 0] and decreases on [0, 1.5],
 //!   so cos([a, b]) ⊆ [min(lo cos a, lo cos b), hi cos c] with c the point of [a, b]
-//!   nearest 0. tan x = sin x / cos x, with cos x ≥ cos 1.5 > 0.07.
+//!   nearest 0 (and hi 1 when c = 0, since cos ≤ 1). tan x = sin x / cos x, with
+//!   cos x ≥ cos 1.5 > 0.07. Each end's polynomial is evaluated once (a point interval's
+//!   once in all).
 
 use crate::ival::Iv;
 use inari::Interval;
@@ -75,9 +77,10 @@ pub(crate) fn sin(z: Interval) -> Interval {
         return z.sin();
     }
     let (a, b) = (z.inf(), z.sup());
+    let sa = sin_point(a);
     Iv {
-        lo: sin_point(a).lo,
-        hi: sin_point(b).hi,
+        lo: sa.lo,
+        hi: if b == a { sa.hi } else { sin_point(b).hi },
     }
     .to_inari()
 }
@@ -88,16 +91,19 @@ pub(crate) fn cos(z: Interval) -> Interval {
         return z.cos();
     }
     let (a, b) = (z.inf(), z.sup());
-    let near0 = if a > 0.0 {
-        a
+    let ca = cos_point(a);
+    let cb = if b == a { ca } else { cos_point(b) };
+    // The maximum is at the point nearest 0: a, b, or 0 itself, where cos is 1.
+    let hi = if a > 0.0 {
+        ca.hi
     } else if b < 0.0 {
-        b
+        cb.hi
     } else {
-        0.0
+        1.0
     };
     Iv {
-        lo: cos_point(a).lo.min(cos_point(b).lo),
-        hi: cos_point(near0).hi,
+        lo: ca.lo.min(cb.lo),
+        hi,
     }
     .to_inari()
 }
