@@ -165,6 +165,26 @@ mod tests {
         assert_eq!(solve(ok, 2000), Answer::Unsat);
     }
 
+    /// z3's `unknown` is never `unsat`: a query it cannot decide in its time (x³ + y³ = z³
+    /// over the positive integers, which has no solution z3 can find or refute) comes back
+    /// unknown, within its time-out.
+    #[test]
+    fn a_query_z3_cannot_decide_in_time_is_unknown() {
+        let fermat = "(declare-const x Int)\n(declare-const y Int)\n(declare-const z Int)\n\
+                      (assert (> x 0))\n(assert (> y 0))\n(assert (> z 0))\n\
+                      (assert (= (+ (* x x x) (* y y y)) (* z z z)))\n(check-sat)\n";
+        let t = std::time::Instant::now();
+        match solve(fermat, 300) {
+            Answer::Unknown(why) => assert!(!why.is_empty()),
+            a => panic!("{a:?}"),
+        }
+        assert!(
+            t.elapsed() < std::time::Duration::from_secs(10),
+            "{:?}",
+            t.elapsed()
+        );
+    }
+
     /// Queries from several threads at once, each on its own context, each answered right.
     #[test]
     fn threads_solve_at_once() {
