@@ -407,6 +407,9 @@ pub struct CrossCheck {
     pub unknown: usize,
     /// z3 found a confirmed counterexample inside a leaf intervals closed: a bug.
     pub disagreements: Vec<String>,
+    /// libz3 could not be opened: no leaf was re-proved.
+    #[serde(default, skip_serializing_if = "std::ops::Not::not")]
+    pub unavailable: bool,
 }
 
 /// Re-proves `n` leaves closed by interval arithmetic (evenly spread in leaf order) with z3.
@@ -419,6 +422,12 @@ pub fn cross_check<R: Residual>(r: &R, search: &Search, n: usize, o: &Z3Options)
         .map(|l| l.b)
         .collect();
     let n = n.min(closed.len());
+    if n > 0 && available().is_err() {
+        return CrossCheck {
+            unavailable: true,
+            ..CrossCheck::default()
+        };
+    }
     let picks: Vec<Box2> = (0..n)
         .map(|i| closed[i * closed.len() / n.max(1)])
         .collect();

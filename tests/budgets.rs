@@ -317,6 +317,26 @@ fn regression_a_huge_timeout_is_no_budget_not_a_panic() {
         "{}",
         String::from_utf8_lossy(&o.stderr)
     );
+    // z3 reads a time-out of 0 as none: the flag refuses it.
+    for cmd in [
+        &["certify", "certificates/paper_car_2x6.json"][..],
+        &[
+            "audit",
+            "certificates/paper_car_2x6.cert.json",
+            "--model",
+            "certificates/paper_car_2x6.json",
+        ][..],
+    ] {
+        let mut args = cmd.to_vec();
+        args.extend([
+            "--vehicle",
+            "certificates/paper_car.toml",
+            "--z3-timeout",
+            "0",
+        ]);
+        let (o, _) = clfcert(&args);
+        assert_eq!(o.status.code(), Some(64), "{args:?}");
+    }
     assert_eq!(clfcert::bnb::deadline_in(Some(1e300)), Ok(None));
     assert!(clfcert::bnb::deadline_in(Some(f64::NAN)).is_err());
     assert!(clfcert::bnb::deadline_in(Some(-0.0)).is_err());

@@ -29,22 +29,35 @@ fn libz3_is_mapped_only_once_a_query_is_asked() {
     assert!(mapped("libz3"), "the query ran without libz3?");
 }
 
-/// The binary needs neither libz3 nor libstdc++ to start (glibc's loader lists what it
-/// loads under `LD_DEBUG=libs`).
+/// The binary needs neither libz3 nor libstdc++ to start, nor to audit without `--with-z3`
+/// (glibc's loader lists what it loads under `LD_DEBUG=libs`).
 #[test]
-fn the_binary_starts_without_libz3() {
-    let o = Command::new(env!("CARGO_BIN_EXE_clfcert"))
-        .arg("--version")
-        .env("LD_DEBUG", "libs")
-        .output()
-        .unwrap();
-    assert!(o.status.success());
-    let log = String::from_utf8_lossy(&o.stderr);
-    assert!(log.contains("libmpfr"), "the control: {log}");
-    assert!(
-        !log.contains("libz3") && !log.contains("libstdc++"),
-        "{log}"
-    );
+fn the_binary_starts_and_audits_without_libz3() {
+    let cert = path("certificates/paper_car_2x6.cert.json");
+    let model = path("certificates/paper_car_2x6.json");
+    let car = path("certificates/paper_car.toml");
+    let audit = [
+        "audit",
+        cert.to_str().unwrap(),
+        "--model",
+        model.to_str().unwrap(),
+        "--vehicle",
+        car.to_str().unwrap(),
+    ];
+    for args in [&["--version"][..], &audit[..]] {
+        let o = Command::new(env!("CARGO_BIN_EXE_clfcert"))
+            .args(args)
+            .env("LD_DEBUG", "libs")
+            .output()
+            .unwrap();
+        assert!(o.status.success(), "{args:?}");
+        let log = String::from_utf8_lossy(&o.stderr);
+        assert!(log.contains("libmpfr"), "the control: {log}");
+        assert!(
+            !log.contains("libz3") && !log.contains("libstdc++"),
+            "{args:?}: {log}"
+        );
+    }
 }
 
 /// The vehicle file of the paper's car with the inner radius where the 2-6-1's decrease
@@ -118,6 +131,25 @@ fn without_libz3_the_residual_boxes_stay_open_and_the_run_says_why() {
     let (code, out) = run(&audit, Some(&no_z3));
     assert_ne!(code, Some(0), "{out}");
     assert!(out.contains("z3 is not available"), "{out}");
+    // --cross-check without z3 says so instead of counting every leaf unknown.
+    let paper = path("certificates/paper_car.toml");
+    let cross = [
+        "certify",
+        model.to_str().unwrap(),
+        "--vehicle",
+        paper.to_str().unwrap(),
+        "--conditions",
+        "positivity",
+        "--cross-check",
+        "3",
+    ];
+    let (code, out) = run(&cross, Some(&no_z3));
+    assert_eq!(code, Some(0), "{out}");
+    assert!(
+        out.contains("cross-check (positivity): not run, z3 is not available"),
+        "{out}"
+    );
+    assert!(out.contains("the library CLFCERT_LIBZ3 names"), "{out}");
     // An empty CLFCERT_LIBZ3 is not set: the default library is opened.
     let (code, out) = run(&audit, Some(std::path::Path::new("")));
     assert_eq!(code, Some(0), "{out}");

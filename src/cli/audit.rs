@@ -29,8 +29,8 @@ pub struct Args {
     /// The path file of a mission certificate (its mission section is re-checked).
     #[arg(long, value_name = "FILE")]
     pub path: Option<PathBuf>,
-    /// z3 time-out per query, in milliseconds.
-    #[arg(long, default_value_t = 20_000)]
+    /// z3 time-out per query, in milliseconds (at least 1).
+    #[arg(long, default_value_t = 20_000, value_parser = clap::value_parser!(u32).range(1..))]
     pub z3_timeout: u32,
     /// Stop re-checking after this many seconds: the leaves left are reported as not
     /// re-checked and the audit exits 2 (z3 queries included).

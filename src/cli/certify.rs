@@ -59,8 +59,8 @@ pub struct Args {
     /// Intervals only: do not send the boxes left open at the minimum width to z3.
     #[arg(long)]
     pub no_z3: bool,
-    /// z3 time-out per query, in milliseconds.
-    #[arg(long, default_value_t = 5_000)]
+    /// z3 time-out per query, in milliseconds (at least 1).
+    #[arg(long, default_value_t = 5_000, value_parser = clap::value_parser!(u32).range(1..))]
     pub z3_timeout: u32,
     /// Extra split levels below the minimum width when z3 finds an unconfirmed candidate.
     #[arg(long, default_value_t = 3)]

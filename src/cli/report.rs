@@ -40,8 +40,8 @@ pub struct Args {
     /// The mission was certified for a car without the runtime monitor.
     #[arg(long)]
     pub no_monitor: bool,
-    /// z3 time-out per re-run query, in milliseconds.
-    #[arg(long, default_value_t = 20_000)]
+    /// z3 time-out per re-run query, in milliseconds (at least 1).
+    #[arg(long, default_value_t = 20_000, value_parser = clap::value_parser!(u32).range(1..))]
     pub z3_timeout: u32,
     #[command(flatten)]
     pub view: View,

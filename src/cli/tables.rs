@@ -125,11 +125,19 @@ pub fn certify(r: &CertifyReport) -> String {
     let needed: Vec<&str> = r.claim.required().iter().map(|k| k.name()).collect();
     s += &format!("claim {} ({}): {}\n", r.claim, needed.join(", "), r.verdict);
     for c in &r.conditions {
+        let why = || clfcert::smt::available().err().unwrap_or_default();
         if c.z3.unavailable {
-            let why = clfcert::smt::available().err().unwrap_or_default();
             s += &format!(
-                "z3 ({}): not asked, its residual boxes stay open: {why}\n",
-                c.name.name()
+                "z3 ({}): not asked, its residual boxes stay open: {}\n",
+                c.name.name(),
+                why()
+            );
+        }
+        if c.cross_check.as_ref().is_some_and(|x| x.unavailable) {
+            s += &format!(
+                "cross-check ({}): not run, z3 is not available: {}\n",
+                c.name.name(),
+                why()
             );
         }
         if c.z3.queries > 0 {
@@ -149,7 +157,7 @@ pub fn certify(r: &CertifyReport) -> String {
                 c.z3.seconds
             );
         }
-        if let Some(x) = &c.cross_check {
+        if let Some(x) = c.cross_check.as_ref().filter(|x| !x.unavailable) {
             s += &format!(
                 "cross-check ({}): {} interval leaves re-proved by z3: {} agree, {} z3 could not prove, {} unknown, {} DISAGREE\n",
                 c.name.name(),

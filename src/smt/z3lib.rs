@@ -109,30 +109,40 @@ fn candidates() -> Vec<std::ffi::OsString> {
     names.iter().map(Into::into).collect()
 }
 
-/// Opens and binds libz3, and checks its version.
+/// Opens and binds the first candidate that is a libz3 of 4.8 or later.
 fn open() -> Result<Api, String> {
     let mut why = vec![];
     for name in candidates() {
-        // SAFETY: libz3's initialisers are those every program linking it runs.
-        match unsafe { Library::new(&name) } {
-            Ok(lib) => {
-                let api = Api::bind(lib)?;
-                let v = version(&api);
-                if (v[0], v[1]) < OLDEST {
-                    return Err(format!(
-                        "libz3 {}.{}.{} is older than {}.{}",
-                        v[0], v[1], v[2], OLDEST.0, OLDEST.1
-                    ));
-                }
-                return Ok(api);
-            }
-            Err(e) => why.push(e.to_string()),
+        match open_one(&name) {
+            Ok(api) => return Ok(api),
+            Err(e) => why.push(e),
         }
     }
-    Err(format!(
-        "z3 is not available (set CLFCERT_LIBZ3 to libz3's path): {}",
-        why.join("; ")
-    ))
+    let hint = if std::env::var_os("CLFCERT_LIBZ3").is_some_and(|p| !p.is_empty()) {
+        "the library CLFCERT_LIBZ3 names"
+    } else {
+        "set CLFCERT_LIBZ3 to libz3's path"
+    };
+    Err(format!("z3 is not available ({hint}): {}", why.join("; ")))
+}
+
+fn open_one(name: &std::ffi::OsStr) -> Result<Api, String> {
+    // SAFETY: libz3's initialisers are those every program linking it runs.
+    let lib = unsafe { Library::new(name) }.map_err(|e| e.to_string())?;
+    let api = Api::bind(lib)?;
+    let v = version(&api);
+    if (v[0], v[1]) < OLDEST {
+        return Err(format!(
+            "{}: libz3 {}.{}.{} is older than {}.{}",
+            name.to_string_lossy(),
+            v[0],
+            v[1],
+            v[2],
+            OLDEST.0,
+            OLDEST.1
+        ));
+    }
+    Ok(api)
 }
 
 fn version(api: &Api) -> [c_uint; 4] {
@@ -213,24 +223,28 @@ thread_local! {
 
 /// Runs `f` on this thread's context, made on first use.
 fn with_context<T>(f: impl FnOnce(&Context) -> Result<T, String>) -> Result<T, String> {
-    CONTEXT.with(|slot| {
-        let mut slot = slot
-            .try_borrow_mut()
-            .map_err(|_| "z3 called re-entrantly")?;
-        if slot.is_none() {
-            *slot = Some(Context::new(api()?)?);
-        }
-        f(slot.as_ref().expect("made above"))
-    })
+    CONTEXT
+        .try_with(|slot| {
+            let mut slot = slot
+                .try_borrow_mut()
+                .map_err(|_| "z3 called re-entrantly")?;
+            if slot.is_none() {
+                *slot = Some(Context::new(api()?)?);
+            }
+            f(slot.as_ref().expect("made above"))
+        })
+        .unwrap_or_else(|_| Err("z3 called while this thread ends".into()))
 }
 
 /// Runs an SMT-LIB script with z3 (a fresh solver on this thread's context), `timeout_ms`
-/// per query. Everything but a clean `unsat` or a model is [`Answer::Unknown`].
+/// per query (at least 1 ms: z3 reads 0 as no limit). Everything but a clean `unsat` or a
+/// model is [`Answer::Unknown`].
 pub fn solve(script: &str, timeout_ms: u32) -> Answer {
     let Ok(script) = CString::new(script) else {
         return Answer::Unknown("the query contains a NUL byte".into());
     };
-    with_context(|c| Solver::new(c).run(&script, timeout_ms)).unwrap_or_else(Answer::Unknown)
+    with_context(|c| Solver::new(c)?.run(&script, timeout_ms.max(1)))
+        .unwrap_or_else(Answer::Unknown)
 }
 
 /// A solver and its parameters, released on drop.
@@ -241,15 +255,23 @@ struct Solver<'c> {
 }
 
 impl<'c> Solver<'c> {
-    fn new(c: &'c Context) -> Solver<'c> {
+    fn new(c: &'c Context) -> Result<Solver<'c>, String> {
         let (api, ctx) = (c.api, c.ctx);
-        // SAFETY: a live context; both objects are reference counted and held until drop.
+        // SAFETY: a live context; both objects are reference counted and held until drop
+        // (without its parameters, the solver is released at once).
         unsafe {
             let solver = (api.mk_solver)(ctx);
+            if solver.is_null() || c.error().is_some() {
+                return Err("z3 could not make a solver".into());
+            }
             (api.solver_inc_ref)(ctx, solver);
             let params = (api.mk_params)(ctx);
+            if params.is_null() || c.error().is_some() {
+                (api.solver_dec_ref)(ctx, solver);
+                return Err("z3 could not make a parameter set".into());
+            }
             (api.params_inc_ref)(ctx, params);
-            Solver { c, solver, params }
+            Ok(Solver { c, solver, params })
         }
     }
 
