@@ -14,7 +14,7 @@ use crate::conditions::decrease::DecreaseJudge;
 use crate::conditions::level::{LevelJudge, Side};
 use crate::conditions::{Setup, Ws};
 use crate::smt::encode::{Claim, query};
-use crate::smt::{Answer, available, solve};
+use crate::smt::{Answer, available, solve, timeout_before};
 use clfcert_cert::{Box2, Counterexample, Method, Shape};
 use clfcert_core::region::{BoxOps, ShapeOps};
 use rayon::prelude::*;
@@ -55,11 +55,7 @@ impl Z3Options {
         if self.cancel.is_set() {
             return None;
         }
-        let Some(d) = self.deadline else {
-            return Some(self.timeout_ms);
-        };
-        let left = d.saturating_duration_since(Instant::now()).as_millis();
-        (left > 0).then(|| (left.min(u128::from(self.timeout_ms)) as u32).max(1))
+        timeout_before(self.timeout_ms, self.deadline)
     }
 }
 

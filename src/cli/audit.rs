@@ -41,8 +41,7 @@ pub struct Args {
 }
 
 pub fn run(a: Args) -> anyhow::Result<i32> {
-    let deadline = clfcert::bnb::deadline_in(a.timeout)
-        .map_err(|e| clfcert::error::Error::Usage(format!("--timeout: {e}")))?;
+    let deadline = inputs::deadline(a.timeout)?;
     let cert = clfcert_input::certificate::load_certificate(&a.certificate)?;
     let model = inputs::model(&a.model)?;
     let params = inputs::params(&a.inputs)?;

@@ -5,7 +5,7 @@ use super::progress::Bar;
 use super::view::View;
 use super::{junit, tables};
 use clap::Args as ClapArgs;
-use clfcert::bnb::{Budget, deadline_in};
+use clfcert::bnb::Budget;
 use clfcert::certificate::write_atomic;
 use clfcert::certify::{Engine, Options, certify, default_claim};
 use clfcert::conditions::Setup;
@@ -102,7 +102,7 @@ pub fn run(a: Args) -> anyhow::Result<i32> {
     if !(a.min_width > 0.0 && a.min_width.is_finite()) {
         return Err(usage("--min-width must be a positive number"));
     }
-    let deadline = deadline_in(a.timeout).map_err(|e| usage(format!("--timeout: {e}")))?;
+    let deadline = inputs::deadline(a.timeout)?;
     let budget = Budget {
         max_boxes: a.max_boxes,
         min_width: a.min_width,

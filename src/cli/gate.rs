@@ -24,8 +24,7 @@ pub struct Args {
 }
 
 pub fn run(a: Args) -> anyhow::Result<i32> {
-    let deadline = clfcert::bnb::deadline_in(a.timeout)
-        .map_err(|e| clfcert::error::Error::Usage(format!("--timeout: {e}")))?;
+    let deadline = super::inputs::deadline(a.timeout)?;
     let r = gate(&a.dir, deadline)?;
     if let Some(f) = &a.junit {
         let xml = super::junit::gate(&r, &a.dir.display().to_string());

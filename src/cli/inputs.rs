@@ -7,6 +7,7 @@ use clfcert_input::error::InputError;
 use clfcert_input::model::{Model, load_model};
 use clfcert_input::vehicle::{load_vehicle, parse_range_arg};
 use std::path::{Path, PathBuf};
+use std::time::Instant;
 
 /// Flags that override single values of the vehicle file. A value is a number or `lo,hi`.
 #[derive(ClapArgs, Clone, Debug, Default)]
@@ -159,6 +160,11 @@ pub fn controller(model: &Model, o: &Overrides) -> Result<Option<LinearControlle
         }
         None => Ok(model.controller),
     }
+}
+
+/// The deadline of `--timeout SECONDS` (every command's: `clfcert::bnb::deadline_in`).
+pub fn deadline(timeout: Option<f64>) -> Result<Option<Instant>, Error> {
+    clfcert::bnb::deadline_in(timeout).map_err(|e| Error::Usage(format!("--timeout: {e}")))
 }
 
 pub fn model(path: &Path) -> Result<Model, Error> {

@@ -19,6 +19,7 @@ pub mod term;
 mod z3lib;
 
 use std::fmt::Write;
+use std::time::Instant;
 
 /// An SMT-LIB 2 script under construction (QF_NRA: polynomial real arithmetic).
 #[derive(Clone, Debug, Default)]
@@ -111,6 +112,16 @@ pub enum Answer {
 }
 
 pub use z3lib::{available, solve};
+
+/// A query's time-out: `timeout_ms`, cut to the time left before `deadline`; `None` once
+/// the deadline has passed.
+pub fn timeout_before(timeout_ms: u32, deadline: Option<Instant>) -> Option<u32> {
+    let Some(d) = deadline else {
+        return Some(timeout_ms);
+    };
+    let left = d.saturating_duration_since(Instant::now()).as_millis();
+    (left > 0).then(|| (left.min(u128::from(timeout_ms)) as u32).max(1))
+}
 
 #[cfg(test)]
 mod tests {

@@ -6,7 +6,7 @@
 //! not re-checked and the audit is not valid.
 
 use super::encode::{Claim, query};
-use super::{Answer, solve};
+use super::{Answer, solve, timeout_before};
 use crate::conditions::Setup;
 use clfcert_cert::{Box2, Shape};
 use clfcert_check::{SmtGoal, SmtReplay};
@@ -31,19 +31,11 @@ impl Z3Replay {
             timeout_ms,
         }
     }
-}
 
-impl Z3Replay {
     /// The time-out of the next query: the per-query one, cut to the time left.
     fn query_timeout(&self, deadline: Option<Instant>) -> Result<u32, String> {
-        let Some(d) = deadline else {
-            return Ok(self.timeout_ms);
-        };
-        let left = d.saturating_duration_since(Instant::now()).as_millis();
-        if left == 0 {
-            return Err("the audit's time budget ran out".into());
-        }
-        Ok(left.min(u128::from(self.timeout_ms)) as u32)
+        timeout_before(self.timeout_ms, deadline)
+            .ok_or_else(|| "the audit's time budget ran out".into())
     }
 }
 
