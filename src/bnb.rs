@@ -13,6 +13,8 @@
 //! binary64 midpoints, shared boundaries), which is what a certificate stores and the
 //! checker re-derives.
 
+#![deny(clippy::disallowed_methods)] // libm refused: clfcert_core::float (docs/determinism.md)
+
 use clfcert_cert::{Box2, Counterexample, Leaf, Method, Shard};
 use clfcert_core::region::BoxOps;
 use rayon::prelude::*;

@@ -18,6 +18,8 @@
 //! part of a sharded proof (over the whole set, so that every part refutes a condition that
 //! fails anywhere, and the parts merge) and the z3 engine.
 
+#![deny(clippy::disallowed_methods)] // libm refused: clfcert_core::float (docs/determinism.md)
+
 use crate::bnb::{Budget, Progress, Search, Stop};
 use crate::conditions::cache::JetCache;
 use crate::conditions::controller::{ControllerJudge, max_steering, worst_point};
@@ -34,6 +36,7 @@ use clfcert_cert::{Claim, ConditionKind, Counterexample, Shape, Shard};
 use clfcert_core::activation::Order;
 use clfcert_core::arith::F64;
 use clfcert_core::dynamics::{Frenet, decrease_tilde, lie_tilde};
+use clfcert_core::float;
 use clfcert_core::network::{Evaluate, Workspace};
 use clfcert_core::region::{ShapeOps, circle_point};
 use std::time::Instant;
@@ -510,7 +513,7 @@ fn roa(setup: &Setup, opts: &Options, progress: &dyn Progress) -> ConditionResul
     for i in 0..n_phi {
         let phi =
             -std::f64::consts::PI + 2.0 * std::f64::consts::PI * (i as f64 + 0.5) / n_phi as f64;
-        let v = net.value_f64([p.r_out * phi.cos(), p.r_out * phi.sin()]);
+        let v = net.value_f64([p.r_out * float::cos(phi), p.r_out * float::sin(phi)]);
         if v < vout {
             (phi_best, vout) = (phi, v);
         }
@@ -519,8 +522,8 @@ fn roa(setup: &Setup, opts: &Options, progress: &dyn Progress) -> ConditionResul
     for _ in 0..50 {
         for s in [-step, step] {
             let v = net.value_f64([
-                p.r_out * (phi_best + s).cos(),
-                p.r_out * (phi_best + s).sin(),
+                p.r_out * float::cos(phi_best + s),
+                p.r_out * float::sin(phi_best + s),
             ]);
             if v < vout {
                 (phi_best, vout) = (phi_best + s, v);
@@ -655,7 +658,7 @@ fn controller_decrease(
     let f = |w: &mut Workspace<f64>, p: [f64; 2]| {
         let j = setup.net.eval(&mut F64, p, Order::Gradient, w);
         let fx = Frenet::new(&mut F64, &p[0], &p[1]);
-        let tu = (k.k[0] * p[0] + k.k[1] * p[1]).tan();
+        let tu = float::tan(k.k[0] * p[0] + k.k[1] * p[1]);
         let mut worst = f64::NEG_INFINITY;
         for &kap in &kappas {
             for l in setup.params.wheelbase.endpoints() {

@@ -9,6 +9,8 @@
 //! are resolved in parallel and grafted back in leaf order, so the result is deterministic
 //! given z3's answers.
 
+#![deny(clippy::disallowed_methods)] // libm refused: clfcert_core::float (docs/determinism.md)
+
 use crate::bnb::{Graft, Progress, Search, Stop};
 use crate::conditions::decrease::DecreaseJudge;
 use crate::conditions::level::{LevelJudge, Side};

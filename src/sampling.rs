@@ -2,8 +2,11 @@
 //! never decides a verdict; it only proposes points that interval arithmetic then checks
 //! (a counterexample, or the attained side of a margin).
 
+#![deny(clippy::disallowed_methods)] // libm refused: clfcert_core::float (docs/determinism.md)
+
 use crate::bnb::Budget;
 use clfcert_cert::{Box2, Shape};
+use clfcert_core::float;
 use clfcert_core::network::Workspace;
 use clfcert_core::region::{BoxOps, ShapeOps};
 use clfcert_input::network::Network;
@@ -19,7 +22,7 @@ pub fn candidates(shape: &Shape, n: usize) -> Vec<[f64; 2]> {
             .map(|i| {
                 let phi = -std::f64::consts::PI
                     + 2.0 * std::f64::consts::PI * (i as f64 + 0.5) / (4 * n) as f64;
-                [r * phi.cos(), r * phi.sin()]
+                [r * float::cos(phi), r * float::sin(phi)]
             })
             .collect(),
         _ => {
@@ -48,7 +51,7 @@ pub fn candidates(shape: &Shape, n: usize) -> Vec<[f64; 2]> {
                 if r > 0.0 {
                     for i in 0..8 * n {
                         let phi = 2.0 * std::f64::consts::PI * (i as f64 + 0.25) / (8 * n) as f64;
-                        v.push(project(shape, [r * phi.cos(), r * phi.sin()]));
+                        v.push(project(shape, [r * float::cos(phi), r * float::sin(phi)]));
                     }
                 }
             }
@@ -100,32 +103,26 @@ pub fn settle(shape: &Shape, p: [f64; 2]) -> [f64; 2] {
     p
 }
 
-/// Sixteen unit directions (every 22.5°): ridges of max(…, |·|) objectives are narrow.
-const DIRECTIONS: [[f64; 2]; 16] = {
-    let mut d = [[0.0; 2]; 16];
-    let c = [
-        1.0,
-        0.9238795325112867,
-        std::f64::consts::FRAC_1_SQRT_2,
-        0.3826834323650898,
-    ];
-    let mut i = 0;
-    while i < 16 {
-        let (q, k) = (i / 4, i % 4);
-        let (x, y) = (c[k], c[3 - k]);
-        d[i] = match q {
-            0 => [x, y],
-            1 => [-y, x],
-            2 => [-x, -y],
-            _ => [y, -x],
-        };
-        i += 1;
-    }
-    d
+/// The eight unit directions at multiples of 45°. (Sixteen were tried before the pattern
+/// moves: ridges no direction follows are climbed by those.)
+const DIRECTIONS: [[f64; 2]; 8] = {
+    const S: f64 = std::f64::consts::FRAC_1_SQRT_2;
+    [
+        [1.0, 0.0],
+        [S, S],
+        [0.0, 1.0],
+        [-S, S],
+        [-1.0, 0.0],
+        [-S, -S],
+        [0.0, -1.0],
+        [S, -S],
+    ]
 };
 
-/// Pattern search from `p0` (float), staying in the shape; stops when the step is below
-/// 1e-8 of the shape's size, after 60 rounds, or once the budget has run out.
+/// Pattern search from `p0` (float), staying in the shape: each round tries the eight
+/// directions and the point moved onto the shape's circles ([`onto_circles`]), then, after a
+/// gain, the pattern move along it; stops when the step is below 1e-8 of the shape's size,
+/// after 60 rounds, or once the budget has run out.
 fn refine(
     shape: &Shape,
     f: &Objective,
@@ -141,29 +138,59 @@ fn refine(
         if step <= stop || budget.expired().is_some() {
             break;
         }
-        let mut moved = false;
-        for dir in DIRECTIONS {
-            let q = project(shape, [best[0] + step * dir[0], best[1] + step * dir[1]]);
+        let base = best;
+        let steps =
+            DIRECTIONS.map(|d| project(shape, [best[0] + step * d[0], best[1] + step * d[1]]));
+        for q in steps.into_iter().chain(onto_circles(shape, best)) {
             let fq = f(ws, q);
             if fq > val {
-                best = q;
-                val = fq;
-                moved = true;
+                (best, val) = (q, fq);
             }
         }
-        if !moved {
+        if best == base {
             step *= 0.5;
+            continue;
+        }
+        // Hooke and Jeeves's pattern move: on along the round's displacement, doubling it
+        // while that gains (the way along a ridge no pattern direction follows).
+        let mut d = [best[0] - base[0], best[1] - base[1]];
+        for _ in 0..30 {
+            let q = project(shape, [best[0] + d[0], best[1] + d[1]]);
+            let fq = f(ws, q);
+            if fq > val {
+                (best, val) = (q, fq);
+                d = [2.0 * d[0], 2.0 * d[1]];
+            } else {
+                break;
+            }
         }
     }
     (best, val)
+}
+
+/// The point moved radially onto each circle bounding the shape (none for a circle, whose
+/// points are on it): extremes often lie on them, at the end of a radial ridge that the
+/// pattern steps climb slowly.
+fn onto_circles(shape: &Shape, p: [f64; 2]) -> impl Iterator<Item = [f64; 2]> {
+    let r = float::hypot(p[0], p[1]);
+    let radii = match *shape {
+        Shape::Annulus { r_in, r_out } => [r_in, r_out],
+        Shape::Disc { r } => [r, r],
+        Shape::Circle { .. } => [0.0, 0.0],
+    };
+    let on = move |rad: f64| {
+        (rad > 0.0 && r > 0.0 && rad != r).then(|| [p[0] * rad / r, p[1] * rad / r])
+    };
+    let (a, b) = (on(radii[0]), on(radii[1]).filter(|_| radii[1] != radii[0]));
+    a.into_iter().chain(b)
 }
 
 /// A candidate start of a search: a point, and the size of the cell it stands for. Starts
 /// are kept more than twice the larger of their two sizes apart.
 type Candidate = ([f64; 2], f64);
 
-/// The point maximizing `f` (float): the 16 best candidates of an n×n grid and of the
-/// boundary circles, at least four grid steps apart, as starting points, each refined by a
+/// The point maximizing `f` (float): the best `FULL_STARTS` candidates of an n×n grid and of
+/// the boundary circles, at least four grid steps apart, as starting points, each refined by a
 /// pattern search, the best kept; finally [`settle`]d into the shape. Returns the point and
 /// its float value.
 pub fn maximize(
@@ -174,7 +201,15 @@ pub fn maximize(
     budget: &Budget,
 ) -> ([f64; 2], f64) {
     let (grid, step) = grid(shape, n);
-    search(shape, net, f, &grid, 16, step, budget)
+    search(
+        shape,
+        net,
+        f,
+        &grid,
+        &[(grid.len(), FULL_STARTS)],
+        step,
+        budget,
+    )
 }
 
 /// The [`candidates`] of an n×n grid, each standing for two grid steps, and the step.
@@ -184,15 +219,18 @@ fn grid(shape: &Shape, n: usize) -> (Vec<Candidate>, f64) {
     (pts.collect(), step)
 }
 
-/// Starts of [`maximize_near`].
+/// Starts of [`maximize`].
+const FULL_STARTS: usize = 16;
+
+/// Starts of [`maximize_near`] beyond [`maximize`]'s.
 const NEAR_STARTS: usize = 4;
 
-/// [`maximize`] for the attained side of a margin a proof has already bounded: the
-/// candidates are the grid's and, from each given box (the proof's closed leaves), its
-/// centre and the centre's radial projection onto each boundary circle the box meets; the
-/// best four of them (`NEAR_STARTS`), not sixteen, are refined. The leaves are finest where the
-/// bound was hardest to prove, so fewer starts find as good a point (measured on the shipped
-/// models: as good or better on every one, docs/benchmarks.md).
+/// [`maximize`] for the attained side of a margin a proof has already bounded: its starts,
+/// and the best `NEAR_STARTS` of the grid's candidates and, from each given box (the proof's
+/// closed leaves), its centre and the centre's radial projection onto each boundary circle
+/// the box meets. The leaves are finest where the bound was hardest to prove. With
+/// [`maximize`]'s starts among its own it never returns a worse point (`tests/margins.rs`):
+/// four starts from the leaves alone missed narrow maxima by up to 45 % on retrained models.
 pub fn maximize_near(
     shape: &Shape,
     n: usize,
@@ -203,17 +241,20 @@ pub fn maximize_near(
 ) -> ([f64; 2], f64) {
     let size = |b: &Box2| b.width(0).max(b.width(1));
     let (mut pts, step) = grid(shape, n);
+    let on_grid = pts.len();
     pts.extend(
         (boxes.iter()).flat_map(|b| near_points(shape, b).into_iter().map(move |p| (p, size(b)))),
     );
-    search(shape, net, f, &pts, NEAR_STARTS, step, budget)
+    let pools = [(on_grid, FULL_STARTS), (pts.len(), NEAR_STARTS)];
+    search(shape, net, f, &pts, &pools, step, budget)
 }
 
 /// Candidates evaluated between two looks at the budget.
 const CHUNK: usize = 1024;
 
-/// The float values of `f` at the candidates (`pts` is never empty); the best `starts` of
-/// them, apart as [`Candidate`] says, refined by [`polish`] from the initial step `step`.
+/// The float values of `f` at the candidates (`pts` is never empty); for each pool
+/// `(first, n)`, the best `n` of the first `first` candidates, apart as [`Candidate`] says,
+/// all refined by [`polish`] from the initial step `step`.
 /// Once the budget has run out, `f` at the first candidate: the search only proposes, and a
 /// proof past its budget stops at once anyway.
 fn search(
@@ -221,7 +262,7 @@ fn search(
     net: &Network,
     f: &Objective,
     pts: &[Candidate],
-    starts: usize,
+    pools: &[(usize, usize)],
     step: f64,
     budget: &Budget,
 ) -> ([f64; 2], f64) {
@@ -247,19 +288,35 @@ fn search(
     }
     // Best first, ties in candidate order.
     vals.sort_by(|a, b| b.1.total_cmp(&a.1).then(a.0.cmp(&b.0)));
+    let mut starts: Vec<[f64; 2]> = Vec::new();
+    for &(first, n) in pools {
+        for c in choose(pts, vals.iter().filter(|v| v.0 < first), n) {
+            if !starts.contains(&c) {
+                starts.push(c);
+            }
+        }
+    }
+    polish(shape, net, f, &starts, step, budget)
+}
+
+/// The best `n` candidates of `vals` (best first), apart as [`Candidate`] says.
+fn choose<'a>(
+    pts: &[Candidate],
+    vals: impl Iterator<Item = &'a (usize, f64)>,
+    n: usize,
+) -> Vec<[f64; 2]> {
     let mut chosen: Vec<Candidate> = Vec::new();
-    for &(i, _) in &vals {
-        if chosen.len() == starts {
+    for &(i, _) in vals {
+        if chosen.len() == n {
             break;
         }
         let (p, w) = pts[i];
-        let apart = |&(q, v): &Candidate| (p[0] - q[0]).hypot(p[1] - q[1]) > 2.0 * w.max(v);
+        let apart = |&(q, v): &Candidate| float::hypot(p[0] - q[0], p[1] - q[1]) > 2.0 * w.max(v);
         if chosen.iter().all(apart) {
             chosen.push(pts[i]);
         }
     }
-    let starts: Vec<[f64; 2]> = chosen.iter().map(|c| c.0).collect();
-    polish(shape, net, f, &starts, step, budget)
+    chosen.into_iter().map(|c| c.0).collect()
 }
 
 /// The candidates of [`maximize_near`] in one box: its centre (projected into the shape),
@@ -284,9 +341,9 @@ fn near_points(shape: &Shape, b: &Box2) -> Vec<[f64; 2]> {
     };
     let far = |k: usize| b.dim(k).lo.abs().max(b.dim(k).hi.abs());
     let (lo, hi, r) = (
-        near(0).hypot(near(1)),
-        far(0).hypot(far(1)),
-        c[0].hypot(c[1]),
+        float::hypot(near(0), near(1)),
+        float::hypot(far(0), far(1)),
+        float::hypot(c[0], c[1]),
     );
     let meets = |&rad: &f64| rad > 0.0 && r > 0.0 && lo <= rad && rad <= hi;
     let on = radii
@@ -328,6 +385,7 @@ pub fn polish(
 }
 
 #[cfg(test)]
+#[allow(clippy::disallowed_methods)] // libm is the reference here
 mod tests {
     use super::*;
     use crate::cancel::CancelGuard;
@@ -384,6 +442,43 @@ mod tests {
         assert!((p[0] - best[0]).hypot(p[1] - best[1]) < 1e-5, "{p:?}");
         let (_, full) = maximize(&ANNULUS, 48, &net(), &inner_ridge, &budget);
         assert!(v >= full - 1e-9, "near {v}, full search {full}");
+    }
+
+    /// Regression (trained_roa_2x6_r12's decrease witness was 60 % short of the maximum): a
+    /// ridge narrower than any pattern step, running radially at 5.7° (no pattern direction),
+    /// rising towards the inner circle. The pattern steps alone stall on it; the move onto the
+    /// circle reaches its end.
+    #[test]
+    fn regression_a_narrow_radial_ridge_is_climbed_to_the_inner_circle() {
+        let ridge = |_: &mut Workspace<f64>, p: [f64; 2]| {
+            -1e3 * (p[1] - 0.1 * p[0]).abs() - float::hypot(p[0], p[1])
+        };
+        let (p0, step) = ([0.5, 0.05], 0.8 / 48.0);
+        let mut ws = Workspace::new(&net(), 0.0);
+        let v0 = ridge(&mut ws, p0);
+        let (p, v) = refine(&ANNULUS, &ridge, &mut ws, p0, v0, step, &Budget::default());
+        let end = [0.2 / 0.1f64.hypot(1.0), 0.02 / 0.1f64.hypot(1.0)];
+        assert!((p[0] - end[0]).hypot(p[1] - end[1]) < 1e-6, "{p:?}, {v}");
+    }
+
+    /// A ridge at 20° (between the pattern directions) falling off twice as fast across it as
+    /// along it, its peak 500 initial steps away: the pattern moves follow it there within the
+    /// 60 rounds (the pattern steps alone get a tenth of the way).
+    #[test]
+    fn a_ridge_between_the_pattern_directions_is_followed_to_its_peak() {
+        let (t, peak) = (
+            [20f64.to_radians().cos(), 20f64.to_radians().sin()],
+            [0.6, 0.4],
+        );
+        let ridge = |_: &mut Workspace<f64>, p: [f64; 2]| {
+            let q = [p[0] - peak[0], p[1] - peak[1]];
+            -2.0 * (q[1] * t[0] - q[0] * t[1]).abs() - (q[0] * t[0] + q[1] * t[1]).abs()
+        };
+        let p0 = [peak[0] - 0.5 * t[0], peak[1] - 0.5 * t[1]];
+        let mut ws = Workspace::new(&net(), 0.0);
+        let v0 = ridge(&mut ws, p0);
+        let (p, v) = refine(&ANNULUS, &ridge, &mut ws, p0, v0, 1e-3, &Budget::default());
+        assert!((p[0] - peak[0]).hypot(p[1] - peak[1]) < 1e-6, "{p:?}, {v}");
     }
 
     #[test]

@@ -1,8 +1,8 @@
 //! The attained side of a certified margin. Since the intervals go first, a certified
-//! condition's worst point is searched near the proof's closed leaves with four starts
-//! (`sampling::maximize_near`), not over the grid with sixteen. Regression guard: on the
-//! shipped models that point is at least as bad for the condition as the full search's,
-//! the margins are no looser than they were.
+//! condition's worst point is searched from the full search's sixteen starts and four more
+//! from the proof's closed leaves (`sampling::maximize_near`). Regression guard (four starts
+//! from the leaves alone missed narrow maxima of the retrained models by up to 45 %): on the
+//! shipped models that point is at least as bad for the condition as the full search's.
 mod common;
 
 use clfcert::bnb::Budget;
@@ -24,8 +24,8 @@ const MODELS: [(&str, &str); 5] = [
     ("trained_roa_2x6_r12", "trained_roa_2x6_r12"),
 ];
 
-/// Both searches end in a pattern search to a step of 1e-8 of the region, so the same
-/// maximum found from different starts differs in the last bits.
+/// The near search refines the full search's starts among its own, so it is never worse but
+/// for [`sampling::settle`]'s last radial nudge into the region (a relative 1e-9 at most).
 const SLACK: f64 = 1e-9;
 
 /// D̃ at the worst curvature endpoint (float), as the prover searches it.

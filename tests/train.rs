@@ -399,3 +399,38 @@ fn an_unreached_target_extent_ends_with_status_2() {
     // The verdict is the written certificate's, whatever it is; a reach only with one.
     assert_eq!(j["reach"].is_null(), j["verdict"] != "certified", "{j}");
 }
+
+/// Regression: the shipped models were reproducible only on a CPU where glibc chose its FMA
+/// variants of `expm1`, `sin` and the like. With them switched off (as on a CPU without FMA;
+/// other platforms' libms differ likewise) the documented command wrote another network.
+/// Training now calls no libm function (`clfcert_core::float`, docs/determinism.md).
+#[test]
+fn regression_train_writes_the_shipped_model_whichever_libm_variant_glibc_picks() {
+    let dir = tempfile::tempdir().unwrap();
+    let car = common::path("certificates/paper_car.toml");
+    let out = dir.path().join("roa");
+    let o = std::process::Command::new(env!("CARGO_BIN_EXE_clfcert"))
+        .args([
+            "train",
+            "--vehicle",
+            car.to_str().unwrap(),
+            "--objective",
+            "roa",
+        ])
+        .args(["--hidden", "6", "--target-extent", "0.72", "-q"])
+        .arg("--out")
+        .arg(&out)
+        // glibc's tunable: pick the variants for a CPU without AVX2 and FMA.
+        .env("GLIBC_TUNABLES", "glibc.cpu.hwcaps=-AVX2,-FMA")
+        .output()
+        .unwrap();
+    assert_eq!(
+        o.status.code(),
+        Some(0),
+        "{}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+    let written = std::fs::read(dir.path().join("roa.json")).unwrap();
+    let shipped = std::fs::read(common::path("certificates/trained_roa_2x6.json")).unwrap();
+    assert!(written == shipped, "another libm variant, another network");
+}

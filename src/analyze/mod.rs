@@ -7,6 +7,9 @@
 //! side is attained at an actual point (re-evaluated with intervals), so the user sees how
 //! tight it is. Which side is sound is stated with each figure (`Figure::sound`).
 
+#![deny(clippy::disallowed_methods)]
+// libm refused: clfcert_core::float (docs/determinism.md)
+
 // Checks are written `!(x < y)` on purpose: a NaN must fail them.
 #![allow(clippy::neg_cmp_op_on_partial_ord)]
 

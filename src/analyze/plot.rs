@@ -2,6 +2,8 @@
 //! over the outer disc with the Lyapunov region, the β* and β_in contours, the ROA paving
 //! with its extents, and the set of the start state.
 
+#![allow(clippy::disallowed_methods)] // a drawing: its pixels need not be the same bits everywhere
+
 use super::{Analysis, Extent};
 use crate::error::Error;
 use clfcert_cert::Box2;

@@ -26,6 +26,7 @@ use crate::{bnb, sampling};
 use clfcert_cert::{Box2, ClaimProof, Disturbance, FigureCert, FigureClaim, Shape};
 use clfcert_core::activation::Order;
 use clfcert_core::arith::F64;
+use clfcert_core::float;
 use clfcert_core::network::{Evaluate, Workspace};
 use clfcert_core::region::{BoxOps, Overlap, ShapeOps, circle_point};
 use inari::Interval;
@@ -248,7 +249,7 @@ impl<'a> Analyzer<'a> {
         for i in 0..n {
             let a =
                 -std::f64::consts::PI + 2.0 * std::f64::consts::PI * (i as f64 + 0.5) / n as f64;
-            let v = self.value_f64(&mut ws, [r * a.cos(), r * a.sin()]);
+            let v = self.value_f64(&mut ws, [r * float::cos(a), r * float::sin(a)]);
             if v < best {
                 (phi, best) = (a, v);
             }
@@ -256,7 +257,7 @@ impl<'a> Analyzer<'a> {
         let mut step = std::f64::consts::PI / n as f64;
         for _ in 0..60 {
             for s in [-step, step] {
-                let v = self.value_f64(&mut ws, [r * (phi + s).cos(), r * (phi + s).sin()]);
+                let v = self.value_f64(&mut ws, [r * float::cos(phi + s), r * float::sin(phi + s)]);
                 if v < best {
                     (phi, best) = (phi + s, v);
                 }
@@ -279,7 +280,7 @@ impl<'a> Analyzer<'a> {
         let br = gallop(att, bottom.min(att).next_down(), self.tol(att), |lv| {
             self.level_proof(circle, circle.root(), Side::Above, lv)
         });
-        let w = [r * phi.cos(), r * phi.sin()];
+        let w = [r * float::cos(phi), r * float::sin(phi)];
         let (lv, s) = br.proved?;
         let value = [lv, att.max(lv)];
         self.record(
@@ -316,7 +317,7 @@ impl<'a> Analyzer<'a> {
             if cap.is_some_and(|c| j.v > c) {
                 return f64::NEG_INFINITY;
             }
-            (j.g[0] * x[1].sin() + wf[0] * j.g[0].abs()).max(0.0) / j.g[1].abs() + wf[1]
+            (j.g[0] * float::sin(x[1]) + wf[0] * j.g[0].abs()).max(0.0) / j.g[1].abs() + wf[1]
         };
         let (p, _) = self.maximize(&region, 48, &f);
         let mut ws = Ws::new(net);
@@ -474,7 +475,7 @@ impl<'a> Analyzer<'a> {
                     -r + 2.0 * r * i as f64 / n as f64,
                     -r + 2.0 * r * k as f64 / n as f64,
                 ];
-                if p[0].hypot(p[1]) > r || self.value_f64(&mut ws, p) > c_in {
+                if float::hypot(p[0], p[1]) > r || self.value_f64(&mut ws, p) > c_in {
                     continue;
                 }
                 for dim in 0..2 {
@@ -508,7 +509,7 @@ impl<'a> Analyzer<'a> {
                 for _ in 0..40 {
                     let m = 0.5 * (a + b);
                     let q = at(m);
-                    if q[0].hypot(q[1]) <= r && self.value_f64(&mut ws, q) <= c_in {
+                    if float::hypot(q[0], q[1]) <= r && self.value_f64(&mut ws, q) <= c_in {
                         a = m
                     } else {
                         b = m
@@ -733,8 +734,8 @@ impl<'a> Analyzer<'a> {
             kappas
                 .iter()
                 .map(|&k| {
-                    j.g[0] * x[1].sin()
-                        - j.g[1] * k * x[1].cos() / (1.0 - x[0] * k)
+                    j.g[0] * float::sin(x[1])
+                        - j.g[1] * k * float::cos(x[1]) / (1.0 - x[0] * k)
                         - t * j.g[1].abs()
                 })
                 .fold(f64::NEG_INFINITY, f64::max)

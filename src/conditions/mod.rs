@@ -8,6 +8,8 @@
 //! All enclosures here are inari intervals; the activations come from
 //! [`clfcert_core::activation`], sin/cos from [`clfcert_core::elementary`].
 
+#![deny(clippy::disallowed_methods)] // libm refused: clfcert_core::float (docs/determinism.md)
+
 pub mod cache;
 pub mod controller;
 pub mod decrease;

@@ -20,6 +20,7 @@
 //! trusted; the prover judges the result.
 
 use super::mlp::{Mlp, Tape};
+use clfcert_core::float;
 
 /// Weights and margins of the objective.
 #[derive(Clone, Copy, Debug)]
@@ -117,7 +118,7 @@ fn quad(p: &[[f64; 2]; 2], x: [f64; 2]) -> f64 {
 
 /// D̃(x, κ) and its partial derivatives with respect to V_d and V_θ.
 pub fn dtilde(g: [f64; 2], x: [f64; 2], kappa: f64, authority: f64) -> (f64, [f64; 2]) {
-    let (s, c) = x[1].sin_cos();
+    let (s, c) = float::sin_cos(x[1]);
     let phi = kappa * c / (1.0 - x[0] * kappa);
     let v = g[0] * s - g[1] * phi - authority * g[1].abs();
     (v, [s, -phi - authority * g[1].signum()])
@@ -133,9 +134,9 @@ pub fn closed_loop(
     inv_l: f64,
     k: [f64; 2],
 ) -> (f64, [f64; 2], [f64; 2]) {
-    let (s, c) = x[1].sin_cos();
+    let (s, c) = float::sin_cos(x[1]);
     let phi = kappa * c / (1.0 - x[0] * kappa);
-    let t = (k[0] * x[0] + k[1] * x[1]).tan();
+    let t = float::tan(k[0] * x[0] + k[1] * x[1]);
     let steer = t * inv_l - phi;
     let dk = g[1] * inv_l * (1.0 + t * t);
     (g[0] * s + g[1] * steer, [s, steer], [dk * x[0], dk * x[1]])
@@ -289,6 +290,7 @@ pub fn loss(
 }
 
 #[cfg(test)]
+#[allow(clippy::disallowed_methods)] // libm is the reference here
 mod tests {
     use super::*;
     use crate::simulate::Rng;

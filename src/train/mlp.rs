@@ -13,6 +13,7 @@
 //! W̄ += z̄ aᵀ + Σ_k ż̄_k ȧ_kᵀ, b̄ += z̄, ā = Wᵀ z̄, ǡ_k = Wᵀ ż̄_k.
 
 use crate::simulate::Rng;
+use clfcert_core::float;
 use clfcert_input::activation::Activation;
 use clfcert_input::network::{Layer, Network};
 
@@ -96,7 +97,7 @@ impl Mlp {
                     ztk[j] = row.iter().zip(tk).map(|(w, a)| w * a).sum();
                 }
                 if self.hidden(l) {
-                    let t = z.tanh();
+                    let t = float::tanh(z);
                     let s = 1.0 - t * t;
                     y[j] = t;
                     for k in 0..2 {

@@ -11,6 +11,8 @@
 //! The start is the LQR of the linearised model ([`lqr`]): V is first fitted to the
 //! quadratic xᵀPx (scaled to 1 on the outer circle), a CLF of the linearisation.
 
+#![deny(clippy::disallowed_methods)] // libm refused: clfcert_core::float (docs/determinism.md)
+
 pub mod loss;
 pub mod lqr;
 pub mod mlp;
@@ -21,6 +23,7 @@ use crate::certify::{Options as CertifyOptions, Outcome, certify};
 use crate::conditions::Setup;
 use crate::simulate::Rng;
 use clfcert_cert::{ConditionKind, LinearController, Params};
+use clfcert_core::float;
 use clfcert_core::region::BoxOps;
 use clfcert_input::network::Network;
 use loss::{Parts, Plant, Samples, Weights};
@@ -164,11 +167,11 @@ impl Adam {
 fn annulus_point(rng: &mut Rng, r0: f64, r1: f64) -> [f64; 2] {
     let r = (r0 * r0 + (r1 * r1 - r0 * r0) * rng.uniform()).sqrt();
     let a = std::f64::consts::TAU * rng.uniform();
-    [r * a.cos(), r * a.sin()]
+    [r * float::cos(a), r * float::sin(a)]
 }
 
 fn in_region(x: [f64; 2], p: &Params) -> bool {
-    let r = x[0].hypot(x[1]);
+    let r = float::hypot(x[0], x[1]);
     r >= p.r_in && r <= p.r_out
 }
 
@@ -189,7 +192,7 @@ fn plant(p: &Params, round: bool) -> Option<(Plant, lqr::Lqr)> {
     let lam_min = 0.5 * (a + c) - (0.25 * (a - c) * (a - c) + b * b).sqrt();
     let s = 1.0 / (lam_min * p.r_out * p.r_out);
     let pl = Plant {
-        authority: p.max_steer.tan() / p.wheelbase.hi,
+        authority: float::tan(p.max_steer) / p.wheelbase.hi,
         kappas: p.curvature.endpoints(),
         inv_l: p.wheelbase.endpoints().iter().map(|l| 1.0 / l).collect(),
         p: [[a * s, b * s], [b * s, c * s]],
@@ -267,7 +270,7 @@ pub fn train(p: &Params, o: &Options, report: &mut dyn FnMut(&Round)) -> Result<
     // max over A of |k·x| = r_out‖k‖ ≤ 0.999 u_max.
     let k_max = 0.999 * p.max_steer / p.r_out;
     let project = |k: &mut [f64; 2]| {
-        let n = k[0].hypot(k[1]);
+        let n = float::hypot(k[0], k[1]);
         if n > k_max {
             k[0] *= k_max / n;
             k[1] *= k_max / n;
@@ -318,7 +321,7 @@ pub fn train(p: &Params, o: &Options, report: &mut dyn FnMut(&Round)) -> Result<
                 if c.kind == ConditionKind::Roa {
                     new_inner.push(ce.state);
                     if let Some(phi) = ce.circle_angle {
-                        new_outer.push([p.r_out * phi.cos(), p.r_out * phi.sin()]);
+                        new_outer.push([p.r_out * float::cos(phi), p.r_out * float::sin(phi)]);
                     }
                 } else {
                     new_pts.push(ce.state);
@@ -328,7 +331,7 @@ pub fn train(p: &Params, o: &Options, report: &mut dyn FnMut(&Round)) -> Result<
                 added.1 += 1;
                 let x = b.center();
                 if c.kind == ConditionKind::Roa {
-                    if x[0].hypot(x[1]) <= p.r_in {
+                    if float::hypot(x[0], x[1]) <= p.r_in {
                         new_inner.push(x);
                     } else {
                         new_outer.push(x);

@@ -21,6 +21,7 @@ use crate::analyze::{Analyzer, Options as AnalyzeOptions};
 use crate::conditions::Setup;
 use crate::simulate::Rng;
 use clfcert_cert::{LinearController, Params};
+use clfcert_core::float;
 use clfcert_input::network::Network;
 use std::time::Instant;
 
@@ -51,7 +52,7 @@ pub fn fill_circle(rng: &mut Rng, rho: f64, n: usize) -> Vec<[f64; 2]> {
     (0..n)
         .map(|_| {
             let a = std::f64::consts::TAU * rng.uniform();
-            [rho * a.cos(), rho * a.sin()]
+            [rho * float::cos(a), rho * float::sin(a)]
         })
         .collect()
 }
@@ -102,6 +103,7 @@ pub fn keep_better<T>(best: &mut Option<([f64; 2], T)>, reach: [f64; 2], make: i
 }
 
 #[cfg(test)]
+#[allow(clippy::disallowed_methods)] // libm is the reference here
 mod tests {
     use super::*;
 

@@ -12,16 +12,18 @@
 
 use crate::arith::Ivl;
 use crate::elementary;
+use crate::float;
 use clfcert_input::activation::Activation;
 
-/// σ(z), σ′(z), σ″(z) in plain binary64 (libm): for simulation and sampling only, never
-/// for a proof. At a kink it returns the right derivative.
+/// σ(z), σ′(z), σ″(z) in plain binary64 ([`float`]: the same bits everywhere): for
+/// simulation, sampling and training only, never for a proof. At a kink it returns the right
+/// derivative.
 #[inline]
 pub fn eval_f64(act: Activation, z: f64) -> (f64, f64, f64) {
     match act {
         Activation::Identity => (z, 1.0, 0.0),
         Activation::Tanh => {
-            let t = z.tanh();
+            let t = float::tanh(z);
             let s = 1.0 - t * t;
             (t, s, -2.0 * t * s)
         }
@@ -40,17 +42,17 @@ pub fn eval_f64(act: Activation, z: f64) -> (f64, f64, f64) {
             }
         }
         Activation::Sigmoid => {
-            let s = 1.0 / (1.0 + (-z).exp());
+            let s = 1.0 / (1.0 + float::exp(-z));
             let d = s * (1.0 - s);
             (s, d, d * (1.0 - 2.0 * s))
         }
         Activation::Softplus => {
             let sp = if z > 30.0 {
-                z + (-z).exp()
+                z + float::exp(-z)
             } else {
-                z.exp().ln_1p()
+                float::ln_1p(float::exp(z))
             };
-            let s = 1.0 / (1.0 + (-z).exp());
+            let s = 1.0 / (1.0 + float::exp(-z));
             (sp, s, s * (1.0 - s))
         }
     }

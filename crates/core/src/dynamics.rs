@@ -16,6 +16,7 @@
 //! [w_d, w_θ] = [a, b]/v_lo.
 
 use crate::arith::Algebra;
+use crate::float;
 
 /// κ cos θ / (1 − d κ): the curvature term of θ̇ divided by v (0 when κ = 0).
 pub fn curvature_term<A: Algebra>(alg: &mut A, d: &A::S, cos_t: &A::S, kappa: f64) -> A::S {
@@ -102,14 +103,15 @@ pub fn lie_tilde<A: Algebra>(
 /// The vector field (ḋ, θ̇) at x = (d, θ) for steering u, speed v, wheelbase L, curvature κ,
 /// in plain binary64 (simulation).
 pub fn field_f64(x: [f64; 2], u: f64, v: f64, l: f64, kappa: f64) -> [f64; 2] {
-    let (s, c) = x[1].sin_cos();
+    let (s, c) = float::sin_cos(x[1]);
     [
         v * s,
-        v * u.tan() / l - v * kappa * c / (1.0 - x[0] * kappa),
+        v * float::tan(u) / l - v * kappa * c / (1.0 - x[0] * kappa),
     ]
 }
 
 #[cfg(test)]
+#[allow(clippy::disallowed_methods)] // libm is the reference here
 mod tests {
     use super::*;
     use crate::arith::F64;

@@ -4,6 +4,8 @@
 //! - [`arith`]: the [`Algebra`](arith::Algebra) the network and the dynamics are written
 //!   against, binary64 ([`arith::F64`]) and the portable outward-rounded intervals
 //!   ([`arith::Ivl`]: round to nearest, then one ulp outward; no rounding-mode changes);
+//! - [`float`]: binary64 exp, ln, tanh, sin, cos, tan and hypot with the same bits on
+//!   every platform (not rigorous; for the float searches, training and simulation);
 //! - [`elementary`]: table enclosures of tanh, the logistic function, softplus, sin, cos
 //!   and tan in that arithmetic (docs/soundness.md §2);
 //! - [`activation`], [`network`]: the activations' enclosures and the network's value,
@@ -15,10 +17,13 @@
 //! No allocation on the hot paths (evaluation takes a workspace), no platform intrinsics,
 //! no dependency beyond the wire format and the readers.
 
+#![deny(clippy::disallowed_methods)] // libm refused: clfcert_core::float (docs/determinism.md)
+
 pub mod activation;
 pub mod arith;
 pub mod dynamics;
 pub mod elementary;
+pub mod float;
 pub mod network;
 pub mod path;
 pub mod region;

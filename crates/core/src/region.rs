@@ -182,6 +182,7 @@ pub fn circle_point(r: f64, phi: f64) -> Option<Box2> {
 }
 
 #[cfg(test)]
+#[allow(clippy::disallowed_methods)] // libm is the reference here
 mod tests {
     use super::*;
 

@@ -27,7 +27,7 @@ impl Rng {
     }
     pub fn normal(&mut self) -> f64 {
         let (a, b) = (self.uniform(), self.uniform());
-        (-2.0 * a.ln()).sqrt() * (std::f64::consts::TAU * b).cos()
+        (-2.0 * crate::float::ln(a)).sqrt() * crate::float::cos(std::f64::consts::TAU * b)
     }
 }
 

@@ -23,6 +23,7 @@ use clfcert_cert::{Disturbance, FigureClaim, Shape, Sound};
 use clfcert_core::activation::Order;
 use clfcert_core::arith::F64;
 use clfcert_core::dynamics::{Frenet, decrease_tilde};
+use clfcert_core::float;
 use clfcert_core::network::Evaluate;
 use clfcert_core::region::ShapeOps;
 use serde::{Deserialize, Serialize};
@@ -138,7 +139,7 @@ impl Analyzer<'_> {
         let p = &self.setup.params;
         Disturbance {
             d: p.speed.lo,
-            theta: p.speed.lo * p.max_steer.tan() / p.wheelbase.hi,
+            theta: p.speed.lo * float::tan(p.max_steer) / p.wheelbase.hi,
         }
     }
 

@@ -17,6 +17,7 @@ pub mod ivl;
 pub use ivl::Ivl;
 
 use crate::activation::{self, ActJet, Order};
+use crate::float;
 use clfcert_input::activation::Activation;
 
 pub trait Algebra {
@@ -114,11 +115,11 @@ impl Algebra for F64 {
     }
     #[inline(always)]
     fn sin(&mut self, a: &f64) -> f64 {
-        a.sin()
+        float::sin(*a)
     }
     #[inline(always)]
     fn cos(&mut self, a: &f64) -> f64 {
-        a.cos()
+        float::cos(*a)
     }
     #[inline(always)]
     fn scale(&mut self, a: &f64, c: f64) -> f64 {

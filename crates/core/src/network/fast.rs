@@ -1,7 +1,8 @@
 //! V in plain binary64 for the controllers and the simulator: the layers flattened, two
-//! buffers allocated once, no allocation per call. Not rigorous (libm's tanh); the proofs
+//! buffers allocated once, no allocation per call. Not rigorous ([`float`]'s tanh); the proofs
 //! use [`Evaluate::eval`](super::Evaluate::eval) over intervals instead.
 
+use crate::float;
 use clfcert_input::activation::Activation;
 use clfcert_input::network::Network;
 
@@ -36,7 +37,7 @@ fn act_row(a: Activation, row: &mut [f64]) {
     match a {
         Activation::Tanh => {
             for z in row.iter_mut() {
-                *z = tanh_branchless(*z);
+                *z = float::tanh_branchless(*z);
             }
         }
         _ => {
@@ -45,108 +46,6 @@ fn act_row(a: Activation, row: &mut [f64]) {
             }
         }
     }
-}
-
-/// [`fast_tanh`] without branches: both expm1 forms are computed and one is selected;
-/// 2^k is built with integer lane operations (the 1.5·2^52 rounding trick).
-#[inline(always)]
-pub fn tanh_branchless(z: f64) -> f64 {
-    const MAGIC: f64 = 6_755_399_441_055_744.0; // 1.5 · 2^52
-    const LN2_HI: f64 = 6.931_471_803_691_238e-1;
-    const LN2_LO: f64 = 1.908_214_929_270_587_7e-10;
-    let a = z.abs().min(19.0);
-    let x = 2.0 * a;
-    // Small: the Taylor series of expm1 on [0, 1.1].
-    let xs = x.min(1.1);
-    let small = fast_expm1(xs);
-    // Large: e^x − 1 with e^x = 2^k e^r.
-    let kf = x.mul_add(std::f64::consts::LOG2_E, MAGIC) - MAGIC;
-    let r = (x - kf * LN2_HI) - kf * LN2_LO;
-    let ki = (kf + MAGIC).to_bits().wrapping_sub(MAGIC.to_bits());
-    let scale = f64::from_bits(ki.wrapping_add(1023) << 52);
-    let big = exp_poly(r) * scale - 1.0;
-    let e = if a < 0.55 { small } else { big };
-    (e / (e + 2.0)).copysign(z)
-}
-
-/// tanh from exp (`fast_exp`): 1 − 2/(e^{2|z|} + 1) with the sign of z, and z itself below
-/// 2^-28 (where tanh z = z in binary64). Relative error a few ulps (tested against libm).
-#[inline]
-pub fn fast_tanh(z: f64) -> f64 {
-    let a = z.abs();
-    if a < 3.7e-9 {
-        return z;
-    }
-    if a > 19.1 {
-        return z.signum();
-    }
-    let t = if a < 0.55 {
-        // Avoid the cancellation of 1 − 2/(e^{2a}+1) near 0: tanh a = e/(e + 2), e = e^{2a} − 1.
-        let e = fast_expm1(2.0 * a);
-        e / (e + 2.0)
-    } else {
-        1.0 - 2.0 / (fast_exp(2.0 * a) + 1.0)
-    };
-    t.copysign(z)
-}
-
-/// e^x for |x| ≤ 40: x = k ln 2 + r, |r| ≤ ln2/2, e^r by its Taylor polynomial of degree 13
-/// (remainder < 2e-17), 2^k from the exponent bits.
-#[inline]
-pub fn fast_exp(x: f64) -> f64 {
-    const LN2_HI: f64 = 6.931_471_803_691_238e-1;
-    const LN2_LO: f64 = 1.908_214_929_270_587_7e-10;
-    let k = (x * std::f64::consts::LOG2_E).round();
-    let r = (x - k * LN2_HI) - k * LN2_LO;
-    let p = exp_poly(r);
-    p * f64::from_bits(((k as i64 + 1023) as u64) << 52)
-}
-
-/// e^x − 1 for 0 ≤ x ≤ 1.1 by its Taylor polynomial (degree 18, remainder < 1e-17).
-#[inline(always)]
-fn fast_expm1(x: f64) -> f64 {
-    // 1/n! for n = 1..=18.
-    const INV: [f64; 18] = {
-        let mut t = [0.0; 18];
-        let mut f = 1.0;
-        let mut n = 1;
-        while n <= 18 {
-            f *= n as f64;
-            t[n - 1] = 1.0 / f;
-            n += 1;
-        }
-        t
-    };
-    let mut s = INV[17];
-    for c in INV[..17].iter().rev() {
-        s = s.mul_add(x, *c);
-    }
-    s * x
-}
-
-#[inline]
-fn exp_poly(r: f64) -> f64 {
-    const C: [f64; 14] = [
-        1.0,
-        1.0,
-        0.5,
-        1.0 / 6.0,
-        1.0 / 24.0,
-        1.0 / 120.0,
-        1.0 / 720.0,
-        1.0 / 5040.0,
-        1.0 / 40320.0,
-        1.0 / 362_880.0,
-        1.0 / 3_628_800.0,
-        1.0 / 39_916_800.0,
-        1.0 / 479_001_600.0,
-        1.0 / 6_227_020_800.0,
-    ];
-    let mut p = C[13];
-    for c in C[..13].iter().rev() {
-        p = p.mul_add(r, *c);
-    }
-    p
 }
 
 impl FastNet {
@@ -257,7 +156,7 @@ fn dense(l: &FLayer, src: &[f64], dst: &mut [f64]) {
 fn act(a: Activation, z: f64) -> f64 {
     match a {
         Activation::Identity => z,
-        Activation::Tanh => fast_tanh(z),
+        Activation::Tanh => float::tanh(z),
         Activation::Relu => z.max(0.0),
         Activation::LeakyRelu { alpha } => {
             if z > 0.0 {
@@ -266,12 +165,13 @@ fn act(a: Activation, z: f64) -> f64 {
                 alpha * z
             }
         }
-        Activation::Sigmoid => 1.0 / (1.0 + (-z).exp()),
-        Activation::Softplus => z.max(0.0) + (-z.abs()).exp().ln_1p(),
+        Activation::Sigmoid => 1.0 / (1.0 + float::exp(-z)),
+        Activation::Softplus => z.max(0.0) + float::ln_1p(float::exp(-z.abs())),
     }
 }
 
 #[cfg(test)]
+#[allow(clippy::disallowed_methods)] // libm is the reference here
 mod tests {
     use super::*;
     use crate::network::Evaluate;
@@ -300,12 +200,12 @@ mod tests {
         let mut worst = 0.0f64;
         let mut x = -25.0;
         while x < 25.0 {
-            let (a, b) = (tanh_branchless(x), x.tanh());
+            let (a, b) = (float::tanh_branchless(x), x.tanh());
             worst = worst.max(((a - b) / b.abs().max(1e-300)).abs());
             x += 0.000_731;
         }
         assert!(worst < 1e-15, "relative error {worst}");
-        assert_eq!(tanh_branchless(0.0), 0.0);
+        assert_eq!(float::tanh_branchless(0.0), 0.0);
         let m = clfcert_input::model::load_model(std::path::Path::new(concat!(
             env!("CARGO_MANIFEST_DIR"),
             "/../../certificates/paper_car_2x16x16.json"
@@ -318,26 +218,6 @@ mod tests {
         for (k, t) in th.iter().enumerate() {
             let b = m.network.value_f64([0.12, *t]);
             assert!((a[k] - b).abs() <= 1e-12 * (1.0 + b.abs()), "{} {b}", a[k]);
-        }
-    }
-
-    #[test]
-    fn fast_tanh_and_exp_are_accurate() {
-        let mut worst = 0.0f64;
-        let mut x = -25.0;
-        while x < 25.0 {
-            let (a, b) = (fast_tanh(x), x.tanh());
-            worst = worst.max(((a - b) / b.abs().max(1e-300)).abs());
-            x += 0.000_731;
-        }
-        for x in [1e-10, -1e-10, 3e-9, 0.549_999, 0.55, -0.55, 19.0, 20.0] {
-            let (a, b) = (fast_tanh(x), f64::tanh(x));
-            worst = worst.max(((a - b) / b.abs()).abs());
-        }
-        assert!(worst < 1e-15, "relative error {worst}");
-        for x in [-40.0, -3.3, -0.1, 0.0, 0.3, 1.0, 7.7, 40.0] {
-            let (a, b) = (fast_exp(x), x.exp());
-            assert!(((a - b) / b).abs() < 4e-16, "{x}: {a} {b}");
         }
     }
 }

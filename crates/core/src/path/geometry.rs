@@ -41,10 +41,11 @@ impl Cell {
         }
         let kp = k / (iv(1.0) - iv(wk));
         let lp = iv(p.len) * (iv(1.0) + iv(wk));
-        // The normals come from binary64 headings: each within 1e-15 of the true unit normal.
+        // The normals: enclosures of (−sin h, cos h) at the binary64 headings. The 1e-14
+        // stays as a margin for the headings themselves.
         let err = iv(p.err) + iv(1e-14 * (1.0 + w));
         let grow = (kp * lp.sqr() * iv(0.125) + err).hi;
-        let n = |h: f64| (iv(-h.sin()), iv(h.cos()));
+        let n = |h: f64| (-iv(h).sin(), iv(h).cos());
         let at =
             |q: [f64; 2], n: (Ivl, Ivl), x: f64| (iv(q[0]) + n.0 * iv(x), iv(q[1]) + n.1 * iv(x));
         let (na, nb) = (n(p.ha), n(p.hb));
