@@ -155,7 +155,7 @@ impl Adam {
     fn step(&mut self, p: &mut [f64], g: &[f64], lr: f64) {
         let (b1, b2, eps) = (0.9f64, 0.999f64, 1e-8);
         self.t += 1;
-        let (c1, c2) = (1.0 - b1.powi(self.t), 1.0 - b2.powi(self.t));
+        let (c1, c2) = (1.0 - float::powi(b1, self.t), 1.0 - float::powi(b2, self.t));
         for i in 0..p.len() {
             self.m[i] = b1 * self.m[i] + (1.0 - b1) * g[i];
             self.v[i] = b2 * self.v[i] + (1.0 - b2) * g[i] * g[i];

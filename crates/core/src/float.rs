@@ -1,5 +1,5 @@
 //! Binary64 elementary functions that give the same bits on every platform: `exp`, `ln`,
-//! `ln_1p`, `tanh`, `sin`, `cos`, `tan` and `hypot`, built from IEEE 754 `+ − × ÷`, fused
+//! `ln_1p`, `tanh`, `sin`, `cos`, `tan`, `hypot` and `powi`, built from IEEE 754 `+ − × ÷`, fused
 //! multiply-add and `sqrt` alone. IEEE 754 rounds each of those correctly, and Rust never
 //! contracts or reorders float operations, so the results depend on nothing but the inputs.
 //!
@@ -296,6 +296,24 @@ pub fn sin_cos(x: f64) -> (f64, f64) {
 pub fn tan(x: f64) -> f64 {
     let (s, c) = sin_cos(x);
     s / c
+}
+
+/// xⁿ by binary powering: the multiplications of compiler-builtins' `__powidf2`, to which
+/// `f64::powi` usually compiles, so the bits are those of `powi` here, fixed (`powi`'s own
+/// precision is unspecified: the compiler may expand it otherwise).
+pub fn powi(x: f64, n: i32) -> f64 {
+    let (mut a, mut k, mut r) = (x, n.unsigned_abs(), 1.0);
+    loop {
+        if k & 1 != 0 {
+            r *= a;
+        }
+        k >>= 1;
+        if k == 0 {
+            break;
+        }
+        a *= a;
+    }
+    if n < 0 { 1.0 / r } else { r }
 }
 
 /// √(a² + b²) without overflow or underflow in between: inf if either is infinite, else

@@ -217,6 +217,7 @@ mod avx2 {
 }
 
 #[cfg(test)]
+#[allow(clippy::disallowed_methods)] // powers of two, exact
 mod tests {
     use super::*;
     use crate::rng::Rng;

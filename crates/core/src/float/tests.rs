@@ -99,3 +99,13 @@ fn hypot_is_within_one_ulp_and_never_overflows_in_between() {
     assert_eq!(hypot(f64::NAN, f64::INFINITY), f64::INFINITY);
     assert!(hypot(f64::NAN, 1.0).is_nan());
 }
+
+#[test]
+fn powi_is_powi() {
+    for x in [0.9, 0.999, -1.5, 2.0, 1e-3, 7.25, 0.0, -0.0] {
+        for n in [-7, -1, 0, 1, 2, 3, 10, 37, 1000, 4096] {
+            let (a, b) = (powi(x, n), x.powi(n));
+            assert!(a == b || (a.is_nan() && b.is_nan()), "{x}^{n}: {a} {b}");
+        }
+    }
+}
