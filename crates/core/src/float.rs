@@ -8,9 +8,10 @@
 //! libms differ again. A float computation that calls libm can so give other bits on
 //! another machine. `train` runs thousands of float steps, and the float searches of
 //! `certify` choose its counterexamples and witnesses; one different bit changes the
-//! network it writes. Every float computation whose result is written (trained weights,
-//! witnesses, levels, sample points) uses this module; clippy's `disallowed-methods`
-//! (clippy.toml) refuses libm's functions elsewhere in those crates.
+//! network it writes. The float computations of this crate, and of the prover's modules whose
+//! results are written (trained weights, witnesses, levels, sample points), use this module:
+//! they deny clippy's `disallowed-methods`, which `clippy.toml` sets to libm's functions
+//! (docs/determinism.md lists what still calls libm).
 //!
 //! Not rigorous: each function is within a few ulps of the exact value on the range its
 //! documentation names (tested against libm in `tests`), and no bound is claimed or used.
@@ -77,7 +78,7 @@ const fn inverse_factorials<const N: usize>() -> [f64; N] {
     t
 }
 
-/// e^x − 1 for 0 ≤ x ≤ 1.1 by its Taylor polynomial of degree 18 (remainder < 1e-17).
+/// e^x − 1 for 0 ≤ x ≤ 1.1 by its Taylor polynomial of degree 18 (remainder < 6e-17).
 #[inline]
 fn expm1_small(x: f64) -> f64 {
     const INV: [f64; 19] = inverse_factorials();
@@ -109,12 +110,15 @@ pub fn tanh(z: f64) -> f64 {
     t.copysign(z)
 }
 
-/// [`tanh`] without branches (so that loops over it vectorise): both expm1 forms are computed and one is selected;
-/// 2^k is built with integer lane operations (the 1.5·2^52 rounding trick).
+/// tanh without branches (so that loops over it vectorise): both expm1 forms are computed
+/// and one is selected; 2^k is built with integer lane operations (the 1.5·2^52 rounding
+/// trick). Within a few ulps of [`tanh`] but not its bits (it differs on some points, and
+/// past |z| = 19 it stays at ±(1 − 2⁻⁵³)); NaN for NaN.
 #[inline(always)]
 pub fn tanh_branchless(z: f64) -> f64 {
     const MAGIC: f64 = 6_755_399_441_055_744.0; // 1.5 · 2^52
-    let a = z.abs().min(19.0);
+    // A select, not `min` (which would turn NaN into 19).
+    let a = if z.abs() > 19.0 { 19.0 } else { z.abs() };
     let x = 2.0 * a;
     // Small: the Taylor series of expm1 on [0, 1.1].
     let xs = x.min(1.1);
@@ -189,6 +193,9 @@ pub fn ln_1p(y: f64) -> f64 {
     if y.is_nan() || y < -1.0 {
         return f64::NAN;
     }
+    if y.abs() < f64::EPSILON * f64::EPSILON {
+        return y; // ln(1 + y) = y − y²/2 + …: y itself, subnormals included
+    }
     if y.abs() < 0.4 {
         // |s| ≤ 0.25.
         atanh2(y / (2.0 + y))
@@ -206,13 +213,19 @@ const PIO2: [f64; 4] = [
     f64::from_bits(0x397B_839A_2520_49C1),
 ];
 
-/// x = k·π/2 + r with |r| ≤ π/4 (and a little more from the rounding of k), k mod 4.
-/// Cody and Waite's reduction: r is within an ulp of the exact remainder for |x| < 1.6e6
-/// (|k| < 2^20); beyond, r loses accuracy (still the same bits everywhere).
+/// Past this |x| (|k| ≥ 2^20) the reduction below is not exact: sin, cos and tan are NaN there.
+const REDUCE_MAX: f64 = 1.6e6;
+
+/// x = k·π/2 + r with |r| ≤ π/4 (and a little more from the rounding of k), k mod 4, for
+/// |x| ≤ [`REDUCE_MAX`]; NaN beyond. Cody and Waite's reduction: r is within an ulp of the
+/// exact remainder (k·part is exact for |k| < 2^20).
 #[inline]
 fn reduce(x: f64) -> (u32, f64) {
     if x.abs() <= std::f64::consts::FRAC_PI_4 {
         return (0, x);
+    }
+    if x.abs() > REDUCE_MAX {
+        return (0, f64::NAN);
     }
     let k = (x * std::f64::consts::FRAC_2_PI).round();
     let r = (((x - k * PIO2[0]) - k * PIO2[1]) - k * PIO2[2]) - k * PIO2[3];
@@ -223,6 +236,9 @@ fn reduce(x: f64) -> (u32, f64) {
 #[inline]
 fn sin_kernel(r: f64) -> f64 {
     const F: [f64; 22] = inverse_factorials();
+    if r == 0.0 {
+        return r; // ±0 keeps its sign
+    }
     let z = r * r;
     // −1/3! + z/5! − z²/7! + … + z⁹/21!
     let mut p = F[21];
@@ -248,8 +264,8 @@ fn cos_kernel(r: f64) -> f64 {
     1.0 - (0.5 * z - (z * z) * p)
 }
 
-/// sin x. Within 2 ulps for |x| < 1.6e6 (an absolute 2e-16 near its zeros); NaN for NaN
-/// and ±inf.
+/// sin x. Within 2.5 ulps for |x| ≤ 1.6e6 (an absolute 2e-16 near its zeros); NaN for NaN,
+/// ±inf and |x| > 1.6e6 (no exact reduction there).
 pub fn sin(x: f64) -> f64 {
     if !x.is_finite() {
         return f64::NAN;
@@ -292,7 +308,7 @@ pub fn sin_cos(x: f64) -> (f64, f64) {
     }
 }
 
-/// tan x = sin x / cos x. Within 4 ulps for |x| < 1.6e6.
+/// tan x = sin x / cos x. Within 4 ulps for |x| ≤ 1.6e6; NaN beyond, as [`sin`].
 pub fn tan(x: f64) -> f64 {
     let (s, c) = sin_cos(x);
     s / c
@@ -317,7 +333,7 @@ pub fn powi(x: f64, n: i32) -> f64 {
 }
 
 /// √(a² + b²) without overflow or underflow in between: inf if either is infinite, else
-/// NaN if either is NaN. Within 1 ulp.
+/// NaN if either is NaN. Within 1.5 ulps (1.12 measured against MPFR).
 pub fn hypot(a: f64, b: f64) -> f64 {
     let (a, b) = (a.abs(), b.abs());
     if a == f64::INFINITY || b == f64::INFINITY {

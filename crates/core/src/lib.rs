@@ -4,8 +4,8 @@
 //! - [`arith`]: the [`Algebra`](arith::Algebra) the network and the dynamics are written
 //!   against, binary64 ([`arith::F64`]) and the portable outward-rounded intervals
 //!   ([`arith::Ivl`]: round to nearest, then one ulp outward; no rounding-mode changes);
-//! - [`float`]: binary64 exp, ln, tanh, sin, cos, tan and hypot with the same bits on
-//!   every platform (not rigorous; for the float searches, training and simulation);
+//! - [`float`]: binary64 exp, ln, ln_1p, tanh, sin, cos, tan, hypot and powi with the same
+//!   bits on every platform (not rigorous; for the float searches, training and simulation);
 //! - [`elementary`]: table enclosures of tanh, the logistic function, softplus, sin, cos
 //!   and tan in that arithmetic (docs/soundness.md §2);
 //! - [`activation`], [`network`]: the activations' enclosures and the network's value,

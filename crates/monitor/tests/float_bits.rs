@@ -19,6 +19,11 @@ fn sweep(lo: f64, hi: f64) -> impl Iterator<Item = f64> {
     (0..=20_000).map(move |i| lo + (hi - lo) * (i as f64 * 0.618_033_988_749_895).fract())
 }
 
+/// Four points in every binade, from the least subnormal to the largest float.
+fn binades() -> impl Iterator<Item = f64> {
+    (0..2046u64 * 4).map(|i| f64::from_bits(((i / 4) << 52) | ((i % 4) * 0x3_FFFF_FFFF_FFFF + 1)))
+}
+
 #[test]
 fn float_functions_give_the_committed_bits() {
     let all = sweep(-30.0, 30.0)
@@ -37,10 +42,12 @@ fn float_functions_give_the_committed_bits() {
         .chain(sweep(1e-310, 1e3).map(float::ln))
         .chain(sweep(-0.999, 3.0).map(float::ln_1p))
         .chain(sweep(-1e5, 1e5).flat_map(|x| [float::sin(x), float::cos(x)]))
-        .chain(sweep(-5.0, 5.0).map(|x| float::hypot(x, 1.0 - x * x)));
+        .chain(sweep(-5.0, 5.0).map(|x| float::hypot(x, 1.0 - x * x)))
+        .chain(binades().flat_map(|x| [float::ln(x), float::ln_1p(x)]))
+        .chain(sweep(0.5, 1.5).map(|x| float::powi(x, 137)));
     assert_eq!(
         digest(all),
-        0x881253d5dea00a96,
+        0x6ac010a32506cb85,
         "float's bits changed (or differ on this target)"
     );
 }

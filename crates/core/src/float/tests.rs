@@ -109,3 +109,31 @@ fn powi_is_powi() {
         }
     }
 }
+
+/// Points spread evenly over the exponents: every binade from the least subnormal to the
+/// largest float, four per binade.
+fn binades() -> impl Iterator<Item = f64> {
+    (0..2046u64 * 4).map(|i| f64::from_bits(((i / 4) << 52) | ((i % 4) * 0x3_FFFF_FFFF_FFFF + 1)))
+}
+
+#[test]
+fn ln_is_within_two_ulps_in_every_binade() {
+    assert!(worst(ln, f64::ln, binades()) <= 2.0);
+    assert!(worst(ln_1p, f64::ln_1p, binades().take(4000)) <= 3.0);
+    assert_eq!(ln_1p(5e-324), 5e-324);
+    assert_eq!(ln_1p(-1e-40), -1e-40);
+}
+
+#[test]
+fn signed_zeros_huge_arguments_and_nan_are_kept_apart() {
+    assert!(sin(-0.0).is_sign_negative() && tan(-0.0).is_sign_negative());
+    assert!(sin_cos(-0.0).0.is_sign_negative());
+    assert!(tanh(-0.0).is_sign_negative());
+    // No exact reduction past 1.6e6: NaN, not a wrong number.
+    for x in [1.7e6, -2e7, 1e20, 1e300] {
+        assert!(sin(x).is_nan() && cos(x).is_nan() && tan(x).is_nan(), "{x}");
+    }
+    assert!(!sin(1.6e6).is_nan());
+    assert!(tanh_branchless(f64::NAN).is_nan());
+    assert_eq!(tanh_branchless(1e300), tanh_branchless(19.0));
+}

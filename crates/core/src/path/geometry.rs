@@ -12,6 +12,16 @@ fn iv(x: f64) -> Ivl {
     Ivl::point(x)
 }
 
+/// The unit normal (−sin h, cos h) at heading h, enclosed for any h: h less a whole number
+/// of turns (2π enclosed by its binary64 neighbours), so that the argument of `Ivl::sin` and
+/// `cos` stays within their tables' domain (|h| ≤ 4; beyond it they give [−1, 1]).
+fn normal(h: f64) -> (Ivl, Ivl) {
+    let tau = std::f64::consts::TAU;
+    let turns = (h / tau).round();
+    let r = iv(h) - iv(turns) * Ivl::new(tau.next_down(), tau.next_up());
+    (-r.sin(), r.cos())
+}
+
 /// The funnel over one piece, enclosed: the quadrilateral spanned by the offset points
 /// a − right·n_a, b − right·n_b, b + left·n_b, a + left·n_a (n the path's unit normal at
 /// the piece's ends), grown by `grow`.
@@ -45,7 +55,7 @@ impl Cell {
         // stays as a margin for the headings themselves.
         let err = iv(p.err) + iv(1e-14 * (1.0 + w));
         let grow = (kp * lp.sqr() * iv(0.125) + err).hi;
-        let n = |h: f64| (-iv(h).sin(), iv(h).cos());
+        let n = normal;
         let at =
             |q: [f64; 2], n: (Ivl, Ivl), x: f64| (iv(q[0]) + n.0 * iv(x), iv(q[1]) + n.1 * iv(x));
         let (na, nb) = (n(p.ha), n(p.hb));
@@ -511,6 +521,57 @@ impl Search<'_> {
                     self.cross(x, y);
                 }
             }
+        }
+    }
+}
+
+#[cfg(test)]
+#[allow(clippy::disallowed_methods)] // libm is the reference here
+mod tests {
+    use super::*;
+    use std::f64::consts::TAU;
+
+    /// Regression: the normals' enclosures were [−1, 1] past |h| = 4 (the trig tables'
+    /// domain), so on a path that had turned more than 230° every cell grew to its width.
+    #[test]
+    fn regression_a_heading_past_four_radians_gives_a_tight_normal() {
+        for h in [5.0, -5.0, 4.2, 12.0, 99.0, -64.5, 0.3] {
+            let (nx, ny) = normal(h);
+            assert!(
+                nx.hi - nx.lo < 1e-12 && ny.hi - ny.lo < 1e-12,
+                "{h}: {nx:?} {ny:?}"
+            );
+            let (s, c) = h.sin_cos();
+            assert!(
+                nx.lo <= -s && -s <= nx.hi && ny.lo <= c && c <= ny.hi,
+                "{h}"
+            );
+        }
+        let piece = |h: f64| Piece {
+            a: [0.0, 0.0],
+            b: [h.cos(), h.sin()],
+            ha: h,
+            hb: h,
+            len: 1.0,
+            kappa_mag: 0.0,
+            kappa: Ivl::point(0.0),
+            err: 0.0,
+            s: [0.0, 1.0],
+            segment: 0,
+            corridor: None,
+        };
+        let (wrapped, raw) = (
+            Cell::of(&piece(5.0 - TAU), 0.3, 0.3),
+            Cell::of(&piece(5.0), 0.3, 0.3),
+        );
+        for (p, q) in wrapped
+            .unwrap()
+            .corners
+            .iter()
+            .zip(raw.unwrap().corners.iter())
+        {
+            assert!((p.0.hi - q.0.hi).abs() < 1e-12 && (p.1.lo - q.1.lo).abs() < 1e-12);
+            assert!(q.0.hi - q.0.lo < 1e-12, "{q:?}");
         }
     }
 }
