@@ -217,14 +217,14 @@ const PIO2: [f64; 4] = [
 const REDUCE_MAX: f64 = 1.6e6;
 
 /// x = k·π/2 + r with |r| ≤ π/4 (and a little more from the rounding of k), k mod 4, for
-/// |x| ≤ [`REDUCE_MAX`]; NaN beyond. Cody and Waite's reduction: r is within an ulp of the
-/// exact remainder (k·part is exact for |k| < 2^20).
+/// |x| ≤ [`REDUCE_MAX`]; r is NaN beyond, and for NaN and ±inf. Cody and Waite's reduction:
+/// r is within an ulp of the exact remainder (k·part is exact for |k| < 2^20).
 #[inline]
 fn reduce(x: f64) -> (u32, f64) {
     if x.abs() <= std::f64::consts::FRAC_PI_4 {
         return (0, x);
     }
-    if x.abs() > REDUCE_MAX {
+    if x.is_nan() || x.abs() > REDUCE_MAX {
         return (0, f64::NAN);
     }
     let k = (x * std::f64::consts::FRAC_2_PI).round();
@@ -267,44 +267,30 @@ fn cos_kernel(r: f64) -> f64 {
 /// sin x. Within 2.5 ulps for |x| ≤ 1.6e6 (an absolute 2e-16 near its zeros); NaN for NaN,
 /// ±inf and |x| > 1.6e6 (no exact reduction there).
 pub fn sin(x: f64) -> f64 {
-    if !x.is_finite() {
-        return f64::NAN;
-    }
     let (k, r) = reduce(x);
-    match k {
-        0 => sin_kernel(r),
-        1 => cos_kernel(r),
-        2 => -sin_kernel(r),
-        _ => -cos_kernel(r),
-    }
+    quadrant(k, r)
 }
 
-/// cos x, as [`sin`].
+/// cos x, as [`sin`]: cos x = sin(x + π/2), one quadrant on.
 pub fn cos(x: f64) -> f64 {
-    if !x.is_finite() {
-        return f64::NAN;
-    }
     let (k, r) = reduce(x);
-    match k {
-        0 => cos_kernel(r),
-        1 => -sin_kernel(r),
-        2 => -cos_kernel(r),
-        _ => sin_kernel(r),
-    }
+    quadrant(k + 1, r)
 }
 
 /// (sin x, cos x) with one reduction.
 pub fn sin_cos(x: f64) -> (f64, f64) {
-    if !x.is_finite() {
-        return (f64::NAN, f64::NAN);
-    }
     let (k, r) = reduce(x);
-    let (s, c) = (sin_kernel(r), cos_kernel(r));
-    match k {
-        0 => (s, c),
-        1 => (c, -s),
-        2 => (-s, -c),
-        _ => (-c, s),
+    (quadrant(k, r), quadrant(k + 1, r))
+}
+
+/// sin(k·π/2 + r), from the kernel the quadrant k (mod 4) calls for.
+#[inline]
+fn quadrant(k: u32, r: f64) -> f64 {
+    match k & 3 {
+        0 => sin_kernel(r),
+        1 => cos_kernel(r),
+        2 => -sin_kernel(r),
+        _ => -cos_kernel(r),
     }
 }
 

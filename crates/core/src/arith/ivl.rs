@@ -198,15 +198,35 @@ impl Ivl {
     pub fn is_finite(self) -> bool {
         self.lo.is_finite() && self.hi.is_finite()
     }
+    /// sin over the interval. The tables cover |x| ≤ 4 ([`crate::elementary::TRIG_DOMAIN`]);
+    /// past it the interval is first moved by a whole number of turns ([`Ivl::turned`]).
     #[inline]
     pub fn sin(self) -> Ivl {
-        let (lo, hi) = crate::elementary::sin_interval(self.lo, self.hi);
+        let t = self.turned();
+        let (lo, hi) = crate::elementary::sin_interval(t.lo, t.hi);
         Ivl { lo, hi }
     }
+    /// cos over the interval, as [`Ivl::sin`].
     #[inline]
     pub fn cos(self) -> Ivl {
-        let (lo, hi) = crate::elementary::cos_interval(self.lo, self.hi);
+        let t = self.turned();
+        let (lo, hi) = crate::elementary::cos_interval(t.lo, t.hi);
         Ivl { lo, hi }
+    }
+    /// The interval itself within the trigonometric tables' domain; past it, the interval
+    /// less k turns, k the nearest integer to its midpoint's turns, with 2π enclosed by its
+    /// binary64 neighbours: sin and cos are 2π-periodic, so they take the same values on the
+    /// exact x − 2πk, which lies in the result. (If that is still outside the domain, the
+    /// tables give [−1, 1].)
+    #[inline]
+    fn turned(self) -> Ivl {
+        let domain = crate::elementary::TRIG_DOMAIN;
+        if (self.lo >= -domain && self.hi <= domain) || !self.is_finite() {
+            return self;
+        }
+        let tau = std::f64::consts::TAU;
+        let turns = (0.5 * self.lo + 0.5 * self.hi) / tau;
+        self - Ivl::point(turns.round()) * Ivl::new(tau.next_down(), tau.next_up())
     }
 }
 
@@ -251,6 +271,36 @@ impl From<Ivl> for Range {
 mod tests {
     use super::*;
     use inari::Interval;
+
+    /// Past the tables' domain sin and cos are taken whole turns back: tight, and enclosing
+    /// MPFR's values at sampled points (inari's sin/cos are MPFR's); wider than a turn, [−1, 1].
+    #[test]
+    fn sin_and_cos_past_four_radians_are_taken_whole_turns_back() {
+        for (lo, hi) in [(5.0, 5.1), (-12.3, -12.0), (99.0, 99.0), (-64.5, -64.4)] {
+            let (s, c) = (Ivl::new(lo, hi).sin(), Ivl::new(lo, hi).cos());
+            assert!(
+                s.width() < 0.5 && c.width() < 0.5,
+                "[{lo}, {hi}]: {s:?} {c:?}"
+            );
+            for k in 0..=10 {
+                let x = lo + (hi - lo) * k as f64 / 10.0;
+                let (es, ec) = (
+                    Interval::try_from((x, x)).unwrap().sin(),
+                    Interval::try_from((x, x)).unwrap().cos(),
+                );
+                assert!(
+                    s.lo <= es.inf() && es.sup() <= s.hi,
+                    "sin {x}: {s:?} {es:?}"
+                );
+                assert!(
+                    c.lo <= ec.inf() && ec.sup() <= c.hi,
+                    "cos {x}: {c:?} {ec:?}"
+                );
+            }
+        }
+        assert_eq!(Ivl::new(5.0, 12.0).sin(), Ivl::new(-1.0, 1.0));
+        assert_eq!(Ivl::new(f64::NEG_INFINITY, 12.0).cos(), Ivl::new(-1.0, 1.0));
+    }
 
     /// Regression (review): a NaN endpoint must not vanish in a product's min/max.
     #[test]

@@ -12,14 +12,10 @@ fn iv(x: f64) -> Ivl {
     Ivl::point(x)
 }
 
-/// The unit normal (−sin h, cos h) at heading h, enclosed for any h: h less a whole number
-/// of turns (2π enclosed by its binary64 neighbours), so that the argument of `Ivl::sin` and
-/// `cos` stays within their tables' domain (|h| ≤ 4; beyond it they give [−1, 1]).
+/// The unit normal (−sin h, cos h) at heading h, enclosed for any h (`Ivl::sin` and `cos`
+/// take a heading past the tables' domain by whole turns).
 fn normal(h: f64) -> (Ivl, Ivl) {
-    let tau = std::f64::consts::TAU;
-    let turns = (h / tau).round();
-    let r = iv(h) - iv(turns) * Ivl::new(tau.next_down(), tau.next_up());
-    (-r.sin(), r.cos())
+    (-iv(h).sin(), iv(h).cos())
 }
 
 /// The funnel over one piece, enclosed: the quadrilateral spanned by the offset points
