@@ -199,7 +199,7 @@ impl Ivl {
         self.lo.is_finite() && self.hi.is_finite()
     }
     /// sin over the interval. The tables cover |x| ≤ 4 ([`crate::elementary::TRIG_DOMAIN`]);
-    /// past it the interval is first moved by a whole number of turns ([`Ivl::turned`]).
+    /// past it the interval is first moved by a whole number of turns (`turned`).
     #[inline]
     pub fn sin(self) -> Ivl {
         let t = self.turned();
