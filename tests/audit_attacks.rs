@@ -197,9 +197,11 @@ fn regression_far_from_origin_start_box_is_accepted() {
         ),
     ] {
         let l = parse_toml(Path::new(name), text).unwrap();
+        let seg = &l.path.segments[0];
+        let off = clfcert_core::path::truth::at(seg, seg.length).offset(&seg.end());
         assert!(
-            l.path.segments[0].chain_err() > 5e-8,
-            "{name}: not a far case"
+            seg.start.x >= 3000.0 && off.pos > 1e-12,
+            "{name}: not a far case ({off:?})"
         );
         let cert = certify_mission(CAR, &l.path, l.car, None).expect("certified by the prover");
         let r = check(CAR, &cert, &l.path);
@@ -228,9 +230,12 @@ fn regression_figure_root_with_lo_above_hi_is_a_problem_not_a_panic() {
 }
 
 /// A large arc radius made R (sin(h + φ) − sin h) lose R·ulp, beyond the stated error of
-/// the path's evaluation. The chord form keeps it inside, and radii past 1000 km are refused.
+/// the path's evaluation. The chord form keeps the binary64 positions close, the
+/// enclosures of the true points (`path::truth`) hold the exact ones (MPFR, 256 bits) and
+/// stay tight, and radii past 1000 km are refused.
 #[test]
 fn regression_large_radius_arc_positions_are_within_their_bound() {
+    use clfcert_core::path::truth;
     use rug::Float;
     let exact = |x0: f64, y0: f64, h: f64, r: f64, u: f64| {
         let f = |x: f64| Float::with_val(256, x);
@@ -239,7 +244,7 @@ fn regression_large_radius_arc_positions_are_within_their_bound() {
         let hp = f(h) + &phi;
         let x = f(x0) + f(r) * (hp.clone().sin() - s0);
         let y = f(y0) - f(r) * (hp.cos() - c0);
-        (x.to_f64(), y.to_f64())
+        (x, y)
     };
     for (r, angle, h) in [
         (1e6, 5e-4, 0.3),
@@ -252,13 +257,21 @@ fn regression_large_radius_arc_positions_are_within_their_bound() {
         );
         let l = parse_toml(Path::new("arc.toml"), &text).unwrap();
         let seg = &l.path.segments[0];
-        let err = seg.chain_err();
-        for (u, p) in seg.chain() {
-            let (x, y) = exact(1000.0, -20.0, h, r, u);
-            let e = (p.x - x).hypot(p.y - y);
+        let chain = seg.chain();
+        for ((u, p), off) in chain.iter().zip(truth::offsets(seg, &chain)) {
+            let (x, y) = exact(1000.0, -20.0, h, r, *u);
+            let t = truth::at(seg, *u);
+            let inside = |i: clfcert_core::arith::Ivl, v: &Float| *v >= i.lo && *v <= i.hi;
             assert!(
-                e <= err,
-                "R = {r}: at u = {u} the error {e} exceeds the bound {err}"
+                inside(t.p[0], &x) && inside(t.p[1], &y),
+                "R = {r}: at u = {u} the true point is outside {:?}",
+                t.p
+            );
+            let e = (p.x - x.to_f64()).hypot(p.y - y.to_f64());
+            assert!(
+                e <= off.pos && off.pos < 1e-9,
+                "R = {r}: at u = {u} the error {e}, the bound {}",
+                off.pos
             );
         }
     }

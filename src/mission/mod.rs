@@ -31,8 +31,8 @@ use clfcert_cert::{
     Box2, Claim, ConditionKind, FigureCert, Footprint, Limit, MissionCert, Pose, Sampling,
 };
 use clfcert_core::arith::Ivl;
-use clfcert_core::path::Piece;
 use clfcert_core::path::geometry::{Cell, Tree, bottleneck};
+use clfcert_core::path::{Piece, truth};
 use clfcert_core::region::BoxOps;
 use clfcert_input::path::{Obstacle, PROJECTION_ERR, PROJECTION_RESIDUAL, Path, Projection};
 use serde::{Deserialize, Serialize};
@@ -335,41 +335,50 @@ pub fn body_reach(
 }
 
 /// The straight extensions of an open path: `before` metres behind its start and `after`
-/// past its end, along the end tangents (the body reaches past the ends).
+/// past its end, along the end tangents (the body reaches past the ends). Their ends are
+/// binary64; their offsets from the true rays are enclosed ([`truth`]).
 fn extension(path: &Path, before: f64, after: f64) -> Vec<Piece> {
-    let first = path.segments[0].start;
-    let last = path.segments.last().expect("segments");
-    let end = last.end();
-    // The end pose is the path's own evaluation, within its error bound.
-    let end_err = last.chain_err().max(path.segments[0].chain_err());
-    let ray = |p: Pose, len: f64| [p.x + len * p.heading.cos(), p.y + len * p.heading.sin()];
-    let piece = |a: [f64; 2], b: [f64; 2], h: f64, len: f64, s: [f64; 2], segment: usize| Piece {
-        a,
-        b,
-        ha: h,
-        hb: h,
-        len,
-        kappa_mag: 0.0,
-        kappa: Ivl::ZERO,
-        err: 1e-12 * (1.0 + a[0].abs() + a[1].abs() + len) + end_err,
-        s,
-        segment,
-        corridor: None,
+    let (first, last) = (&path.segments[0], path.segments.last().expect("segments"));
+    let ray = |p: Pose, len: f64| Pose {
+        x: p.x + len * p.heading.cos(),
+        y: p.y + len * p.heading.sin(),
+        ..p
     };
+    // A straight piece from a to b (binary64) of length `len`, ta and tb the true poses.
+    let piece =
+        |(a, ta): (Pose, truth::TruePose), (b, tb): (Pose, truth::TruePose), len, s, segment| {
+            let off = ta.offset(&a).max(tb.offset(&b));
+            Piece {
+                a: a.pos(),
+                b: b.pos(),
+                ha: a.heading,
+                hb: b.heading,
+                len,
+                kappa_mag: 0.0,
+                kappa: Ivl::ZERO,
+                err: off.pos,
+                dir_err: off.dir,
+                s,
+                segment,
+                corridor: None,
+            }
+        };
     let total = path.length();
+    let (start, end) = (
+        (first.start, truth::at(first, 0.0)),
+        (last.end(), truth::at(last, last.length)),
+    );
     vec![
         piece(
-            ray(first, -before),
-            first.pos(),
-            first.heading,
+            (ray(start.0, -before), start.1.ahead(-before)),
+            start,
             before,
             [-before, 0.0],
             0,
         ),
         piece(
-            end.pos(),
-            ray(end, after),
-            end.heading,
+            end,
+            (ray(end.0, after), end.1.ahead(after)),
             after,
             [total, total + after],
             path.segments.len() - 1,
@@ -638,9 +647,9 @@ pub fn check(
     // bound) and twice the error of the path's own evaluation at the foot point (the audit
     // evaluates it again), in position and in heading.
     let seg = &path.segments[proj.segment];
-    let eval = 2.0 * seg.chain_err();
-    let foot = seg.pose((proj.s - seg.s0).clamp(0.0, seg.length)).heading;
-    let turn = 2e-12 * (1.0 + foot.abs());
+    let u = (proj.s - seg.s0).clamp(0.0, seg.length);
+    let off = truth::at(seg, u).offset(&seg.pose(u));
+    let (eval, turn) = (2.0 * off.pos, 2.0 * off.heading());
     let (e, et) = (
         PROJECTION_ERR + eval,
         PROJECTION_ERR.max(4.0 * proj.residual * kappa_path) + turn,

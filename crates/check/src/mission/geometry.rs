@@ -4,9 +4,10 @@
 //! every obstacle, it stays in the track corridor). inari throughout; nothing of the
 //! prover's geometry is used.
 
+use super::truth::{self, TruePose};
 use crate::eval::{ONE, pt, span};
 use clfcert_cert::Params;
-use clfcert_input::path::{Kind, Obstacle, Path, Segment};
+use clfcert_input::path::{Kind, Obstacle, Path, Pose, Segment};
 use inari::Interval;
 use std::collections::HashMap;
 
@@ -22,8 +23,10 @@ pub(crate) struct Piece {
     pub len: f64,
     /// An upper bound of |κ| on the piece (capped by the certificate's proved record).
     pub kmag: f64,
-    /// Bound of the ends' error.
+    /// Bound of the ends' distance from the true points (`truth`).
     pub err: f64,
+    /// Bound of |(cos h, sin h) − t*| at the ends: the tangents' (and normals') error.
+    pub dir: f64,
     /// Arc-length range.
     pub s: [f64; 2],
     pub corridor: Option<(f64, f64)>,
@@ -115,10 +118,12 @@ pub(crate) fn curvature_inside(path: &Path, lo: f64, hi: f64) -> Result<(), Stri
 pub(crate) fn pieces(path: &Path) -> Vec<Piece> {
     let mut out = Vec::new();
     for (i, seg) in path.segments.iter().enumerate() {
-        let err = seg.chain_err();
         let corridor = path.corridor_over(i);
-        for w in seg.chain().windows(2) {
+        let chain = seg.chain();
+        let offsets = truth::offsets(seg, &chain);
+        for (w, o) in chain.windows(2).zip(offsets.windows(2)) {
             let ((u0, p0), (u1, p1)) = (w[0], w[1]);
+            let off = o[0].max(o[1]);
             let (len, kappa) = bounds(seg, u0, u1);
             let kmag = if kappa.is_empty() {
                 f64::INFINITY
@@ -132,7 +137,8 @@ pub(crate) fn pieces(path: &Path) -> Vec<Piece> {
                 hb: p1.heading,
                 len: if len.is_nan() { f64::INFINITY } else { len },
                 kmag: if kmag.is_nan() { f64::INFINITY } else { kmag },
-                err,
+                err: off.pos,
+                dir: off.dir,
                 s: [seg.s0 + u0, seg.s0 + u1],
                 corridor,
             });
@@ -142,49 +148,49 @@ pub(crate) fn pieces(path: &Path) -> Vec<Piece> {
 }
 
 /// The straight extensions of an open path: `before` behind its start and `after` past
-/// its end, along the end tangents (the body reaches there).
+/// its end, along the end tangents (the body reaches there). Their binary64 ends are
+/// measured against the true rays (`truth`).
 fn extensions(path: &Path, before: f64, after: f64) -> Vec<Piece> {
     let (Some(first), Some(last)) = (path.segments.first(), path.segments.last()) else {
         return vec![];
     };
-    let (start, end) = (first.start, last.end());
-    let ray = |x: f64, y: f64, h: f64, len: f64| [x + len * h.cos(), y + len * h.sin()];
-    let total = path.length();
-    let piece = |a: [f64; 2], b: [f64; 2], h: f64, len: f64, s: [f64; 2]| Piece {
-        a,
-        b,
-        ha: h,
-        hb: h,
-        len,
-        kmag: 0.0,
-        // The ray's far end is computed in binary64: within a few ulps of its true place.
-        err: 1e-12 * (1.0 + a[0].abs() + a[1].abs() + len)
-            + last.chain_err().max(first.chain_err()),
-        s,
-        corridor: None,
+    let ray = |p: Pose, len: f64| Pose {
+        x: p.x + len * p.heading.cos(),
+        y: p.y + len * p.heading.sin(),
+        ..p
     };
+    let total = path.length();
+    let piece = |(a, ta): (Pose, TruePose), (b, tb): (Pose, TruePose), len, s| {
+        let off = ta.offset(&a).max(tb.offset(&b));
+        Piece {
+            a: a.pos(),
+            b: b.pos(),
+            ha: a.heading,
+            hb: b.heading,
+            len,
+            kmag: 0.0,
+            err: off.pos,
+            dir: off.dir,
+            s,
+            corridor: None,
+        }
+    };
+    let start = (first.start, truth::at(first, 0.0));
+    let end = (last.end(), truth::at(last, last.length));
     vec![
         piece(
-            ray(start.x, start.y, start.heading, -before),
-            start.pos(),
-            start.heading,
+            (ray(start.0, -before), start.1.ahead(-before)),
+            start,
             before,
             [-before, 0.0],
         ),
         piece(
-            end.pos(),
-            ray(end.x, end.y, end.heading, after),
-            end.heading,
+            end,
+            (ray(end.0, after), end.1.ahead(after)),
             after,
             [total, total + after],
         ),
     ]
-}
-
-/// A bound of the error of a binary64 heading of the path's evaluation (a few roundings of
-/// numbers of size |h|).
-pub(crate) fn heading_err(h: f64) -> f64 {
-    1e-12 * (1.0 + h)
 }
 
 /// A quadrilateral enclosing the funnel over a piece, grown by `grow`: its corners are the
@@ -205,9 +211,9 @@ fn cell(p: &Piece, left: f64, right: f64) -> Option<Cell> {
     }
     let kp = pt(p.kmag) / (ONE - pt(wk));
     let lp = pt(p.len) * (ONE + pt(wk));
-    // The binary64 headings are within 1e-12 (1 + |h|) of the true ones (HEADING_ERR); the
-    // corners at offset up to w move by w times that.
-    let err = pt(p.err) + pt(w) * pt(heading_err(p.ha.abs().max(p.hb.abs())));
+    // The true offset points are within err + w·dir of the corners at the binary64
+    // headings (Piece).
+    let err = pt(p.err) + pt(w) * pt(p.dir);
     let grow = (kp * lp.sqr() * pt(0.125) + err).sup();
     let off = |q: [f64; 2], h: f64, x: f64| {
         let (s, c) = (pt(h).sin(), pt(h).cos());

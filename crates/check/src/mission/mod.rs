@@ -15,10 +15,12 @@
 //! | reach, obstacles, corridor | the checker's own geometry ([`geometry`]) on the stated half-widths |
 //!
 //! What the checker takes from the readers (`clfcert-input`): the parsed path, its cuts and
-//! the binary64 poses there with their stated error bound (`Segment::chain`,
-//! `Segment::chain_err`). Nothing of the prover's path geometry.
+//! the binary64 poses there (`Segment::chain`, `Segment::pose`), whose distance from the
+//! true poses it encloses itself ([`truth`]), and the quadrature rule's nodes with its
+//! truncation bound (`GL_X`, `GL_W`, `CLOTHOID_ERR`). Nothing of the prover's path geometry.
 
 mod geometry;
+mod truth;
 
 use crate::checker::Checker;
 use crate::eval::{pt, span, taylor};
@@ -119,8 +121,8 @@ fn body(ch: &Checker, theta: Interval, kmax: f64, d_max: f64) -> (f64, f64) {
 /// −(1 − κ(σ) d(σ)); with |κ d| ≤ κ_max (|d| + |σ − s|) < 1 near s, |s − s*| ≤ Δ = r/(1 −
 /// κ_max(|d| + 1e-6)) when that is below 1e-6 (a consistent bound). Then θ moves by at most
 /// κ_max Δ (the path's heading turns at rate κ) and d by at most κ_max Δ (r + 2Δ) (d′ =
-/// −κ g). The pose p(s) is the path's own binary64 evaluation, within `chain_err` of the
-/// true point and 1e-12 (1 + |h|) of the true heading.
+/// −κ g). The pose p(s) is the path's own binary64 evaluation; its distance from the true
+/// point and its heading's from the true one are measured (`truth`).
 fn start_state(path: &Path, m: &MissionCert, kmax: f64) -> Result<[Interval; 2], String> {
     let s = m.start_s;
     let seg = path
@@ -130,7 +132,8 @@ fn start_state(path: &Path, m: &MissionCert, kmax: f64) -> Result<[Interval; 2],
         .ok_or_else(|| format!("start_s = {s} is not on the path"))?;
     let u = (s - seg.s0).clamp(0.0, seg.length);
     let foot = seg.pose(u);
-    let (err, dh) = (seg.chain_err(), geometry::heading_err(foot.heading.abs()));
+    let off = truth::at(seg, u).offset(&foot);
+    let (err, dh) = (off.pos, off.heading());
     let q = m.start_pose;
     let h = span(foot.heading - dh, foot.heading + dh);
     let (dx, dy) = (pt(q.x) - pt(foot.x), pt(q.y) - pt(foot.y));

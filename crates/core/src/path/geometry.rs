@@ -47,9 +47,9 @@ impl Cell {
         }
         let kp = k / (iv(1.0) - iv(wk));
         let lp = iv(p.len) * (iv(1.0) + iv(wk));
-        // The normals: enclosures of (−sin h, cos h) at the binary64 headings. The 1e-14
-        // stays as a margin for the headings themselves.
-        let err = iv(p.err) + iv(1e-14 * (1.0 + w));
+        // The corners are offset along the normals at the binary64 headings; the true
+        // offset points are within err + w·dir_err of them (pieces::Piece).
+        let err = iv(p.err) + iv(w) * iv(p.dir_err);
         let grow = (kp * lp.sqr() * iv(0.125) + err).hi;
         let n = normal;
         let at =
@@ -552,6 +552,7 @@ mod tests {
             kappa_mag: 0.0,
             kappa: Ivl::point(0.0),
             err: 0.0,
+            dir_err: 0.0,
             s: [0.0, 1.0],
             segment: 0,
             corridor: None,

@@ -3,5 +3,6 @@
 
 pub mod geometry;
 pub mod pieces;
+pub mod truth;
 
 pub use pieces::{Piece, pieces};

@@ -1,6 +1,7 @@
 //! The pieces of a path with rigorous bounds: each piece between two cuts of a segment
-//! ([`Segment::chain`]) gets its chord endpoints (with their error bound), an upper bound of
-//! its arc length and an enclosure of κ on it.
+//! ([`Segment::chain`]) gets its chord endpoints and headings (with the bounds of their
+//! distance from the true ones, [`truth`]), an upper bound of its arc length and an
+//! enclosure of κ on it.
 //!
 //! A curve of length ℓ and curvature ≤ κ stays within κℓ²/8 of its chord, and its tangent
 //! turns by at most κℓ, so a funnel of half-width w around the piece lies in the chord's
@@ -11,6 +12,7 @@
 // Checks are written `!(x > bound)` on purpose: a NaN must fail them.
 #![allow(clippy::neg_cmp_op_on_partial_ord)]
 
+use super::truth;
 use crate::arith::Ivl;
 use clfcert_input::path::{Kind, Path, Segment};
 
@@ -27,8 +29,11 @@ pub struct Piece {
     /// Upper bound of |κ| on the piece, and an enclosure of κ.
     pub kappa_mag: f64,
     pub kappa: Ivl,
-    /// Bound of the error of `a` and `b`.
+    /// Bound of the distance of `a` and `b` from the true points ([`truth`]).
     pub err: f64,
+    /// Bound of |t(h) − t*| at `a` and `b`: how far the unit tangents (and normals) at the
+    /// headings `ha`, `hb` are from the true ones ([`truth::Offset`]).
+    pub dir_err: f64,
     /// Arc-length range (approximate for splines) and the segment index.
     pub s: [f64; 2],
     pub segment: usize,
@@ -65,12 +70,12 @@ pub fn pieces(path: &Path) -> Vec<Piece> {
 
 /// The pieces of one segment (index `idx` in the path).
 pub fn segment_pieces(seg: &Segment, idx: usize) -> Vec<Piece> {
-    let err = seg.chain_err();
     let chain = seg.chain();
-    chain
-        .windows(2)
-        .map(|w| {
+    let offsets = truth::offsets(seg, &chain);
+    (chain.windows(2).zip(offsets.windows(2)))
+        .map(|(w, o)| {
             let ((u0, p0), (u1, p1)) = (w[0], w[1]);
+            let off = o[0].max(o[1]);
             let (len, kappa) = bounds(seg, u0, u1);
             Piece {
                 a: p0.pos(),
@@ -80,7 +85,8 @@ pub fn segment_pieces(seg: &Segment, idx: usize) -> Vec<Piece> {
                 len,
                 kappa_mag: kappa.mag(),
                 kappa,
-                err,
+                err: off.pos,
+                dir_err: off.dir,
                 s: [seg.s0 + u0, seg.s0 + u1],
                 segment: idx,
                 corridor: None,

@@ -6,10 +6,11 @@
 //! like κ.
 //!
 //! A segment is evaluated at its **cuts** ([`Segment::chain`]): the points that cut it into
-//! short pieces (≤ 5 cm, arcs also ≤ 2°), with a stated bound of the positions' error
-//! ([`Segment::chain_err`]). The rigorous enclosures of each piece (length, curvature, the
-//! funnel cell around it) are not made here: the prover's are in `clfcert-core`, the
-//! checker's own in `clfcert-check`; both start from the same cuts.
+//! short pieces (≤ 5 cm, arcs also ≤ 2°), in binary64 with libm, whose error no standard
+//! bounds. The rigorous side is not made here: the enclosures of the true poses at the
+//! cuts (which measure the binary64 ones' error), and of each piece's length, curvature
+//! and funnel cell, are the prover's in `clfcert-core` and the checker's own in
+//! `clfcert-check`; both start from the same cuts.
 
 // Checks are written `!(x < bound)` on purpose: a NaN must fail them.
 #![allow(clippy::neg_cmp_op_on_partial_ord)]
@@ -87,7 +88,7 @@ pub struct Path {
 /// 16-point Gauss–Legendre nodes and weights on [−1, 1] (for clothoid positions), as
 /// tabulated (16 digits; the binary64 values are their nearest).
 #[allow(clippy::excessive_precision)]
-const GL_X: [f64; 8] = [
+pub const GL_X: [f64; 8] = [
     0.0950125098376374,
     0.2816035507792589,
     0.4580167776572274,
@@ -97,7 +98,7 @@ const GL_X: [f64; 8] = [
     0.9445750230732326,
     0.9894009349916499,
 ];
-const GL_W: [f64; 8] = [
+pub const GL_W: [f64; 8] = [
     0.1894506104550685,
     0.1826034150449236,
     0.1691565193950025,
@@ -108,10 +109,13 @@ const GL_W: [f64; 8] = [
     0.0271524594117541,
 ];
 
-/// Bound of the quadrature error of clothoid points: Gauss–Legendre with 16 nodes is exact
-/// for polynomials of degree 31, and on steps of ≤ 5 cm with |κ| ≤ 100 1/m (the file
-/// limit) the heading turns by ≤ 5 rad a step, where the remainder (h φ′)^32/32!·h is below
-/// 1e-13 h. The rounding of the chained steps is added per piece (1e-15 · scale a step).
+/// Bound of the quadrature error of a clothoid's points, over the whole segment (the
+/// rounding is not in it: the enclosures of the rule's sums carry that). Gauss–Legendre
+/// with 16 nodes is exact for polynomials of degree 31, and on steps of ≤ 5 cm with
+/// |κ| ≤ 100 1/m (the file limit) the heading turns by ≤ 5 rad a step, where the remainder
+/// (h φ′)^32/32!·h is below 1e-13 h; the tabulated nodes and weights (within 1e-16 of the
+/// rule's) move a step's sum by less than 1e-15 h more. A clothoid is at most 1 km long
+/// (the file limit), so the sum over its steps is below 1.1e-10.
 pub const CLOTHOID_ERR: f64 = 1e-9;
 
 impl Segment {
@@ -238,28 +242,6 @@ impl Segment {
             out.push((u1, pose));
         }
         out
-    }
-
-    /// A bound of the distance between each position of [`Segment::chain`] (and of
-    /// [`Segment::pose`]) and the true point of the segment at that arc length: the
-    /// rounding of the evaluation (1e-13 of the segment's scale; for an arc also the
-    /// rounding of the chord's direction, 1e-15 of the length per radian of heading) and,
-    /// for a clothoid, the quadrature error ([`CLOTHOID_ERR`]) plus the rounding of each
-    /// chained step.
-    pub fn chain_err(&self) -> f64 {
-        let scale = 1.0 + self.start.x.abs() + self.start.y.abs() + self.length;
-        let round = 1e-13 * scale;
-        match self.kind {
-            Kind::Clothoid { .. } => {
-                let n = (self.length / 0.05).ceil().max(1.0);
-                CLOTHOID_ERR + round + n * 1e-15 * scale
-            }
-            Kind::Arc { radius } => {
-                let turn = self.start.heading.abs() + self.length / radius.abs();
-                round + 1e-15 * (1.0 + turn) * self.length
-            }
-            _ => round,
-        }
     }
 }
 

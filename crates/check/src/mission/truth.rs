@@ -1,0 +1,376 @@
+//! The checker's own enclosures of the path's true poses (docs/mission.md, "The path's
+//! own evaluation"): where a segment really is at a local arc length u and which way it
+//! points, from the segment's definition in inari. The parsed path's binary64 poses (libm
+//! `sin`, `cos`, `atan2`) are measured against them, never trusted.
+//!
+//! - line: p₀ + u (cos h₀, sin h₀);
+//! - arc of radius R: the chord 2R sin(u/(2R)) at heading h₀ + u/(2R); tangent at
+//!   h₀ + u/R;
+//! - clothoid: heading φ(s) = h₀ + k₀ s + (k₁ − k₀) s²/(2ℓ), the position by enclosed
+//!   16-node Gauss–Legendre steps of at most 5 cm, grown by the rule's truncation bound
+//!   `CLOTHOID_ERR`;
+//! - cubic: r(t) at t = u/ℓ (binary64, as the pieces take it), tangent r′(t)/|r′(t)|.
+
+use crate::eval::{pt, span};
+use clfcert_input::path::{CLOTHOID_ERR, GL_W, GL_X, Kind, Pose, Segment};
+use inari::Interval;
+use std::sync::LazyLock;
+
+/// An enclosure of a true pose: position and unit tangent.
+#[derive(Clone, Copy, Debug)]
+pub(crate) struct TruePose {
+    pub p: [Interval; 2],
+    pub t: [Interval; 2],
+}
+
+/// Bounds of a binary64 pose's distance from the true one: `pos` (m), and `dir`, of
+/// |(cos h, sin h) − t*| at its heading h (the normals differ by as much).
+#[derive(Clone, Copy, Debug)]
+pub(crate) struct Offset {
+    pub pos: f64,
+    pub dir: f64,
+}
+
+impl Offset {
+    pub fn max(self, o: Offset) -> Offset {
+        Offset {
+            pos: self.pos.max(o.pos),
+            dir: self.dir.max(o.dir),
+        }
+    }
+
+    /// A bound of the heading's error modulo 2π: tangents e apart are Δ ∈ [0, π] apart in
+    /// angle with e = 2 sin(Δ/2) ≥ 2Δ/π.
+    pub fn heading(self) -> f64 {
+        (pt(self.dir) * Interval::PI * pt(0.5)).sup()
+    }
+}
+
+/// sup |a − b| over the enclosures (+∞ for an empty or unbounded one).
+fn apart(a: [Interval; 2], b: [Interval; 2]) -> f64 {
+    let d = ((a[0] - b[0]).sqr() + (a[1] - b[1]).sqr()).sqrt();
+    if d.is_empty() || d.sup().is_nan() {
+        f64::INFINITY
+    } else {
+        d.sup()
+    }
+}
+
+fn tangent(h: Interval) -> [Interval; 2] {
+    [h.cos(), h.sin()]
+}
+
+impl TruePose {
+    pub fn offset(&self, q: &Pose) -> Offset {
+        Offset {
+            pos: apart(self.p, [pt(q.x), pt(q.y)]),
+            dir: apart(self.t, tangent(pt(q.heading))),
+        }
+    }
+
+    /// `len` further along the tangent.
+    pub fn ahead(&self, len: f64) -> TruePose {
+        TruePose {
+            p: [
+                self.p[0] + self.t[0] * pt(len),
+                self.p[1] + self.t[1] * pt(len),
+            ],
+            t: self.t,
+        }
+    }
+}
+
+/// Enclosures of 1/j! for j ≤ 23 (each from the previous by an outward division).
+static RECIP: LazyLock<[Interval; 24]> = LazyLock::new(|| {
+    let mut r = [pt(1.0); 24];
+    for j in 1..24 {
+        r[j] = r[j - 1] / pt(j as f64);
+    }
+    r
+});
+
+/// The tangent `t` = (cos φ, sin φ) turned by δ: (cos(φ + δ), sin(φ + δ)) by the angle
+/// sum, with cos δ and sin δ by their Taylor polynomials to degrees 2n and 2n + 1 and
+/// Lagrange's remainders |δ|^(2n+2)/(2n+2)! and |δ|^(2n+3)/(2n+3)!, n the least (≤ 10)
+/// that brings them below 1e-20. `None` when |δ| may exceed 1. A clothoid step's nodes are
+/// its midpoint's heading turned by δ = φ(node) − φ(mid): one elementary call per step
+/// instead of one per node.
+fn turned(t: [Interval; 2], d: Interval) -> Option<[Interval; 2]> {
+    let mag = d.mag();
+    if !(mag <= 1.0) {
+        return None;
+    }
+    let (r, m2) = (&*RECIP, pt(mag).sqr());
+    let (mut n, mut pow) = (0, m2); // pow = |δ|^(2n+2)
+    while n < 10 && (pow * r[2 * n + 2]).sup() > 1e-20 {
+        pow *= m2;
+        n += 1;
+    }
+    let (rc, rs) = (
+        (pow * r[2 * n + 2]).sup(),
+        (pow * pt(mag) * r[2 * n + 3]).sup(),
+    );
+    let (d2, mut c, mut s) = (d.sqr(), pt(0.0), pt(0.0));
+    for j in (0..=n).rev() {
+        let sign = if j % 2 == 0 { pt(1.0) } else { pt(-1.0) };
+        c = sign * r[2 * j] + d2 * c;
+        s = sign * r[2 * j + 1] + d2 * s;
+    }
+    let (c, s) = (c + span(-rc, rc), d * s + span(-rs, rs));
+    Some([t[0] * c - t[1] * s, t[1] * c + t[0] * s])
+}
+
+/// φ(s) = h₀ + k₀ s + (k₁ − k₀) s²/(2ℓ), with (h₀, k₀, (k₁ − k₀)/(2ℓ)) given enclosed.
+fn clothoid_heading((h0, k0, half_rate): (Interval, Interval, Interval), s: Interval) -> Interval {
+    h0 + k0 * s + half_rate * s.sqr()
+}
+
+/// The poses of a clothoid at the ends of the steps between consecutive `cuts` (from 0),
+/// the start first.
+fn clothoid(seg: &Segment, (k0, k1): (f64, f64), cuts: impl Iterator<Item = f64>) -> Vec<TruePose> {
+    let s = seg.start;
+    let k = (
+        pt(s.heading),
+        pt(k0),
+        pt(0.5) * (pt(k1) - pt(k0)) / pt(seg.length),
+    );
+    let mut p = [pt(s.x), pt(s.y)];
+    let mut out = vec![TruePose {
+        p,
+        t: tangent(pt(s.heading)),
+    }];
+    let mut a = 0.0;
+    for b in cuts {
+        let (m, r) = (pt(0.5) * (pt(a) + pt(b)), pt(0.5) * (pt(b) - pt(a)));
+        let phi_m = clothoid_heading(k, m);
+        let mid = tangent(phi_m);
+        for (x, w) in GL_X.iter().zip(GL_W) {
+            for sgn in [-1.0, 1.0] {
+                let phi = clothoid_heading(k, m + r * pt(sgn * x));
+                let t = turned(mid, phi - phi_m).unwrap_or_else(|| tangent(phi));
+                p = [p[0] + r * pt(w) * t[0], p[1] + r * pt(w) * t[1]];
+            }
+        }
+        let e = span(-CLOTHOID_ERR, CLOTHOID_ERR);
+        out.push(TruePose {
+            p: [p[0] + e, p[1] + e],
+            t: tangent(clothoid_heading(k, pt(b))),
+        });
+        a = b;
+    }
+    out
+}
+
+fn closed_form(seg: &Segment, u: f64) -> TruePose {
+    let s = seg.start;
+    let (x0, y0, h0) = (pt(s.x), pt(s.y), pt(s.heading));
+    match &seg.kind {
+        Kind::Line => {
+            let t = tangent(h0);
+            TruePose {
+                p: [x0 + pt(u) * t[0], y0 + pt(u) * t[1]],
+                t,
+            }
+        }
+        Kind::Arc { radius } => {
+            let two_r = pt(2.0) * pt(*radius);
+            let half = pt(u) / two_r;
+            let chord = two_r * half.sin();
+            let mid = tangent(h0 + half);
+            TruePose {
+                p: [x0 + chord * mid[0], y0 + chord * mid[1]],
+                t: tangent(h0 + pt(2.0) * half),
+            }
+        }
+        Kind::Cubic { x, y } => {
+            let t = pt(u / seg.length);
+            let ev = |c: &[f64; 4]| pt(c[0]) + t * (pt(c[1]) + t * (pt(c[2]) + t * pt(c[3])));
+            let d1 = |c: &[f64; 4]| pt(c[1]) + t * (pt(2.0) * pt(c[2]) + t * (pt(3.0) * pt(c[3])));
+            let (dx, dy) = (d1(x), d1(y));
+            let speed = (dx.sqr() + dy.sqr()).sqrt();
+            TruePose {
+                p: [ev(x), ev(y)],
+                t: [dx / speed, dy / speed],
+            }
+        }
+        Kind::Clothoid { .. } => unreachable!("clothoids are stepped"),
+    }
+}
+
+/// The true pose at local arc length u: a clothoid by the steps `Segment::pose` takes, the
+/// last ending at u exactly.
+pub(crate) fn at(seg: &Segment, u: f64) -> TruePose {
+    match seg.kind {
+        Kind::Clothoid { k0, k1 } => {
+            let n = (u / 0.05).ceil().max(1.0) as usize;
+            let h = u / n as f64;
+            let cuts = (1..=n).map(|i| if i == n { u } else { i as f64 * h });
+            *clothoid(seg, (k0, k1), cuts).last().expect("a step")
+        }
+        _ => closed_form(seg, u),
+    }
+}
+
+/// The offsets of the binary64 poses of a chain of cuts from the true poses there.
+pub(crate) fn offsets(seg: &Segment, chain: &[(f64, Pose)]) -> Vec<Offset> {
+    let truth = match seg.kind {
+        Kind::Clothoid { k0, k1 } => clothoid(seg, (k0, k1), chain.iter().skip(1).map(|c| c.0)),
+        _ => chain.iter().map(|c| closed_form(seg, c.0)).collect(),
+    };
+    truth
+        .iter()
+        .zip(chain)
+        .map(|(t, c)| t.offset(&c.1))
+        .collect()
+}
+
+#[cfg(test)]
+#[allow(clippy::disallowed_methods)] // libm builds the test paths
+mod tests {
+    use super::*;
+    use clfcert_input::path::files::parse_toml;
+    use rug::Float;
+    use std::path::Path;
+
+    fn f(x: f64) -> Float {
+        Float::with_val(256, x)
+    }
+
+    fn holds(i: Interval, v: &Float) -> bool {
+        *v >= i.inf() && *v <= i.sup()
+    }
+
+    fn segment(h: f64, text: &str) -> Segment {
+        let head = format!("[start]\nx = -41.0\ny = 7.5\nheading = {h}\n");
+        parse_toml(Path::new("t.toml"), &(head + text))
+            .unwrap()
+            .path
+            .segments[0]
+            .clone()
+    }
+
+    /// Lines, arcs (a 900 km radius among them) and constant-curvature clothoids (the
+    /// stepped path, with an arc's closed form): the exact points are enclosed, at headings
+    /// past 64 rad too, and the binary64 chain is measured within 1e-9 m of them.
+    #[test]
+    fn the_true_poses_hold_the_exact_points() {
+        let cases = [
+            (
+                "[[segment]]\ntype = \"line\"\nlength = 60.0\n",
+                f64::INFINITY,
+            ),
+            (
+                "[[segment]]\ntype = \"arc\"\nradius = -4.0\nangle = 5.5\n",
+                -4.0,
+            ),
+            (
+                "[[segment]]\ntype = \"arc\"\nradius = 900000.0\nangle = 0.0003\n",
+                9e5,
+            ),
+            (
+                "[[segment]]\ntype = \"clothoid\"\nk0 = -0.5\nk1 = -0.5\nlength = 2.5\n",
+                -2.0,
+            ),
+        ];
+        for h in [0.1, -3.0, 70.2] {
+            for (text, r) in cases {
+                let seg = segment(h, text);
+                let chain = seg.chain();
+                for ((u, _), off) in chain.iter().zip(offsets(&seg, &chain)) {
+                    let hu = f(h) + if r.is_finite() { f(*u) / f(r) } else { f(0.0) };
+                    let (x, y) = if r.is_finite() {
+                        (
+                            f(-41.0) + f(r) * (hu.clone().sin() - f(h).sin()),
+                            f(7.5) - f(r) * (hu.clone().cos() - f(h).cos()),
+                        )
+                    } else {
+                        (f(-41.0) + f(*u) * f(h).cos(), f(7.5) + f(*u) * f(h).sin())
+                    };
+                    let t = at(&seg, *u);
+                    assert!(
+                        holds(t.p[0], &x) && holds(t.p[1], &y),
+                        "{text} u = {u}: {:?}",
+                        t.p
+                    );
+                    assert!(holds(t.t[0], &hu.clone().cos()) && holds(t.t[1], &hu.sin()));
+                    assert!(off.pos < 2e-9 && off.dir < 1e-13, "{text} u = {u}: {off:?}");
+                }
+            }
+        }
+    }
+
+    /// A clothoid that really turns (κ from −30 to 40 1/m): the enclosures hold a reference
+    /// from the same rule on steps 64 times finer, in MPFR.
+    #[test]
+    fn a_clothoid_is_enclosed_against_a_finer_reference() {
+        let seg = segment(
+            70.0,
+            "[[segment]]\ntype = \"clothoid\"\nk0 = -30.0\nk1 = 40.0\nlength = 0.4\n",
+        );
+        let (k0, k1, l) = (f(-30.0), f(40.0), f(0.4));
+        let phi = |s: &Float| f(70.0) + k0.clone() * s + (k1.clone() - &k0) / &l * s * s / 2u32;
+        let (mut x, mut y, mut s0) = (f(-41.0), f(7.5), f(0.0));
+        for (u, _) in seg.chain().iter().skip(1) {
+            let n = 64u32;
+            let h = Float::with_val(256, f(*u) - &s0) / n;
+            for i in 0..n {
+                let m = s0.clone() + h.clone() * (f(i as f64) + f(0.5));
+                let r = h.clone() / 2u32;
+                for (xk, wk) in GL_X.iter().zip(GL_W) {
+                    for sgn in [-1.0, 1.0] {
+                        let p = phi(&(m.clone() + r.clone() * f(sgn * xk)));
+                        x += r.clone() * f(wk) * p.clone().cos();
+                        y += r.clone() * f(wk) * p.sin();
+                    }
+                }
+            }
+            s0 = f(*u);
+            let t = at(&seg, *u);
+            assert!(holds(t.p[0], &x) && holds(t.p[1], &y), "u = {u}: {:?}", t.p);
+            assert!(t.p[0].wid() < 3e-9, "{:?}", t.p);
+        }
+    }
+
+    /// The angle sum with Taylor polynomials holds cos(φ + δ), sin(φ + δ) (MPFR) for |δ| up
+    /// to 1, tight to 1e-15, and refuses a larger |δ|.
+    #[test]
+    fn a_tangent_turned_by_a_small_angle_is_enclosed() {
+        for phi in [0.0, 1.3, -2.9, 71.0] {
+            for d in [0.0, 1e-9, -0.003, 0.05, 0.4, -0.77, 1.0] {
+                let t = turned(tangent(pt(phi)), pt(d)).expect("|δ| ≤ 1");
+                let e = f(phi) + f(d);
+                assert!(
+                    holds(t[0], &e.clone().cos()) && holds(t[1], &e.sin()),
+                    "{phi} {d}"
+                );
+                assert!(t[0].wid() < 1e-15 && t[1].wid() < 1e-15, "{phi} {d}: {t:?}");
+            }
+        }
+        assert!(turned(tangent(pt(0.2)), span(0.9, 1.01)).is_none());
+    }
+
+    /// The bounds measure the evaluation: a chain off by 1e-7 m and 1e-6 rad is reported so.
+    #[test]
+    fn offsets_measure_a_wrong_evaluation() {
+        let seg = segment(
+            80.0,
+            "[[segment]]\ntype = \"arc\"\nradius = 12.0\nangle = 2.0\n",
+        );
+        let bad: Vec<(f64, Pose)> = (seg.chain().into_iter())
+            .map(|(u, p)| {
+                let q = Pose {
+                    y: p.y - 1e-7,
+                    heading: p.heading - 1e-6,
+                    ..p
+                };
+                (u, q)
+            })
+            .collect();
+        for o in offsets(&seg, &bad) {
+            assert!(
+                o.pos >= 0.99e-7 && o.dir >= 0.99e-6 && o.heading() >= 1e-6,
+                "{o:?}"
+            );
+        }
+    }
+}

@@ -1,0 +1,217 @@
+#![allow(clippy::disallowed_methods)] // libm builds the test paths
+
+use super::*;
+use clfcert_input::path::files::{load, parse_toml};
+use rug::Float;
+use std::path::Path;
+
+const BITS: u32 = 256;
+
+fn f(x: f64) -> Float {
+    Float::with_val(BITS, x)
+}
+
+fn holds(i: Ivl, v: &Float) -> bool {
+    *v >= i.lo && *v <= i.hi
+}
+
+/// The exact point of an arc (or a line for r = ∞) at u, in MPFR.
+fn arc_point(p: Pose, r: f64, u: f64) -> (Float, Float) {
+    if r.is_infinite() {
+        let (s, c) = (f(p.heading).sin(), f(p.heading).cos());
+        return (f(p.x) + f(u) * c, f(p.y) + f(u) * s);
+    }
+    let hp = f(p.heading) + f(u) / f(r);
+    let x = f(p.x) + f(r) * (hp.clone().sin() - f(p.heading).sin());
+    let y = f(p.y) - f(r) * (hp.cos() - f(p.heading).cos());
+    (x, y)
+}
+
+fn segment(text: &str) -> Segment {
+    let l = parse_toml(Path::new("t.toml"), text).unwrap();
+    l.path.segments[0].clone()
+}
+
+fn start(x: f64, y: f64, h: f64) -> String {
+    format!("[start]\nx = {x}\ny = {y}\nheading = {h}\n")
+}
+
+/// Lines and arcs, a clothoid of constant curvature (an arc: the stepping path with a
+/// closed form) and one of zero curvature (a line): the exact points lie in the enclosures
+/// at every cut, headings far past the trigonometric tables included.
+#[test]
+fn the_true_poses_hold_the_exact_points() {
+    let cases: Vec<(String, f64)> = vec![
+        (
+            "[[segment]]\ntype = \"line\"\nlength = 80.0\n".into(),
+            f64::INFINITY,
+        ),
+        (
+            "[[segment]]\ntype = \"arc\"\nradius = 7.5\nangle = 6.0\n".into(),
+            7.5,
+        ),
+        (
+            "[[segment]]\ntype = \"arc\"\nradius = -900000.0\nangle = 0.0004\n".into(),
+            -900000.0,
+        ),
+        (
+            "[[segment]]\ntype = \"clothoid\"\nk0 = 0.4\nk1 = 0.4\nlength = 3.0\n".into(),
+            2.5,
+        ),
+        (
+            "[[segment]]\ntype = \"clothoid\"\nk0 = 0.0\nk1 = 0.0\nlength = 2.0\n".into(),
+            f64::INFINITY,
+        ),
+    ];
+    for h in [0.3, -2.0, 64.7, 99.0] {
+        for (seg_text, r) in &cases {
+            let seg = segment(&(start(120.5, -33.25, h) + seg_text));
+            for (u, _) in seg.chain() {
+                let t = at(&seg, u);
+                let (x, y) = arc_point(seg.start, *r, u);
+                assert!(
+                    holds(t.p[0], &x) && holds(t.p[1], &y),
+                    "{seg_text} h = {h}, u = {u}: {:?} misses ({x}, {y})",
+                    t.p
+                );
+                let hu = f(h) + if r.is_finite() { f(u) / f(*r) } else { f(0.0) };
+                assert!(
+                    holds(t.t[0], &hu.clone().cos()) && holds(t.t[1], &hu.sin()),
+                    "{seg_text} h = {h}, u = {u}: tangent {:?}",
+                    t.t
+                );
+            }
+        }
+    }
+}
+
+/// A clothoid that really turns: the enclosures hold a reference from the same rule on
+/// steps 64 times finer, in MPFR (its own truncation is far below `CLOTHOID_ERR`).
+#[test]
+fn a_clothoid_is_enclosed_against_a_finer_reference() {
+    let seg = segment(
+        &(start(10.0, 5.0, 70.0)
+            + "[[segment]]\ntype = \"clothoid\"\nk0 = -3.0\nk1 = 5.0\nlength = 0.9\n"),
+    );
+    let (k0, k1, l) = (f(-3.0), f(5.0), f(0.9));
+    let phi = |s: &Float| f(70.0) + k0.clone() * s + (k1.clone() - &k0) / &l * s * s / 2u32;
+    let (mut x, mut y, mut s0) = (f(10.0), f(5.0), f(0.0));
+    let chain = seg.chain();
+    for (u, _) in chain.iter().skip(1) {
+        let n = 64u32;
+        let h = Float::with_val(BITS, f(*u) - &s0) / n;
+        for i in 0..n {
+            let m = s0.clone() + h.clone() * (f(i as f64) + f(0.5));
+            let r = h.clone() / 2u32;
+            for (xk, wk) in GL_X.iter().zip(GL_W) {
+                for sgn in [-1.0, 1.0] {
+                    let p = phi(&(m.clone() + r.clone() * f(sgn * xk)));
+                    x += r.clone() * f(wk) * p.clone().cos();
+                    y += r.clone() * f(wk) * p.sin();
+                }
+            }
+        }
+        s0 = f(*u);
+        let t = at(&seg, *u);
+        assert!(holds(t.p[0], &x) && holds(t.p[1], &y), "u = {u}: {:?}", t.p);
+        assert!(t.p[0].width() < 3e-9, "{:?}", t.p);
+    }
+}
+
+/// A cubic's enclosure holds its exact point and tangent.
+#[test]
+fn a_cubic_is_enclosed() {
+    let seg = Segment {
+        kind: Kind::Cubic {
+            x: [1.0, 2.0, -0.5, 0.25],
+            y: [-3.0, 0.5, 1.5, -0.75],
+        },
+        start: Pose {
+            x: 1.0,
+            y: -3.0,
+            heading: 0.5f64.atan2(2.0),
+        },
+        s0: 0.0,
+        length: 2.2,
+        origin: "point 1".into(),
+    };
+    for (u, p) in seg.chain() {
+        let t = f(u / seg.length);
+        let ev = |c: [f64; 4]| {
+            f(c[0]) + t.clone() * (f(c[1]) + t.clone() * (f(c[2]) + t.clone() * f(c[3])))
+        };
+        let d1 = |c: [f64; 4]| f(c[1]) + t.clone() * (f(2.0 * c[2]) + t.clone() * f(3.0 * c[3]));
+        let (x, y) = (ev([1.0, 2.0, -0.5, 0.25]), ev([-3.0, 0.5, 1.5, -0.75]));
+        let (dx, dy) = (d1([1.0, 2.0, -0.5, 0.25]), d1([-3.0, 0.5, 1.5, -0.75]));
+        let sp = (dx.clone() * &dx + dy.clone() * &dy).sqrt();
+        let e = at(&seg, u);
+        assert!(holds(e.p[0], &x) && holds(e.p[1], &y), "u = {u}");
+        assert!(
+            holds(e.t[0], &(dx / &sp)) && holds(e.t[1], &(dy / &sp)),
+            "u = {u}"
+        );
+        assert!(
+            e.offset(&p).pos < 1e-12 && e.offset(&p).dir < 1e-11,
+            "u = {u}"
+        );
+    }
+}
+
+/// The error bounds measure the binary64 evaluation, they do not assume it: a chain off by
+/// 1e-7 m and 1e-6 rad (as a libm far worse than glibc's would make it) is reported so.
+#[test]
+fn offsets_measure_a_wrong_evaluation() {
+    let seg = segment(
+        &(start(3.0, 4.0, 80.0) + "[[segment]]\ntype = \"arc\"\nradius = 12.0\nangle = 2.0\n"),
+    );
+    let good = offsets(&seg, &seg.chain());
+    assert!(
+        good.iter().all(|o| o.pos < 1e-10 && o.dir < 1e-11),
+        "{good:?}"
+    );
+    let bad: Vec<(f64, Pose)> = seg
+        .chain()
+        .into_iter()
+        .map(|(u, p)| {
+            let q = Pose {
+                x: p.x + 1e-7,
+                heading: p.heading + 1e-6,
+                ..p
+            };
+            (u, q)
+        })
+        .collect();
+    for o in offsets(&seg, &bad) {
+        assert!(
+            o.pos >= 0.99e-7 && o.dir >= 0.99e-6 && o.heading() >= 1e-6,
+            "{o:?}"
+        );
+    }
+}
+
+/// Tight on the shipped paths: the pieces' error bounds stay far below the funnel's growth
+/// (κℓ²/8 ≈ 1e-4 m), the clothoids' quadrature bound being the largest term.
+#[test]
+fn the_offsets_are_small_on_the_shipped_paths() {
+    let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../paths");
+    for entry in std::fs::read_dir(dir).unwrap() {
+        let file = entry.unwrap().path();
+        let Ok(l) = load(&file) else { continue };
+        for seg in &l.path.segments {
+            for o in offsets(seg, &seg.chain()) {
+                assert!(o.pos < 2e-9 && o.dir < 1e-11, "{}: {o:?}", file.display());
+            }
+        }
+    }
+}
+
+#[test]
+fn sinc_is_enclosed() {
+    for y in [0.0, 1e-300, 1e-9, 0.01, 0.125, -0.1, 0.13, 1.5, -3.9] {
+        let e = sinc(Ivl::point(y));
+        let exact = if y == 0.0 { f(1.0) } else { f(y).sin() / f(y) };
+        assert!(holds(e, &exact), "{y}: {e:?}");
+        // The series below 1/8 is tight to ulps; past it the table's absolute error over |y|.
+        assert!(e.width() * y.abs().max(0.125) < 1e-12, "{y}: {e:?}");
+    }
+}
