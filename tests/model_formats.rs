@@ -267,3 +267,21 @@ fn regression_empty_and_non_model_onnx_files_have_their_own_messages() {
     assert!(err(b"\x08\x07").contains("no opset and has no graph"));
     assert!(err(b"hello world").contains("not a valid ONNX (protobuf) file"));
 }
+
+/// The certificate reader parses a well-formed file the fast way (no path tracking) and
+/// keeps every message of the slow one: an unsupported version, a foreign format, and a
+/// wrong field named by line and JSON path.
+#[test]
+fn certificate_errors_name_the_version_the_format_and_the_place() {
+    let text = std::fs::read_to_string(cert("paper_car_2x6.cert.json")).unwrap();
+    let parse = |t: &str| clfcert_input::certificate::parse_certificate(Path::new("c.json"), t);
+    let ok = parse(&text).expect("the shipped certificate parses");
+    assert_eq!(ok.format_version, 2);
+    let err = |t: String| parse(&t).expect_err("refused").to_string();
+    let e = err(text.replacen("\"format_version\": 2", "\"format_version\": 3", 1));
+    assert!(e.contains("version 3 is not supported"), "{e}");
+    let e = err(text.replacen("\"clfcert-certificate\"", "\"other-tool\"", 1));
+    assert!(e.contains("is not a clfcert certificate"), "{e}");
+    let e = err(text.replacen("\"r_in\": 0.2", "\"r_in\": \"0.2\"", 1));
+    assert!(e.contains("line 10: parameters.r_in"), "{e}");
+}
