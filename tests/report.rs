@@ -316,6 +316,45 @@ fn report_flags_are_checked() {
     assert!(!root().join("x.html").exists());
 }
 
+/// Regression: `report` re-audited with no time budget, and `certify --timeout
+/// --report` let the report's audit run past the budget the proof kept. `report --timeout`
+/// bounds it as `audit --timeout` does: the leaves left are not re-checked, the report says
+/// so and the exit status is 2; a bad value is a usage error.
+#[test]
+fn regression_report_keeps_its_time_budget() {
+    let out = out_dir().join("budget.html");
+    let args = |t: &'static str| {
+        [
+            "report",
+            "certificates/trained_2x6.cert.json",
+            "--model",
+            MODEL,
+            "--vehicle",
+            VEHICLE,
+            "-o",
+            s(&out),
+            "--timeout",
+            t,
+        ]
+        .map(String::from)
+    };
+    let run_s = |a: [String; 10]| run(&a.iter().map(String::as_str).collect::<Vec<_>>());
+    let (code, text) = run_s(args("1e-9"));
+    assert_eq!(code, 2, "{text}");
+    let html = read(&out);
+    let (tone, title) = banner(&html);
+    assert_eq!(tone, "warn", "{title}");
+    assert!(title.starts_with("NOT RE-CHECKED"), "{title}");
+    assert!(
+        html.contains("the time budget (--timeout) ran out"),
+        "{title}"
+    );
+    let (code, text) = run_s(args("-1"));
+    assert_eq!(code, 64, "{text}");
+    let (code, text) = run_s(args("60"));
+    assert_eq!(code, 0, "{text}");
+}
+
 #[test]
 fn file_names_with_markup_are_escaped() {
     let dir = tempfile::tempdir().unwrap();

@@ -178,6 +178,8 @@ pub fn run(a: Args) -> anyhow::Result<i32> {
                 path: None,
                 monitor: None,
                 z3_timeout: a.z3_timeout.max(20_000),
+                // The same budget as the proof's: `--timeout` bounds the whole command.
+                deadline,
             };
             let audit = super::report::write(&cert, &req, out)?;
             if !a.view.quiet && !a.view.json {

@@ -343,6 +343,7 @@ pub fn run(a: Args) -> anyhow::Result<i32> {
                     path: Some(&l.path),
                     monitor: opts.monitor,
                     z3_timeout: 20_000,
+                    deadline: None, // `mission` has no time budget
                 };
                 let audit = super::report::write(&cert, &req, out)?;
                 reported = Some((

@@ -17,6 +17,7 @@ use clfcert_input::model::Model;
 use clfcert_input::path::Path as TrackPath;
 use clfcert_report::{Files, Subject, render, utc_date};
 use std::path::{Path, PathBuf};
+use std::time::Instant;
 
 #[derive(ClapArgs)]
 pub struct Args {
@@ -43,6 +44,10 @@ pub struct Args {
     /// z3 time-out per re-run query, in milliseconds (at least 1).
     #[arg(long, default_value_t = 20_000, value_parser = clap::value_parser!(u32).range(1..))]
     pub z3_timeout: u32,
+    /// Stop re-checking after this many seconds, as `audit --timeout`: the leaves left are
+    /// not re-checked, the report says so and the exit status is 2.
+    #[arg(long, value_name = "SECONDS")]
+    pub timeout: Option<f64>,
     #[command(flatten)]
     pub view: View,
 }
@@ -59,6 +64,8 @@ pub struct Request<'a> {
     pub path: Option<&'a TrackPath>,
     pub monitor: Option<clfcert_monitor::Config>,
     pub z3_timeout: u32,
+    /// The end of the time budget the audit must keep (`None`: no budget).
+    pub deadline: Option<Instant>,
 }
 
 /// The re-check command a reviewer runs.
@@ -100,7 +107,7 @@ pub fn write(cert: &Certificate, r: &Request, out: &Path) -> anyhow::Result<Audi
         controller: r.controller,
         path: r.path,
         smt: Some(&z3 as &dyn SmtReplay),
-        deadline: None,
+        deadline: r.deadline,
     };
     let report = audit(cert, &inputs);
     let subject = Subject {
@@ -147,6 +154,7 @@ pub fn monitor_config(
 }
 
 pub fn run(a: Args) -> anyhow::Result<i32> {
+    let deadline = inputs::deadline(a.timeout)?;
     let cert = clfcert_input::certificate::load_certificate(&a.certificate)?;
     let model = inputs::model(&a.model)?;
     let params = inputs::params(&a.inputs)?;
@@ -169,6 +177,7 @@ pub fn run(a: Args) -> anyhow::Result<i32> {
         path: path.as_ref(),
         monitor,
         z3_timeout: a.z3_timeout,
+        deadline,
     };
     let report = write(&cert, &req, &a.output)?;
     let b = clfcert_report::banner::banner(&cert, &report);

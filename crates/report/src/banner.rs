@@ -73,6 +73,12 @@ pub fn banner(cert: &Certificate, audit: &AuditReport) -> Banner {
                 audit.smt_unchecked
             ));
         }
+        if audit.out_of_time {
+            lines.push(format!(
+                "the time budget (--timeout) ran out: {} leaves were not re-checked",
+                audit.leaves_out_of_time
+            ));
+        }
         if audit.mission_unchecked {
             lines.push(
                 "the mission section was not re-checked: the report needs the path file (--path)"
