@@ -198,7 +198,8 @@ fn regression_far_from_origin_start_box_is_accepted() {
     ] {
         let l = parse_toml(Path::new(name), text).unwrap();
         let seg = &l.path.segments[0];
-        let off = clfcert_core::path::truth::at(seg, seg.length).offset(&seg.end());
+        let start = clfcert_core::path::truth::Start::exact(seg.start);
+        let off = clfcert_core::path::truth::at(seg, &start, seg.length).offset(&seg.end());
         assert!(
             seg.start.x >= 3000.0 && off.pos > 1e-12,
             "{name}: not a far case ({off:?})"
@@ -258,9 +259,10 @@ fn regression_large_radius_arc_positions_are_within_their_bound() {
         let l = parse_toml(Path::new("arc.toml"), &text).unwrap();
         let seg = &l.path.segments[0];
         let chain = seg.chain();
-        for ((u, p), off) in chain.iter().zip(truth::offsets(seg, &chain)) {
+        let start = truth::Start::exact(seg.start);
+        for ((u, p), off) in chain.iter().zip(truth::offsets(seg, &start, &chain)) {
             let (x, y) = exact(1000.0, -20.0, h, r, *u);
-            let t = truth::at(seg, *u);
+            let t = truth::at(seg, &start, *u);
             let inside = |i: clfcert_core::arith::Ivl, v: &Float| *v >= i.lo && *v <= i.hi;
             assert!(
                 inside(t.p[0], &x) && inside(t.p[1], &y),

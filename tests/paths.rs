@@ -111,8 +111,9 @@ fn spline_curvature_bounds_hold_under_dense_sampling() {
     }
     let p = parse_csv(FsPath::new("w.csv"), &csv).unwrap().path;
     let mut worst = 0.0f64;
+    let starts = clfcert_core::path::truth::starts(&p);
     for (i, seg) in p.segments.iter().enumerate() {
-        let pieces = clfcert_core::path::pieces::segment_pieces(seg, i);
+        let pieces = clfcert_core::path::pieces::segment_pieces(seg, &starts[i], i);
         for q in &pieces {
             let (u0, u1) = (q.s[0] - seg.s0, q.s[1] - seg.s0);
             let mut len = 0.0;
@@ -621,8 +622,9 @@ proptest! {
                 let gap = (w[0].b[0] - w[1].a[0]).hypot(w[0].b[1] - w[1].a[1]);
                 prop_assert!(gap <= 1e-6, "pieces do not chain: gap {}", gap);
             }
+            let starts = clfcert_core::path::truth::starts(&p);
             for (i, seg) in p.segments.iter().enumerate() {
-                for q in clfcert_core::path::pieces::segment_pieces(seg, i) {
+                for q in clfcert_core::path::pieces::segment_pieces(seg, &starts[i], i) {
                     let u = 0.5 * (q.s[0] + q.s[1]) - seg.s0;
                     let k = seg.curvature(u);
                     prop_assert!(q.kappa.lo <= k && k <= q.kappa.hi);

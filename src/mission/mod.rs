@@ -364,9 +364,13 @@ fn extension(path: &Path, before: f64, after: f64) -> Vec<Piece> {
             }
         };
     let total = path.length();
+    let starts = truth::starts(path);
     let (start, end) = (
-        (first.start, truth::at(first, 0.0)),
-        (last.end(), truth::at(last, last.length)),
+        (first.start, truth::at(first, &starts[0], 0.0)),
+        (
+            last.end(),
+            truth::at(last, &starts[starts.len() - 1], last.length),
+        ),
     );
     vec![
         piece(
@@ -648,7 +652,8 @@ pub fn check(
     // evaluates it again), in position and in heading.
     let seg = &path.segments[proj.segment];
     let u = (proj.s - seg.s0).clamp(0.0, seg.length);
-    let off = truth::at(seg, u).offset(&seg.pose(u));
+    let start = truth::starts(path)[proj.segment];
+    let off = truth::at(seg, &start, u).offset(&seg.pose(u));
     let (eval, turn) = (2.0 * off.pos, 2.0 * off.heading());
     let (e, et) = (
         PROJECTION_ERR + eval,

@@ -117,10 +117,10 @@ pub(crate) fn curvature_inside(path: &Path, lo: f64, hi: f64) -> Result<(), Stri
 /// The pieces of the path, each between two cuts of a segment.
 pub(crate) fn pieces(path: &Path) -> Vec<Piece> {
     let mut out = Vec::new();
-    for (i, seg) in path.segments.iter().enumerate() {
+    for (i, (seg, start)) in path.segments.iter().zip(truth::starts(path)).enumerate() {
         let corridor = path.corridor_over(i);
         let chain = seg.chain();
-        let offsets = truth::offsets(seg, &chain);
+        let offsets = truth::offsets(seg, &start, &chain);
         for (w, o) in chain.windows(2).zip(offsets.windows(2)) {
             let ((u0, p0), (u1, p1)) = (w[0], w[1]);
             let off = o[0].max(o[1]);
@@ -175,8 +175,12 @@ fn extensions(path: &Path, before: f64, after: f64) -> Vec<Piece> {
             corridor: None,
         }
     };
-    let start = (first.start, truth::at(first, 0.0));
-    let end = (last.end(), truth::at(last, last.length));
+    let starts = truth::starts(path);
+    let start = (first.start, truth::at(first, &starts[0], 0.0));
+    let end = (
+        last.end(),
+        truth::at(last, &starts[starts.len() - 1], last.length),
+    );
     vec![
         piece(
             (ray(start.0, -before), start.1.ahead(-before)),

@@ -125,17 +125,17 @@ fn body(ch: &Checker, theta: Interval, kmax: f64, d_max: f64) -> (f64, f64) {
 /// point and its heading's from the true one are measured (`truth`).
 fn start_state(path: &Path, m: &MissionCert, kmax: f64) -> Result<[Interval; 2], String> {
     let s = m.start_s;
-    let seg = path
-        .segments
-        .iter()
-        .find(|g| g.s0 <= s && s <= g.s0 + g.length)
+    let i = (path.segments.iter())
+        .position(|g| g.s0 <= s && s <= g.s0 + g.length)
         .ok_or_else(|| format!("start_s = {s} is not on the path"))?;
+    let seg = &path.segments[i];
     let u = (s - seg.s0).clamp(0.0, seg.length);
     let foot = seg.pose(u);
-    let off = truth::at(seg, u).offset(&foot);
+    let off = truth::at(seg, &truth::starts(path)[i], u).offset(&foot);
     let (err, dh) = (off.pos, off.heading());
     let q = m.start_pose;
-    let h = span(foot.heading - dh, foot.heading + dh);
+    // Outward: a dh below half an ulp of the heading must not round away.
+    let h = pt(foot.heading) + span(-dh, dh);
     let (dx, dy) = (pt(q.x) - pt(foot.x), pt(q.y) - pt(foot.y));
     let d = dy * h.cos() - dx * h.sin();
     let g = (dx * h.cos() + dy * h.sin()).abs();

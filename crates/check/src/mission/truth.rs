@@ -12,7 +12,7 @@
 //! - cubic: r(t) at t = u/ℓ (binary64, as the pieces take it), tangent r′(t)/|r′(t)|.
 
 use crate::eval::{pt, span};
-use clfcert_input::path::{CLOTHOID_ERR, GL_W, GL_X, Kind, Pose, Segment};
+use clfcert_input::path::{CLOTHOID_ERR, GL_W, GL_X, Kind, Path, Pose, Segment};
 use inari::Interval;
 use std::sync::LazyLock;
 
@@ -125,35 +125,86 @@ fn clothoid_heading((h0, k0, half_rate): (Interval, Interval, Interval), s: Inte
     h0 + k0 * s + half_rate * s.sqr()
 }
 
-/// The poses of a clothoid at the ends of the steps between consecutive `cuts` (from 0),
-/// the start first.
-fn clothoid(seg: &Segment, (k0, k1): (f64, f64), cuts: impl Iterator<Item = f64>) -> Vec<TruePose> {
-    let s = seg.start;
+/// The true start of a segment: the previous segment's true end and heading (the path's
+/// start, a datum, for the first). The readers chain segments from binary64 ends; the true
+/// path chains them exactly. A cubic's points are its coefficients' and ignore it.
+#[derive(Clone, Copy, Debug)]
+pub(crate) struct Start {
+    pub p: [Interval; 2],
+    pub h: Interval,
+}
+
+impl Start {
+    pub fn exact(p: Pose) -> Start {
+        Start {
+            p: [pt(p.x), pt(p.y)],
+            h: pt(p.heading),
+        }
+    }
+}
+
+/// The true starts of the path's segments, each at the true end of the one before; the
+/// heading's turn over a line, arc or clothoid is exact arithmetic, after a cubic it is not
+/// tracked (the entire line: a loose bound, never a wrong one).
+pub(crate) fn starts(path: &Path) -> Vec<Start> {
+    let Some(first) = path.segments.first() else {
+        return Vec::new();
+    };
+    let mut out = vec![Start::exact(first.start)];
+    for seg in &path.segments[..path.segments.len() - 1] {
+        let s = *out.last().expect("a start");
+        let end = at(seg, &s, seg.length);
+        let l = pt(seg.length);
+        let turn = match seg.kind {
+            Kind::Line => Some(pt(0.0)),
+            Kind::Arc { radius } => Some(l / pt(radius)),
+            Kind::Clothoid { k0, k1 } => Some(pt(0.5) * (pt(k0) + pt(k1)) * l),
+            Kind::Cubic { .. } => None,
+        };
+        out.push(Start {
+            p: end.p,
+            h: turn.map_or(Interval::ENTIRE, |t| s.h + t),
+        });
+    }
+    out
+}
+
+/// The poses of a clothoid at its start and at the ends of the steps between consecutive
+/// `cuts` (from 0). Each step's displacement is summed apart from the position (one
+/// rounding of the position a step, not sixteen, far from the origin).
+fn clothoid(
+    seg: &Segment,
+    (k0, k1): (f64, f64),
+    start: &Start,
+    cuts: impl Iterator<Item = f64>,
+) -> Vec<TruePose> {
     let k = (
-        pt(s.heading),
+        start.h,
         pt(k0),
         pt(0.5) * (pt(k1) - pt(k0)) / pt(seg.length),
     );
-    let mut p = [pt(s.x), pt(s.y)];
+    let mut d = [pt(0.0), pt(0.0)];
     let mut out = vec![TruePose {
-        p,
-        t: tangent(pt(s.heading)),
+        p: start.p,
+        t: tangent(start.h),
     }];
     let mut a = 0.0;
+    let e = span(-CLOTHOID_ERR, CLOTHOID_ERR);
     for b in cuts {
         let (m, r) = (pt(0.5) * (pt(a) + pt(b)), pt(0.5) * (pt(b) - pt(a)));
         let phi_m = clothoid_heading(k, m);
         let mid = tangent(phi_m);
+        let mut step = [pt(0.0), pt(0.0)];
         for (x, w) in GL_X.iter().zip(GL_W) {
             for sgn in [-1.0, 1.0] {
                 let phi = clothoid_heading(k, m + r * pt(sgn * x));
                 let t = turned(mid, phi - phi_m).unwrap_or_else(|| tangent(phi));
-                p = [p[0] + r * pt(w) * t[0], p[1] + r * pt(w) * t[1]];
+                step = [step[0] + r * pt(w) * t[0], step[1] + r * pt(w) * t[1]];
             }
         }
-        let e = span(-CLOTHOID_ERR, CLOTHOID_ERR);
+        d = [d[0] + step[0], d[1] + step[1]];
         out.push(TruePose {
-            p: [p[0] + e, p[1] + e],
+            p: [start.p[0] + d[0] + e, start.p[1] + d[1] + e],
             t: tangent(clothoid_heading(k, pt(b))),
         });
         a = b;
@@ -161,9 +212,8 @@ fn clothoid(seg: &Segment, (k0, k1): (f64, f64), cuts: impl Iterator<Item = f64>
     out
 }
 
-fn closed_form(seg: &Segment, u: f64) -> TruePose {
-    let s = seg.start;
-    let (x0, y0, h0) = (pt(s.x), pt(s.y), pt(s.heading));
+fn closed_form(seg: &Segment, start: &Start, u: f64) -> TruePose {
+    let ([x0, y0], h0) = (start.p, start.h);
     match &seg.kind {
         Kind::Line => {
             let t = tangent(h0);
@@ -197,25 +247,27 @@ fn closed_form(seg: &Segment, u: f64) -> TruePose {
     }
 }
 
-/// The true pose at local arc length u: a clothoid by the steps `Segment::pose` takes, the
-/// last ending at u exactly.
-pub(crate) fn at(seg: &Segment, u: f64) -> TruePose {
+/// The true pose at local arc length u of a segment starting at `start` ([`starts`]): a
+/// clothoid by the steps `Segment::pose` takes, the last ending at u exactly.
+pub(crate) fn at(seg: &Segment, start: &Start, u: f64) -> TruePose {
     match seg.kind {
         Kind::Clothoid { k0, k1 } => {
             let n = (u / 0.05).ceil().max(1.0) as usize;
             let h = u / n as f64;
             let cuts = (1..=n).map(|i| if i == n { u } else { i as f64 * h });
-            *clothoid(seg, (k0, k1), cuts).last().expect("a step")
+            *clothoid(seg, (k0, k1), start, cuts).last().expect("a step")
         }
-        _ => closed_form(seg, u),
+        _ => closed_form(seg, start, u),
     }
 }
 
 /// The offsets of the binary64 poses of a chain of cuts from the true poses there.
-pub(crate) fn offsets(seg: &Segment, chain: &[(f64, Pose)]) -> Vec<Offset> {
+pub(crate) fn offsets(seg: &Segment, start: &Start, chain: &[(f64, Pose)]) -> Vec<Offset> {
     let truth = match seg.kind {
-        Kind::Clothoid { k0, k1 } => clothoid(seg, (k0, k1), chain.iter().skip(1).map(|c| c.0)),
-        _ => chain.iter().map(|c| closed_form(seg, c.0)).collect(),
+        Kind::Clothoid { k0, k1 } => {
+            clothoid(seg, (k0, k1), start, chain.iter().skip(1).map(|c| c.0))
+        }
+        _ => chain.iter().map(|c| closed_form(seg, start, c.0)).collect(),
     };
     truth
         .iter()
@@ -276,7 +328,11 @@ mod tests {
             for (text, r) in cases {
                 let seg = segment(h, text);
                 let chain = seg.chain();
-                for ((u, _), off) in chain.iter().zip(offsets(&seg, &chain)) {
+                for ((u, _), off) in
+                    chain
+                        .iter()
+                        .zip(offsets(&seg, &Start::exact(seg.start), &chain))
+                {
                     let hu = f(h) + if r.is_finite() { f(*u) / f(r) } else { f(0.0) };
                     let (x, y) = if r.is_finite() {
                         (
@@ -286,7 +342,7 @@ mod tests {
                     } else {
                         (f(-41.0) + f(*u) * f(h).cos(), f(7.5) + f(*u) * f(h).sin())
                     };
-                    let t = at(&seg, *u);
+                    let t = at(&seg, &Start::exact(seg.start), *u);
                     assert!(
                         holds(t.p[0], &x) && holds(t.p[1], &y),
                         "{text} u = {u}: {:?}",
@@ -325,7 +381,7 @@ mod tests {
                 }
             }
             s0 = f(*u);
-            let t = at(&seg, *u);
+            let t = at(&seg, &Start::exact(seg.start), *u);
             assert!(holds(t.p[0], &x) && holds(t.p[1], &y), "u = {u}: {:?}", t.p);
             assert!(t.p[0].wid() < 3e-9, "{:?}", t.p);
         }
@@ -349,6 +405,42 @@ mod tests {
         assert!(turned(tangent(pt(0.2)), span(0.9, 1.01)).is_none());
     }
 
+    /// Regression (review): segments were enclosed from their binary64 starts, so the
+    /// enclosures followed the libm chain, not the file's exact one. Now each start is the
+    /// previous segment's enclosed true end: the exact chain (MPFR) stays inside.
+    #[test]
+    fn regression_the_joins_follow_the_exact_chain() {
+        let mut text = String::from("[start]\nx = 123456.7\ny = -98765.4\nheading = 99.0\n");
+        for i in 0..200 {
+            text += match i % 4 {
+                0 => "[[segment]]\ntype = \"arc\"\nradius = 0.37\nangle = 1.1\n",
+                2 => "[[segment]]\ntype = \"arc\"\nradius = -0.37\nangle = 1.1\n",
+                _ => "[[segment]]\ntype = \"line\"\nlength = 40.0\n",
+            };
+        }
+        let path = parse_toml(Path::new("t.toml"), &text).unwrap().path;
+        let (mut x, mut y, mut h) = (f(123456.7), f(-98765.4), f(99.0));
+        for (seg, start) in path.segments.iter().zip(starts(&path)) {
+            assert!(holds(start.p[0], &x) && holds(start.p[1], &y) && holds(start.h, &h));
+            let len = f(seg.length);
+            (x, y, h) = match seg.kind {
+                Kind::Arc { radius } => {
+                    let h1 = h.clone() + Float::with_val(256, len / f(radius));
+                    let x1 = x + f(radius) * (h1.clone().sin() - h.clone().sin());
+                    let y1 = y - f(radius) * (h1.clone().cos() - h.cos());
+                    (x1, y1, h1)
+                }
+                _ => (
+                    x + len.clone() * h.clone().cos(),
+                    y + len * h.clone().sin(),
+                    h,
+                ),
+            };
+            let end = at(seg, &start, seg.length);
+            assert!(holds(end.p[0], &x) && holds(end.p[1], &y), "{}", seg.origin);
+        }
+    }
+
     /// The bounds measure the evaluation: a chain off by 1e-7 m and 1e-6 rad is reported so.
     #[test]
     fn offsets_measure_a_wrong_evaluation() {
@@ -366,7 +458,7 @@ mod tests {
                 (u, q)
             })
             .collect();
-        for o in offsets(&seg, &bad) {
+        for o in offsets(&seg, &Start::exact(seg.start), &bad) {
             assert!(
                 o.pos >= 0.99e-7 && o.dir >= 0.99e-6 && o.heading() >= 1e-6,
                 "{o:?}"

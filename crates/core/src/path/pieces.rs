@@ -58,9 +58,9 @@ impl Piece {
 /// All pieces of the path, with the corridor's widths attached.
 pub fn pieces(path: &Path) -> Vec<Piece> {
     let mut out = Vec::new();
-    for (i, seg) in path.segments.iter().enumerate() {
+    for (i, (seg, start)) in path.segments.iter().zip(truth::starts(path)).enumerate() {
         let corridor = path.corridor_over(i);
-        out.extend(segment_pieces(seg, i).into_iter().map(|mut p| {
+        out.extend(segment_pieces(seg, &start, i).into_iter().map(|mut p| {
             p.corridor = corridor;
             p
         }));
@@ -68,10 +68,11 @@ pub fn pieces(path: &Path) -> Vec<Piece> {
     out
 }
 
-/// The pieces of one segment (index `idx` in the path).
-pub fn segment_pieces(seg: &Segment, idx: usize) -> Vec<Piece> {
+/// The pieces of one segment (index `idx` in the path) whose true start is `start`
+/// ([`truth::starts`]).
+pub fn segment_pieces(seg: &Segment, start: &truth::Start, idx: usize) -> Vec<Piece> {
     let chain = seg.chain();
-    let offsets = truth::offsets(seg, &chain);
+    let offsets = truth::offsets(seg, start, &chain);
     (chain.windows(2).zip(offsets.windows(2)))
         .map(|(w, o)| {
             let ((u0, p0), (u1, p1)) = (w[0], w[1]);

@@ -15,7 +15,7 @@
 //!   r′(t)/|r′(t)|.
 
 use crate::arith::Ivl;
-use clfcert_input::path::{CLOTHOID_ERR, GL_W, GL_X, Kind, Pose, Segment};
+use clfcert_input::path::{CLOTHOID_ERR, GL_W, GL_X, Kind, Path, Pose, Segment};
 
 fn iv(x: f64) -> Ivl {
     Ivl::point(x)
@@ -107,31 +107,81 @@ fn sinc(y: Ivl) -> Ivl {
     }
 }
 
-/// A clothoid's position after one Gauss–Legendre step from `at` (local arc length a) to b,
-/// the rule on exactly [a, b] enclosed (its truncation is [`CLOTHOID_ERR`]'s).
-fn clothoid_step(seg: &Segment, k: (f64, f64), at: [Ivl; 2], a: f64, b: f64) -> [Ivl; 2] {
-    let (m, r) = ((iv(a) + iv(b)).scale(0.5), (iv(b) - iv(a)).scale(0.5));
-    let mut p = at;
-    for (x, w) in GL_X.iter().zip(GL_W) {
-        for sgn in [-1.0, 1.0] {
-            let t = tangent(clothoid_heading(seg, k, m + r.scale(sgn * x)));
-            let rw = r.scale(w);
-            p = [p[0] + rw * t[0], p[1] + rw * t[1]];
+/// The true start of a segment, enclosed: where the previous segment really ends (the
+/// path's own start, a datum, for the first), and its true heading. The readers chain the
+/// segments from binary64 ends (`files::chain`); the true path chains them exactly, so the
+/// enclosures follow the exact chain and a segment's binary64 start is measured like any
+/// other pose. (A cubic's points are its coefficients' and do not depend on its start.)
+#[derive(Clone, Copy, Debug)]
+pub struct Start {
+    pub p: [Ivl; 2],
+    pub h: Ivl,
+}
+
+impl Start {
+    /// A pose taken as exact (the path's start as the file gives it).
+    pub fn exact(p: Pose) -> Start {
+        Start {
+            p: [iv(p.x), iv(p.y)],
+            h: iv(p.heading),
         }
     }
-    p
 }
 
-/// φ(s) = h₀ + k₀ s + (k₁ − k₀) s²/(2ℓ).
-fn clothoid_heading(seg: &Segment, (k0, k1): (f64, f64), s: Ivl) -> Ivl {
-    let rate = (iv(k1) - iv(k0)) / iv(seg.length);
-    iv(seg.start.heading) + iv(k0) * s + (rate * s.sqr()).scale(0.5)
+/// The true start of every segment of the path: the first at the path's start pose, each
+/// next one at the true end of the one before, its heading the true heading there (the
+/// heading's turn over a line, arc or clothoid is exact arithmetic; after a cubic it is not
+/// tracked, and a segment of another kind there gets the entire line: no tight bound, never
+/// a wrong one).
+pub fn starts(path: &Path) -> Vec<Start> {
+    let Some(first) = path.segments.first() else {
+        return Vec::new();
+    };
+    let mut out = vec![Start::exact(first.start)];
+    for seg in &path.segments[..path.segments.len() - 1] {
+        let s = *out.last().expect("a start");
+        let end = at(seg, &s, seg.length);
+        let l = iv(seg.length);
+        let turn = match seg.kind {
+            Kind::Line => Some(Ivl::ZERO),
+            Kind::Arc { radius } => Some(l / iv(radius)),
+            Kind::Clothoid { k0, k1 } => Some((iv(k0) + iv(k1)).scale(0.5) * l),
+            Kind::Cubic { .. } => None,
+        };
+        out.push(Start {
+            p: end.p,
+            h: turn.map_or(Ivl::ENTIRE, |t| s.h + t),
+        });
+    }
+    out
 }
 
-/// The true pose at local arc length u of a segment other than a clothoid.
-fn closed_form(seg: &Segment, u: f64) -> TruePose {
-    let s = seg.start;
-    let (x0, y0, h0) = (iv(s.x), iv(s.y), iv(s.heading));
+/// A clothoid's displacement over one Gauss–Legendre step from local arc length a to b, the
+/// rule on exactly [a, b] enclosed (its truncation is [`CLOTHOID_ERR`]'s). Summed apart from
+/// the position, so that far from the origin one step costs one rounding of the position,
+/// not sixteen.
+fn clothoid_step(phi: &impl Fn(Ivl) -> Ivl, a: f64, b: f64) -> [Ivl; 2] {
+    let (m, r) = ((iv(a) + iv(b)).scale(0.5), (iv(b) - iv(a)).scale(0.5));
+    let mut d = [Ivl::ZERO, Ivl::ZERO];
+    for (x, w) in GL_X.iter().zip(GL_W) {
+        for sgn in [-1.0, 1.0] {
+            let t = tangent(phi(m + r.scale(sgn * x)));
+            let rw = r.scale(w);
+            d = [d[0] + rw * t[0], d[1] + rw * t[1]];
+        }
+    }
+    d
+}
+
+/// φ(s) = h₀ + k₀ s + (k₁ − k₀) s²/(2ℓ) from the enclosed start heading h₀.
+fn clothoid_heading(seg: &Segment, (k0, k1): (f64, f64), h0: Ivl) -> impl Fn(Ivl) -> Ivl {
+    let half_rate = ((iv(k1) - iv(k0)) / iv(seg.length)).scale(0.5);
+    move |s: Ivl| h0 + iv(k0) * s + half_rate * s.sqr()
+}
+
+/// The true pose at local arc length u of a segment other than a clothoid, from its start.
+fn closed_form(seg: &Segment, start: &Start, u: f64) -> TruePose {
+    let ([x0, y0], h0) = (start.p, start.h);
     match &seg.kind {
         Kind::Line => {
             let t = tangent(h0);
@@ -164,45 +214,60 @@ fn closed_form(seg: &Segment, u: f64) -> TruePose {
     }
 }
 
-/// The true pose of a clothoid at the end of the steps between consecutive `cuts` (from 0).
-fn clothoid_at(seg: &Segment, k: (f64, f64), cuts: impl Iterator<Item = f64>) -> Vec<TruePose> {
-    let s = seg.start;
-    let mut p = [iv(s.x), iv(s.y)];
+/// The true poses of a clothoid at its start and at the end of the steps between
+/// consecutive `cuts` (from 0).
+fn clothoid_at(
+    seg: &Segment,
+    k: (f64, f64),
+    start: &Start,
+    cuts: impl Iterator<Item = f64>,
+) -> Vec<TruePose> {
+    let phi = clothoid_heading(seg, k, start.h);
+    let mut d = [Ivl::ZERO, Ivl::ZERO]; // the displacement from the start
     let mut a = 0.0;
     let mut out = vec![TruePose {
-        p,
-        t: tangent(iv(s.heading)),
+        p: start.p,
+        t: tangent(start.h),
     }];
+    let e = Ivl::new(-CLOTHOID_ERR, CLOTHOID_ERR);
     for b in cuts {
-        p = clothoid_step(seg, k, p, a, b);
-        let grown = p.map(|c| c + Ivl::new(-CLOTHOID_ERR, CLOTHOID_ERR));
-        let t = tangent(clothoid_heading(seg, k, iv(b)));
-        out.push(TruePose { p: grown, t });
+        let step = clothoid_step(&phi, a, b);
+        d = [d[0] + step[0], d[1] + step[1]];
+        out.push(TruePose {
+            p: [start.p[0] + d[0] + e, start.p[1] + d[1] + e],
+            t: tangent(phi(iv(b))),
+        });
         a = b;
     }
     out
 }
 
-/// The true pose at local arc length u (0 ≤ u ≤ length): a clothoid by as many steps as
-/// [`Segment::pose`] takes, the last ending at u exactly.
-pub fn at(seg: &Segment, u: f64) -> TruePose {
+/// The true pose at local arc length u (0 ≤ u ≤ length) of a segment starting at `start`
+/// ([`starts`]): a clothoid by as many steps as [`Segment::pose`] takes, the last ending at
+/// u exactly.
+pub fn at(seg: &Segment, start: &Start, u: f64) -> TruePose {
     match seg.kind {
         Kind::Clothoid { k0, k1 } => {
             let n = (u / 0.05).ceil().max(1.0) as usize;
             let h = u / n as f64;
             let cuts = (1..=n).map(|i| if i == n { u } else { i as f64 * h });
-            *clothoid_at(seg, (k0, k1), cuts).last().expect("a step")
+            *clothoid_at(seg, (k0, k1), start, cuts)
+                .last()
+                .expect("a step")
         }
-        _ => closed_form(seg, u),
+        _ => closed_form(seg, start, u),
     }
 }
 
 /// The offsets of the binary64 poses of a chain of cuts (local arc lengths from 0, in
-/// order, as [`Segment::chain`] gives them) from the true poses there.
-pub fn offsets(seg: &Segment, chain: &[(f64, Pose)]) -> Vec<Offset> {
+/// order, as [`Segment::chain`] gives them) from the true poses there, the segment starting
+/// at `start` ([`starts`]).
+pub fn offsets(seg: &Segment, start: &Start, chain: &[(f64, Pose)]) -> Vec<Offset> {
     let truth = match seg.kind {
-        Kind::Clothoid { k0, k1 } => clothoid_at(seg, (k0, k1), chain.iter().skip(1).map(|c| c.0)),
-        _ => chain.iter().map(|c| closed_form(seg, c.0)).collect(),
+        Kind::Clothoid { k0, k1 } => {
+            clothoid_at(seg, (k0, k1), start, chain.iter().skip(1).map(|c| c.0))
+        }
+        _ => chain.iter().map(|c| closed_form(seg, start, c.0)).collect(),
     };
     truth
         .iter()

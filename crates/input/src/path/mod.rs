@@ -110,12 +110,16 @@ pub const GL_W: [f64; 8] = [
 ];
 
 /// Bound of the quadrature error of a clothoid's points, over the whole segment (the
-/// rounding is not in it: the enclosures of the rule's sums carry that). Gauss–Legendre
-/// with 16 nodes is exact for polynomials of degree 31, and on steps of ≤ 5 cm with
-/// |κ| ≤ 100 1/m (the file limit) the heading turns by ≤ 5 rad a step, where the remainder
-/// (h φ′)^32/32!·h is below 1e-13 h; the tabulated nodes and weights (within 1e-16 of the
-/// rule's) move a step's sum by less than 1e-15 h more. A clothoid is at most 1 km long
-/// (the file limit), so the sum over its steps is below 1.1e-10.
+/// rounding is not in it: the enclosures of the rule's sums carry that). On a step [m − r,
+/// m + r] (r ≤ 2.5 cm) the integrand cos φ(m + rz), z ∈ [−1, 1], has φ quadratic in z,
+/// φ = φ(m) + αz + βz² with |α| = r|κ(m)| ≤ 2.5 and |β| = r²|κ′|/2 ≤ 1.25 (|κ| ≤ 100 1/m,
+/// the file limit, so κ changes by at most 200 over a step). It is analytic, and on the
+/// Bernstein ellipse ρ = 4 (|Re z| ≤ 2.125, |Im z| ≤ 1.875) |Im φ| ≤ 14.7, so |cos φ|, |sin φ|
+/// ≤ cosh 14.7 < 1.2e6; the 16-node Gauss–Legendre error is then at most
+/// (64/15)·1.2e6·ρ⁻³²/(ρ² − 1)·r < 1e-14·2r a step (Trefethen, *Approximation Theory and
+/// Approximation Practice*, Thm 19.3). The tabulated nodes and weights (within 5e-17 of the
+/// rule's) move a step's sum by less than 1e-15·2r more. A clothoid is at most 1 km long (the
+/// file limit): below 1.1e-11 m in all, so 1e-9 leaves a wide margin.
 pub const CLOTHOID_ERR: f64 = 1e-9;
 
 impl Segment {

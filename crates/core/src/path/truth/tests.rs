@@ -67,7 +67,7 @@ fn the_true_poses_hold_the_exact_points() {
         for (seg_text, r) in &cases {
             let seg = segment(&(start(120.5, -33.25, h) + seg_text));
             for (u, _) in seg.chain() {
-                let t = at(&seg, u);
+                let t = at(&seg, &Start::exact(seg.start), u);
                 let (x, y) = arc_point(seg.start, *r, u);
                 assert!(
                     holds(t.p[0], &x) && holds(t.p[1], &y),
@@ -112,7 +112,7 @@ fn a_clothoid_is_enclosed_against_a_finer_reference() {
             }
         }
         s0 = f(*u);
-        let t = at(&seg, *u);
+        let t = at(&seg, &Start::exact(seg.start), *u);
         assert!(holds(t.p[0], &x) && holds(t.p[1], &y), "u = {u}: {:?}", t.p);
         assert!(t.p[0].width() < 3e-9, "{:?}", t.p);
     }
@@ -144,7 +144,7 @@ fn a_cubic_is_enclosed() {
         let (x, y) = (ev([1.0, 2.0, -0.5, 0.25]), ev([-3.0, 0.5, 1.5, -0.75]));
         let (dx, dy) = (d1([1.0, 2.0, -0.5, 0.25]), d1([-3.0, 0.5, 1.5, -0.75]));
         let sp = (dx.clone() * &dx + dy.clone() * &dy).sqrt();
-        let e = at(&seg, u);
+        let e = at(&seg, &Start::exact(seg.start), u);
         assert!(holds(e.p[0], &x) && holds(e.p[1], &y), "u = {u}");
         assert!(
             holds(e.t[0], &(dx / &sp)) && holds(e.t[1], &(dy / &sp)),
@@ -164,7 +164,7 @@ fn offsets_measure_a_wrong_evaluation() {
     let seg = segment(
         &(start(3.0, 4.0, 80.0) + "[[segment]]\ntype = \"arc\"\nradius = 12.0\nangle = 2.0\n"),
     );
-    let good = offsets(&seg, &seg.chain());
+    let good = offsets(&seg, &Start::exact(seg.start), &seg.chain());
     assert!(
         good.iter().all(|o| o.pos < 1e-10 && o.dir < 1e-11),
         "{good:?}"
@@ -181,7 +181,7 @@ fn offsets_measure_a_wrong_evaluation() {
             (u, q)
         })
         .collect();
-    for o in offsets(&seg, &bad) {
+    for o in offsets(&seg, &Start::exact(seg.start), &bad) {
         assert!(
             o.pos >= 0.99e-7 && o.dir >= 0.99e-6 && o.heading() >= 1e-6,
             "{o:?}"
@@ -190,16 +190,17 @@ fn offsets_measure_a_wrong_evaluation() {
 }
 
 /// Tight on the shipped paths: the pieces' error bounds stay far below the funnel's growth
-/// (κℓ²/8 ≈ 1e-4 m), the clothoids' quadrature bound being the largest term.
+/// (κℓ²/8 ≈ 1e-4 m); they grow along the chain of segments (each clothoid adds its
+/// quadrature bound, 1e-9 m).
 #[test]
 fn the_offsets_are_small_on_the_shipped_paths() {
     let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../paths");
     for entry in std::fs::read_dir(dir).unwrap() {
         let file = entry.unwrap().path();
         let Ok(l) = load(&file) else { continue };
-        for seg in &l.path.segments {
-            for o in offsets(seg, &seg.chain()) {
-                assert!(o.pos < 2e-9 && o.dir < 1e-11, "{}: {o:?}", file.display());
+        for (seg, start) in l.path.segments.iter().zip(starts(&l.path)) {
+            for o in offsets(seg, &start, &seg.chain()) {
+                assert!(o.pos < 1e-8 && o.dir < 1e-11, "{}: {o:?}", file.display());
             }
         }
     }
@@ -213,5 +214,106 @@ fn sinc_is_enclosed() {
         assert!(holds(e, &exact), "{y}: {e:?}");
         // The series below 1/8 is tight to ulps; past it the table's absolute error over |y|.
         assert!(e.width() * y.abs().max(0.125) < 1e-12, "{y}: {e:?}");
+    }
+}
+
+/// The file's exact pose after a line or an arc of length `len` from `p` (MPFR).
+fn exact_after(p: (Float, Float, Float), kind: &Kind, len: f64) -> (Float, Float, Float) {
+    let (x, y, h) = p;
+    match kind {
+        Kind::Line => (
+            x + f(len) * h.clone().cos(),
+            y + f(len) * h.clone().sin(),
+            h,
+        ),
+        Kind::Arc { radius } => {
+            let r = f(*radius);
+            let h1 = h.clone() + Float::with_val(BITS, f(len) / &r);
+            let x1 = x + r.clone() * (h1.clone().sin() - h.clone().sin());
+            let y1 = y - r * (h1.clone().cos() - h.cos());
+            (x1, y1, h1)
+        }
+        _ => unreachable!("lines and arcs"),
+    }
+}
+
+/// Regression (review of the enclosed poses): each segment was enclosed from its binary64
+/// start, the previous segment's libm end, so the enclosures followed the binary64 chain and
+/// not the file's exact one; after 400 segments at heading 99 the exact path lay 1.2e-9 m
+/// outside them. The starts are now the previous segments' enclosed true ends.
+#[test]
+fn regression_the_joins_follow_the_exact_chain() {
+    let mut text = start(123456.7, -98765.4, 99.0);
+    for i in 0..400 {
+        text += match i % 4 {
+            0 => "[[segment]]\ntype = \"arc\"\nradius = 0.37\nangle = 1.1\n",
+            2 => "[[segment]]\ntype = \"arc\"\nradius = -0.37\nangle = 1.1\n",
+            _ => "[[segment]]\ntype = \"line\"\nlength = 40.0\n",
+        };
+    }
+    let path = parse_toml(Path::new("t.toml"), &text).unwrap().path;
+    let mut exact = (f(123456.7), f(-98765.4), f(99.0));
+    for (seg, start) in path.segments.iter().zip(starts(&path)) {
+        assert!(
+            holds(start.p[0], &exact.0) && holds(start.p[1], &exact.1) && holds(start.h, &exact.2)
+        );
+        exact = exact_after(exact, &seg.kind, seg.length);
+        let end = at(seg, &start, seg.length);
+        assert!(
+            holds(end.p[0], &exact.0) && holds(end.p[1], &exact.1),
+            "{}",
+            seg.origin
+        );
+        // Widths grow along the chain (2e-11 m a segment here, at 1e5 m from the origin).
+        assert!(end.p[0].width() < 1e-7, "{:?}", end.p);
+    }
+}
+
+/// Regression (review): far from the origin each of a clothoid step's sixteen terms was
+/// added to the absolute position and rounded outward there: a 1 km clothoid at y ≈ −1e6 m
+/// had pos ≈ 5e-5 m, as large as the funnel's growth. Steps now sum their displacement.
+#[test]
+fn regression_a_far_clothoid_stays_tight() {
+    let seg = segment(
+        &(start(0.0, -999_999.0, 0.3)
+            + "[[segment]]\ntype = \"clothoid\"\nk0 = 0.001\nk1 = 0.2\nlength = 1000.0\n"),
+    );
+    let worst = offsets(&seg, &Start::exact(seg.start), &seg.chain())
+        .into_iter()
+        .fold(0.0f64, |m, o| m.max(o.pos));
+    assert!(worst < 1e-7, "{worst}");
+}
+
+/// The jumps the mission argument does not model (docs/soundness.md, "What is not
+/// covered"): between a spline's consecutive cubics (each is its own coefficients) and at a
+/// closed path's seam. Measured on the shipped paths: below 1e-9 m and 1e-9 rad.
+#[test]
+fn the_joins_and_seams_of_the_shipped_paths_are_below_a_nanometre() {
+    let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../paths");
+    for entry in std::fs::read_dir(dir).unwrap() {
+        let file = entry.unwrap().path();
+        let Ok(l) = load(&file) else { continue };
+        let p = &l.path;
+        let st = starts(p);
+        let ends: Vec<TruePose> = (p.segments.iter().zip(&st))
+            .map(|(s, start)| at(s, start, s.length))
+            .collect();
+        let mut jumps: Vec<(TruePose, TruePose)> = Vec::new();
+        for (i, seg) in p.segments.iter().enumerate().skip(1) {
+            if matches!(seg.kind, Kind::Cubic { .. }) {
+                jumps.push((ends[i - 1], at(seg, &st[i], 0.0)));
+            }
+        }
+        if p.closed {
+            jumps.push((ends[ends.len() - 1], at(&p.segments[0], &st[0], 0.0)));
+        }
+        for (a, b) in jumps {
+            let (gap, turn) = (apart(a.p, b.p), apart(a.t, b.t));
+            assert!(
+                gap < 1e-9 && turn < 1e-9,
+                "{}: {gap:e} m, {turn:e}",
+                file.display()
+            );
+        }
     }
 }
