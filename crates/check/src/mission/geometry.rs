@@ -219,16 +219,19 @@ fn cell(p: &Piece, left: f64, right: f64) -> Option<Cell> {
     // headings (Piece).
     let err = pt(p.err) + pt(w) * pt(p.dir);
     let grow = (kp * lp.sqr() * pt(0.125) + err).sup();
-    let off = |q: [f64; 2], h: f64, x: f64| {
-        let (s, c) = (pt(h).sin(), pt(h).cos());
-        [pt(q[0]) - s * pt(x), pt(q[1]) + c * pt(x)]
-    };
+    // The normal's sine and cosine once per end (MPFR calls are most of a cell's cost).
+    let (na, nb) = (
+        [pt(p.ha).sin(), pt(p.ha).cos()],
+        [pt(p.hb).sin(), pt(p.hb).cos()],
+    );
+    let off =
+        |q: [f64; 2], [s, c]: [Interval; 2], x: f64| [pt(q[0]) - s * pt(x), pt(q[1]) + c * pt(x)];
     Some(Cell {
         corners: [
-            off(p.a, p.ha, -right),
-            off(p.b, p.hb, -right),
-            off(p.b, p.hb, left),
-            off(p.a, p.ha, left),
+            off(p.a, na, -right),
+            off(p.b, nb, -right),
+            off(p.b, nb, left),
+            off(p.a, na, left),
         ],
         grow,
     })

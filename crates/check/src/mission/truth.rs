@@ -21,6 +21,8 @@ use std::sync::LazyLock;
 pub(crate) struct TruePose {
     pub p: [Interval; 2],
     pub t: [Interval; 2],
+    /// The true heading, where it is known (not for a cubic, whose tangent is r′/|r′|).
+    pub h: Option<Interval>,
 }
 
 /// Bounds of a binary64 pose's distance from the true one: `pos` (m), and `dir`, of
@@ -64,7 +66,15 @@ impl TruePose {
     pub fn offset(&self, q: &Pose) -> Offset {
         Offset {
             pos: apart(self.p, [pt(q.x), pt(q.y)]),
-            dir: apart(self.t, tangent(pt(q.heading))),
+            // |t(h) − t(h*)| = 2|sin((h − h*)/2)| ≤ |h − h*|: no elementary call where the
+            // true heading is known.
+            dir: match self.h {
+                Some(h) => {
+                    let d = (pt(q.heading) - h).mag();
+                    if d.is_nan() { f64::INFINITY } else { d }
+                }
+                None => apart(self.t, tangent(pt(q.heading))),
+            },
         }
     }
 
@@ -75,7 +85,7 @@ impl TruePose {
                 self.p[0] + self.t[0] * pt(len),
                 self.p[1] + self.t[1] * pt(len),
             ],
-            t: self.t,
+            ..*self
         }
     }
 }
@@ -187,6 +197,7 @@ fn clothoid(
     let mut out = vec![TruePose {
         p: start.p,
         t: tangent(start.h),
+        h: Some(start.h),
     }];
     let mut a = 0.0;
     let e = span(-CLOTHOID_ERR, CLOTHOID_ERR);
@@ -203,9 +214,11 @@ fn clothoid(
             }
         }
         d = [d[0] + step[0], d[1] + step[1]];
+        let h = clothoid_heading(k, pt(b));
         out.push(TruePose {
             p: [start.p[0] + d[0] + e, start.p[1] + d[1] + e],
-            t: tangent(clothoid_heading(k, pt(b))),
+            t: tangent(h),
+            h: Some(h),
         });
         a = b;
     }
@@ -220,18 +233,10 @@ fn closed_form(seg: &Segment, start: &Start, u: f64) -> TruePose {
             TruePose {
                 p: [x0 + pt(u) * t[0], y0 + pt(u) * t[1]],
                 t,
+                h: Some(h0),
             }
         }
-        Kind::Arc { radius } => {
-            let two_r = pt(2.0) * pt(*radius);
-            let half = pt(u) / two_r;
-            let chord = two_r * half.sin();
-            let mid = tangent(h0 + half);
-            TruePose {
-                p: [x0 + chord * mid[0], y0 + chord * mid[1]],
-                t: tangent(h0 + pt(2.0) * half),
-            }
-        }
+        Kind::Arc { radius } => arc(*radius, start, u, &mut None),
         Kind::Cubic { x, y } => {
             let t = pt(u / seg.length);
             let ev = |c: &[f64; 4]| pt(c[0]) + t * (pt(c[1]) + t * (pt(c[2]) + t * pt(c[3])));
@@ -241,9 +246,45 @@ fn closed_form(seg: &Segment, start: &Start, u: f64) -> TruePose {
             TruePose {
                 p: [ev(x), ev(y)],
                 t: [dx / speed, dy / speed],
+                h: None,
             }
         }
         Kind::Clothoid { .. } => unreachable!("clothoids are stepped"),
+    }
+}
+
+/// An arc's tangents at the half and the whole turn of local arc length `u`, kept to turn
+/// from for the next cuts.
+type Anchor = (f64, [Interval; 2], [Interval; 2]);
+
+/// The true pose at local arc length u on an arc of radius R from `start`: the chord
+/// 2R sin(u/2R) at heading h₀ + u/2R, the tangent at h₀ + u/R. The tangents are turned from
+/// the `anchor` (by [`turned`]) while it lies within R of u, else computed afresh (MPFR) and
+/// kept there; sin(u/2R) by [`turned`] from (1, 0) when u/2R may not exceed 1: about one MPFR
+/// call per radian of arc instead of five per cut.
+fn arc(radius: f64, start: &Start, u: f64, anchor: &mut Option<Anchor>) -> TruePose {
+    let ([x0, y0], h0) = (start.p, start.h);
+    let two_r = pt(2.0) * pt(radius);
+    let half = pt(u) / two_r;
+    let near = |&(ua, _, _): &Anchor| ((pt(u) - pt(ua)) / pt(radius)).mag() <= 1.0;
+    let turned_from = |&(ua, mid, end): &Anchor| {
+        let d = (pt(u) - pt(ua)) / two_r;
+        Some((turned(mid, d)?, turned(end, pt(2.0) * d)?))
+    };
+    let (mid, end) = match anchor.as_ref().filter(|a| near(a)).and_then(turned_from) {
+        Some(t) => t,
+        None => {
+            let t = (tangent(h0 + half), tangent(h0 + pt(2.0) * half));
+            *anchor = Some((u, t.0, t.1));
+            t
+        }
+    };
+    let sin_half = turned([pt(1.0), pt(0.0)], half).map_or_else(|| half.sin(), |t| t[1]);
+    let chord = two_r * sin_half;
+    TruePose {
+        p: [x0 + chord * mid[0], y0 + chord * mid[1]],
+        t: end,
+        h: Some(h0 + pt(2.0) * half),
     }
 }
 
@@ -266,6 +307,12 @@ pub(crate) fn offsets(seg: &Segment, start: &Start, chain: &[(f64, Pose)]) -> Ve
     let truth = match seg.kind {
         Kind::Clothoid { k0, k1 } => {
             clothoid(seg, (k0, k1), start, chain.iter().skip(1).map(|c| c.0))
+        }
+        Kind::Arc { radius } => {
+            let mut anchor = None;
+            (chain.iter())
+                .map(|c| arc(radius, start, c.0, &mut anchor))
+                .collect()
         }
         _ => chain.iter().map(|c| closed_form(seg, start, c.0)).collect(),
     };
@@ -328,6 +375,7 @@ mod tests {
             for (text, r) in cases {
                 let seg = segment(h, text);
                 let chain = seg.chain();
+                let mut anchor = None;
                 for ((u, _), off) in
                     chain
                         .iter()
@@ -348,7 +396,14 @@ mod tests {
                         "{text} u = {u}: {:?}",
                         t.p
                     );
-                    assert!(holds(t.t[0], &hu.clone().cos()) && holds(t.t[1], &hu.sin()));
+                    assert!(holds(t.t[0], &hu.clone().cos()) && holds(t.t[1], &hu.clone().sin()));
+                    if let Kind::Arc { radius } = seg.kind {
+                        // Turned from the anchor the chain's cuts share.
+                        let a = arc(radius, &Start::exact(seg.start), *u, &mut anchor);
+                        assert!(holds(a.p[0], &x) && holds(a.p[1], &y), "{text} u = {u}");
+                        assert!(holds(a.t[0], &hu.clone().cos()) && holds(a.t[1], &hu.sin()));
+                        assert!(a.p[0].wid() < 1e-9 && a.t[0].wid() < 1e-13, "{a:?}");
+                    }
                     assert!(off.pos < 2e-9 && off.dir < 1e-13, "{text} u = {u}: {off:?}");
                 }
             }

@@ -26,6 +26,8 @@ fn iv(x: f64) -> Ivl {
 pub struct TruePose {
     pub p: [Ivl; 2],
     pub t: [Ivl; 2],
+    /// The true heading, where it is known (not for a cubic, whose tangent is r′/|r′|).
+    pub h: Option<Ivl>,
 }
 
 /// Bounds of how far a binary64 pose is from the true one: `pos` of the distance between
@@ -71,7 +73,14 @@ impl TruePose {
     pub fn offset(&self, q: &Pose) -> Offset {
         Offset {
             pos: apart(self.p, [iv(q.x), iv(q.y)]),
-            dir: apart(self.t, tangent(iv(q.heading))),
+            // |t(h) − t(h*)| = 2|sin((h − h*)/2)| ≤ |h − h*| where the true heading is known.
+            dir: match self.h {
+                Some(h) => {
+                    let d = (iv(q.heading) - h).mag();
+                    if d.is_nan() { f64::INFINITY } else { d }
+                }
+                None => apart(self.t, tangent(iv(q.heading))),
+            },
         }
     }
 
@@ -82,7 +91,7 @@ impl TruePose {
                 self.p[0] + self.t[0] * iv(len),
                 self.p[1] + self.t[1] * iv(len),
             ],
-            t: self.t,
+            ..*self
         }
     }
 }
@@ -188,15 +197,17 @@ fn closed_form(seg: &Segment, start: &Start, u: f64) -> TruePose {
             TruePose {
                 p: [x0 + iv(u) * t[0], y0 + iv(u) * t[1]],
                 t,
+                h: Some(h0),
             }
         }
         Kind::Arc { radius } => {
             let y = iv(u) / iv(*radius).scale(2.0);
             let chord = iv(u) * sinc(y);
-            let mid = tangent(h0 + y);
+            let (mid, h) = (tangent(h0 + y), h0 + y.scale(2.0));
             TruePose {
                 p: [x0 + chord * mid[0], y0 + chord * mid[1]],
-                t: tangent(h0 + y.scale(2.0)),
+                t: tangent(h),
+                h: Some(h),
             }
         }
         Kind::Cubic { x, y } => {
@@ -208,6 +219,7 @@ fn closed_form(seg: &Segment, start: &Start, u: f64) -> TruePose {
             TruePose {
                 p: [ev(x), ev(y)],
                 t: [dx / speed, dy / speed], // entire where the speed may be 0
+                h: None,
             }
         }
         Kind::Clothoid { .. } => unreachable!("clothoids are stepped"),
@@ -228,14 +240,17 @@ fn clothoid_at(
     let mut out = vec![TruePose {
         p: start.p,
         t: tangent(start.h),
+        h: Some(start.h),
     }];
     let e = Ivl::new(-CLOTHOID_ERR, CLOTHOID_ERR);
     for b in cuts {
         let step = clothoid_step(&phi, a, b);
         d = [d[0] + step[0], d[1] + step[1]];
+        let h = phi(iv(b));
         out.push(TruePose {
             p: [start.p[0] + d[0] + e, start.p[1] + d[1] + e],
-            t: tangent(phi(iv(b))),
+            t: tangent(h),
+            h: Some(h),
         });
         a = b;
     }
