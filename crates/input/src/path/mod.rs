@@ -114,8 +114,9 @@ pub const GL_W: [f64; 8] = [
 /// m + r] (r ≤ 2.5 cm) the integrand cos φ(m + rz), z ∈ [−1, 1], has φ quadratic in z,
 /// φ = φ(m) + αz + βz² with |α| = r|κ(m)| ≤ 2.5 and |β| = r²|κ′|/2 ≤ 1.25 (|κ| ≤ 100 1/m,
 /// the file limit, so κ changes by at most 200 over a step). It is analytic, and on the
-/// Bernstein ellipse ρ = 4 (|Re z| ≤ 2.125, |Im z| ≤ 1.875) |Im φ| ≤ 14.7, so |cos φ|, |sin φ|
-/// ≤ cosh 14.7 < 1.2e6; the 16-node Gauss–Legendre error is then at most
+/// Bernstein ellipse ρ = 4 (|Re z| ≤ 2.125, |Im z| ≤ 1.875) |Im φ| ≤ 2.5·1.875 +
+/// 2·1.25·2.125·1.875 < 14.65, so |cos φ|, |sin φ| ≤ cosh 14.65 < 1.2e6; the 16-node
+/// Gauss–Legendre error is then at most
 /// (64/15)·1.2e6·ρ⁻³²/(ρ² − 1)·r < 1e-14·2r a step (Trefethen, *Approximation Theory and
 /// Approximation Practice*, Thm 19.3). The tabulated nodes and weights (within 5e-17 of the
 /// rule's) move a step's sum by less than 1e-15·2r more. A clothoid is at most 1 km long (the
