@@ -340,6 +340,7 @@ impl Flat {
     /// b + Σₖ wₖ xₖ⁰ and Σₖ wₖ xₖᶜ for the other channels; None where a sum or its error
     /// bound is not finite (an infinite end or a NaN weight: the caller's
     /// operation-by-operation sum, which takes 0·∞ as 0, runs).
+    #[inline]
     fn sums(&self, w: &[f64], b: f64) -> [Option<Iv>; MAX_CHANNELS] {
         // Per lane (a channel's end) the running sum.
         let mut s = [0.0_f64; 2 * MAX_CHANNELS];
@@ -358,21 +359,22 @@ impl Flat {
             f64::EPSILON * (n as f64 + 1.0),
             f64::from_bits(n as u64 + 2),
         );
-        std::array::from_fn(|c| {
-            if 2 * c >= self.lanes {
-                return None;
-            }
+        // A plain loop, not `array::from_fn`: its closure was left un-inlined in one build
+        // (a call per channel: a 2-64-64-1 audit took 135 ms, 122 ms with the loop).
+        let mut out = [None; MAX_CHANNELS];
+        for (c, o) in out.iter_mut().enumerate().take(self.lanes / 2) {
             let b_c = if c == 0 { b } else { 0.0 };
             let e = factor * (b_c.abs() + w_abs * self.mag[c]) + tail;
             let r = Iv {
                 lo: (s[2 * c] - e).next_down(),
                 hi: (s[2 * c + 1] + e).next_up(),
             };
-            let finite = [e, s[2 * c], s[2 * c + 1], r.lo, r.hi]
-                .iter()
-                .all(|v| v.is_finite());
-            (n <= 1_000_000 && finite).then_some(r)
-        })
+            let finite = e.is_finite() && s[2 * c].is_finite() && s[2 * c + 1].is_finite();
+            if n <= 1_000_000 && finite && r.lo.is_finite() && r.hi.is_finite() {
+                *o = Some(r);
+            }
+        }
+        out
     }
 }
 
