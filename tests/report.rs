@@ -355,6 +355,38 @@ fn regression_report_keeps_its_time_budget() {
     assert_eq!(code, 0, "{text}");
 }
 
+/// The same for `certify --timeout --report`: the report's audit gets what is left of the
+/// proof's budget. With a budget already spent the proof judges no box and the report's
+/// audit re-checks none of its leaves, and says so (before, it re-checked them unbounded).
+#[test]
+fn regression_certify_report_keeps_the_proofs_budget() {
+    let (cert, out) = (
+        out_dir().join("spent.cert.json"),
+        out_dir().join("spent.html"),
+    );
+    let (code, text) = run(&[
+        "certify",
+        MODEL,
+        "--vehicle",
+        VEHICLE,
+        "--timeout",
+        "1e-9",
+        "--certificate",
+        s(&cert),
+        "--report",
+        s(&out),
+    ]);
+    assert!(text.contains("(0 boxes"), "{code} {text}");
+    let html = read(&out);
+    let (tone, title) = banner(&html);
+    assert_eq!(tone, "warn", "{title}");
+    assert!(title.starts_with("NOT RE-CHECKED"), "{title}");
+    assert!(
+        html.contains("the time budget (--timeout) ran out"),
+        "{title}"
+    );
+}
+
 #[test]
 fn file_names_with_markup_are_escaped() {
     let dir = tempfile::tempdir().unwrap();
