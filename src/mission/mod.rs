@@ -337,7 +337,7 @@ pub fn body_reach(
 /// The straight extensions of an open path: `before` metres behind its start and `after`
 /// past its end, along the end tangents (the body reaches past the ends). Their ends are
 /// binary64; their offsets from the true rays are enclosed ([`truth`]).
-fn extension(path: &Path, before: f64, after: f64) -> Vec<Piece> {
+fn extension(path: &Path, starts: &[truth::Start], before: f64, after: f64) -> Vec<Piece> {
     let (first, last) = (&path.segments[0], path.segments.last().expect("segments"));
     let ray = |p: Pose, len: f64| Pose {
         x: p.x + len * p.heading.cos(),
@@ -364,7 +364,6 @@ fn extension(path: &Path, before: f64, after: f64) -> Vec<Piece> {
             }
         };
     let total = path.length();
-    let starts = truth::starts(path);
     let (start, end) = (
         (first.start, truth::at(first, &starts[0], 0.0)),
         (
@@ -405,6 +404,7 @@ pub struct Clearances {
 /// `kappa_max`: the bound of |κ| the mission records (the checker bounds the reach with it).
 pub fn clearances(
     path: &Path,
+    starts: &[truth::Start],
     pieces: &[Piece],
     p: &clfcert_cert::Params,
     left: f64,
@@ -445,7 +445,7 @@ pub fn clearances(
         let after = (iv(p.wheelbase.hi, p.wheelbase.hi) + iv(wide, wide) + iv(fo, fo)).sup();
         let before = (iv(ro, ro) + iv(wide, wide)).sup();
         end_extension = Some([before, after]);
-        all.extend(extension(path, before, after));
+        all.extend(extension(path, starts, before, after));
     }
     // A piece whose cell is `None` (the funnel reaches its centre of curvature) is never
     // proved clear; the reach check has rejected the mission already.
@@ -652,8 +652,9 @@ pub fn check(
     // evaluates it again), in position and in heading.
     let seg = &path.segments[proj.segment];
     let u = (proj.s - seg.s0).clamp(0.0, seg.length);
-    let start = truth::starts(path)[proj.segment];
-    let off = truth::at(seg, &start, u).offset(&seg.pose(u));
+    // The segments' true starts, once for the start state and the extensions.
+    let starts = truth::starts(path);
+    let off = truth::at(seg, &starts[proj.segment], u).offset(&seg.pose(u));
     let (eval, turn) = (2.0 * off.pos, 2.0 * off.heading());
     let (e, et) = (
         PROJECTION_ERR + eval,
@@ -902,7 +903,7 @@ pub fn check(
         left,
         right,
     });
-    let g = clearances(path, &pieces, p, left, right, kappa_max);
+    let g = clearances(path, &starts, &pieces, p, left, right, kappa_max);
     report.reach = Some(g.reach);
     report.end_extension = g.end_extension;
     report.obstacles = g.obstacles;

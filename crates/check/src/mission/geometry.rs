@@ -150,7 +150,7 @@ pub(crate) fn pieces(path: &Path) -> Vec<Piece> {
 /// The straight extensions of an open path: `before` behind its start and `after` past
 /// its end, along the end tangents (the body reaches there). Their binary64 ends are
 /// measured against the true rays (`truth`).
-fn extensions(path: &Path, before: f64, after: f64) -> Vec<Piece> {
+fn extensions(path: &Path, starts: &[truth::Start], before: f64, after: f64) -> Vec<Piece> {
     let (Some(first), Some(last)) = (path.segments.first(), path.segments.last()) else {
         return vec![];
     };
@@ -175,7 +175,6 @@ fn extensions(path: &Path, before: f64, after: f64) -> Vec<Piece> {
             corridor: None,
         }
     };
-    let starts = truth::starts(path);
     let start = (first.start, truth::at(first, &starts[0], 0.0));
     let end = (
         last.end(),
@@ -507,6 +506,7 @@ pub(crate) fn within_reach(pieces: &[Piece], w: f64, closed: bool) -> Result<(),
 /// included): the reasons they fail, empty when all hold.
 pub(crate) fn clearances(
     path: &Path,
+    starts: &[truth::Start],
     pieces: &[Piece],
     p: &Params,
     left: f64,
@@ -525,7 +525,7 @@ pub(crate) fn clearances(
             .map_or((0.0, 0.0), |f| (f.front_overhang, f.rear_overhang));
         let after = (pt(p.wheelbase.hi) + pt(w) + pt(fo)).sup();
         let before = (pt(ro) + pt(w)).sup();
-        all.extend(extensions(path, before, after));
+        all.extend(extensions(path, starts, before, after));
     }
     let cells: Vec<Option<Cell>> = all.iter().map(|q| cell(q, left, right)).collect();
     for (i, o) in path.obstacles.iter().enumerate() {

@@ -123,7 +123,12 @@ fn body(ch: &Checker, theta: Interval, kmax: f64, d_max: f64) -> (f64, f64) {
 /// κ_max Δ (the path's heading turns at rate κ) and d by at most κ_max Δ (r + 2Δ) (d′ =
 /// −κ g). The pose p(s) is the path's own binary64 evaluation; its distance from the true
 /// point and its heading's from the true one are measured (`truth`).
-fn start_state(path: &Path, m: &MissionCert, kmax: f64) -> Result<[Interval; 2], String> {
+fn start_state(
+    path: &Path,
+    starts: &[truth::Start],
+    m: &MissionCert,
+    kmax: f64,
+) -> Result<[Interval; 2], String> {
     let s = m.start_s;
     let i = (path.segments.iter())
         .position(|g| g.s0 <= s && s <= g.s0 + g.length)
@@ -131,7 +136,7 @@ fn start_state(path: &Path, m: &MissionCert, kmax: f64) -> Result<[Interval; 2],
     let seg = &path.segments[i];
     let u = (s - seg.s0).clamp(0.0, seg.length);
     let foot = seg.pose(u);
-    let off = truth::at(seg, &truth::starts(path)[i], u).offset(&foot);
+    let off = truth::at(seg, &starts[i], u).offset(&foot);
     let (err, dh) = (off.pos, off.heading());
     let q = m.start_pose;
     // Outward: a dh below half an ulp of the heading must not round away.
@@ -194,6 +199,8 @@ pub(crate) fn check(
         return problems;
     }
     let mut pieces = geometry::pieces(path);
+    // The segments' true starts, once for the start state and the extensions.
+    let starts = truth::starts(path);
     // The path's curvature: proved inside the recorded range (subdividing the checker's own
     // enclosures), which then bounds it everywhere below, as the prover used it.
     let (klo, khi) = (m.curvature[0], m.curvature[1]);
@@ -212,7 +219,7 @@ pub(crate) fn check(
     };
     // The start.
     let b = &m.start_state;
-    match start_state(path, m, kmag) {
+    match start_state(path, &starts, m, kmag) {
         Ok([d, t]) => {
             let inside = |x: Interval, lo: f64, hi: f64| lo <= x.inf() && x.sup() <= hi;
             if !inside(d, b.d.lo, b.d.hi) || !inside(t, b.t.lo, b.t.hi) {
@@ -342,7 +349,7 @@ pub(crate) fn check(
         ));
     }
     // Reach, obstacles, corridor.
-    for r in geometry::clearances(path, &pieces, ch.p, m.left, m.right) {
+    for r in geometry::clearances(path, &starts, &pieces, ch.p, m.left, m.right) {
         bad(format!("geometry: {r}"));
     }
     problems

@@ -51,10 +51,9 @@ impl Cell {
         // offset points are within err + w·dir_err of them (pieces::Piece).
         let err = iv(p.err) + iv(w) * iv(p.dir_err);
         let grow = (kp * lp.sqr() * iv(0.125) + err).hi;
-        let n = normal;
         let at =
             |q: [f64; 2], n: (Ivl, Ivl), x: f64| (iv(q[0]) + n.0 * iv(x), iv(q[1]) + n.1 * iv(x));
-        let (na, nb) = (n(p.ha), n(p.hb));
+        let (na, nb) = (normal(p.ha), normal(p.hb));
         Some(Cell {
             corners: [
                 at(p.a, na, -right),

@@ -97,7 +97,7 @@ impl TruePose {
 }
 
 /// sin(y)/y enclosed (1 at 0). For |y| ≤ 1/8 its series to y⁸/9!, whose alternating terms
-/// decrease, so the sum less y¹⁰/11! bounds it below (relative width ≈ 1e-17); else sin y / y.
+/// decrease, so the sum less y¹⁰/11! bounds it below (a few ulps wide); else sin y / y.
 fn sinc(y: Ivl) -> Ivl {
     if y.mag() <= 0.125 {
         // 1 − z/3! + z²/5! − z³/7! + z⁴/9!, z = y², Horner in z; less z⁵/11! below.
