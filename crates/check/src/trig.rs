@@ -8,9 +8,16 @@
 //!   cos x = Σ_{k=0}^{11} (−1)^k x^{2k}/(2k)! + R_c with |R_s| ≤ |x|^23/23! ≤
 //!   |x|·1.5^22/23! < |x|·3e-19 (kept relative, so sin keeps its accuracy near 0) and
 //!   |R_c| ≤ |x|^24/24! < 1.5^24/24! < 3e-20 (Lagrange; every derivative is bounded by 1).
-//!   The polynomials are evaluated by Horner's rule in x² over point arguments, each
-//!   coefficient 1/n! enclosed by an outward-rounded division of exact integers
-//!   (n! ≤ 24!: the product is formed in intervals, so its rounding is enclosed too).
+//! - **Horner in binary64.** With w = x² rounded to nearest (ŵ), the polynomials
+//!   S(w) = Σ_{k≤10} (−1)^k w^k/(2k+1)! (sin x = x·S(x²) + R_s) and
+//!   C(w) = Σ_{k≤11} (−1)^k w^k/(2k)! are summed by Horner's rule in binary64 from
+//!   coefficients rounded to nearest. The sum's distance to S(x²) (or C(x²)) is at most
+//!   Higham's Σ γ₂ₖ₊₁|ĉₖ|Wᵏ (each coefficient meets 2k + 1 roundings; the leading one 2n),
+//!   plus Σ |ĉₖ − cₖ|Wᵏ for the rounded coefficients, plus the largest slope Σ k|cₖ|Wᵏ⁻¹
+//!   times |ŵ − x²| ≤ u·x² + 2^-1075, with W = 2.25(1 + 2u) ≥ ŵ and u = 2^-53; underflow
+//!   in a product adds at most 2^-1075 times Wⁿ per step, below 1e-300 in all. With the
+//!   remainders that is below 4e-16 for S and 1e-15 for C (`tests::error_bounds` computes
+//!   each term in intervals), added as intervals; sin x ∈ x · (Ŝ ± 4e-16).
 //! - **Monotonicity.** On [−1.5, 1.5] ⊂ (−π/2, π/2), sin and tan increase, so
 //!   f([a, b]) ⊆ [lo f(a), hi f(b)]; cos increases on [−1.5, 0] and decreases on [0, 1.5],
 //!   so cos([a, b]) ⊆ [min(lo cos a, lo cos b), hi cos c] with c the point of [a, b]
@@ -24,47 +31,59 @@ use std::sync::LazyLock;
 
 /// The largest |x| the series are used for.
 const RANGE: f64 = 1.5;
-/// 1.5^22/23! < 3e-19: sin's remainder divided by |x| (`tests::remainder_bounds`).
-const R_SIN: Iv = Iv {
-    lo: -3e-19,
-    hi: 3e-19,
+/// The series' degrees in w = x²: sin x = x·Σ_{k≤10} sₖwᵏ, cos x = Σ_{k≤11} cₖwᵏ.
+const SIN_DEGREE: usize = 10;
+const COS_DEGREE: usize = 11;
+/// The bound on |ŝ − sin x / x| for |x| ≤ 1.5, ŝ the binary64 Horner sum of `sin_point`
+/// (`tests::error_bounds` computes the terms below in intervals and checks the total):
+/// Horner's rounding Σ γ₂ₖ₊₁|ŝₖ|Wᵏ (γ₂ₙ for the leading term) ≈ 2.6e-16, the rounded
+/// coefficients Σ |ŝₖ − sₖ|Wᵏ ≈ 4.7e-17, the rounded square (|ŵ − x²| ≤ u·x² + 2^-1075
+/// times Σ k|sₖ|Wᵏ⁻¹, the polynomial's largest slope) ≈ 5.2e-17, and the remainder
+/// 1.5^22/23! < 3e-19, where W = 2.25(1 + 2u) ≥ ŵ: ≈ 3.6e-16 in all.
+const SIN_ERR: Iv = Iv {
+    lo: -4e-16,
+    hi: 4e-16,
 };
-/// 1.5^24/24! < 3e-20.
-const R_COS: Iv = Iv {
-    lo: -3e-20,
-    hi: 3e-20,
+/// The same for |ĉ − cos x|: ≈ 6.2e-16 + 1.5e-16 + 1.8e-16 + 3e-20 ≈ 9.4e-16.
+const COS_ERR: Iv = Iv {
+    lo: -1e-15,
+    hi: 1e-15,
 };
 
-/// Enclosures of (−1)^k/(2k+1)! (sin, k = 0..=10) and (−1)^k/(2k)! (cos, k = 0..=11).
-static COEF: LazyLock<([Iv; 11], [Iv; 12])> = LazyLock::new(|| {
-    let mut f = [Iv::pt(1.0); 25];
-    for n in 1..25 {
-        f[n] = f[n - 1] * Iv::pt(n as f64);
+/// The coefficients (−1)^k/(2k+1)! (sin, k ≤ 10) and (−1)^k/(2k)! (cos, k ≤ 11), each the
+/// round-to-nearest quotient 1/n! of the exact n! (n ≤ 22: n!'s odd part is below 2^53, so
+/// the running product is exact; `tests::error_bounds` checks it against interval factorials).
+static COEF: LazyLock<([f64; SIN_DEGREE + 1], [f64; COS_DEGREE + 1])> = LazyLock::new(|| {
+    let mut f = [1.0_f64; 2 * COS_DEGREE + 1];
+    for n in 1..f.len() {
+        f[n] = f[n - 1] * n as f64;
     }
     let sign = |k: usize| if k % 2 == 0 { 1.0 } else { -1.0 };
-    let s = std::array::from_fn(|k| f[2 * k + 1].recip().scale(sign(k)));
-    let c = std::array::from_fn(|k| f[2 * k].recip().scale(sign(k)));
+    let s = std::array::from_fn(|k| sign(k) / f[2 * k + 1]);
+    let c = std::array::from_fn(|k| sign(k) / f[2 * k]);
     (s, c)
 });
 
-fn horner(c: &[Iv], u: Iv) -> Iv {
+/// Σ cₖwᵏ by Horner's rule in binary64 (each step one product and one sum rounded to
+/// nearest; no fused operation): not yet enclosed, the caller widens it by its bound.
+fn horner(c: &[f64], w: f64) -> f64 {
     let mut p = c[c.len() - 1];
     for ck in c[..c.len() - 1].iter().rev() {
-        p = p * u + *ck;
+        p = p * w + ck;
     }
     p
 }
 
-/// sin x for |x| ≤ RANGE.
+/// sin x for |x| ≤ RANGE: x · [ŝ ± SIN_ERR], widened outward.
 fn sin_point(x: f64) -> Iv {
-    let u = Iv::pt(x).sqr();
-    ((horner(&COEF.0, u) + R_SIN) * Iv::pt(x)).meet(Iv { lo: -1.0, hi: 1.0 })
+    let s = horner(&COEF.0, x * x);
+    ((Iv::pt(s) + SIN_ERR) * Iv::pt(x)).meet(Iv { lo: -1.0, hi: 1.0 })
 }
 
-/// cos x for |x| ≤ RANGE.
+/// cos x for |x| ≤ RANGE: [ĉ ± COS_ERR], widened outward.
 fn cos_point(x: f64) -> Iv {
-    let u = Iv::pt(x).sqr();
-    (horner(&COEF.1, u) + R_COS).meet(Iv { lo: -1.0, hi: 1.0 })
+    let c = horner(&COEF.1, x * x);
+    (Iv::pt(c) + COS_ERR).meet(Iv { lo: -1.0, hi: 1.0 })
 }
 
 fn inside(z: Interval) -> bool {
@@ -159,17 +178,45 @@ mod tests {
         );
     }
 
-    #[test]
-    fn remainder_bounds() {
-        let f = |n: u32| (1..=n).fold(1.0_f64, |f, j| f * j as f64);
-        let mut p = pt(1.0);
-        for n in 1..=24 {
-            p *= pt(RANGE);
-            if n == 22 {
-                assert!((p / pt(f(23))).sup() < R_SIN.hi);
+    /// The terms of `SIN_ERR` or `COS_ERR` (their docs give them) in inari's intervals, for
+    /// the rounded coefficients `c`, the exact ones `exact(k)` and the series' remainder.
+    fn error_bound(c: &[f64], exact: impl Fn(usize) -> Interval, remainder: Interval) -> f64 {
+        let u = pt(f64::EPSILON / 2.0);
+        let w = pt(RANGE * RANGE) * (pt(1.0) + pt(2.0) * u);
+        let gamma = |m: usize| pt(m as f64) * u / (pt(1.0) - pt(m as f64) * u);
+        let n = c.len() - 1;
+        let (mut rounding, mut coef, mut slope) = (pt(0.0), pt(0.0), pt(0.0));
+        let mut wk = pt(1.0); // W^k
+        for (k, &ck) in c.iter().enumerate() {
+            if k >= 1 {
+                slope += pt(k as f64) * exact(k).abs() * wk; // k|c_k| W^(k−1)
+                wk *= w;
             }
+            let m = if k == n { 2 * n } else { 2 * k + 1 };
+            rounding += gamma(m) * pt(ck.abs()) * wk;
+            coef += (pt(ck) - exact(k)).abs() * wk;
         }
-        assert!((p / pt(f(24))).sup() < R_COS.hi);
+        let square = u * w + pt(f64::from_bits(1)); // |ŵ − x²| ≤ u·x² + 2^-1075
+        let underflow = pt(1e-300);
+        (rounding + coef + slope * square + remainder + underflow).sup()
+    }
+
+    #[test]
+    fn error_bounds() {
+        let mut f = vec![pt(1.0)];
+        for n in 1..=24 {
+            f.push(f[n - 1] * pt(n as f64));
+        }
+        let sign = |k: usize| pt(if k % 2 == 0 { 1.0 } else { -1.0 });
+        // Lagrange: |x|^23/23! ≤ |x|·1.5^22/23! and 1.5^24/24!, every derivative ≤ 1.
+        let r_sin = pt(RANGE).pow(pt(22.0)) / f[23];
+        let r_cos = pt(RANGE).pow(pt(24.0)) / f[24];
+        let sin = error_bound(&COEF.0, |k| sign(k) / f[2 * k + 1], r_sin);
+        let cos = error_bound(&COEF.1, |k| sign(k) / f[2 * k], r_cos);
+        assert!(sin < SIN_ERR.hi && -SIN_ERR.lo == SIN_ERR.hi, "{sin}");
+        assert!(cos < COS_ERR.hi && -COS_ERR.lo == COS_ERR.hi, "{cos}");
+        // The stated magnitudes (the bounds are not loose by orders).
+        assert!(sin > 3e-16 && cos > 8e-16, "{sin} {cos}");
     }
 
     #[test]
