@@ -13,17 +13,18 @@ use crate::checker::Evals;
 use clfcert_input::network::Network;
 use inari::Interval;
 use std::collections::HashMap;
-use std::sync::Mutex;
+use std::sync::{Arc, Mutex};
 
-/// The boxes kept at most (≈ 330 bytes each, ≈ 1 KiB with the map's slack and growth: at
-/// most ≈ 64 MiB); beyond, evaluations are not kept.
+/// The boxes kept at most (≈ 330 bytes each and ≈ 100 in the map with its slack: at most
+/// ≈ 30 MiB); beyond, evaluations are not kept. Each is allocated once and shared: the
+/// map's growth moves pointers, not evaluations, and a hit copies none.
 const CAP: usize = 1 << 16;
 
 /// The box's bits, and whether the mean-value data were asked for.
 type Key = ([u64; 4], bool);
 
 pub(crate) struct Memo {
-    map: Mutex<HashMap<Key, Evals>>,
+    map: Mutex<HashMap<Key, Arc<Evals>>>,
 }
 
 impl Memo {
@@ -34,17 +35,17 @@ impl Memo {
     }
 
     /// [`Evals::new`], computed once per box and `mvf`.
-    pub(crate) fn evals(&self, net: &Network, x: [Interval; 2], mvf: bool) -> Evals {
+    pub(crate) fn evals(&self, net: &Network, x: [Interval; 2], mvf: bool) -> Arc<Evals> {
         let bits = [x[0].inf(), x[0].sup(), x[1].inf(), x[1].sup()].map(f64::to_bits);
         let key = (bits, mvf);
         // A poisoned lock (a panicking worker) only costs the memo.
         if let Some(e) = self.map.lock().ok().and_then(|m| m.get(&key).cloned()) {
             return e;
         }
-        let e = Evals::new(net, x, mvf);
+        let e = Arc::new(Evals::new(net, x, mvf));
         if let Ok(mut m) = self.map.lock() {
             if m.len() < CAP {
-                m.insert(key, e.clone());
+                m.insert(key, Arc::clone(&e));
             }
         }
         e
