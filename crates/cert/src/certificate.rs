@@ -154,8 +154,14 @@ pub struct Cover {
 }
 
 /// The proof of one condition.
+/// Read in one pass by `read::ProofFields` (the derived reader of a tagged enum would
+/// buffer every leaf); written as derived.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
-#[serde(tag = "kind", rename_all = "snake_case", deny_unknown_fields)]
+#[serde(
+    tag = "kind",
+    rename_all = "snake_case",
+    try_from = "crate::read::ProofFields"
+)]
 pub enum Proof {
     /// Every leaf of `cover` closed or outside the set.
     Cover { cover: Cover },

@@ -11,6 +11,7 @@ pub mod certificate;
 pub mod condition;
 pub mod geometry;
 pub mod params;
+mod read;
 pub mod verdict;
 
 pub use certificate::*;
