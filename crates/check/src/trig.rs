@@ -1,6 +1,6 @@
 //! The checker's own sin, cos and tan over intervals inside [−1.5, 1.5] (heading errors and
-//! steering angles), from the checker's fast intervals (`ival.rs`) only; outside that range
-//! inari's MPFR functions. Used on every leaf, where MPFR's ≈ 1 µs a call was a fifth of
+//! steering angles), from binary64 sums with stated error bounds and the checker's fast
+//! intervals (`ival.rs`); outside that range inari's MPFR functions. Used on every leaf, where MPFR's ≈ 1 µs a call was a fifth of
 //! the audit of a small network.
 //!
 //! The argument (docs/soundness.md §10):
