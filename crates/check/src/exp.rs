@@ -130,8 +130,8 @@ impl End {
     /// end: the end of an interval sum whose operands' ends these are (`ival.rs`).
     fn out(self, v: f64) -> f64 {
         match self {
-            End::Lo => v.next_down(),
-            End::Hi => v.next_up(),
+            End::Lo => crate::ival::down(v),
+            End::Hi => crate::ival::up(v),
         }
     }
 

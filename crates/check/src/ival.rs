@@ -40,6 +40,22 @@ fn prod(x: f64, y: f64) -> f64 {
     if x == 0.0 || y == 0.0 { 0.0 } else { x * y }
 }
 
+/// `x.next_up()`, bit for bit, without std's branches: on the bits of x + 0.0 (which turns
+/// −0 into +0), +1 for a non-negative x and −1 for a negative one; +∞ and NaN stay (one
+/// comparison, a select). `tests::steps_are_std_for_every_class`.
+#[inline(always)]
+pub(crate) fn up(x: f64) -> f64 {
+    let b = (x + 0.0).to_bits();
+    let r = f64::from_bits(b.wrapping_add(1).wrapping_sub((b >> 63) << 1));
+    if x < f64::INFINITY { r } else { x }
+}
+
+/// `x.next_down()`, bit for bit: −up(−x).
+#[inline(always)]
+pub(crate) fn down(x: f64) -> f64 {
+    -up(-x)
+}
+
 impl Iv {
     #[inline(always)]
     pub(crate) const fn pt(x: f64) -> Iv {
@@ -53,8 +69,8 @@ impl Iv {
             return ENTIRE;
         }
         Iv {
-            lo: lo.next_down(),
-            hi: hi.next_up(),
+            lo: down(lo),
+            hi: up(hi),
         }
     }
 
@@ -366,8 +382,8 @@ impl Flat {
             let b_c = if c == 0 { b } else { 0.0 };
             let e = factor * (b_c.abs() + w_abs * self.mag[c]) + tail;
             let r = Iv {
-                lo: (s[2 * c] - e).next_down(),
-                hi: (s[2 * c + 1] + e).next_up(),
+                lo: down(s[2 * c] - e),
+                hi: up(s[2 * c + 1] + e),
             };
             let finite = e.is_finite() && s[2 * c].is_finite() && s[2 * c + 1].is_finite();
             if n <= 1_000_000 && finite && r.lo.is_finite() && r.hi.is_finite() {
@@ -444,6 +460,38 @@ pub(crate) fn lcg(s: &mut u64) -> u64 {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// `up` and `down` are std's `next_up` and `next_down`, bit for bit, on every class of
+    /// binary64 number (zeros, subnormals, normals, the largest, infinities, NaNs with any
+    /// payload) and on random bit patterns.
+    #[test]
+    fn steps_are_std_for_every_class() {
+        let mut v = vec![
+            0.0,
+            f64::from_bits(1),
+            f64::MIN_POSITIVE,
+            f64::MIN_POSITIVE.next_down(),
+            1.0,
+            f64::MAX,
+            f64::INFINITY,
+            f64::EPSILON,
+            f64::NAN,
+            f64::from_bits(0x7fff_ffff_ffff_ffff),
+            f64::from_bits(0x7ff0_0000_0000_0001),
+        ];
+        let mut s = 11_u64;
+        for _ in 0..200_000 {
+            v.push(f64::from_bits(lcg(&mut s)));
+        }
+        let n = v.len();
+        for i in 0..n {
+            v.push(-v[i]);
+        }
+        for x in v {
+            assert_eq!(up(x).to_bits(), x.next_up().to_bits(), "up {x:e}");
+            assert_eq!(down(x).to_bits(), x.next_down().to_bits(), "down {x:e}");
+        }
+    }
 
     /// Intervals with ordinary, tiny, huge, subnormal, zero and infinite endpoints.
     fn samples() -> Vec<Iv> {
@@ -547,8 +595,8 @@ mod tests {
             f64::EPSILON * (n as f64 + 1.0) * (b.abs() + w_abs * m) + f64::from_bits(n as u64 + 2);
         let (s_lo, s_hi) = (lo + lo_odd, hi + hi_odd);
         let r = Iv {
-            lo: (s_lo - e).next_down(),
-            hi: (s_hi + e).next_up(),
+            lo: down(s_lo - e),
+            hi: up(s_hi + e),
         };
         if [e, s_lo, s_hi, r.lo, r.hi].iter().all(|v| v.is_finite()) {
             return r;

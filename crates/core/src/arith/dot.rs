@@ -22,7 +22,7 @@
 //! Requirement: `f64::mul_add` rounds once (a hardware or a correct software fma);
 //! `elementary::arithmetic_is_ieee` checks it, and the monitor refuses to run without it.
 
-use super::ivl::Ivl;
+use super::ivl::{Ivl, down, up};
 
 /// The largest number of terms the bound is argued for.
 const MAX_TERMS: usize = 1_000_000;
@@ -79,7 +79,7 @@ pub fn affine_terms<const M: usize>(
     let tail = (n + 1) as f64 * ETA;
     std::array::from_fn(|i| {
         let (e_lo, e_hi) = (U2 * s.t_lo[i] + tail, U2 * s.t_hi[i] + tail);
-        let r = Ivl::new((s.lo[i] - e_lo).next_down(), (s.hi[i] + e_hi).next_up());
+        let r = Ivl::new(down(s.lo[i] - e_lo), up(s.hi[i] + e_hi));
         let ok = b[i].is_finite() && r.lo.is_finite() && r.hi.is_finite();
         (ok && e_lo.is_finite() && e_hi.is_finite()).then_some(r)
     })
@@ -296,7 +296,7 @@ mod tests {
             let sc = sums_scalar([&w[..n]], [&x[..n]], [b]);
             let tail = (n + 1) as f64 * ETA;
             let (e_lo, e_hi) = (U2 * sc.t_lo[0] + tail, U2 * sc.t_hi[0] + tail);
-            let r = Ivl::new((sc.lo[0] - e_lo).next_down(), (sc.hi[0] + e_hi).next_up());
+            let r = Ivl::new(down(sc.lo[0] - e_lo), up(sc.hi[0] + e_hi));
             let finite = x[..n]
                 .iter()
                 .all(|xk| xk.lo.is_finite() && xk.hi.is_finite());

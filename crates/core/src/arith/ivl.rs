@@ -6,6 +6,22 @@
 
 use clfcert_cert::Range;
 
+/// `x.next_up()`, bit for bit, without std's branches: on the bits of x + 0.0 (which turns
+/// −0 into +0), +1 for a non-negative x and −1 for a negative one; +∞ and NaN stay (one
+/// comparison, a select). `tests::steps_are_std_for_every_class`.
+#[inline(always)]
+pub fn up(x: f64) -> f64 {
+    let b = (x + 0.0).to_bits();
+    let r = f64::from_bits(b.wrapping_add(1).wrapping_sub((b >> 63) << 1));
+    if x < f64::INFINITY { r } else { x }
+}
+
+/// `x.next_down()`, bit for bit: −up(−x).
+#[inline(always)]
+pub fn down(x: f64) -> f64 {
+    -up(-x)
+}
+
 /// A closed interval [lo, hi] of reals (lo ≤ hi; ±∞ endpoints mean unbounded). `repr(C)`:
 /// the affine maps load (lo, hi) as a pair (`dot`).
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -48,8 +64,8 @@ impl Ivl {
     #[inline(always)]
     pub fn widened(lo: f64, hi: f64) -> Ivl {
         Ivl {
-            lo: lo.next_down(),
-            hi: hi.next_up(),
+            lo: down(lo),
+            hi: up(hi),
         }
     }
     #[inline(always)]
@@ -111,12 +127,12 @@ impl Ivl {
         if self.lo <= 0.0 && self.hi >= 0.0 {
             Ivl {
                 lo: 0.0,
-                hi: a.max(b).next_up(),
+                hi: up(a.max(b)),
             }
         } else {
             Ivl {
-                lo: a.min(b).next_down().max(0.0),
-                hi: a.max(b).next_up(),
+                lo: down(a.min(b)).max(0.0),
+                hi: up(a.max(b)),
             }
         }
     }
@@ -126,12 +142,12 @@ impl Ivl {
         let lo = if self.lo <= 0.0 {
             0.0
         } else {
-            self.lo.sqrt().next_down().max(0.0)
+            down(self.lo.sqrt()).max(0.0)
         };
         let hi = if self.hi <= 0.0 {
             0.0
         } else {
-            self.hi.sqrt().next_up()
+            up(self.hi.sqrt())
         };
         Ivl { lo, hi }
     }
@@ -226,7 +242,7 @@ impl Ivl {
         }
         let tau = std::f64::consts::TAU;
         let turns = (0.5 * self.lo + 0.5 * self.hi) / tau;
-        self - Ivl::point(turns.round()) * Ivl::new(tau.next_down(), tau.next_up())
+        self - Ivl::point(turns.round()) * Ivl::new(down(tau), up(tau))
     }
 }
 
@@ -271,6 +287,41 @@ impl From<Ivl> for Range {
 mod tests {
     use super::*;
     use inari::Interval;
+
+    /// `up` and `down` are std's `next_up` and `next_down`, bit for bit, on every class of
+    /// binary64 number (zeros, subnormals, normals, the largest, infinities, NaNs with any
+    /// payload) and on random bit patterns.
+    #[test]
+    fn steps_are_std_for_every_class() {
+        let mut v = vec![
+            0.0,
+            f64::from_bits(1),
+            f64::MIN_POSITIVE,
+            f64::MIN_POSITIVE.next_down(),
+            1.0,
+            f64::MAX,
+            f64::INFINITY,
+            f64::EPSILON,
+            f64::NAN,
+            f64::from_bits(0x7fff_ffff_ffff_ffff),
+            f64::from_bits(0x7ff0_0000_0000_0001),
+        ];
+        let mut s = 11_u64;
+        for _ in 0..200_000 {
+            s = s
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            v.push(f64::from_bits(s));
+        }
+        let n = v.len();
+        for i in 0..n {
+            v.push(-v[i]);
+        }
+        for x in v {
+            assert_eq!(up(x).to_bits(), x.next_up().to_bits(), "up {x:e}");
+            assert_eq!(down(x).to_bits(), x.next_down().to_bits(), "down {x:e}");
+        }
+    }
 
     /// Past the tables' domain sin and cos are taken whole turns back: tight, and enclosing
     /// MPFR's values at sampled points (inari's sin/cos are MPFR's); wider than a turn, [−1, 1].

@@ -55,7 +55,7 @@ pub const PI_HI: f64 = 3.1415926535897936;
 /// result must be enclosed: the exact value lies within half an ulp of the rounded one.
 #[inline]
 pub fn widen(lo: f64, hi: f64) -> (f64, f64) {
-    (lo.next_down(), hi.next_up())
+    (crate::arith::ivl::down(lo), crate::arith::ivl::up(hi))
 }
 
 /// Degree-4 Horner evaluation c0 + δ(c1 + δ(c2 + δ(c3 + δ c4))).
