@@ -411,23 +411,24 @@ fn lanes_of<const L: usize>(
 /// (wₖ ≥ 0) or of `swapped`, and beside them Σ|wₖ| (to nearest, in order). Kept apart
 /// (and in this form) so that the compiler keeps the lanes in vector registers.
 #[inline(never)]
-fn lanes<const L: usize>(
+fn lanes<'a, const L: usize>(
     w: &[f64],
-    ends: &[f64],
-    swapped: &[f64],
+    ends: &'a [f64],
+    swapped: &'a [f64],
     s: &mut [f64; L],
 ) -> (usize, f64) {
     let n = w.len().min(ends.len() / L).min(swapped.len() / L);
+    let (w, ends, swapped) = (&w[..n], &ends[..n * L], &swapped[..n * L]);
     // Two chains, the even terms and the odd ones, added at the end: half the latency.
     let (mut even, mut odd, mut w_abs) = (*s, [0.0_f64; L], 0.0_f64);
-    let pick = |k: usize, wk: f64| {
-        let e = if wk >= 0.0 { ends } else { swapped };
-        &e[k * L..k * L + L]
-    };
-    let pairs = w[..n].chunks_exact(2);
-    let rest = pairs.remainder();
-    for (i, wp) in pairs.enumerate() {
-        let (a, b) = (pick(2 * i, wp[0]), pick(2 * i + 1, wp[1]));
+    let pick = |wk: f64, e: &'a [f64], sw: &'a [f64]| if wk >= 0.0 { e } else { sw };
+    // Two inputs' ends per step, split at L: no bounds check per term in the loop.
+    let pairs = (w.chunks_exact(2))
+        .zip(ends.chunks_exact(2 * L))
+        .zip(swapped.chunks_exact(2 * L));
+    for ((wp, e), sw) in pairs {
+        let ((e0, e1), (s0, s1)) = (e.split_at(L), sw.split_at(L));
+        let (a, b) = (pick(wp[0], e0, s0), pick(wp[1], e1, s1));
         for l in 0..L {
             even[l] += wp[0] * a[l];
             odd[l] += wp[1] * b[l];
@@ -435,8 +436,9 @@ fn lanes<const L: usize>(
         w_abs += wp[0].abs();
         w_abs += wp[1].abs();
     }
-    if let [wk] = rest {
-        let a = pick(n - 1, *wk);
+    if n % 2 == 1 {
+        let (wk, k) = (w[n - 1], (n - 1) * L);
+        let a = pick(wk, &ends[k..k + L], &swapped[k..k + L]);
         for l in 0..L {
             even[l] += wk * a[l];
         }
