@@ -40,6 +40,28 @@ fn prod(x: f64, y: f64) -> f64 {
     if x == 0.0 || y == 0.0 { 0.0 } else { x * y }
 }
 
+/// True when this thread's binary64 arithmetic is what the checker's enclosures assume:
+/// round to nearest, ties to even, on both signs, and gradual underflow (no flush of a
+/// subnormal result to zero, no subnormal operand read as zero). A library loaded into the
+/// process can change either (one built with fast-math sets flush-to-zero when it loads);
+/// threads inherit the setting when they are created, so `audit` asks on its own thread
+/// before it starts its workers' and refuses to check anything otherwise. The operands pass
+/// through `black_box`, so nothing is folded at compile time.
+pub(crate) fn arithmetic_is_ieee() -> bool {
+    use std::hint::black_box as opaque;
+    let (one, u) = (opaque(1.0_f64), opaque(f64::EPSILON / 2.0));
+    // 1 + u ties to even (1); 1 + 1.5u is nearer 1 + 2u; the same below −1.
+    let nearest = one + u == 1.0
+        && one + opaque(1.5) * u == 1.0 + f64::EPSILON
+        && -one - opaque(1.5) * u == -1.0 - f64::EPSILON;
+    let (tiny, least) = (opaque(f64::MIN_POSITIVE), opaque(f64::from_bits(1)));
+    // A subnormal result kept, and a subnormal operand read as itself.
+    let gradual = tiny / opaque(2.0) != 0.0
+        && (tiny / opaque(2.0)) * opaque(2.0) == tiny
+        && least + opaque(0.0) == least;
+    nearest && gradual
+}
+
 /// `x.next_up()`, bit for bit, without std's branches: on the bits of x + 0.0 (which turns
 /// −0 into +0), +1 for a non-negative x and −1 for a negative one; +∞ and NaN stay (one
 /// comparison, a select). `tests::steps_are_std_for_every_class`.
@@ -462,6 +484,39 @@ pub(crate) fn lcg(s: &mut u64) -> u64 {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// The environment check holds here and fails under each change of the x86-64 MXCSR
+    /// that breaks the enclosures: flush-to-zero, denormals-are-zero, and every rounding
+    /// mode but nearest. (MXCSR is per thread; it is restored before any assertion.)
+    #[cfg(target_arch = "x86_64")]
+    #[test]
+    fn arithmetic_check_refuses_every_other_environment() {
+        fn with_mxcsr(bits: u32) -> bool {
+            let mut old = 0_u32;
+            // SAFETY: stmxcsr/ldmxcsr only read and write this thread's MXCSR, which is
+            // restored before returning; the check in between makes no call that could
+            // keep the changed state.
+            unsafe {
+                std::arch::asm!("stmxcsr [{}]", in(reg) &mut old);
+                let new = (old & !0xe040) | bits;
+                std::arch::asm!("ldmxcsr [{}]", in(reg) &new);
+                let ok = arithmetic_is_ieee();
+                std::arch::asm!("ldmxcsr [{}]", in(reg) &old);
+                ok
+            }
+        }
+        assert!(arithmetic_is_ieee());
+        assert!(with_mxcsr(0), "round to nearest, gradual underflow");
+        for (name, bits) in [
+            ("flush-to-zero", 0x8000),
+            ("denormals-are-zero", 0x0040),
+            ("round down", 0x2000),
+            ("round up", 0x4000),
+            ("round toward zero", 0x6000),
+        ] {
+            assert!(!with_mxcsr(bits), "{name} accepted");
+        }
+    }
 
     /// `up` and `down` are std's `next_up` and `next_down`, bit for bit, on every class of
     /// binary64 number (zeros, subnormals, normals, the largest, infinities, NaNs with any

@@ -220,6 +220,9 @@ fn claim(cert: &Certificate) -> Vec<Problem> {
 pub fn audit(cert: &Certificate, inputs: &Inputs) -> AuditReport {
     let start = Instant::now();
     let mut problems = binding(cert, inputs);
+    if !ival::arithmetic_is_ieee() {
+        problems.insert(0, Problem::new(Place::Checker, Fault::Arithmetic));
+    }
     problems.extend(claim(cert));
     let worst = Verdict::worst(cert.conditions.iter().map(|c| c.verdict));
     if worst != cert.verdict {
@@ -301,5 +304,45 @@ pub fn audit(cert: &Certificate, inputs: &Inputs) -> AuditReport {
         conditions,
         problems,
         seconds: start.elapsed().as_secs_f64(),
+    }
+}
+
+#[cfg(all(test, target_arch = "x86_64"))]
+mod tests {
+    use super::*;
+
+    /// `f` with flush-to-zero set in this thread's MXCSR, restored after.
+    fn with_flush_to_zero<T>(f: impl FnOnce() -> T) -> T {
+        let mut old = 0_u32;
+        // SAFETY: stmxcsr/ldmxcsr only read and write this thread's MXCSR; the old value
+        // is put back before returning (f does not unwind here: its result is returned).
+        unsafe { std::arch::asm!("stmxcsr [{}]", in(reg) &mut old) };
+        let ftz = old | 0x8000;
+        unsafe { std::arch::asm!("ldmxcsr [{}]", in(reg) &ftz) };
+        let r = f();
+        unsafe { std::arch::asm!("ldmxcsr [{}]", in(reg) &old) };
+        r
+    }
+
+    /// Regression (review of 7e2e7da): with flush-to-zero set in the process (as a
+    /// fast-math library does when it loads), the audit checks nothing and says why.
+    #[test]
+    fn regression_an_audit_under_flush_to_zero_checks_nothing() {
+        let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../certificates");
+        let model = clfcert_input::model::load_model(&root.join("paper_car_2x6.json")).unwrap();
+        let params = clfcert_input::vehicle::load_vehicle(&root.join("paper_car.toml")).unwrap();
+        let cert =
+            clfcert_input::certificate::load_certificate(&root.join("paper_car_2x6.cert.json"))
+                .unwrap();
+        let inputs = Inputs::new(&model, &params, cert.controller);
+        let fine = audit(&cert, &inputs);
+        assert!(fine.valid && fine.claim_holds && fine.leaves_checked > 0);
+        let ftz = with_flush_to_zero(|| audit(&cert, &inputs));
+        assert!(!ftz.valid && !ftz.claim_holds);
+        assert_eq!(ftz.leaves_checked, 0);
+        assert_eq!(
+            ftz.problems.first(),
+            Some(&Problem::new(Place::Checker, Fault::Arithmetic))
+        );
     }
 }

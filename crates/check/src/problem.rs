@@ -10,6 +10,8 @@ use std::fmt;
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(tag = "step", rename_all = "snake_case")]
 pub enum Place {
+    /// The checker's own arithmetic (this process's floating-point environment).
+    Checker,
     /// The binding to the model file.
     Model,
     /// The binding to the parameters (the vehicle file and the flags).
@@ -67,6 +69,9 @@ pub enum LeafFault {
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(tag = "fault", rename_all = "snake_case")]
 pub enum Fault {
+    /// This process's binary64 arithmetic is not round-to-nearest with gradual underflow
+    /// (`ival::arithmetic_is_ieee`), which every enclosure of the checker assumes.
+    Arithmetic,
     /// The model file's SHA-256 is not the certificate's.
     ModelHash { file: String, certified: String },
     /// The parameters (vehicle file and flags) are not the certificate's.
@@ -139,7 +144,10 @@ impl Place {
     /// True for the binding of the certificate to its inputs (model, parameters,
     /// controller): when one fails, the proofs are about something else and are not checked.
     pub fn is_binding(&self) -> bool {
-        matches!(self, Place::Model | Place::Parameters | Place::Controller)
+        matches!(
+            self,
+            Place::Checker | Place::Model | Place::Parameters | Place::Controller
+        )
     }
 }
 
@@ -163,6 +171,7 @@ impl Serialize for Problem {
 impl fmt::Display for Place {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         match self {
+            Place::Checker => f.write_str("checker"),
             Place::Model => f.write_str("model"),
             Place::Parameters => f.write_str("parameters"),
             Place::Controller => f.write_str("controller"),
@@ -225,6 +234,9 @@ impl fmt::Display for LeafFault {
 impl fmt::Display for Fault {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         match self {
+            Fault::Arithmetic => f.write_str(
+                "this process's floating-point arithmetic is not IEEE 754 binary64 round-to-nearest with gradual underflow (a library loaded into it may have set flush-to-zero, denormals-are-zero or another rounding mode); the checker's enclosures assume it, so nothing was checked",
+            ),
             Fault::ModelHash { file, certified } => write!(
                 f,
                 "the model file's SHA-256 {file} differs from the certificate's {certified} (a different or edited model)"

@@ -7,7 +7,7 @@
 //! - **Series.** For |x| ≤ 1.5, sin x = Σ_{k=0}^{10} (−1)^k x^{2k+1}/(2k+1)! + R_s and
 //!   cos x = Σ_{k=0}^{11} (−1)^k x^{2k}/(2k)! + R_c with |R_s| ≤ |x|^23/23! ≤
 //!   |x|·1.5^22/23! < |x|·3e-19 (kept relative, so sin keeps its accuracy near 0) and
-//!   |R_c| ≤ |x|^24/24! < 1.5^24/24! < 3e-20 (Lagrange; every derivative is bounded by 1).
+//!   |R_c| ≤ |x|^24/24! ≤ 1.5^24/24! < 3e-20 (Lagrange; every derivative is bounded by 1).
 //! - **Horner in binary64.** With w = x² rounded to nearest (ŵ), the polynomials
 //!   S(w) = Σ_{k≤10} (−1)^k w^k/(2k+1)! (sin x = x·S(x²) + R_s) and
 //!   C(w) = Σ_{k≤11} (−1)^k w^k/(2k)! are summed by Horner's rule in binary64 from
@@ -37,14 +37,16 @@ const COS_DEGREE: usize = 11;
 /// The bound on |ŝ − sin x / x| for |x| ≤ 1.5, ŝ the binary64 Horner sum of `sin_point`
 /// (`tests::error_bounds` computes the terms below in intervals and checks the total):
 /// Horner's rounding Σ γ₂ₖ₊₁|ŝₖ|Wᵏ (γ₂ₙ for the leading term) ≈ 2.6e-16, the rounded
-/// coefficients Σ |ŝₖ − sₖ|Wᵏ ≈ 4.7e-17, the rounded square (|ŵ − x²| ≤ u·x² + 2^-1075
+/// coefficients Σ |ŝₖ − sₖ|Wᵏ ≈ 2.1e-17, the rounded square (|ŵ − x²| ≤ u·x² + 2^-1075
 /// times Σ k|sₖ|Wᵏ⁻¹, the polynomial's largest slope) ≈ 5.2e-17, and the remainder
-/// 1.5^22/23! < 3e-19, where W = 2.25(1 + 2u) ≥ ŵ: ≈ 3.6e-16 in all.
+/// 1.5^22/23! < 3e-19, where W = 2.25(1 + 2u) ≥ ŵ: ≈ 3.35e-16 in all (the test's wider
+/// enclosure of the coefficient term gives 3.85e-16).
 const SIN_ERR: Iv = Iv {
     lo: -4e-16,
     hi: 4e-16,
 };
-/// The same for |ĉ − cos x|: ≈ 6.2e-16 + 1.5e-16 + 1.8e-16 + 3e-20 ≈ 9.4e-16.
+/// The same for |ĉ − cos x|: ≈ 6.2e-16 + 1.2e-17 + 1.8e-16 + 3e-20 ≈ 8.05e-16 (the test:
+/// 8.31e-16).
 const COS_ERR: Iv = Iv {
     lo: -1e-15,
     hi: 1e-15,
