@@ -78,12 +78,7 @@ const HORNER_ERR: Iv = Iv {
 /// or subtracts `HORNER_ERR`. `full` is from = 0; otherwise from = 1, whose steps the full
 /// sum repeats before its last one (c₀).
 fn horner(r: f64, full: bool) -> f64 {
-    let c = &*RECIP_FACT;
-    let mut p = c[DEGREE];
-    for cj in c[usize::from(!full)..DEGREE].iter().rev() {
-        p = p * r + cj;
-    }
-    p
+    crate::ival::horner(&RECIP_FACT[usize::from(!full)..], r)
 }
 
 /// [`horner`] for many arguments side by side: lane i runs `horner(r[i], full[i])`'s

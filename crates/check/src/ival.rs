@@ -62,6 +62,18 @@ pub(crate) fn arithmetic_is_ieee() -> bool {
     nearest && gradual
 }
 
+/// Σₖ cₖxᵏ by Horner's rule in binary64, from the last coefficient down (each step one
+/// product and one sum rounded to nearest; no fused operation), not enclosed: each caller
+/// widens it by its own proved bound (`exp::HORNER_ERR`, `trig::SIN_ERR`, `trig::COS_ERR`).
+/// Empty `c`: 0.
+#[inline]
+pub(crate) fn horner(c: &[f64], x: f64) -> f64 {
+    let Some((last, rest)) = c.split_last() else {
+        return 0.0;
+    };
+    rest.iter().rev().fold(*last, |p, ck| p * x + ck)
+}
+
 /// `x.next_up()`, bit for bit, without std's branches: on the bits of x + 0.0 (which turns
 /// −0 into +0), +1 for a non-negative x and −1 for a negative one; +∞ and NaN stay (one
 /// comparison, a select). `tests::steps_are_std_for_every_class`.
@@ -482,39 +494,48 @@ pub(crate) fn lcg(s: &mut u64) -> u64 {
 }
 
 #[cfg(test)]
-mod tests {
+pub(crate) mod tests {
     use super::*;
+
+    /// `f` with the x86-64 MXCSR's rounding, flush-to-zero and denormals-are-zero bits
+    /// set to `bits` on this thread, restored after (the other bits kept).
+    #[cfg(target_arch = "x86_64")]
+    pub(crate) fn with_mxcsr<T>(bits: u32, f: impl FnOnce() -> T) -> T {
+        let mut old = 0_u32;
+        // SAFETY: stmxcsr/ldmxcsr only read and write this thread's MXCSR; the old value
+        // is put back before returning (a panic in f, a failed test, may leave it set on
+        // this test thread only, which then ends).
+        unsafe { std::arch::asm!("stmxcsr [{}]", in(reg) &mut old) };
+        let new = (old & !0xe040) | bits;
+        unsafe { std::arch::asm!("ldmxcsr [{}]", in(reg) &new) };
+        let r = f();
+        unsafe { std::arch::asm!("ldmxcsr [{}]", in(reg) &old) };
+        r
+    }
+
+    /// The MXCSR bit for flush-to-zero.
+    #[cfg(target_arch = "x86_64")]
+    pub(crate) const FLUSH_TO_ZERO: u32 = 0x8000;
 
     /// The environment check holds here and fails under each change of the x86-64 MXCSR
     /// that breaks the enclosures: flush-to-zero, denormals-are-zero, and every rounding
-    /// mode but nearest. (MXCSR is per thread; it is restored before any assertion.)
+    /// mode but nearest.
     #[cfg(target_arch = "x86_64")]
     #[test]
     fn arithmetic_check_refuses_every_other_environment() {
-        fn with_mxcsr(bits: u32) -> bool {
-            let mut old = 0_u32;
-            // SAFETY: stmxcsr/ldmxcsr only read and write this thread's MXCSR, which is
-            // restored before returning; the check in between makes no call that could
-            // keep the changed state.
-            unsafe {
-                std::arch::asm!("stmxcsr [{}]", in(reg) &mut old);
-                let new = (old & !0xe040) | bits;
-                std::arch::asm!("ldmxcsr [{}]", in(reg) &new);
-                let ok = arithmetic_is_ieee();
-                std::arch::asm!("ldmxcsr [{}]", in(reg) &old);
-                ok
-            }
-        }
         assert!(arithmetic_is_ieee());
-        assert!(with_mxcsr(0), "round to nearest, gradual underflow");
+        assert!(
+            with_mxcsr(0, arithmetic_is_ieee),
+            "round to nearest, gradual underflow"
+        );
         for (name, bits) in [
-            ("flush-to-zero", 0x8000),
+            ("flush-to-zero", FLUSH_TO_ZERO),
             ("denormals-are-zero", 0x0040),
             ("round down", 0x2000),
             ("round up", 0x4000),
             ("round toward zero", 0x6000),
         ] {
-            assert!(!with_mxcsr(bits), "{name} accepted");
+            assert!(!with_mxcsr(bits, arithmetic_is_ieee), "{name} accepted");
         }
     }
 

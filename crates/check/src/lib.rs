@@ -311,19 +311,6 @@ pub fn audit(cert: &Certificate, inputs: &Inputs) -> AuditReport {
 mod tests {
     use super::*;
 
-    /// `f` with flush-to-zero set in this thread's MXCSR, restored after.
-    fn with_flush_to_zero<T>(f: impl FnOnce() -> T) -> T {
-        let mut old = 0_u32;
-        // SAFETY: stmxcsr/ldmxcsr only read and write this thread's MXCSR; the old value
-        // is put back before returning (f does not unwind here: its result is returned).
-        unsafe { std::arch::asm!("stmxcsr [{}]", in(reg) &mut old) };
-        let ftz = old | 0x8000;
-        unsafe { std::arch::asm!("ldmxcsr [{}]", in(reg) &ftz) };
-        let r = f();
-        unsafe { std::arch::asm!("ldmxcsr [{}]", in(reg) &old) };
-        r
-    }
-
     /// Regression (review of 7e2e7da): with flush-to-zero set in the process (as a
     /// fast-math library does when it loads), the audit checks nothing and says why.
     #[test]
@@ -337,7 +324,7 @@ mod tests {
         let inputs = Inputs::new(&model, &params, cert.controller);
         let fine = audit(&cert, &inputs);
         assert!(fine.valid && fine.claim_holds && fine.leaves_checked > 0);
-        let ftz = with_flush_to_zero(|| audit(&cert, &inputs));
+        let ftz = ival::tests::with_mxcsr(ival::tests::FLUSH_TO_ZERO, || audit(&cert, &inputs));
         assert!(!ftz.valid && !ftz.claim_holds);
         assert_eq!(ftz.leaves_checked, 0);
         assert_eq!(

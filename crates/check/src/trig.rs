@@ -1,7 +1,7 @@
 //! The checker's own sin, cos and tan over intervals inside [−1.5, 1.5] (heading errors and
 //! steering angles), from binary64 sums with stated error bounds and the checker's fast
-//! intervals (`ival.rs`); outside that range inari's MPFR functions. Used on every leaf, where MPFR's ≈ 1 µs a call was a fifth of
-//! the audit of a small network.
+//! intervals (`ival.rs`); outside that range inari's MPFR functions. Used on every leaf,
+//! where MPFR's ≈ 1 µs a call was a fifth of the audit of a small network.
 //!
 //! The argument (docs/soundness.md §10):
 //! - **Series.** For |x| ≤ 1.5, sin x = Σ_{k=0}^{10} (−1)^k x^{2k+1}/(2k+1)! + R_s and
@@ -25,7 +25,7 @@
 //!   cos x ≥ cos 1.5 > 0.07. Each end's polynomial is evaluated once (a point interval's
 //!   once in all).
 
-use crate::ival::Iv;
+use crate::ival::{Iv, horner};
 use inari::Interval;
 use std::sync::LazyLock;
 
@@ -65,16 +65,6 @@ static COEF: LazyLock<([f64; SIN_DEGREE + 1], [f64; COS_DEGREE + 1])> = LazyLock
     let c = std::array::from_fn(|k| sign(k) / f[2 * k]);
     (s, c)
 });
-
-/// Σ cₖwᵏ by Horner's rule in binary64 (each step one product and one sum rounded to
-/// nearest; no fused operation): not yet enclosed, the caller widens it by its bound.
-fn horner(c: &[f64], w: f64) -> f64 {
-    let mut p = c[c.len() - 1];
-    for ck in c[..c.len() - 1].iter().rev() {
-        p = p * w + ck;
-    }
-    p
-}
 
 /// sin x for |x| ≤ RANGE: x · [ŝ ± SIN_ERR], widened outward.
 fn sin_point(x: f64) -> Iv {
