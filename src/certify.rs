@@ -20,6 +20,7 @@
 
 #![deny(clippy::disallowed_methods)] // libm refused: clfcert_core::float (docs/determinism.md)
 
+use crate::bnb;
 use crate::bnb::{Budget, Progress, Search, Stop};
 use crate::conditions::cache::JetCache;
 use crate::conditions::controller::{ControllerJudge, max_steering, worst_point};
@@ -30,14 +31,14 @@ use crate::interval::iv;
 use crate::residual::{
     CrossCheck, Residual, Z3Options, Z3Stats, cross_check, resolve_open, z3_engine,
 };
-use crate::{bnb, sampling};
+use crate::sampling::{self, Objective};
 use clfcert_cert::verdict::Verdict;
 use clfcert_cert::{Claim, ConditionKind, Counterexample, Shape, Shard};
 use clfcert_core::activation::Order;
 use clfcert_core::arith::F64;
 use clfcert_core::dynamics::{Frenet, decrease_tilde, lie_tilde};
 use clfcert_core::float;
-use clfcert_core::network::{Evaluate, Workspace};
+use clfcert_core::network::{Evaluate, Jet};
 use clfcert_core::region::{ShapeOps, circle_point};
 use std::time::Instant;
 
@@ -381,12 +382,11 @@ pub fn certify(setup: &Setup, opts: &Options, progress: &dyn Progress) -> Outcom
 fn decrease_f64<'a>(
     setup: &'a Setup,
     kappas: &[f64],
-) -> impl Fn(&mut Workspace<f64>, [f64; 2]) -> f64 + Sync + 'a {
+) -> impl Fn([f64; 2], &Jet<f64>) -> f64 + Sync + 'a {
     let auth = setup.tan_max.inf() / setup.params.wheelbase.hi;
     let dist = setup.dist.map(|w| [w[0].sup(), w[1].sup()]);
     let kappas = kappas.to_vec();
-    move |ws, p| {
-        let j = setup.net.eval(&mut F64, p, Order::Gradient, ws);
+    move |p, j| {
         let fx = Frenet::new(&mut F64, &p[0], &p[1]);
         kappas
             .iter()
@@ -422,6 +422,7 @@ fn decrease(
         return r;
     }
     let f = decrease_f64(setup, &judge.kappas);
+    let f = Objective::of_gradient(&f);
     let attempt = || full_search(setup, opts, &f, |p, ws| judge.counterexample_at(p, ws));
     let root = setup.region.root();
     let (search, point) = match cover(&judge, root, opts, progress, &mut r, &attempt) {
@@ -467,9 +468,7 @@ fn positivity(setup: &Setup, opts: &Options, progress: &dyn Progress) -> Conditi
         level: 0.0,
         refute: true,
     };
-    let value =
-        |ws: &mut Workspace<f64>, p: [f64; 2]| setup.net.eval(&mut F64, p, Order::Value, ws).v;
-    let f = |ws: &mut Workspace<f64>, p: [f64; 2]| -value(ws, p);
+    let f = Objective::of_value(&|_, j| -j.v);
     let attempt = || {
         full_search(setup, opts, &f, |p, ws| {
             let vp = judge.value_at(p, ws);
@@ -506,7 +505,7 @@ fn roa(setup: &Setup, opts: &Options, progress: &dyn Progress) -> ConditionResul
     let mut ws = Ws::new(&setup.net);
     let net = &setup.net;
     // Float estimates: the largest V on the disc, the smallest on the circle (by angle).
-    let value = |ws: &mut Workspace<f64>, x| net.eval(&mut F64, x, Order::Value, ws).v;
+    let value = Objective::of_value(&|_, j| j.v);
     let (pin, vin) = sampling::maximize(&disc, opts.samples, net, &value, &opts.budget);
     let n_phi = 16 * opts.samples;
     let (mut phi_best, mut vout) = (0.0, f64::INFINITY);
@@ -655,8 +654,7 @@ fn controller_decrease(
     };
     let mut ws = Ws::new(&setup.net);
     let kappas = setup.kappas.clone();
-    let f = |w: &mut Workspace<f64>, p: [f64; 2]| {
-        let j = setup.net.eval(&mut F64, p, Order::Gradient, w);
+    let f = |p: [f64; 2], j: &Jet<f64>| {
         let fx = Frenet::new(&mut F64, &p[0], &p[1]);
         let tu = float::tan(k.k[0] * p[0] + k.k[1] * p[1]);
         let mut worst = f64::NEG_INFINITY;
@@ -667,6 +665,7 @@ fn controller_decrease(
         }
         worst
     };
+    let f = Objective::of_gradient(&f);
     let attempt = || full_search(setup, opts, &f, |p, ws| judge.counterexample_at(p, ws));
     let root = setup.region.root();
     let (search, point) = match intervals_first(&judge, root, opts, progress, &attempt) {

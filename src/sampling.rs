@@ -7,12 +7,64 @@
 use crate::bnb::Budget;
 use clfcert_cert::{Box2, Shape};
 use clfcert_core::float;
-use clfcert_core::network::Workspace;
+use clfcert_core::network::Jet;
+use clfcert_core::network::batch::{BLOCK, Batch};
 use clfcert_core::region::{BoxOps, ShapeOps};
 use clfcert_input::network::Network;
 
-/// A float objective evaluated with a reusable network workspace.
-pub type Objective<'a> = dyn Fn(&mut Workspace<f64>, [f64; 2]) -> f64 + Sync + 'a;
+/// A float objective: `f` of a point and of V's jet there, V alone or, with `gradient`,
+/// V and ∇V. The searches evaluate the network at many points at once ([`Batch`]: the bits of
+/// a point's own evaluation), then `f` at each point.
+#[derive(Clone, Copy)]
+pub struct Objective<'a> {
+    pub gradient: bool,
+    pub f: &'a (dyn Fn([f64; 2], &Jet<f64>) -> f64 + Sync),
+}
+
+impl<'a> Objective<'a> {
+    /// `f` of the point and of V and ∇V there.
+    pub fn of_gradient(f: &'a (dyn Fn([f64; 2], &Jet<f64>) -> f64 + Sync)) -> Self {
+        Objective { gradient: true, f }
+    }
+
+    /// `f` of the point and of V there (the jet's gradient entries are zeros).
+    pub fn of_value(f: &'a (dyn Fn([f64; 2], &Jet<f64>) -> f64 + Sync)) -> Self {
+        Objective { gradient: false, f }
+    }
+}
+
+/// An objective with its network and its scratch space (one per thread).
+struct Eval<'a> {
+    net: &'a Network,
+    obj: Objective<'a>,
+    batch: Batch,
+    vals: Vec<f64>,
+}
+
+impl<'a> Eval<'a> {
+    fn new(net: &'a Network, obj: Objective<'a>) -> Self {
+        Eval {
+            net,
+            obj,
+            batch: Batch::new(net),
+            vals: Vec::new(),
+        }
+    }
+
+    /// The objective at each point, in order.
+    fn all(&mut self, pts: &[[f64; 2]]) -> &[f64] {
+        let jets = self.batch.eval(self.net, pts, self.obj.gradient);
+        self.vals.clear();
+        let f = self.obj.f;
+        self.vals
+            .extend(pts.iter().zip(jets).map(|(p, j)| f(*p, j)));
+        &self.vals
+    }
+
+    fn at(&mut self, p: [f64; 2]) -> f64 {
+        self.all(&[p])[0]
+    }
+}
 
 /// Points of an n×n grid over the shape's root square that lie in the shape (by a float
 /// test; candidates only). For a circle: n·4 points on the circle.
@@ -120,13 +172,13 @@ const DIRECTIONS: [[f64; 2]; 8] = {
 };
 
 /// Pattern search from `p0` (float), staying in the shape: each round tries the eight
-/// directions and the point moved onto the shape's circles ([`onto_circles`]), then, after a
-/// gain, the pattern move along it; stops when the step is below 1e-8 of the shape's size,
-/// after 60 rounds, or once the budget has run out.
+/// directions and the point moved onto the shape's circles ([`onto_circles`]), evaluated
+/// together and taken in that order, then, after a gain, the pattern move along it; stops
+/// when the step is below 1e-8 of the shape's size, after 60 rounds, or once the budget has
+/// run out.
 fn refine(
     shape: &Shape,
-    f: &Objective,
-    ws: &mut Workspace<f64>,
+    ev: &mut Eval,
     p0: [f64; 2],
     v0: f64,
     step0: f64,
@@ -141,8 +193,12 @@ fn refine(
         let base = best;
         let steps =
             DIRECTIONS.map(|d| project(shape, [best[0] + step * d[0], best[1] + step * d[1]]));
+        let mut round = [[0.0; 2]; DIRECTIONS.len() + 2];
+        let mut n = 0;
         for q in steps.into_iter().chain(onto_circles(shape, best)) {
-            let fq = f(ws, q);
+            (round[n], n) = (q, n + 1);
+        }
+        for (&q, &fq) in round[..n].iter().zip(ev.all(&round[..n])) {
             if fq > val {
                 (best, val) = (q, fq);
             }
@@ -156,7 +212,7 @@ fn refine(
         let mut d = [best[0] - base[0], best[1] - base[1]];
         for _ in 0..30 {
             let q = project(shape, [best[0] + d[0], best[1] + d[1]]);
-            let fq = f(ws, q);
+            let fq = ev.at(q);
             if fq > val {
                 (best, val) = (q, fq);
                 d = [2.0 * d[0], 2.0 * d[1]];
@@ -252,6 +308,9 @@ pub fn maximize_near(
 /// Candidates evaluated between two looks at the budget.
 const CHUNK: usize = 1024;
 
+/// Candidates per parallel task: whole blocks of the network's batch evaluation.
+const GRAIN: usize = 8 * BLOCK;
+
 /// The float values of `f` at the candidates (`pts` is never empty); for each pool
 /// `(first, n)`, the best `n` of the first `first` candidates, apart as [`Candidate`] says,
 /// all refined by [`polish`] from the initial step `step`.
@@ -268,23 +327,27 @@ fn search(
 ) -> ([f64; 2], f64) {
     use rayon::prelude::*;
     if budget.expired().is_some() {
-        return (pts[0].0, f(&mut Workspace::new(net, 0.0), pts[0].0));
+        return (pts[0].0, Eval::new(net, *f).at(pts[0].0));
     }
-    // In chunks, each in parallel, the budget looked at between them.
+    // In chunks, each in parallel by batches, the budget looked at between them.
     let mut vals: Vec<(usize, f64)> = Vec::new();
     for (k, chunk) in pts.chunks(CHUNK).enumerate() {
         if budget.expired().is_some() {
             break;
         }
-        let part = chunk.par_iter().enumerate().map_init(
-            || Workspace::new(net, 0.0),
-            |ws, (i, q)| (k * CHUNK + i, f(ws, q.0)),
+        let part = chunk.par_chunks(GRAIN).enumerate().map_init(
+            || Eval::new(net, *f),
+            |ev, (i, batch)| {
+                let at: Vec<[f64; 2]> = batch.iter().map(|c| c.0).collect();
+                let first = k * CHUNK + i * GRAIN;
+                let vals = ev.all(&at).iter().enumerate();
+                vals.map(|(l, &v)| (first + l, v)).collect::<Vec<_>>()
+            },
         );
-        vals.par_extend(part.filter(|(_, v)| !v.is_nan()));
+        vals.par_extend(part.flat_map_iter(|v| v).filter(|(_, v)| !v.is_nan()));
     }
     if vals.is_empty() {
-        let mut ws = Workspace::new(net, 0.0);
-        return (pts[0].0, f(&mut ws, pts[0].0));
+        return (pts[0].0, Eval::new(net, *f).at(pts[0].0));
     }
     // Best first, ties in candidate order.
     vals.sort_by(|a, b| b.1.total_cmp(&a.1).then(a.0.cmp(&b.0)));
@@ -367,11 +430,11 @@ pub fn polish(
     let (best, _) = starts
         .par_iter()
         .map_init(
-            || Workspace::new(net, 0.0),
-            |ws, &p| {
+            || Eval::new(net, *f),
+            |ev, &p| {
                 let p = project(shape, p);
-                let v = f(ws, p);
-                refine(shape, f, ws, p, v, step, budget)
+                let v = ev.at(p);
+                refine(shape, ev, p, v, step, budget)
             },
         )
         .filter(|(_, v)| !v.is_nan())
@@ -380,8 +443,7 @@ pub fn polish(
             |a, b| if b.1 > a.1 { b } else { a },
         );
     let best = settle(shape, best);
-    let mut ws = Workspace::new(net, 0.0);
-    (best, f(&mut ws, best))
+    (best, Eval::new(net, *f).at(best))
 }
 
 #[cfg(test)]
@@ -429,18 +491,19 @@ mod tests {
     }
 
     /// Largest on the inner circle, at the angle 1 rad: −|x| with a tilt along the circle.
-    fn inner_ridge(_: &mut Workspace<f64>, p: [f64; 2]) -> f64 {
+    fn inner_ridge(p: [f64; 2], _: &Jet<f64>) -> f64 {
         -p[0].hypot(p[1]) + 0.05 * (p[1].atan2(p[0]) - 1.0).cos()
     }
 
     #[test]
     fn the_search_near_the_leaves_finds_a_maximum_on_the_inner_circle() {
         let budget = Budget::default();
-        let (p, v) = maximize_near(&ANNULUS, 48, &net(), &inner_ridge, &boxes(16), &budget);
+        let f = Objective::of_value(&inner_ridge);
+        let (p, v) = maximize_near(&ANNULUS, 48, &net(), &f, &boxes(16), &budget);
         assert!(ANNULUS.contains_point(p), "{p:?}");
         let best = [0.2 * 1f64.cos(), 0.2 * 1f64.sin()];
         assert!((p[0] - best[0]).hypot(p[1] - best[1]) < 1e-5, "{p:?}");
-        let (_, full) = maximize(&ANNULUS, 48, &net(), &inner_ridge, &budget);
+        let (_, full) = maximize(&ANNULUS, 48, &net(), &f, &budget);
         assert!(v >= full - 1e-9, "near {v}, full search {full}");
     }
 
@@ -450,13 +513,13 @@ mod tests {
     /// circle reaches its end.
     #[test]
     fn regression_a_narrow_radial_ridge_is_climbed_to_the_inner_circle() {
-        let ridge = |_: &mut Workspace<f64>, p: [f64; 2]| {
-            -1e3 * (p[1] - 0.1 * p[0]).abs() - float::hypot(p[0], p[1])
-        };
+        let ridge =
+            |p: [f64; 2], _: &Jet<f64>| -1e3 * (p[1] - 0.1 * p[0]).abs() - float::hypot(p[0], p[1]);
         let (p0, step) = ([0.5, 0.05], 0.8 / 48.0);
-        let mut ws = Workspace::new(&net(), 0.0);
-        let v0 = ridge(&mut ws, p0);
-        let (p, v) = refine(&ANNULUS, &ridge, &mut ws, p0, v0, step, &Budget::default());
+        let net = net();
+        let mut ev = Eval::new(&net, Objective::of_value(&ridge));
+        let v0 = ev.at(p0);
+        let (p, v) = refine(&ANNULUS, &mut ev, p0, v0, step, &Budget::default());
         let end = [0.2 / 0.1f64.hypot(1.0), 0.02 / 0.1f64.hypot(1.0)];
         assert!((p[0] - end[0]).hypot(p[1] - end[1]) < 1e-6, "{p:?}, {v}");
     }
@@ -470,14 +533,15 @@ mod tests {
             [20f64.to_radians().cos(), 20f64.to_radians().sin()],
             [0.6, 0.4],
         );
-        let ridge = |_: &mut Workspace<f64>, p: [f64; 2]| {
+        let ridge = |p: [f64; 2], _: &Jet<f64>| {
             let q = [p[0] - peak[0], p[1] - peak[1]];
             -2.0 * (q[1] * t[0] - q[0] * t[1]).abs() - (q[0] * t[0] + q[1] * t[1]).abs()
         };
         let p0 = [peak[0] - 0.5 * t[0], peak[1] - 0.5 * t[1]];
-        let mut ws = Workspace::new(&net(), 0.0);
-        let v0 = ridge(&mut ws, p0);
-        let (p, v) = refine(&ANNULUS, &ridge, &mut ws, p0, v0, 1e-3, &Budget::default());
+        let net = net();
+        let mut ev = Eval::new(&net, Objective::of_value(&ridge));
+        let v0 = ev.at(p0);
+        let (p, v) = refine(&ANNULUS, &mut ev, p0, v0, 1e-3, &Budget::default());
         assert!((p[0] - peak[0]).hypot(p[1] - peak[1]) < 1e-6, "{p:?}, {v}");
     }
 
@@ -506,10 +570,11 @@ mod tests {
     #[test]
     fn an_expired_budget_evaluates_once() {
         let calls = AtomicUsize::new(0);
-        let f = |ws: &mut Workspace<f64>, p: [f64; 2]| {
+        let f = |p: [f64; 2], j: &Jet<f64>| {
             calls.fetch_add(1, Ordering::Relaxed);
-            inner_ridge(ws, p)
+            inner_ridge(p, j)
         };
+        let f = Objective::of_value(&f);
         let budget = Budget {
             deadline: Some(Instant::now()),
             ..Budget::default()
@@ -528,12 +593,13 @@ mod tests {
         let run = |cancel_after: usize| {
             let guard = CancelGuard::new();
             let calls = AtomicUsize::new(0);
-            let f = |ws: &mut Workspace<f64>, p: [f64; 2]| {
+            let f = |p: [f64; 2], j: &Jet<f64>| {
                 if calls.fetch_add(1, Ordering::Relaxed) + 1 == cancel_after {
                     guard.cancel();
                 }
-                inner_ridge(ws, p)
+                inner_ridge(p, j)
             };
+            let f = Objective::of_value(&f);
             let budget = Budget {
                 cancel: guard.token(),
                 ..Budget::default()

@@ -8,13 +8,13 @@ mod common;
 use clfcert::bnb::Budget;
 use clfcert::conditions::Setup;
 use clfcert::conditions::decrease::DecreaseJudge;
-use clfcert::sampling;
+use clfcert::sampling::{self, Objective};
 use clfcert_cert::ConditionKind;
 use clfcert_cert::verdict::Verdict;
 use clfcert_core::activation::Order;
 use clfcert_core::arith::F64;
 use clfcert_core::dynamics::{Frenet, decrease_tilde};
-use clfcert_core::network::{Evaluate, Workspace};
+use clfcert_core::network::Jet;
 
 const MODELS: [(&str, &str); 5] = [
     ("paper_car_2x6", "paper_car"),
@@ -29,11 +29,10 @@ const MODELS: [(&str, &str); 5] = [
 const SLACK: f64 = 1e-9;
 
 /// D̃ at the worst curvature endpoint (float), as the prover searches it.
-fn decrease_f64(setup: &Setup) -> impl Fn(&mut Workspace<f64>, [f64; 2]) -> f64 + Sync + '_ {
+fn decrease_f64(setup: &Setup) -> impl Fn([f64; 2], &Jet<f64>) -> f64 + Sync + '_ {
     let auth = setup.tan_max.inf() / setup.params.wheelbase.hi;
     let dist = setup.dist.map(|w| [w[0].sup(), w[1].sup()]);
-    move |ws, p| {
-        let j = setup.net.eval(&mut F64, p, Order::Gradient, ws);
+    move |p, j| {
         let fx = Frenet::new(&mut F64, &p[0], &p[1]);
         (setup.kappas.iter())
             .map(|&k| decrease_tilde(&mut F64, &j.g, &fx, k, &auth, dist.as_ref()))
@@ -57,6 +56,7 @@ fn certified_margins_are_no_looser_than_the_full_searchs() {
         let dec = out.get(ConditionKind::Decrease).unwrap();
         assert_eq!(dec.verdict, Verdict::Certified, "{m}");
         let f = decrease_f64(&setup);
+        let f = Objective::of_gradient(&f);
         let (p, _) = sampling::maximize(&setup.region, 48, &setup.net, &f, &budget);
         let judge = DecreaseJudge::new(&setup);
         let full = (judge.kappas.iter())
@@ -71,7 +71,7 @@ fn certified_margins_are_no_looser_than_the_full_searchs() {
 
         let pos = out.get(ConditionKind::Positivity).unwrap();
         assert_eq!(pos.verdict, Verdict::Certified, "{m}");
-        let value = |ws: &mut Workspace<f64>, p| -setup.net.eval(&mut F64, p, Order::Value, ws).v;
+        let value = Objective::of_value(&|_, j| -j.v);
         let (p, _) = sampling::maximize(&setup.region, 48, &setup.net, &value, &budget);
         let full = clfcert::conditions::jet(
             &setup.net,

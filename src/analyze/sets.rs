@@ -16,18 +16,19 @@ pub use margin::Margin;
 
 use super::bisect::{bisect, gallop};
 use super::{Extent, Figure, FromStart, PaperUReq, Roa, Sound, UReq};
+use crate::bnb;
 use crate::bnb::{Budget, Search, Silent};
 use crate::conditions::cache::JetCache;
 use crate::conditions::decrease::DecreaseJudge;
 use crate::conditions::level::{LevelJudge, Side};
 use crate::conditions::{Setup, Ws, dist_weights, jet, sin_cos};
 use crate::interval::iv;
-use crate::{bnb, sampling};
+use crate::sampling::{self, Objective};
 use clfcert_cert::{Box2, ClaimProof, Disturbance, FigureCert, FigureClaim, Shape};
 use clfcert_core::activation::Order;
 use clfcert_core::arith::F64;
 use clfcert_core::float;
-use clfcert_core::network::{Evaluate, Workspace};
+use clfcert_core::network::{Evaluate, Jet, Workspace};
 use clfcert_core::region::{BoxOps, Overlap, ShapeOps, circle_point};
 use inari::Interval;
 use serde::{Deserialize, Serialize};
@@ -206,9 +207,7 @@ impl<'a> Analyzer<'a> {
         let r = self.setup.params.r_in;
         let disc = Shape::Disc { r };
         let net = &self.setup.net;
-        let (p, _) = self.maximize(&disc, 48, &|ws, x| {
-            net.eval(&mut F64, x, Order::Value, ws).v
-        });
+        let (p, _) = self.maximize(&disc, 48, &Objective::of_value(&|_, j| j.v));
         let att = self.value_at(p)[0];
         let mut ws = Ws::new(net);
         let top = jet(net, [iv(-r, r), iv(-r, r)], Order::Value, &mut ws)
@@ -312,14 +311,13 @@ impl<'a> Analyzer<'a> {
         // with a disturbance, (V_d sin θ + w_d |V_d|)/|V_θ| + w_θ.
         let w = s.dist.unwrap_or([iv(0.0, 0.0); 2]);
         let wf = [w[0].sup(), w[1].sup()];
-        let f = |ws: &mut Workspace<f64>, x: [f64; 2]| {
-            let j = net.eval(&mut F64, x, Order::Gradient, ws);
+        let f = |x: [f64; 2], j: &Jet<f64>| {
             if cap.is_some_and(|c| j.v > c) {
                 return f64::NEG_INFINITY;
             }
             (j.g[0] * float::sin(x[1]) + wf[0] * j.g[0].abs()).max(0.0) / j.g[1].abs() + wf[1]
         };
-        let (p, _) = self.maximize(&region, 48, &f);
+        let (p, _) = self.maximize(&region, 48, &Objective::of_gradient(&f));
         let mut ws = Ws::new(net);
         let x = [iv(p[0], p[0]), iv(p[1], p[1])];
         let j = jet(net, x, Order::Gradient, &mut ws);
@@ -709,9 +707,7 @@ impl<'a> Analyzer<'a> {
         let net = &s.net;
         let shape = s.region;
         // m: a proved lower bound of V on A.
-        let value =
-            |ws: &mut Workspace<f64>, x: [f64; 2]| -net.eval(&mut F64, x, Order::Value, ws).v;
-        let (pm, _) = self.maximize(&shape, 48, &value);
+        let (pm, _) = self.maximize(&shape, 48, &Objective::of_value(&|_, j| -j.v));
         let att = self.value_at(pm)[1];
         let mut ws = Ws::new(net);
         let r = s.params.r_out;
@@ -725,8 +721,7 @@ impl<'a> Analyzer<'a> {
         // δ: the largest proved margin of D̃ on A ∩ S_c.
         let kappas = s.kappas.clone();
         let auth = s.authority;
-        let f = |ws: &mut Workspace<f64>, x: [f64; 2]| {
-            let j = net.eval(&mut F64, x, Order::Gradient, ws);
+        let f = |x: [f64; 2], j: &Jet<f64>| {
             if j.v > c {
                 return f64::NEG_INFINITY;
             }
@@ -740,7 +735,7 @@ impl<'a> Analyzer<'a> {
                 })
                 .fold(f64::NEG_INFINITY, f64::max)
         };
-        let (_, worst) = self.maximize(&shape, 48, &f);
+        let (_, worst) = self.maximize(&shape, 48, &Objective::of_gradient(&f));
         if !(worst < 0.0) {
             return None;
         }

@@ -110,27 +110,28 @@ pub fn tanh(z: f64) -> f64 {
     t.copysign(z)
 }
 
-/// tanh without branches (so that loops over it vectorise): both expm1 forms are computed
-/// and one is selected; 2^k is built with integer lane operations (the 1.5·2^52 rounding
-/// trick). Within a few ulps of [`tanh`] but not its bits (it differs on some points, and
-/// past |z| = 19 it stays at ±(1 − 2⁻⁵³)); NaN for NaN.
+/// [`tanh`] without branches, bit for bit (so that loops over it vectorise and give the
+/// same bits as the scalar function): both of [`tanh`]'s forms are computed and one is
+/// selected. The large form's e^{2|z|} is [`exp`]'s computation on [1.1, 38.2], where its
+/// range checks never fire and its scaling is one multiplication by 2^k. NaN for NaN.
 #[inline(always)]
 pub fn tanh_branchless(z: f64) -> f64 {
-    const MAGIC: f64 = 6_755_399_441_055_744.0; // 1.5 · 2^52
-    // A select, not `min` (which would turn NaN into 19).
-    let a = if z.abs() > 19.0 { 19.0 } else { z.abs() };
-    let x = 2.0 * a;
-    // Small: the Taylor series of expm1 on [0, 1.1].
-    let xs = x.min(1.1);
-    let small = expm1_small(xs);
-    // Large: e^x − 1 with e^x = 2^k e^r.
-    let kf = x.mul_add(std::f64::consts::LOG2_E, MAGIC) - MAGIC;
-    let r = (x - kf * LN2_HI) - kf * LN2_LO;
-    let ki = (kf + MAGIC).to_bits().wrapping_sub(MAGIC.to_bits());
-    let scale = f64::from_bits(ki.wrapping_add(1023) << 52);
-    let big = exp_poly(r) * scale - 1.0;
-    let e = if a < 0.55 { small } else { big };
-    (e / (e + 2.0)).copysign(z)
+    let a = z.abs();
+    // Small: e^{2a} − 1 on the arguments (a < 0.55) where `tanh` uses it.
+    let e = expm1_small(2.0 * a.min(0.55));
+    let small = e / (e + 2.0);
+    // Large: `exp(2a)` on the arguments (0.55 ≤ a ≤ 19.1) where `tanh` uses it.
+    let x = 2.0 * a.clamp(0.55, 19.1);
+    let k = (x * std::f64::consts::LOG2_E).round();
+    let r = (x - k * LN2_HI) - k * LN2_LO;
+    let pow2 = f64::from_bits(((k as i64 + 1023) as u64) << 52);
+    let large = 1.0 - 2.0 / (exp_poly(r) * pow2 + 1.0);
+    let t = if a < 0.55 { small } else { large };
+    let t = if a > 19.1 { 1.0 } else { t };
+    let t = if a < 3.7e-9 { a } else { t };
+    // A select, so that NaN stays NaN (every comparison above is false for it).
+    let t = if a.is_nan() { a } else { t };
+    t.copysign(z)
 }
 
 /// 2·atanh s = ln((1 + s)/(1 − s)) for |s| ≤ 0.25 by its series 2(s + s³/3 + s⁵/5 + …),

@@ -47,7 +47,7 @@ fn float_functions_give_the_committed_bits() {
         .chain(sweep(0.5, 1.5).map(|x| float::powi(x, 137)));
     assert_eq!(
         digest(all),
-        0x6ac010a32506cb85,
+        0xcfab78e51033bf44,
         "float's bits changed (or differ on this target)"
     );
 }

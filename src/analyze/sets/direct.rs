@@ -9,11 +9,11 @@
 use super::{Analyzer, proof};
 use crate::analyze::bisect::{bisect_relative, gallop_relative, refuted_above};
 use crate::conditions::Ws;
+use crate::sampling::Objective;
 use clfcert_cert::{FigureClaim, Sound};
-use clfcert_core::activation::Order;
 use clfcert_core::arith::F64;
 use clfcert_core::dynamics::{Frenet, decrease_tilde};
-use clfcert_core::network::{Evaluate, Workspace};
+use clfcert_core::network::Jet;
 
 /// κ = ±k as the judges take it (a single 0 when k = 0).
 fn kappas(k: f64) -> Vec<f64> {
@@ -61,11 +61,9 @@ impl Analyzer<'_> {
     /// decides.
     fn refuting_curvature(&self, cap: Option<f64>, kmax: f64) -> Option<f64> {
         let s = self.setup;
-        let net = &s.net;
         let auth = s.authority.inf();
         let dist = s.dist.map(|w| [w[0].sup(), w[1].sup()]);
-        let f = |ws: &mut Workspace<f64>, x: [f64; 2]| {
-            let j = net.eval(&mut F64, x, Order::Gradient, ws);
+        let f = |x: [f64; 2], j: &Jet<f64>| {
             if cap.is_some_and(|c| j.v > c) {
                 return f64::NEG_INFINITY;
             }
@@ -77,7 +75,7 @@ impl Analyzer<'_> {
             let den = (j.g[1] * fx.cos_t - a * x[0]).abs();
             -(a / den).min(kmax)
         };
-        let (p, neg) = self.maximize(&s.region, 48, &f);
+        let (p, neg) = self.maximize(&s.region, 48, &Objective::of_gradient(&f));
         if !(neg.is_finite() && -neg < kmax) {
             return None;
         }

@@ -19,12 +19,13 @@ use crate::analyze::bisect::{bisect_relative, gallop, gallop_relative, refuted_a
 use crate::bnb::{self, Search, Silent};
 use crate::conditions::Ws;
 use crate::conditions::decrease::DecreaseJudge;
+use crate::sampling::Objective;
 use clfcert_cert::{Disturbance, FigureClaim, Shape, Sound};
 use clfcert_core::activation::Order;
 use clfcert_core::arith::F64;
 use clfcert_core::dynamics::{Frenet, decrease_tilde};
 use clfcert_core::float;
-use clfcert_core::network::Evaluate;
+use clfcert_core::network::{Evaluate, Jet};
 use clfcert_core::region::ShapeOps;
 use serde::{Deserialize, Serialize};
 
@@ -111,8 +112,7 @@ impl Analyzer<'_> {
         let auth = s.tan_max.inf() / s.params.wheelbase.hi;
         let w = s.dist.map(|w| [w[0].sup(), w[1].sup()]);
         let net = &s.net;
-        let f = |ws: &mut _, x: [f64; 2]| {
-            let j = net.eval(&mut F64, x, Order::Gradient, ws);
+        let f = |x: [f64; 2], j: &Jet<f64>| {
             let fx = Frenet::new(&mut F64, &x[0], &x[1]);
             let d = s
                 .kappas
@@ -121,7 +121,7 @@ impl Analyzer<'_> {
                 .fold(f64::NEG_INFINITY, f64::max);
             if d >= 0.0 { j.v } else { f64::NEG_INFINITY }
         };
-        let (p, _) = self.maximize(&disc, 64, &f);
+        let (p, _) = self.maximize(&disc, 64, &Objective::of_gradient(&f));
         let mut ws = Ws::new(net);
         let j = DecreaseJudge {
             shape: disc,
@@ -209,8 +209,7 @@ impl Analyzer<'_> {
         let auth = s.tan_max.inf() / s.params.wheelbase.hi;
         let net = &s.net;
         // −λ(x), to be maximised; a state failing without disturbance has λ = 0.
-        let f = |ws: &mut _, x: [f64; 2]| {
-            let j = net.eval(&mut F64, x, Order::Gradient, ws);
+        let f = |x: [f64; 2], j: &Jet<f64>| {
             if cap.is_some_and(|cap| j.v > cap) {
                 return f64::NEG_INFINITY;
             }
@@ -223,12 +222,12 @@ impl Analyzer<'_> {
             let per = c[0] * j.g[0].abs() + c[1] * j.g[1].abs();
             if d >= 0.0 { 0.0 } else { d / per }
         };
-        let (p, _) = self.maximize(&s.region, 64, &f);
+        let (p, _) = self.maximize(&s.region, 64, &Objective::of_gradient(&f));
         let mut ws = clfcert_core::network::Workspace::new(net, 0.0);
         let mut iws = Ws::new(net);
         let mut best: Option<(f64, [f64; 2])> = None;
         for x in std::iter::once(p).chain(hints.iter().copied()) {
-            let neg = f(&mut ws, x);
+            let neg = f(x, &net.eval(&mut F64, x, Order::Gradient, &mut ws));
             if !(neg.is_finite() && neg <= 0.0) {
                 continue;
             }

@@ -135,5 +135,50 @@ fn signed_zeros_huge_arguments_and_nan_are_kept_apart() {
     }
     assert!(!sin(1.6e6).is_nan());
     assert!(tanh_branchless(f64::NAN).is_nan());
-    assert_eq!(tanh_branchless(1e300), tanh_branchless(19.0));
+}
+
+/// The bits of `tanh` itself: at and around each of its thresholds, over a dense sweep, on
+/// random bit patterns (NaNs, infinities, subnormals and signed zeros among them).
+#[test]
+fn tanh_branchless_gives_the_bits_of_tanh() {
+    let same = |z: f64| {
+        let (a, b) = (tanh_branchless(z), tanh(z));
+        assert!(
+            a.to_bits() == b.to_bits() || (a.is_nan() && b.is_nan()),
+            "{z:e}: {a:e} against {b:e}"
+        );
+    };
+    for t in [
+        0.0,
+        3.7e-9,
+        0.55,
+        19.1,
+        1.0,
+        f64::MAX,
+        f64::INFINITY,
+        f64::MIN_POSITIVE,
+    ] {
+        let mut up = t;
+        let mut down = t;
+        for _ in 0..1000 {
+            for z in [up, down, -up, -down] {
+                same(z);
+            }
+            up = up.next_up();
+            down = down.next_down();
+        }
+    }
+    sweep(-25.0, 25.0, 1_000_000).for_each(same);
+    sweep(-1e-8, 1e-8, 100_000).for_each(same);
+    let mut x: u64 = 0x9e37_79b9_7f4a_7c15;
+    for _ in 0..1_000_000 {
+        x ^= x << 13;
+        x ^= x >> 7;
+        x ^= x << 17;
+        same(f64::from_bits(x));
+        // Exponents near 1 (|z| from 2^-32 to 2^8), where the forms are chosen.
+        same(f64::from_bits(
+            (x & 0x800f_ffff_ffff_ffff) | ((991 + (x >> 52) % 40) << 52),
+        ));
+    }
 }
