@@ -319,14 +319,36 @@ impl Search {
     }
 }
 
-/// Observes a running search (progress display).
+/// Observes running searches (progress display). Searches may run at once (`certify` proves
+/// its conditions so): a search that knows its name reports through [`Named`].
 pub trait Progress: Sync {
-    /// A new search starts (`what` names it).
-    fn begin(&self, _what: &str) {}
-    /// A level of the current search starts.
+    /// A level of a search starts.
     fn level(&self, judged: usize, frontier: usize);
-    /// The z3 pass of the current search has resolved `done` of `total` boxes.
+    /// The z3 pass of a search has resolved `done` of `total` boxes.
     fn smt(&self, _done: usize, _total: usize) {}
+    /// [`Progress::level`] of the search named `what`.
+    fn level_of(&self, _what: &str, judged: usize, frontier: usize) {
+        self.level(judged, frontier)
+    }
+    /// [`Progress::smt`] of the search named `what`.
+    fn smt_of(&self, _what: &str, done: usize, total: usize) {
+        self.smt(done, total)
+    }
+}
+
+/// A search's reports under its name.
+pub struct Named<'a> {
+    pub what: &'a str,
+    pub to: &'a dyn Progress,
+}
+
+impl Progress for Named<'_> {
+    fn level(&self, judged: usize, frontier: usize) {
+        self.to.level_of(self.what, judged, frontier)
+    }
+    fn smt(&self, done: usize, total: usize) {
+        self.to.smt_of(self.what, done, total)
+    }
 }
 
 /// No progress display.

@@ -21,7 +21,7 @@
 #![deny(clippy::disallowed_methods)] // libm refused: clfcert_core::float (docs/determinism.md)
 
 use crate::bnb;
-use crate::bnb::{Budget, Progress, Search, Stop};
+use crate::bnb::{Budget, Named, Progress, Search, Stop};
 use crate::conditions::cache::JetCache;
 use crate::conditions::controller::{ControllerJudge, max_steering, worst_point};
 use crate::conditions::decrease::DecreaseJudge;
@@ -40,6 +40,7 @@ use clfcert_core::dynamics::{Frenet, decrease_tilde, lie_tilde};
 use clfcert_core::float;
 use clfcert_core::network::{Evaluate, Jet};
 use clfcert_core::region::{ShapeOps, circle_point};
+use rayon::prelude::*;
 use std::time::Instant;
 
 /// What to prove and with which budget.
@@ -345,28 +346,26 @@ pub fn certify(setup: &Setup, opts: &Options, progress: &dyn Progress) -> Outcom
         &mut ws,
     )
     .v;
-    let mut results: Vec<ConditionResult> = Vec::new();
     // A quarter of the memory budget for the jets the conditions share.
     let jets = JetCache::new(opts.budget.max_memory / 4);
-    for kind in opts.claim.required() {
-        progress.begin(kind.name());
-        let t = Instant::now();
-        let mut r = match kind {
-            ConditionKind::Decrease => decrease(setup, opts, progress, &jets),
-            ConditionKind::Positivity => positivity(setup, opts, progress),
-            ConditionKind::Roa => roa(setup, opts, progress),
-            ConditionKind::ControllerBound => controller_bound(setup),
-            ConditionKind::ControllerDecrease => {
-                let bound_ok = results
-                    .iter()
-                    .find(|c| c.kind == ConditionKind::ControllerBound)
-                    .map_or_else(|| controller_bound(setup).verdict, |c| c.verdict);
-                controller_decrease(setup, opts, progress, bound_ok, &jets)
-            }
-        };
-        r.seconds = t.elapsed().as_secs_f64();
-        results.push(r);
-    }
+    // The conditions are independent proofs, proved at once (each in parallel inside), so
+    // that the cores stay busy while one search's levels are narrow; the results are the
+    // same as one after the other (the shared jets are the ones each would compute).
+    let kinds = opts.claim.required();
+    let results: Vec<ConditionResult> = kinds
+        .par_iter()
+        .with_max_len(1)
+        .map(|&kind| {
+            let progress = &Named {
+                what: kind.name(),
+                to: progress,
+            };
+            let t = Instant::now();
+            let mut r = prove(setup, opts, progress, &jets, kind);
+            r.seconds = t.elapsed().as_secs_f64();
+            r
+        })
+        .collect();
     let verdict = Verdict::worst(results.iter().map(|r| r.verdict));
     Outcome {
         claim: opts.claim.clone(),
@@ -375,6 +374,27 @@ pub fn certify(setup: &Setup, opts: &Options, progress: &dyn Progress) -> Outcom
         v0: [v0.inf(), v0.sup()],
         seconds: start.elapsed().as_secs_f64(),
         shard: opts.shard,
+    }
+}
+
+/// One condition's proof.
+fn prove(
+    setup: &Setup,
+    opts: &Options,
+    progress: &dyn Progress,
+    jets: &JetCache,
+    kind: ConditionKind,
+) -> ConditionResult {
+    match kind {
+        ConditionKind::Decrease => decrease(setup, opts, progress, jets),
+        ConditionKind::Positivity => positivity(setup, opts, progress),
+        ConditionKind::Roa => roa(setup, opts, progress),
+        ConditionKind::ControllerBound => controller_bound(setup),
+        ConditionKind::ControllerDecrease => {
+            // Proved again here (no boxes: one interval evaluation) rather than waited for.
+            let bound_ok = controller_bound(setup).verdict;
+            controller_decrease(setup, opts, progress, bound_ok, jets)
+        }
     }
 }
 
@@ -686,4 +706,51 @@ fn controller_decrease(
         }
     }
     r
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::conditions::Setup;
+    use std::sync::Mutex;
+
+    /// Every report, with the name it came under.
+    struct Record(Mutex<Vec<(String, usize, usize)>>);
+
+    impl Progress for Record {
+        fn level(&self, _: usize, _: usize) {
+            panic!("a level reported without a name")
+        }
+        fn level_of(&self, what: &str, judged: usize, frontier: usize) {
+            let mut r = self.0.lock().unwrap();
+            r.push((what.to_string(), judged, frontier));
+        }
+    }
+
+    /// The conditions are proved at once: each search's levels come under its own name,
+    /// and a condition proved by one search reports exactly the boxes it judged.
+    #[test]
+    fn each_conditions_progress_comes_under_its_name() {
+        let file = |f: &str| std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join(f);
+        let m = clfcert_input::model::load_model(&file("certificates/paper_car_2x16x16.json"));
+        let car = clfcert_input::vehicle::load_vehicle(&file("certificates/paper_car.toml"));
+        let (m, car) = (m.unwrap(), car.unwrap());
+        let setup = Setup::new(m.network, car, m.controller);
+        let record = Record(Mutex::new(Vec::new()));
+        let out = certify(&setup, &Options::new(Claim::ClosedLoop), &record);
+        let reports = record.0.into_inner().unwrap();
+        for c in &out.conditions {
+            let mine: Vec<_> = reports.iter().filter(|r| r.0 == c.kind.name()).collect();
+            assert_eq!(mine.is_empty(), c.boxes == 0, "{}: {mine:?}", c.kind.name());
+            if matches!(
+                c.kind,
+                ConditionKind::Decrease | ConditionKind::ControllerDecrease
+            ) {
+                let last = mine.last().unwrap();
+                assert_eq!(last.1 + last.2, c.boxes, "{}", c.kind.name());
+            }
+        }
+        let named = |r: &(String, usize, usize)| ConditionKind::ALL.iter().any(|k| k.name() == r.0);
+        assert!(reports.iter().all(named), "{reports:?}");
+    }
 }

@@ -12,7 +12,6 @@ pub struct Bar {
     bar: Option<ProgressBar>,
     start: Instant,
     shown: Mutex<bool>,
-    what: Mutex<String>,
     done: Arc<AtomicBool>,
 }
 
@@ -41,13 +40,12 @@ impl Bar {
             bar,
             start: Instant::now(),
             shown: Mutex::new(false),
-            what: Mutex::new(String::new()),
             done,
         }
     }
 
     /// Shows a message once the run has taken more than a second.
-    fn say(&self, msg: impl FnOnce(&str) -> String) {
+    fn say(&self, msg: impl FnOnce() -> String) {
         let Some(b) = &self.bar else { return };
         let mut shown = self.shown.lock().expect("lock");
         if !*shown && self.start.elapsed() > Duration::from_secs(1) {
@@ -55,13 +53,12 @@ impl Bar {
             b.enable_steady_tick(Duration::from_millis(120));
             *shown = true;
         }
-        let what = self.what.lock().expect("lock").clone();
-        b.set_message(msg(&what));
+        b.set_message(msg());
     }
 
     /// Names the phase of a run (shown with a spinner once the run passes a second).
     pub fn phase(&self, msg: &str) {
-        self.say(|_| msg.to_string());
+        self.say(|| msg.to_string());
     }
 
     pub fn finish(&self) {
@@ -72,16 +69,21 @@ impl Bar {
     }
 }
 
+/// The latest report of any search, under its name (searches run at once take turns).
 impl Progress for Bar {
-    fn begin(&self, what: &str) {
-        *self.what.lock().expect("lock") = what.to_string();
-    }
-
     fn level(&self, judged: usize, frontier: usize) {
-        self.say(|what| format!("{what}: {judged} boxes judged, {frontier} in the next level"));
+        self.level_of("search", judged, frontier)
     }
 
     fn smt(&self, done: usize, total: usize) {
-        self.say(|what| format!("{what}: z3 on the boxes left open, {done} of {total} done"));
+        self.smt_of("search", done, total)
+    }
+
+    fn level_of(&self, what: &str, judged: usize, frontier: usize) {
+        self.say(|| format!("{what}: {judged} boxes judged, {frontier} in the next level"));
+    }
+
+    fn smt_of(&self, what: &str, done: usize, total: usize) {
+        self.say(|| format!("{what}: z3 on the boxes left open, {done} of {total} done"));
     }
 }
