@@ -9,7 +9,8 @@
 //! - [`elementary`]: table enclosures of tanh, the logistic function, softplus, sin, cos
 //!   and tan in that arithmetic (docs/soundness.md §2);
 //! - [`activation`], [`network`]: the activations' enclosures and the network's value,
-//!   gradient and Hessian over boxes;
+//!   gradient and Hessian over boxes (and in binary64 at points, one at a time or, for the
+//!   float searches, in blocks of points);
 //! - [`dynamics`]: the path-following error model and the decrease quantity D̃;
 //! - [`region`]: boxes against the Lyapunov region's sets, and the split;
 //! - [`path`]: rigorous pieces of a path and the funnel's plane geometry.
