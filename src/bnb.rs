@@ -106,10 +106,13 @@ impl Default for Budget {
 }
 
 impl Budget {
-    /// Why the search must stop now, if it must: the deadline passed or the run was
-    /// cancelled.
+    /// Why the search must stop now, if it must: this thread's floating-point environment
+    /// is not the one every enclosure assumes, the deadline passed or the run was cancelled.
+    /// (Searches look at it before every box they judge, on the thread that judges it.)
     pub fn expired(&self) -> Option<Stop> {
-        if self.cancel.is_set() {
+        if !clfcert_core::elementary::arithmetic_is_ieee() {
+            Some(Stop::Arithmetic)
+        } else if self.cancel.is_set() {
             Some(Stop::Interrupted)
         } else if self.deadline.is_some_and(|d| Instant::now() >= d) {
             Some(Stop::Timeout)
@@ -138,6 +141,11 @@ pub enum Stop {
     Memory,
     /// The run was cancelled (Ctrl-C in Python).
     Interrupted,
+    /// The floating-point environment is not IEEE 754's default (round to nearest,
+    /// subnormals kept, fused multiply-adds rounding once), as a fast-math library loaded
+    /// into the process may leave it: no enclosure holds under it, so nothing is judged
+    /// (docs/soundness.md, conformance).
+    Arithmetic,
 }
 
 /// A node of the search tree.

@@ -338,6 +338,9 @@ fn finish(mut r: ConditionResult, search: Search) -> ConditionResult {
 /// Proves the asked conditions.
 pub fn certify(setup: &Setup, opts: &Options, progress: &dyn Progress) -> Outcome {
     let start = Instant::now();
+    if opts.budget.expired() == Some(Stop::Arithmetic) {
+        return unproved(opts, Stop::Arithmetic, start);
+    }
     let mut ws = Ws::new(&setup.net);
     let v0 = jet(
         &setup.net,
@@ -377,7 +380,30 @@ pub fn certify(setup: &Setup, opts: &Options, progress: &dyn Progress) -> Outcom
     }
 }
 
-/// One condition's proof.
+/// Nothing proved: every condition inconclusive, stopped by `why` before it began, and
+/// V(0) known only to be a number.
+fn unproved(opts: &Options, why: Stop, start: Instant) -> Outcome {
+    Outcome {
+        claim: opts.claim.clone(),
+        conditions: (opts.claim.required().into_iter())
+            .map(|kind| stopped(kind, why))
+            .collect(),
+        verdict: Verdict::Inconclusive,
+        v0: [f64::MIN, f64::MAX],
+        seconds: start.elapsed().as_secs_f64(),
+        shard: opts.shard,
+    }
+}
+
+/// A condition stopped by `why` before it began.
+fn stopped(kind: ConditionKind, why: Stop) -> ConditionResult {
+    ConditionResult {
+        stopped: Some(why),
+        ..ConditionResult::new(kind)
+    }
+}
+
+/// One condition's proof, on this thread's arithmetic if it is IEEE 754's default.
 fn prove(
     setup: &Setup,
     opts: &Options,
@@ -385,6 +411,9 @@ fn prove(
     jets: &JetCache,
     kind: ConditionKind,
 ) -> ConditionResult {
+    if opts.budget.expired() == Some(Stop::Arithmetic) {
+        return stopped(kind, Stop::Arithmetic);
+    }
     match kind {
         ConditionKind::Decrease => decrease(setup, opts, progress, jets),
         ConditionKind::Positivity => positivity(setup, opts, progress),

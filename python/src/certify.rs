@@ -96,7 +96,8 @@ pub struct Condition {
     boxes: usize,
     #[pyo3(get)]
     seconds: f64,
-    /// Why the search stopped early (`"timeout"`, `"max_boxes"`, `"interrupted"`, …), or None.
+    /// Why the search stopped early (`"timeout"`, `"max_boxes"`, `"interrupted"`,
+    /// `"arithmetic"`, …), or None.
     #[pyo3(get)]
     stopped: Option<String>,
     /// Leaves closed by z3, and z3 queries sent.

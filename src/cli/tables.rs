@@ -48,6 +48,7 @@ fn stop(s: Stop) -> &'static str {
         Stop::MinWidth => "--min-width reached",
         Stop::Memory => "--max-memory reached",
         Stop::Interrupted => "interrupted",
+        Stop::Arithmetic => "the floating-point environment is not IEEE 754's default",
     }
 }
 
