@@ -4,8 +4,9 @@
 //! spread, and the boxes and leaves, so growth with width and depth can be read off.
 //!
 //! Targets (issue 16, this machine): 2-6-1 < 2 ms, 2-16-16-1 < 25 ms, 2-64-64-1 < 0.5 s (all
-//! five conditions), audit <= 0.5x certify (printed: the audit's median over the median of
-//! the run it checks); docs/benchmarks.md has the figures.
+//! five conditions), audit <= 0.5x certify (printed: the median of audit ÷ certify over
+//! pairs of runs back to back, which a noisy machine disturbs less than a ratio of medians
+//! taken apart, and that ratio too); docs/benchmarks.md has the figures.
 
 use std::path::Path;
 use std::process::Command;
@@ -97,32 +98,41 @@ fn main() {
     }
     let dir = std::env::temp_dir().join(format!("clfcert-bench-{}", std::process::id()));
     std::fs::create_dir_all(&dir).unwrap();
-    println!("\nclfcert audit (the independent checker), whole process; ÷ certify (all five)");
+    println!(
+        "\nclfcert audit (the independent checker), whole process; ÷ certify (all five): the \
+         median of audit ÷ certify over pairs run back to back (and of the medians above)"
+    );
     for ((name, file, reps), certify) in models.into_iter().zip(all_five) {
         let cert = dir.join(format!("{name}.json"));
         let c = cert.to_str().unwrap();
-        run(&[
+        let all = "decrease,positivity,roa,controller_bound,controller_decrease";
+        let proof = [
             "certify",
             file,
             "--vehicle",
             car,
             "-q",
             "--json",
-            "--certificate",
-            c,
-        ]);
-        let mut times = Vec::new();
-        for _ in 0..reps.min(7) {
+            "--conditions",
+            all,
+        ];
+        let (_, v) = run(&[&proof[..], &["--certificate", c]].concat());
+        assert_eq!(v["verdict"], "certified", "{name}: {v}");
+        let (mut times, mut ratios) = (Vec::new(), Vec::new());
+        for _ in 0..reps.min(15) {
+            let (dc, _) = run(&proof);
             let (dt, v) = run(&["audit", c, "--model", file, "--vehicle", car, "--json"]);
             assert_eq!(v["valid"], true);
             times.push(dt);
+            ratios.push(dt / dc);
         }
         let (med, lo, hi) = stats(times);
         println!(
-            "{name:<10} {:>8.1}ms (min {:.1}, max {:.1})   ÷ certify {:.2}",
+            "{name:<10} {:>8.1}ms (min {:.1}, max {:.1})   ÷ certify {:.2} (of medians {:.2})",
             med * 1e3,
             lo * 1e3,
             hi * 1e3,
+            stats(ratios).0,
             med / certify
         );
     }
