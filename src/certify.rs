@@ -20,8 +20,7 @@
 
 #![deny(clippy::disallowed_methods)] // libm refused: clfcert_core::float (docs/determinism.md)
 
-use crate::bnb;
-use crate::bnb::{Budget, Named, Progress, Search, Stop};
+use crate::bnb::{self, Budget, Named, Progress, Search, Stop};
 use crate::conditions::cache::JetCache;
 use crate::conditions::controller::{ControllerJudge, max_steering, worst_point};
 use crate::conditions::decrease::DecreaseJudge;

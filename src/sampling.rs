@@ -17,8 +17,8 @@ use clfcert_input::network::Network;
 /// a point's own evaluation), then `f` at each point.
 #[derive(Clone, Copy)]
 pub struct Objective<'a> {
-    pub gradient: bool,
-    pub f: &'a (dyn Fn([f64; 2], &Jet<f64>) -> f64 + Sync),
+    gradient: bool,
+    f: &'a (dyn Fn([f64; 2], &Jet<f64>) -> f64 + Sync),
 }
 
 impl<'a> Objective<'a> {

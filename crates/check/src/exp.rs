@@ -43,15 +43,9 @@ const DEGREE: usize = 13;
 /// The largest |r| the series is used for.
 const RHO: f64 = 0.35;
 /// e^ρ ρ^14 / 14! < 1e-17 for ρ = 0.35 (checked in `tests::remainder_bounds`).
-const REMAINDER: Iv = Iv {
-    lo: -1e-17,
-    hi: 1e-17,
-};
+const REMAINDER: Iv = Iv::within(1e-17);
 /// e^ρ ρ^13 / 14! < 3e-17: expm1's remainder divided by |y| ≤ ρ.
-const REMAINDER_EXPM1: Iv = Iv {
-    lo: -3e-17,
-    hi: 3e-17,
-};
+const REMAINDER_EXPM1: Iv = Iv::within(3e-17);
 const ONE: Iv = Iv::pt(1.0);
 
 /// 1/j! rounded to nearest, for j = 0..=DEGREE (j! is exact in binary64).
@@ -68,10 +62,7 @@ static RECIP_FACT: LazyLock<[f64; DEGREE + 1]> = LazyLock::new(|| {
 /// The error of `horner` for |r| ≤ ρ: γ₂₆ Σ ĉⱼ|r|^j + u Σ cⱼ|r|^j ≤ 27.1u · e^ρ < 4.3e-15
 /// (Σ cⱼ ρ^j ≤ e^ρ < 1.42; degree ≤ 13, so at most 26 roundings; ĉⱼ within u·cⱼ of 1/j!),
 /// plus at most 26·2^-1075 where a product underflows: below 5e-15.
-const HORNER_ERR: Iv = Iv {
-    lo: -5e-15,
-    hi: 5e-15,
-};
+const HORNER_ERR: Iv = Iv::within(5e-15);
 
 /// Σ_{j=from}^{DEGREE} r^(j − from) / j! at a point |r| ≤ ρ by Horner's rule in binary64
 /// (each step one product and one sum rounded to nearest), not yet enclosed: an end adds
@@ -259,7 +250,7 @@ fn tanh_pending(x: f64) -> Result<Pending, Iv> {
         return Err(Iv::pt(0.0));
     }
     if x.is_nan() {
-        return Err(Iv { lo: -1.0, hi: 1.0 });
+        return Err(Iv::within(1.0));
     }
     if x >= 20.0 {
         return Err(Iv {
@@ -484,7 +475,7 @@ mod reference {
             return Iv::pt(0.0);
         }
         if x.is_nan() {
-            return Iv { lo: -1.0, hi: 1.0 };
+            return Iv::within(1.0);
         }
         let t = if x.abs() >= 20.0 {
             Iv {

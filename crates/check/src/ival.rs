@@ -96,6 +96,11 @@ impl Iv {
         Iv { lo: x, hi: x }
     }
 
+    /// [−e, e] (an error bound ±e, or a range).
+    pub(crate) const fn within(e: f64) -> Iv {
+        Iv { lo: -e, hi: e }
+    }
+
     /// The rounded pair (lo, hi) moved one step outward; a NaN gives the whole line.
     #[inline(always)]
     fn out(lo: f64, hi: f64) -> Iv {

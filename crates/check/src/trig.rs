@@ -41,16 +41,10 @@ const COS_DEGREE: usize = 11;
 /// times Σ k|sₖ|Wᵏ⁻¹, the polynomial's largest slope) ≈ 5.2e-17, and the remainder
 /// 1.5^22/23! < 3e-19, where W = 2.25(1 + 2u) ≥ ŵ: ≈ 3.35e-16 in all (the test's wider
 /// enclosure of the coefficient term gives 3.85e-16).
-const SIN_ERR: Iv = Iv {
-    lo: -4e-16,
-    hi: 4e-16,
-};
+const SIN_ERR: Iv = Iv::within(4e-16);
 /// The same for |ĉ − cos x|: ≈ 6.2e-16 + 1.2e-17 + 1.8e-16 + 3e-20 ≈ 8.05e-16 (the test:
 /// 8.31e-16).
-const COS_ERR: Iv = Iv {
-    lo: -1e-15,
-    hi: 1e-15,
-};
+const COS_ERR: Iv = Iv::within(1e-15);
 
 /// The coefficients (−1)^k/(2k+1)! (sin, k ≤ 10) and (−1)^k/(2k)! (cos, k ≤ 11), each the
 /// round-to-nearest quotient 1/n! of the exact n! (n ≤ 22: n!'s odd part is below 2^53, so
@@ -69,13 +63,13 @@ static COEF: LazyLock<([f64; SIN_DEGREE + 1], [f64; COS_DEGREE + 1])> = LazyLock
 /// sin x for |x| ≤ RANGE: x · [ŝ ± SIN_ERR], widened outward.
 fn sin_point(x: f64) -> Iv {
     let s = horner(&COEF.0, x * x);
-    ((Iv::pt(s) + SIN_ERR) * Iv::pt(x)).meet(Iv { lo: -1.0, hi: 1.0 })
+    ((Iv::pt(s) + SIN_ERR) * Iv::pt(x)).meet(Iv::within(1.0))
 }
 
 /// cos x for |x| ≤ RANGE: [ĉ ± COS_ERR], widened outward.
 fn cos_point(x: f64) -> Iv {
     let c = horner(&COEF.1, x * x);
-    (Iv::pt(c) + COS_ERR).meet(Iv { lo: -1.0, hi: 1.0 })
+    (Iv::pt(c) + COS_ERR).meet(Iv::within(1.0))
 }
 
 fn inside(z: Interval) -> bool {

@@ -2,9 +2,10 @@
 //! which evaluate V at thousands of candidates and then at each round's steps. Not rigorous
 //! (no enclosure is claimed); the proofs use [`Evaluate::eval`] over intervals.
 //!
-//! The bits are those of [`Evaluate::eval`] in the [`F64`] algebra, point by point (tested): each sum is b + Σ wᵢ xᵢ by fused multiply-adds in the
-//! same order, tanh is [`float::tanh_branchless`] (the bits of [`float::tanh`]), and the other
-//! activations are [`activation::eval_f64`] itself. Only the layout differs: the points go
+//! The bits are those of [`Evaluate::eval`] in the [`F64`] algebra, point by point
+//! (tested): each sum is b + Σ wᵢ xᵢ by fused multiply-adds in the same order, tanh is
+//! [`float::tanh_branchless`] (the bits of [`float::tanh`]), and the other activations are
+//! [`activation::eval_f64`] itself. Only the layout differs: the points go
 //! through the network in blocks of [`BLOCK`], each neuron's values for a block's points
 //! side by side, so that each weight multiplies a row of points, the loops over points
 //! vectorise, and a block's sums stay in registers over a whole row of weights.
@@ -32,19 +33,16 @@ type Channels = [Vec<f64>; 3];
 pub struct Batch {
     cur: Channels,
     next: Channels,
-    width: usize,
     jets: Vec<Jet<f64>>,
     one: Workspace<f64>,
 }
 
 impl Batch {
     pub fn new(net: &Network) -> Batch {
-        let width = net.max_width();
-        let buf = || std::array::from_fn(|_| vec![0.0; width * BLOCK]);
+        let buf = || std::array::from_fn(|_| vec![0.0; net.max_width() * BLOCK]);
         Batch {
             cur: buf(),
             next: buf(),
-            width,
             jets: Vec::new(),
             one: Workspace::new(net, 0.0),
         }
@@ -54,7 +52,7 @@ impl Batch {
     /// order; the Hessian entries are zeros. The bits of `eval` in `F64` at each point.
     pub fn eval(&mut self, net: &Network, pts: &[[f64; 2]], gradient: bool) -> &[Jet<f64>] {
         assert!(
-            self.width >= net.max_width(),
+            self.cur[0].len() >= net.max_width() * BLOCK,
             "batch built for another network"
         );
         self.jets.clear();
