@@ -1,6 +1,6 @@
 //! The checker's evaluation of the network: V, its gradient and Hessian over a box in the
-//! checker's own fast intervals and tanh, exp and logistic enclosures (`ival.rs`,
-//! `exp.rs`), or at a point in inari's intervals with MPFR (correctly rounded, exact where
+//! checker's own fast intervals and tanh, exp and logistic enclosures (`ival.rs`, `exp.rs`,
+//! `tanh.rs`), or at a point in inari's intervals with MPFR (correctly rounded, exact where
 //! the operations are). Shares no evaluation code with the prover, which uses table-based
 //! enclosures and a generic evaluator.
 
@@ -99,10 +99,10 @@ impl Arith for Iv {
         Iv::sqr(self)
     }
     fn tanh(self) -> Iv {
-        exp::tanh(self)
+        crate::tanh::tanh(self)
     }
     fn tanh_all(z: &mut [Iv]) {
-        exp::tanh_all(z)
+        crate::tanh::tanh_all(z)
     }
     fn logistic(self) -> Iv {
         exp::logistic(self)

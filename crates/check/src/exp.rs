@@ -2,8 +2,8 @@
 //! binary64 round-to-nearest operations with stated error bounds and the checker's fast
 //! intervals (`ival.rs`): no MPFR call on the usual path, no table, no code shared with the
 //! prover (whose enclosures are table-based, docs/soundness.md §2). MPFR's correctly
-//! rounded functions cost about 1 µs a call; these cost a few dozen operations, and the
-//! audit evaluates one tanh per neuron per box.
+//! rounded functions cost about 1 µs a call; these cost a few dozen operations. The
+//! network evaluation's tanh is `tanh.rs`'s addition formula, whose grid this tanh fills.
 //!
 //! The argument (docs/soundness.md §10, "The checker's exp and tanh"):
 //! - **Range reduction.** For a point y, k = round(y / ln 2) (any integer is valid; this
@@ -70,25 +70,6 @@ const HORNER_ERR: Iv = Iv::within(5e-15);
 /// sum repeats before its last one (c₀).
 fn horner(r: f64, full: bool) -> f64 {
     crate::ival::horner(&RECIP_FACT[usize::from(!full)..], r)
-}
-
-/// [`horner`] for many arguments side by side: lane i runs `horner(r[i], full[i])`'s
-/// operations in the same order, so each result is horner's bit for bit. Only the chains
-/// of dependent operations, latency-bound one at a time, run together.
-fn horner_lanes(r: &[f64], full: &[bool], p: &mut [f64]) {
-    let c = &*RECIP_FACT;
-    let n = r.len().min(full.len()).min(p.len());
-    let (r, full, p) = (&r[..n], &full[..n], &mut p[..n]);
-    p.fill(c[DEGREE]);
-    for cj in c[1..DEGREE].iter().rev() {
-        for (p, r) in p.iter_mut().zip(r) {
-            *p = *p * r + cj;
-        }
-    }
-    for ((p, r), f) in p.iter_mut().zip(r).zip(full) {
-        let last = *p * r + c[0];
-        *p = if *f { last } else { *p };
-    }
 }
 
 /// 2^k as a binary64 number, for |k| ≤ 1022.
@@ -333,40 +314,6 @@ fn tanh_at(x: f64, e: End) -> f64 {
 /// each end computed alone.
 pub(crate) fn tanh(z: Iv) -> Iv {
     tanh_of(tanh_points(z).map(|q| q.map(|(x, e)| tanh_at(x, e))))
-}
-
-/// [`tanh`] over each interval of `z`, in place: each result is `tanh`'s bit for bit (the
-/// same operations on it), but the Horner sums of up to `CHUNK` intervals, one per end,
-/// are evaluated side by side (`horner_lanes`) rather than one chain after another.
-pub(crate) fn tanh_all(z: &mut [Iv]) {
-    const CHUNK: usize = 32;
-    type Request = (Result<Pending, Iv>, End, bool);
-    for chunk in z.chunks_mut(CHUNK) {
-        let mut req = [[None::<Request>; 2]; CHUNK];
-        let (mut r, mut full) = ([0.0; 2 * CHUNK], [false; 2 * CHUNK]);
-        for ((z, q), i) in chunk.iter().zip(&mut req).zip(0..) {
-            for ((pt, slot), j) in tanh_points(*z).into_iter().zip(q).zip(0..) {
-                let Some((x, e)) = pt else { continue };
-                let rq = tanh_request(x, e);
-                if let Some((a, f)) = tanh_sum(rq.0, rq.1) {
-                    (r[2 * i + j], full[2 * i + j]) = (a, f);
-                }
-                *slot = Some(rq);
-            }
-        }
-        let mut p = [0.0; 2 * CHUNK];
-        let n = 2 * chunk.len();
-        horner_lanes(&r[..n], &full[..n], &mut p[..n]);
-        for ((z, q), i) in chunk.iter_mut().zip(&req).zip(0..) {
-            let v = std::array::from_fn(|j| {
-                q[j].map(|(pending, pe, neg)| {
-                    let t = tanh_end(pending, pe, p[2 * i + j]);
-                    if neg { -t } else { t }
-                })
-            });
-            *z = tanh_of(v);
-        }
-    }
 }
 
 /// f over [a, b] for an increasing f from enclosures at points, with f's limits at ±∞.
@@ -628,26 +575,18 @@ mod tests {
         v
     }
 
-    /// tanh (alone and side by side), exp and the logistic function end by end give the
-    /// interval chain's enclosures bit for bit.
+    /// tanh, exp and the logistic function end by end give the interval chain's enclosures
+    /// bit for bit.
     #[test]
     fn ends_are_the_interval_chain_bit_for_bit() {
         let bits = |i: Iv| (i.lo.to_bits(), i.hi.to_bits());
-        let z = intervals();
-        let mut all = z.clone();
-        tanh_all(&mut all);
-        for (z, all) in z.iter().zip(&all) {
-            let want = reference::tanh(*z);
+        for z in intervals() {
+            let want = reference::tanh(z);
             assert_eq!(
-                bits(tanh(*z)),
+                bits(tanh(z)),
                 bits(want),
                 "tanh {z:?}: {:?} vs {want:?}",
-                tanh(*z)
-            );
-            assert_eq!(
-                bits(*all),
-                bits(want),
-                "tanh_all {z:?}: {all:?} vs {want:?}"
+                tanh(z)
             );
             if z.lo.abs() < 800.0 || z.lo.is_nan() {
                 assert_eq!(
@@ -656,16 +595,8 @@ mod tests {
                     "{z:?}"
                 );
             }
-            assert_eq!(bits(exp(*z)), bits(reference::exp(*z)), "exp {z:?}");
-            assert_eq!(bits(logistic(*z)), bits(reference::logistic(*z)), "σ {z:?}");
-        }
-        // Chunks of every length, and layers longer than one chunk.
-        for n in [0, 1, 31, 32, 33, 100] {
-            let mut v = z[5000..5000 + n].to_vec();
-            tanh_all(&mut v);
-            for (a, b) in v.iter().zip(&z[5000..]) {
-                assert_eq!(bits(*a), bits(reference::tanh(*b)));
-            }
+            assert_eq!(bits(exp(z)), bits(reference::exp(z)), "exp {z:?}");
+            assert_eq!(bits(logistic(z)), bits(reference::logistic(z)), "σ {z:?}");
         }
     }
 

@@ -36,6 +36,7 @@ mod mission;
 mod problem;
 mod sets;
 mod smt;
+mod tanh;
 mod trig;
 
 pub use conditions::ConditionAudit;

@@ -5,7 +5,8 @@
 //! so no error bound can be stated for them; MPFR (inari's `tanh`) is rigorous but costs
 //! about 2 µs a call, a thousand times a fused multiply-add. The branch-and-bound prover
 //! and the runtime monitor evaluate millions of activations, so they use these enclosures;
-//! the independent checker (`clfcert-check`) uses MPFR, so one bug cannot hit both.
+//! the independent checker (`clfcert-check`) has its own, derived apart (series of expm1,
+//! an addition formula on its own grid, and MPFR), so one bug cannot hit both.
 //!
 //! # The method (proof in `docs/soundness.md`, section "Elementary functions")
 //! For f ∈ {tanh, softplus, sin, cos} and a grid g_i = i·h (h a power of two), the table
