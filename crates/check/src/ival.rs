@@ -358,13 +358,14 @@ const MAX_CHANNELS: usize = 6;
 /// and its upper end next to it; `swapped` holds each pair the other way round. A step
 /// with a weight w ≥ 0 reads `ends`, one with w < 0 (or NaN) `swapped`: either way the
 /// two products w·e come out in order (rounding to nearest is monotone), with no choice
-/// made per term, and a step's 2C sums are one run of contiguous lanes. `mag[c]` is M,
-/// the largest |end| of channel c over the inputs (NaN if an end is NaN).
+/// made per term, and a step's 2C sums are one run of contiguous lanes. `mag[l]` is M,
+/// the largest |end| of lane l's channel l / 2 over the inputs (NaN if an end is NaN),
+/// once per lane.
 struct Flat {
     lanes: usize,
     ends: Vec<f64>,
     swapped: Vec<f64>,
-    mag: [f64; MAX_CHANNELS],
+    mag: [f64; 2 * MAX_CHANNELS],
 }
 
 impl Flat {
@@ -388,7 +389,7 @@ impl Flat {
             lanes,
             ends,
             swapped,
-            mag,
+            mag: std::array::from_fn(|l| mag[l / 2]),
         }
     }
 
@@ -397,53 +398,53 @@ impl Flat {
     /// operation-by-operation sum, which takes 0·∞ as 0, runs).
     #[inline]
     fn sums(&self, w: &[f64], b: f64) -> [Option<Iv>; MAX_CHANNELS] {
-        // Per lane (a channel's end) the running sum.
-        let mut s = [0.0_f64; 2 * MAX_CHANNELS];
-        (s[0], s[1]) = (b, b);
-        let (ends, swapped) = (&self.ends[..], &self.swapped[..]);
-        let (n, w_abs) = match self.lanes {
-            2 => lanes_of::<2>(w, ends, swapped, &mut s),
-            4 => lanes_of::<4>(w, ends, swapped, &mut s),
-            6 => lanes_of::<6>(w, ends, swapped, &mut s),
-            8 => lanes_of::<8>(w, ends, swapped, &mut s),
-            10 => lanes_of::<10>(w, ends, swapped, &mut s),
-            _ => lanes_of::<12>(w, ends, swapped, &mut s),
-        };
+        match self.lanes {
+            2 => self.sums_of::<2>(w, b),
+            4 => self.sums_of::<4>(w, b),
+            6 => self.sums_of::<6>(w, b),
+            8 => self.sums_of::<8>(w, b),
+            10 => self.sums_of::<10>(w, b),
+            _ => self.sums_of::<12>(w, b),
+        }
+    }
+
+    /// [`Flat::sums`] on L lanes (L/2 channels).
+    #[inline(always)]
+    fn sums_of<const L: usize>(&self, w: &[f64], b: f64) -> [Option<Iv>; MAX_CHANNELS] {
+        // Per lane (a channel's end) the running sum, and the bias's magnitude in E.
+        let (mut s, mut bias) = ([0.0_f64; L], [0.0_f64; L]);
+        (s[0], s[1], bias[0], bias[1]) = (b, b, b.abs(), b.abs());
+        let (n, w_abs) = lanes(w, &self.ends, &self.swapped, &mut s);
         // (n + 2)η: the subnormal number whose bits are n + 2.
         let (factor, tail) = (
             f64::EPSILON * (n as f64 + 1.0),
             f64::from_bits(n as u64 + 2),
         );
-        // A plain loop, not `array::from_fn`: its closure was left un-inlined in one build
-        // (a call per channel: a 2-64-64-1 audit took 135 ms, 122 ms with the loop).
+        // Lane l is an end of channel l / 2, whose E is the same for both. The upper end
+        // is up(ŝ + E); the lower, down(ŝ − E) = −up(E − ŝ) bit for bit (rounding to
+        // nearest is odd, and `up` takes −0 as +0), so every lane takes the same steps on
+        // σŝ with σ = ±1 (exact) and the lanes run in vector registers. `check` is 0
+        // where E, ŝ and the end are all finite (0·x is ±0 then, NaN otherwise).
+        let (mut r, mut check) = ([0.0_f64; L], [0.0_f64; L]);
+        for l in 0..L {
+            let e = factor * (bias[l] + w_abs * self.mag[l]) + tail;
+            let sign = if l % 2 == 0 { -1.0 } else { 1.0 };
+            r[l] = sign * up(sign * s[l] + e);
+            check[l] = e * 0.0 + s[l] * 0.0 + r[l] * 0.0;
+        }
         let mut out = [None; MAX_CHANNELS];
-        for (c, o) in out.iter_mut().enumerate().take(self.lanes / 2) {
-            let b_c = if c == 0 { b } else { 0.0 };
-            let e = factor * (b_c.abs() + w_abs * self.mag[c]) + tail;
-            let r = Iv {
-                lo: down(s[2 * c] - e),
-                hi: up(s[2 * c + 1] + e),
-            };
-            let finite = e.is_finite() && s[2 * c].is_finite() && s[2 * c + 1].is_finite();
-            if n <= 1_000_000 && finite && r.lo.is_finite() && r.hi.is_finite() {
-                *o = Some(r);
+        if n <= 1_000_000 {
+            for (c, o) in out.iter_mut().enumerate().take(L / 2) {
+                if check[2 * c] == 0.0 && check[2 * c + 1] == 0.0 {
+                    *o = Some(Iv {
+                        lo: r[2 * c],
+                        hi: r[2 * c + 1],
+                    });
+                }
             }
         }
         out
     }
-}
-
-/// [`lanes`] on the first L lanes of `s`; returns the number of terms and Σ|wₖ|.
-fn lanes_of<const L: usize>(
-    w: &[f64],
-    ends: &[f64],
-    swapped: &[f64],
-    s: &mut [f64; 2 * MAX_CHANNELS],
-) -> (usize, f64) {
-    let mut a: [f64; L] = std::array::from_fn(|l| s[l]);
-    let r = lanes(w, ends, swapped, &mut a);
-    s[..L].copy_from_slice(&a);
-    r
 }
 
 /// The sums of L lanes over the terms k, sₗ += wₖ·eₖₗ with eₖ input k's row of `ends`
