@@ -329,11 +329,11 @@ pub(crate) fn affine_layer<const C: usize>(
     x: &[[Iv; C]],
 ) -> Vec<[Iv; C]> {
     let n = x.len();
-    let flat = Flat::new(x);
+    let flat = Flat::new(x, SCRATCH.take());
     let rows = bias
         .len()
         .min(weight.len().checked_div(n).unwrap_or(bias.len()));
-    (0..rows)
+    let out = (0..rows)
         .map(|j| {
             let w = &weight[j * n..(j + 1) * n];
             let sums = flat.sums(w, bias[j]);
@@ -348,7 +348,15 @@ pub(crate) fn affine_layer<const C: usize>(
                 })
             })
         })
-        .collect()
+        .collect();
+    SCRATCH.set(flat.buf);
+    out
+}
+
+thread_local! {
+    /// [`Flat`]'s buffer, kept per thread between layers and boxes (taken while in use, so
+    /// a nested use would start an empty one): no allocation and no zeroing per layer.
+    static SCRATCH: std::cell::Cell<Vec<f64>> = const { std::cell::Cell::new(Vec::new()) };
 }
 
 /// The most channels [`Flat`] lays side by side (value, gradient, Hessian).
@@ -363,21 +371,30 @@ const MAX_CHANNELS: usize = 6;
 /// once per lane.
 struct Flat {
     lanes: usize,
-    ends: Vec<f64>,
-    swapped: Vec<f64>,
+    /// `ends` is `buf[..half]`, `swapped` `buf[half..2·half]`.
+    half: usize,
+    buf: Vec<f64>,
     mag: [f64; 2 * MAX_CHANNELS],
 }
 
 impl Flat {
-    fn new<const C: usize>(x: &[[Iv; C]]) -> Flat {
+    /// Lays `x` out in `buf` (grown if it is too short; what lies beyond is not read).
+    fn new<const C: usize>(x: &[[Iv; C]], mut buf: Vec<f64>) -> Flat {
         let lanes = 2 * C.min(MAX_CHANNELS);
-        let mut ends = Vec::with_capacity(lanes * x.len());
-        let mut swapped = Vec::with_capacity(ends.capacity());
+        // The ends, then the swapped copy, written in place.
+        let half = lanes * x.len();
+        if buf.len() < 2 * half {
+            buf.resize(2 * half, 0.0);
+        }
+        let (ends, swapped) = buf[..2 * half].split_at_mut(half);
         let mut mag = [0.0_f64; MAX_CHANNELS];
-        for xk in x {
-            for (v, m) in xk[..lanes / 2].iter().zip(&mut mag) {
-                ends.extend([v.lo, v.hi]);
-                swapped.extend([v.hi, v.lo]);
+        let rows = ends
+            .chunks_exact_mut(lanes)
+            .zip(swapped.chunks_exact_mut(lanes));
+        for (xk, (e, sw)) in x.iter().zip(rows) {
+            for (c, (v, m)) in xk[..lanes / 2].iter().zip(&mut mag).enumerate() {
+                (e[2 * c], e[2 * c + 1]) = (v.lo, v.hi);
+                (sw[2 * c], sw[2 * c + 1]) = (v.hi, v.lo);
                 for e in [v.lo.abs(), v.hi.abs()] {
                     if e.is_nan() || e > *m {
                         *m = e; // a NaN stays: no comparison with it is true
@@ -387,8 +404,8 @@ impl Flat {
         }
         Flat {
             lanes,
-            ends,
-            swapped,
+            half,
+            buf,
             mag: std::array::from_fn(|l| mag[l / 2]),
         }
     }
@@ -414,7 +431,8 @@ impl Flat {
         // Per lane (a channel's end) the running sum, and the bias's magnitude in E.
         let (mut s, mut bias) = ([0.0_f64; L], [0.0_f64; L]);
         (s[0], s[1], bias[0], bias[1]) = (b, b, b.abs(), b.abs());
-        let (n, w_abs) = lanes(w, &self.ends, &self.swapped, &mut s);
+        let (ends, swapped) = self.buf[..2 * self.half].split_at(self.half);
+        let (n, w_abs) = lanes(w, ends, swapped, &mut s);
         // (n + 2)η: the subnormal number whose bits are n + 2.
         let (factor, tail) = (
             f64::EPSILON * (n as f64 + 1.0),
@@ -578,7 +596,7 @@ pub(crate) mod tests {
     }
 
     /// Intervals with ordinary, tiny, huge, subnormal, zero and infinite endpoints.
-    fn samples() -> Vec<Iv> {
+    pub(crate) fn samples() -> Vec<Iv> {
         let mut ends = vec![
             0.0,
             -0.0,
