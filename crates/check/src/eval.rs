@@ -69,11 +69,9 @@ pub(crate) trait Arith:
     }
     fn sqr(self) -> Self;
     fn tanh(self) -> Self;
-    /// tanh of each of `z`, in place: what [`Arith::tanh`] gives on each.
-    fn tanh_all(z: &mut [Self]) {
-        for v in z {
-            *v = v.tanh();
-        }
+    /// [`activate`] on each neuron of a layer, in place.
+    fn activate_layer<const C: usize>(a: Activation, z: &mut [[Self; C]]) {
+        activate_each(a, z)
     }
     fn logistic(self) -> Self;
     fn exp(self) -> Self;
@@ -101,8 +99,13 @@ impl Arith for Iv {
     fn tanh(self) -> Iv {
         crate::tanh::tanh(self)
     }
-    fn tanh_all(z: &mut [Iv]) {
-        crate::tanh::tanh_all(z)
+    /// A tanh layer in vector lanes (`layer.rs`: the same operations, bit for bit).
+    fn activate_layer<const C: usize>(a: Activation, z: &mut [[Iv; C]]) {
+        if a == Activation::Tanh {
+            crate::layer::tanh_layer(z)
+        } else {
+            activate_each(a, z)
+        }
     }
     fn logistic(self) -> Iv {
         exp::logistic(self)
@@ -139,14 +142,13 @@ impl Arith for Interval {
     }
 }
 
-/// σ, σ′, σ″ over z (`tanh` is tanh z where the layer's were computed together); at a
-/// kink of Relu/LeakyRelu σ′ is Clarke's [α, 1] and σ″ unbounded.
-fn act<A: Arith>(a: Activation, z: A, tanh: Option<A>) -> (A, A, A) {
+/// σ, σ′, σ″ over z; at a kink of Relu/LeakyRelu σ′ is Clarke's [α, 1] and σ″ unbounded.
+fn act<A: Arith>(a: Activation, z: A) -> (A, A, A) {
     let (zero, one) = (A::num(0.0), A::num(1.0));
     match a {
         Activation::Identity => (z, one, zero),
         Activation::Tanh => {
-            let t = tanh.unwrap_or_else(|| z.tanh());
+            let t = z.tanh();
             let d1 = one - t.sqr();
             (t, d1, (t * d1).scale(-2.0))
         }
@@ -201,6 +203,15 @@ fn forward<A: Arith>(net: &Network, x: [Interval; 2], order: u8) -> Taylor {
 /// [`forward`] with the first C channels of every neuron (1: the value; 3: and the gradient
 /// (d, θ); 6: and the Hessian (dd, dθ, θθ)), kept neuron-major: `cur[i][c]`.
 fn forward_c<A: Arith, const C: usize>(net: &Network, x: [Interval; 2]) -> Taylor {
+    forward_with::<A, C>(net, x, A::activate_layer::<C>)
+}
+
+/// [`forward_c`] with a layer's activation done by `activate_layer`.
+fn forward_with<A: Arith, const C: usize>(
+    net: &Network,
+    x: [Interval; 2],
+    activate_layer: fn(Activation, &mut [[A; C]]),
+) -> Taylor {
     let (z0, i1) = (A::num(0.0), A::num(1.0));
     let input = |i: usize| -> [A; C] {
         std::array::from_fn(|c| match c {
@@ -213,15 +224,7 @@ fn forward_c<A: Arith, const C: usize>(net: &Network, x: [Interval; 2]) -> Taylo
     for layer in net.layers() {
         // Every row and channel of the layer in one pass (the same sums as one at a time).
         let mut next = A::affine_layer(&layer.weight, &layer.bias, &cur);
-        // The layer's tanh side by side (the same enclosures as one at a time).
-        let mut tanh: Vec<A> = vec![];
-        if layer.activation == Activation::Tanh {
-            tanh = next.iter().map(|z| z[0]).collect();
-            A::tanh_all(&mut tanh);
-        }
-        for (j, z) in next.iter_mut().enumerate() {
-            *z = activate(layer.activation, *z, tanh.get(j).copied());
-        }
+        activate_layer(layer.activation, &mut next);
         cur = next;
     }
     let out = |c: usize| {
@@ -238,8 +241,8 @@ fn forward_c<A: Arith, const C: usize>(net: &Network, x: [Interval; 2]) -> Taylo
 
 /// A neuron's channels after its activation σ: σ(z), σ′(z)·∇z, and
 /// σ″(z)·∇z∇zᵀ + σ′(z)·∇²z (just ∇²z for the identity).
-fn activate<A: Arith, const C: usize>(a: Activation, z: [A; C], tanh: Option<A>) -> [A; C] {
-    let (s0, s1, s2) = act(a, z[0], tanh);
+fn activate<A: Arith, const C: usize>(a: Activation, z: [A; C]) -> [A; C] {
+    let (s0, s1, s2) = act(a, z[0]);
     let mut y = z;
     y[0] = s0;
     if C >= 3 {
@@ -254,4 +257,65 @@ fn activate<A: Arith, const C: usize>(a: Activation, z: [A; C], tanh: Option<A>)
         y[5] = hess(z[2].sqr(), z[5]);
     }
     y
+}
+
+/// [`activate`] on each neuron of a layer, one after another.
+fn activate_each<A: Arith, const C: usize>(a: Activation, z: &mut [[A; C]]) {
+    for v in z {
+        *v = activate(a, *v);
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::ival::lcg;
+    use std::path::Path;
+
+    fn model(file: &str) -> Network {
+        let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../certificates");
+        clfcert_input::model::load_model(&root.join(file))
+            .expect("model")
+            .network
+    }
+
+    /// The forward pass with tanh layers in lanes gives the one-neuron-at-a-time chain's
+    /// value, gradient and Hessian bit for bit, on the shipped tanh models (6 to 128
+    /// neurons a layer: full and partial passes of `layer.rs`), at points and on boxes
+    /// from a few ulps wide to the whole annulus, for every order.
+    #[test]
+    fn layers_in_lanes_are_the_scalar_chain_bit_for_bit() {
+        let bits = |t: Taylor| {
+            let all = [t.v, t.g[0], t.g[1], t.h[0], t.h[1], t.h[2]];
+            all.map(|i| (i.inf().to_bits(), i.sup().to_bits()))
+        };
+        let mut s = 5_u64;
+        let mut r = || (lcg(&mut s) >> 11) as f64 / (1u64 << 53) as f64;
+        for file in [
+            "paper_car_2x6.json",
+            "paper_car_2x16x16.json",
+            "trained_2x64x64x64.json",
+            "trained_2x128x128.json",
+        ] {
+            let net = model(file);
+            for k in 0..300 {
+                let c = [1.6 * r() - 0.8, 1.6 * r() - 0.8];
+                let w = [0.0, 1e-15, 1e-6, 1e-3, 0.05, 0.8][k % 6];
+                let x = c.map(|c| span(c - w, c + w));
+                let lanes = [
+                    forward_c::<Iv, 1>(&net, x),
+                    forward_c::<Iv, 3>(&net, x),
+                    forward_c::<Iv, 6>(&net, x),
+                ];
+                let scalar = [
+                    forward_with::<Iv, 1>(&net, x, activate_each::<Iv, 1>),
+                    forward_with::<Iv, 3>(&net, x, activate_each::<Iv, 3>),
+                    forward_with::<Iv, 6>(&net, x, activate_each::<Iv, 6>),
+                ];
+                for (a, b) in lanes.into_iter().zip(scalar) {
+                    assert_eq!(bits(a), bits(b), "{file} at {x:?}");
+                }
+            }
+        }
+    }
 }

@@ -31,6 +31,7 @@ mod eval;
 mod exp;
 mod figures;
 mod ival;
+mod layer;
 mod memo;
 mod mission;
 mod problem;
