@@ -1,7 +1,7 @@
 //! The checker's statement of each condition on a box, from docs/math.md, and the check of
 //! one cover: every leaf closed, dropped or (for a partial certificate) left to another part.
 
-use crate::eval::{ONE, Taylor, ZERO, pt, span, taylor, taylor_exact};
+use crate::eval::{ONE, Points, Taylor, ZERO, pt, span, taylor, taylor_point};
 use crate::memo::Memo;
 use crate::problem::{Fault, LeafFault, Place, Problem};
 use crate::sets::{Set, covers_square, meets, rebuild};
@@ -555,10 +555,10 @@ impl<'a> Checker<'a> {
     }
 
     /// max over the curvature endpoints of a lower bound of D̃ (robust, with the vehicle's
-    /// disturbance) at a point, in inari's arithmetic with MPFR.
-    pub(crate) fn decrease_at(&self, p: [f64; 2]) -> f64 {
+    /// disturbance) at a point, in inari's arithmetic (`pts`: with MPFR's tanh or ours).
+    pub(crate) fn decrease_at(&self, p: [f64; 2], pts: Points) -> f64 {
         let x = [pt(p[0]), pt(p[1])];
-        let tb = taylor_exact(self.net, x, 1);
+        let tb = taylor_point(self.net, x, 1, pts);
         let dist = dist_sup(self.dec.dist, tb.g);
         self.dec
             .kappas
@@ -572,10 +572,10 @@ impl<'a> Checker<'a> {
     }
 
     /// max over curvature and wheelbase endpoints of a lower bound of (∇V·f)/v at a point,
-    /// in inari's arithmetic with MPFR.
-    pub(crate) fn closed_at(&self, k: &LinearController, p: [f64; 2]) -> f64 {
+    /// in inari's arithmetic (`pts`: with MPFR's tanh or ours).
+    pub(crate) fn closed_at(&self, k: &LinearController, p: [f64; 2], pts: Points) -> f64 {
         let x = [pt(p[0]), pt(p[1])];
-        let tb = taylor_exact(self.net, x, 1);
+        let tb = taylor_point(self.net, x, 1, pts);
         let tan = self.steer(k, x).tan();
         let dist = dist_sup(self.dec.dist, tb.g);
         let mut best = f64::NEG_INFINITY;
@@ -595,14 +595,14 @@ impl<'a> Checker<'a> {
         [r * f.cos(), r * f.sin()]
     }
 
-    /// V at a point, enclosed (inari with MPFR).
-    pub(crate) fn value_at(&self, p: [f64; 2]) -> Interval {
-        self.value_exact([pt(p[0]), pt(p[1])])
+    /// V at a point, enclosed in inari's arithmetic (`pts`: with MPFR's tanh or ours).
+    pub(crate) fn value_at(&self, p: [f64; 2], pts: Points) -> Interval {
+        self.value_near([pt(p[0]), pt(p[1])], pts)
     }
 
-    /// V over a small box around a point (a circle point), in inari with MPFR.
-    pub(crate) fn value_exact(&self, x: [Interval; 2]) -> Interval {
-        taylor_exact(self.net, x, 0).v
+    /// V over a small box around a point (a circle point), in inari's arithmetic.
+    pub(crate) fn value_near(&self, x: [Interval; 2], pts: Points) -> Interval {
+        taylor_point(self.net, x, 0, pts).v
     }
 }
 

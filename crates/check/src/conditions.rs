@@ -2,12 +2,13 @@
 //! the leaves and the witness, its counterexample re-evaluated.
 
 use crate::checker::{Checker, CoverCheck, Goal};
-use crate::eval::pt;
+use crate::eval::{Points, either, pt};
 use crate::problem::{Fault, Place, Problem};
 use crate::sets::{Set, holds_point};
 use clfcert_cert::{
     ConditionCert, ConditionKind, Counterexample, LinearController, Proof, Verdict,
 };
+use inari::Interval;
 use serde::{Deserialize, Serialize};
 
 /// The result of checking one condition.
@@ -188,19 +189,19 @@ fn margin(ch: &Checker, cc: &ConditionCert, goal: Goal, extreme: Option<f64>) ->
         let p = pt(ch.p.speed.lo) * pt(x);
         if up { p.sup() } else { p.inf() }
     };
-    let (hi_ok, lo_ok) = match goal {
-        Goal::Decrease(_) => (
-            within(scaled(ext, true), m, false),
-            within(scaled(ch.decrease_at(w), false), m, true),
-        ),
-        Goal::Closed(k) => (
-            within(scaled(ext, true), m, false),
-            within(scaled(ch.closed_at(&k, w), false), m, true),
-        ),
-        Goal::Above(_) => (within(ch.value_at(w).sup(), m, false), within(ext, m, true)),
-        Goal::Below(_) => (true, true),
+    // The side the leaves certify, and the side the witness attains.
+    let proved = match goal {
+        Goal::Decrease(_) | Goal::Closed(_) => within(scaled(ext, true), m, false),
+        Goal::Above(_) => within(ext, m, true),
+        Goal::Below(_) => true,
     };
-    (!hi_ok || !lo_ok).then(|| {
+    let attained = |pts: Points| match goal {
+        Goal::Decrease(_) => within(scaled(ch.decrease_at(w, pts), false), m, true),
+        Goal::Closed(k) => within(scaled(ch.closed_at(&k, w, pts), false), m, true),
+        Goal::Above(_) => within(ch.value_at(w, pts).sup(), m, false),
+        Goal::Below(_) => true,
+    };
+    (!proved || !either(attained)).then(|| {
         format!(
             "margin [{}, {}] is not confirmed by the leaves and the witness",
             m[0], m[1]
@@ -227,9 +228,12 @@ fn roa_margin(
         ));
     }
     let w = cc.witness.unwrap_or([f64::NAN; 2]);
-    let vin = ch.value_at(w);
-    let vout = ch.value_exact(ch.circle_box(outer_angle));
-    if !holds_point(Set::Disc(ch.p.r_in), w) || !((vout - vin).sup() <= hi) {
+    let attained = |pts: Points| {
+        let vin = ch.value_at(w, pts);
+        let vout = ch.value_near(ch.circle_box(outer_angle), pts);
+        (vout - vin).sup() <= hi
+    };
+    if !holds_point(Set::Disc(ch.p.r_in), w) || !either(attained) {
         return Some(format!(
             "margin upper end {hi} not attained by the witness {w:?}"
         ));
@@ -272,23 +276,30 @@ fn counterexample(
             if !in_a {
                 return Some("not proved to lie in A".into());
             }
-            let d = ch.decrease_at(p);
+            if either(|pts| ch.decrease_at(p, pts) >= 0.0) {
+                return None;
+            }
+            let d = ch.decrease_at(p, Points::Mpfr);
             let speed = pt(ch.p.speed.lo).convex_hull(pt(ch.p.speed.hi));
-            (d < 0.0).then(|| {
-                format!(
-                    "D is not proved >= 0 there (lower bound {})",
-                    (speed * pt(d)).inf()
-                )
-            })
+            Some(format!(
+                "D is not proved >= 0 there (lower bound {})",
+                (speed * pt(d)).inf()
+            ))
         }
         ConditionKind::Positivity => {
-            let v = ch.value_at(p);
-            (!in_a || v.sup() > 0.0)
-                .then(|| format!("V <= 0 not proved there (V in [{}, {}])", v.inf(), v.sup()))
+            if in_a && either(|pts| ch.value_at(p, pts).sup() <= 0.0) {
+                return None;
+            }
+            let v = ch.value_at(p, Points::Mpfr);
+            Some(format!(
+                "V <= 0 not proved there (V in [{}, {}])",
+                v.inf(),
+                v.sup()
+            ))
         }
         ConditionKind::ControllerDecrease => {
             let Some(k) = controller else { return no_law() };
-            (!in_a || ch.closed_at(&k, p) < 0.0)
+            (!in_a || !either(|pts| ch.closed_at(&k, p, pts) >= 0.0))
                 .then(|| "the closed-loop derivative is not proved >= 0 there".to_string())
         }
         ConditionKind::ControllerBound => {
@@ -301,15 +312,20 @@ fn counterexample(
             let Some(phi) = cex.circle_angle else {
                 return Some("no outer-circle point given".into());
             };
-            let vin = ch.value_at(p);
-            let vout = ch.value_exact(ch.circle_box(phi));
-            (!holds_point(Set::Disc(ch.p.r_in), p) || vin.inf() < vout.sup()).then(|| {
-                format!(
-                    "V(inner) >= V(circle point) not proved ({} vs {})",
-                    vin.inf(),
-                    vout.sup()
-                )
-            })
+            let ends = |pts: Points| {
+                let vin = ch.value_at(p, pts);
+                (vin, ch.value_near(ch.circle_box(phi), pts))
+            };
+            let holds = |(vin, vout): (Interval, Interval)| vin.inf() >= vout.sup();
+            if holds_point(Set::Disc(ch.p.r_in), p) && either(|pts| holds(ends(pts))) {
+                return None;
+            }
+            let (vin, vout) = ends(Points::Mpfr);
+            Some(format!(
+                "V(inner) >= V(circle point) not proved ({} vs {})",
+                vin.inf(),
+                vout.sup()
+            ))
         }
     }
 }

@@ -1,7 +1,7 @@
 //! The checker's evaluation of the network: V, its gradient and Hessian over a box in the
 //! checker's own fast intervals and tanh, exp and logistic enclosures (`ival.rs`, `exp.rs`,
-//! `tanh.rs`), or at a point in inari's intervals with MPFR (correctly rounded, exact where
-//! the operations are). Shares no evaluation code with the prover, which uses table-based
+//! `tanh.rs`), or at a point in inari's intervals (correctly rounded, exact where the
+//! operations are), with MPFR's tanh or, tried first, the checker's own ([`Points`]). Shares no evaluation code with the prover, which uses table-based
 //! enclosures and a generic evaluator.
 
 use crate::exp;
@@ -142,13 +142,14 @@ impl Arith for Interval {
     }
 }
 
-/// σ, σ′, σ″ over z; at a kink of Relu/LeakyRelu σ′ is Clarke's [α, 1] and σ″ unbounded.
-fn act<A: Arith>(a: Activation, z: A) -> (A, A, A) {
+/// σ, σ′, σ″ over z, with tanh enclosed by `tanh`; at a kink of Relu/LeakyRelu σ′ is
+/// Clarke's [α, 1] and σ″ unbounded.
+fn act<A: Arith>(a: Activation, z: A, tanh: fn(A) -> A) -> (A, A, A) {
     let (zero, one) = (A::num(0.0), A::num(1.0));
     match a {
         Activation::Identity => (z, one, zero),
         Activation::Tanh => {
-            let t = z.tanh();
+            let t = tanh(z);
             let d1 = one - t.sqr();
             (t, d1, (t * d1).scale(-2.0))
         }
@@ -186,9 +187,35 @@ pub(crate) fn taylor(net: &Network, x: [Interval; 2], order: u8) -> Taylor {
     forward::<Iv>(net, x, order)
 }
 
-/// The same in inari's intervals with MPFR: for the points a claim is re-checked at.
-pub(crate) fn taylor_exact(net: &Network, x: [Interval; 2], order: u8) -> Taylor {
-    forward::<Interval>(net, x, order)
+/// How a point's enclosure is computed: in inari's intervals with MPFR throughout
+/// (`Mpfr`: correctly rounded, exact wherever the operations are), or the same with the
+/// checker's own tanh (`Fast`: `tanh.rs`, within 64 ulps, ≈ 100 operations against MPFR's
+/// ≈ 30,000). MPFR's tanh of an interval lies inside the checker's (both enclose tanh, and
+/// MPFR's ends are the correctly rounded ones), and inari's operations are inclusion
+/// isotone, so every `Fast` enclosure contains the `Mpfr` one: a check that holds with
+/// `Fast` holds with `Mpfr`. The point checks try `Fast` first and decide with `Mpfr` where
+/// it does not hold ([`either`]), so their verdicts are MPFR's.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub(crate) enum Points {
+    Fast,
+    Mpfr,
+}
+
+/// `check(Fast) || check(Mpfr)`: a point check decided as with MPFR alone.
+pub(crate) fn either(check: impl Fn(Points) -> bool) -> bool {
+    check(Points::Fast) || check(Points::Mpfr)
+}
+
+/// The same in inari's intervals: for the points a claim is re-checked at.
+pub(crate) fn taylor_point(net: &Network, x: [Interval; 2], order: u8, p: Points) -> Taylor {
+    match (order, p) {
+        (0, Points::Mpfr) => forward_c::<Interval, 1>(net, x),
+        (1, Points::Mpfr) => forward_c::<Interval, 3>(net, x),
+        (_, Points::Mpfr) => forward_c::<Interval, 6>(net, x),
+        (0, Points::Fast) => forward_with::<Interval, 1>(net, x, activate_fast::<1>),
+        (1, Points::Fast) => forward_with::<Interval, 3>(net, x, activate_fast::<3>),
+        (_, Points::Fast) => forward_with::<Interval, 6>(net, x, activate_fast::<6>),
+    }
 }
 
 /// Forward-mode value, gradient and Hessian through the layers, to `order`.
@@ -204,6 +231,18 @@ fn forward<A: Arith>(net: &Network, x: [Interval; 2], order: u8) -> Taylor {
 /// (d, θ); 6: and the Hessian (dd, dθ, θθ)), kept neuron-major: `cur[i][c]`.
 fn forward_c<A: Arith, const C: usize>(net: &Network, x: [Interval; 2]) -> Taylor {
     forward_with::<A, C>(net, x, A::activate_layer::<C>)
+}
+
+/// The checker's tanh (`tanh.rs`) of an inari interval.
+fn tanh_fast(x: Interval) -> Interval {
+    crate::tanh::tanh(Iv::of(x)).to_inari()
+}
+
+/// [`activate_each`] in inari's intervals with the checker's tanh.
+fn activate_fast<const C: usize>(a: Activation, z: &mut [[Interval; C]]) {
+    for v in z {
+        *v = activate(a, *v, tanh_fast);
+    }
 }
 
 /// [`forward_c`] with a layer's activation done by `activate_layer`.
@@ -241,8 +280,8 @@ fn forward_with<A: Arith, const C: usize>(
 
 /// A neuron's channels after its activation σ: σ(z), σ′(z)·∇z, and
 /// σ″(z)·∇z∇zᵀ + σ′(z)·∇²z (just ∇²z for the identity).
-fn activate<A: Arith, const C: usize>(a: Activation, z: [A; C]) -> [A; C] {
-    let (s0, s1, s2) = act(a, z[0]);
+fn activate<A: Arith, const C: usize>(a: Activation, z: [A; C], tanh: fn(A) -> A) -> [A; C] {
+    let (s0, s1, s2) = act(a, z[0], tanh);
     let mut y = z;
     y[0] = s0;
     if C >= 3 {
@@ -262,7 +301,7 @@ fn activate<A: Arith, const C: usize>(a: Activation, z: [A; C]) -> [A; C] {
 /// [`activate`] on each neuron of a layer, one after another.
 fn activate_each<A: Arith, const C: usize>(a: Activation, z: &mut [[A; C]]) {
     for v in z {
-        *v = activate(a, *v);
+        *v = activate(a, *v, A::tanh);
     }
 }
 
@@ -277,6 +316,52 @@ mod tests {
         clfcert_input::model::load_model(&root.join(file))
             .expect("model")
             .network
+    }
+
+    /// At points and small boxes every channel's `Fast` enclosure contains the `Mpfr` one
+    /// (what lets a check that holds with `Fast` stand for MPFR's), and is not much wider.
+    #[test]
+    fn fast_points_contain_mpfr_points() {
+        let mut s = 9_u64;
+        let mut r = || (lcg(&mut s) >> 11) as f64 / (1u64 << 53) as f64;
+        for file in ["paper_car_2x6.json", "paper_car_2x16x16.json"] {
+            let net = model(file);
+            for k in 0..200 {
+                let c = [1.6 * r() - 0.8, 1.6 * r() - 0.8];
+                let w = [0.0, 1e-12, 1e-6][k % 3];
+                let x = c.map(|c| span(c - w, c + w));
+                for order in 0..3 {
+                    let f = taylor_point(&net, x, order, Points::Fast);
+                    let m = taylor_point(&net, x, order, Points::Mpfr);
+                    let (f, m) = (
+                        [f.v, f.g[0], f.g[1], f.h[0], f.h[1], f.h[2]],
+                        [m.v, m.g[0], m.g[1], m.h[0], m.h[1], m.h[2]],
+                    );
+                    for (f, m) in f.iter().zip(&m) {
+                        assert!(m.subset(*f), "{file} {x:?} order {order}: {m:?} ⊄ {f:?}");
+                        let slack = 16.0 * m.wid() + 1e-13 * (1.0 + m.mag());
+                        assert!(f.wid() <= slack, "{f:?} vs {m:?}");
+                    }
+                }
+            }
+        }
+    }
+
+    /// `either` decides as MPFR alone: a check that only MPFR's tighter enclosure passes
+    /// (V(0) within MPFR's own enclosure of it) fails with `Fast` and holds.
+    #[test]
+    fn either_falls_back_to_mpfr() {
+        let net = model("paper_car_2x16x16.json");
+        let at0 = |pts| taylor_point(&net, [ZERO, ZERO], 0, pts).v;
+        let m = at0(Points::Mpfr);
+        let inside = |pts| m.subset(at0(pts)) && at0(pts).subset(m);
+        assert!(
+            !inside(Points::Fast),
+            "the fast enclosure is {:?}",
+            at0(Points::Fast)
+        );
+        assert!(either(inside));
+        assert!(!either(|_| false));
     }
 
     /// The forward pass with tanh layers in lanes gives the one-neuron-at-a-time chain's

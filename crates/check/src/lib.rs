@@ -243,8 +243,12 @@ pub fn audit(cert: &Certificate, inputs: &Inputs) -> AuditReport {
     if bound {
         let mut ch = Checker::new(&inputs.model.network, inputs.params, inputs.smt, cert.shard);
         ch.deadline = inputs.deadline;
-        let v0 = ch.value_exact([ZERO, ZERO]);
-        if !(cert.v0[0] <= v0.inf() && v0.sup() <= cert.v0[1]) {
+        let v0_in = |pts| {
+            let v0 = ch.value_near([ZERO, ZERO], pts);
+            cert.v0[0] <= v0.inf() && v0.sup() <= cert.v0[1]
+        };
+        if !eval::either(v0_in) {
+            let v0 = ch.value_near([ZERO, ZERO], eval::Points::Mpfr);
             problems.push(Problem::new(
                 Place::V0,
                 Fault::V0 {
