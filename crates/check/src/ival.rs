@@ -36,7 +36,7 @@ pub(crate) const ENTIRE: Iv = Iv {
 
 /// An endpoint product with 0·∞ taken as 0.
 #[inline(always)]
-fn prod(x: f64, y: f64) -> f64 {
+pub(crate) fn prod(x: f64, y: f64) -> f64 {
     if x == 0.0 || y == 0.0 { 0.0 } else { x * y }
 }
 

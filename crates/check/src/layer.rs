@@ -13,7 +13,7 @@
 //! `eval::activate`'s (`eval::tests::layers_in_lanes_are_the_scalar_chain_bit_for_bit`).
 //! The argument for the enclosures is `ival.rs`'s (docs/soundness.md §10).
 
-use crate::ival::{Iv, down, up};
+use crate::ival::{Iv, down, prod, up};
 
 /// Neurons per pass.
 const W: usize = 8;
@@ -23,12 +23,6 @@ const W: usize = 8;
 struct Lanes {
     lo: [f64; W],
     hi: [f64; W],
-}
-
-/// An end product with 0·∞ taken as 0 (`ival::prod`).
-#[inline(always)]
-fn prod(x: f64, y: f64) -> f64 {
-    if x == 0.0 || y == 0.0 { 0.0 } else { x * y }
 }
 
 impl Lanes {
