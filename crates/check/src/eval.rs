@@ -99,9 +99,10 @@ impl Arith for Iv {
     fn tanh(self) -> Iv {
         crate::tanh::tanh(self)
     }
-    /// A tanh layer in vector lanes (`layer.rs`: the same operations, bit for bit).
+    /// A tanh layer in vector lanes (`layer.rs`: the same operations, bit for bit), for the
+    /// channel counts [`forward`] uses.
     fn activate_layer<const C: usize>(a: Activation, z: &mut [[Iv; C]]) {
-        if a == Activation::Tanh {
+        if a == Activation::Tanh && matches!(C, 1 | 3 | 6) {
             crate::layer::tanh_layer(z)
         } else {
             activate_each(a, z)

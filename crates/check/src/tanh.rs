@@ -30,9 +30,9 @@
 //!   T₋ + τ₋ stepped down over the denominator 1 + T₋τ₋ stepped up (each operation rounded
 //!   to nearest and stepped outward, as in `ival.rs`), the quotient stepped down: below
 //!   F(T₋, τ₋) when the numerator is ≥ 0, and negative, so below tanh x ≥ 0, otherwise.
-//!   The upper end the other way round; its numerator is positive (T₊ ≥ tanh 1/32 > 1/32,
-//!   τ₊ > −1/64), and its denominator above 30/32. Both are met with [0, 1]. For i = 0 the
-//!   enclosure is that of tanh δ itself.
+//!   The upper end the other way round; its numerator is positive (T₊ ≥ tanh(1/32) >
+//!   0.0312 > 1/64 + E ≥ |τ₊|), and its denominator above 30/32. Both are met with
+//!   [0, 1]. For i = 0 the enclosure is that of tanh δ itself.
 //! - **Elsewhere** as exp.rs: tanh 0 = 0; for x ≥ 20, tanh x ∈ [1 − 2⁻⁵³, 1]; tanh is odd
 //!   (a negative x takes the other end of tanh |x|, negated) and increasing, so
 //!   tanh([a, b]) ⊆ [lo T(a), hi T(b)], with the limits ±1 at infinite ends; NaN: [−1, 1].
