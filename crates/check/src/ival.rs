@@ -336,17 +336,17 @@ pub(crate) fn affine_layer<const C: usize>(
     let out = (0..rows)
         .map(|j| {
             let w = &weight[j * n..(j + 1) * n];
-            let sums = flat.sums(w, bias[j]);
-            std::array::from_fn(|c| {
-                // A non-finite sum: operation by operation.
-                sums.get(c).copied().flatten().unwrap_or_else(|| {
-                    let mut acc = Iv::pt(if c == 0 { bias[j] } else { 0.0 });
-                    for (wk, xk) in w.iter().zip(x) {
-                        acc += xk[c].scale(*wk);
-                    }
-                    acc
-                })
-            })
+            let mut v = [Iv::pt(0.0); C];
+            let bad = flat.sums(w, bias[j], &mut v);
+            // A non-finite sum: operation by operation.
+            for (c, v) in v.iter_mut().enumerate().filter(|(c, _)| bad >> c & 1 == 1) {
+                let mut acc = Iv::pt(if c == 0 { bias[j] } else { 0.0 });
+                for (wk, xk) in w.iter().zip(x) {
+                    acc += xk[c].scale(*wk);
+                }
+                *v = acc;
+            }
+            v
         })
         .collect();
     SCRATCH.set(flat.buf);
@@ -410,24 +410,25 @@ impl Flat {
         }
     }
 
-    /// b + Σₖ wₖ xₖ⁰ and Σₖ wₖ xₖᶜ for the other channels; None where a sum or its error
-    /// bound is not finite (an infinite end or a NaN weight: the caller's
-    /// operation-by-operation sum, which takes 0·∞ as 0, runs).
+    /// b + Σₖ wₖ xₖ⁰ and Σₖ wₖ xₖᶜ for the other channels, into `out` (laid out by
+    /// [`Flat::new`] for the same C); the returned mask has bit c set where channel c's
+    /// sum or its error bound is not finite (an infinite end or a NaN weight: the caller's
+    /// operation-by-operation sum, which takes 0·∞ as 0, runs) or is not laid out.
     #[inline]
-    fn sums(&self, w: &[f64], b: f64) -> [Option<Iv>; MAX_CHANNELS] {
+    fn sums<const C: usize>(&self, w: &[f64], b: f64, out: &mut [Iv; C]) -> u64 {
         match self.lanes {
-            2 => self.sums_of::<2>(w, b),
-            4 => self.sums_of::<4>(w, b),
-            6 => self.sums_of::<6>(w, b),
-            8 => self.sums_of::<8>(w, b),
-            10 => self.sums_of::<10>(w, b),
-            _ => self.sums_of::<12>(w, b),
+            2 => self.sums_of::<C, 2>(w, b, out),
+            4 => self.sums_of::<C, 4>(w, b, out),
+            6 => self.sums_of::<C, 6>(w, b, out),
+            8 => self.sums_of::<C, 8>(w, b, out),
+            10 => self.sums_of::<C, 10>(w, b, out),
+            _ => self.sums_of::<C, 12>(w, b, out),
         }
     }
 
     /// [`Flat::sums`] on L lanes (L/2 channels).
     #[inline(always)]
-    fn sums_of<const L: usize>(&self, w: &[f64], b: f64) -> [Option<Iv>; MAX_CHANNELS] {
+    fn sums_of<const C: usize, const L: usize>(&self, w: &[f64], b: f64, out: &mut [Iv; C]) -> u64 {
         // Per lane (a channel's end) the running sum, and the bias's magnitude in E.
         let (mut s, mut bias) = ([0.0_f64; L], [0.0_f64; L]);
         (s[0], s[1], bias[0], bias[1]) = (b, b, b.abs(), b.abs());
@@ -450,18 +451,17 @@ impl Flat {
             r[l] = sign * up(sign * s[l] + e);
             check[l] = e * 0.0 + s[l] * 0.0 + r[l] * 0.0;
         }
-        let mut out = [None; MAX_CHANNELS];
-        if n <= 1_000_000 {
-            for (c, o) in out.iter_mut().enumerate().take(L / 2) {
-                if check[2 * c] == 0.0 && check[2 * c + 1] == 0.0 {
-                    *o = Some(Iv {
-                        lo: r[2 * c],
-                        hi: r[2 * c + 1],
-                    });
-                }
+        let mut bad = u64::MAX >> (64 - C.clamp(1, 64));
+        for (c, o) in out.iter_mut().enumerate().take(L / 2) {
+            *o = Iv {
+                lo: r[2 * c],
+                hi: r[2 * c + 1],
+            };
+            if n <= 1_000_000 && check[2 * c] == 0.0 && check[2 * c + 1] == 0.0 {
+                bad &= !(1 << c);
             }
         }
-        out
+        bad
     }
 }
 
