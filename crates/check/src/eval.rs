@@ -1,8 +1,9 @@
 //! The checker's evaluation of the network: V, its gradient and Hessian over a box in the
 //! checker's own fast intervals and tanh, exp and logistic enclosures (`ival.rs`, `exp.rs`,
 //! `tanh.rs`), or at a point in inari's intervals (correctly rounded, exact where the
-//! operations are), with MPFR's tanh or, tried first, the checker's own ([`Points`]). Shares no evaluation code with the prover, which uses table-based
-//! enclosures and a generic evaluator.
+//! operations are), with MPFR's tanh or, tried first, the checker's own ([`Points`]).
+//! Shares no evaluation code with the prover, which uses table-based enclosures and a
+//! generic evaluator.
 
 use crate::exp;
 use crate::ival::Iv;

@@ -245,7 +245,7 @@ fn tanh_pending(x: f64) -> Result<Pending, Iv> {
 /// The end `e` of the enclosure of tanh x for x > 0 (or 0, or NaN): tanh x = −m/(2 + m)
 /// with m = expm1(−2x) ∈ (−1, 0], met with [0, 1]. The quotient decreases in m, so its
 /// lower end takes m's upper end and its upper end m's lower end; `p` is the Horner sum
-/// of that end of m (`tanh_sum`).
+/// of that end of m.
 ///
 /// With M = [m₋, m₊] and D = 2 + M (≥ 1 − 2⁻⁵¹ > 0): the upper end is (−m₋)/D₋ stepped up
 /// (−m₋ > 0 is the quotient's greatest numerator over its least denominator), and at most
@@ -269,51 +269,36 @@ fn tanh_end(pending: Result<Pending, Iv>, e: End, p: f64) -> f64 {
     }
 }
 
-/// The Horner sum the end `e` of tanh x (x > 0) needs: that of m's other end.
-fn tanh_sum(pending: Result<Pending, Iv>, e: End) -> Option<(f64, bool)> {
-    pending.ok().and_then(|m| m.sum(e.flip()))
-}
-
-/// The end `e` of the enclosure of tanh x for any x: odd, so a negative x takes the
-/// other end of tanh |x|, negated. Returns the pending and the end of tanh |x| it needs.
-fn tanh_request(x: f64, e: End) -> (Result<Pending, Iv>, End, bool) {
-    if x < 0.0 {
-        (tanh_pending(-x), e.flip(), true)
-    } else {
-        (tanh_pending(x), e, false)
-    }
-}
-
-/// The ends of [a, b] that tanh (increasing, limits ±1) is needed at: the lower at a
-/// unless a = −∞, the upper at b unless b = +∞ (b is a when a = b; for [−0, +0] both give
-/// 0).
-fn tanh_points(z: Iv) -> [Option<(f64, End)>; 2] {
-    [
-        (z.lo != f64::NEG_INFINITY).then_some((z.lo, End::Lo)),
-        (z.hi != f64::INFINITY).then_some((z.hi, End::Hi)),
-    ]
-}
-
-/// Assembles tanh over z from its ends' values (`None`: the limit).
-fn tanh_of(v: [Option<f64>; 2]) -> Iv {
-    Iv {
-        lo: v[0].unwrap_or(-1.0),
-        hi: v[1].unwrap_or(1.0),
-    }
-}
-
-/// One end of tanh at a point, its Horner sum computed here.
+/// One end of the enclosure of tanh x for any x: odd, so a negative x takes the other end
+/// of tanh |x|, negated. The end of tanh |x| needs the Horner sum of m's other end.
 fn tanh_at(x: f64, e: End) -> f64 {
-    let (pending, pe, neg) = tanh_request(x, e);
-    let p = tanh_sum(pending, pe).map_or(0.0, |(r, f)| horner(r, f));
-    let v = tanh_end(pending, pe, p);
+    let neg = x < 0.0;
+    let (pending, pe) = if neg {
+        (tanh_pending(-x), e.flip())
+    } else {
+        (tanh_pending(x), e)
+    };
+    let sum = pending.ok().and_then(|m| m.sum(pe.flip()));
+    let v = tanh_end(pending, pe, sum.map_or(0.0, |(r, f)| horner(r, f)));
     if neg { -v } else { v }
 }
 
 /// tanh over an interval: tanh is increasing, so [T(a)₋, T(b)₊] for point enclosures T,
-/// each end computed alone.
+/// each end computed alone, and the limits ±1 at infinite ends (for [−0, +0] both ends
+/// give 0).
 pub(crate) fn tanh(z: Iv) -> Iv {
-    tanh_of(tanh_points(z).map(|q| q.map(|(x, e)| tanh_at(x, e))))
+    Iv {
+        lo: if z.lo == f64::NEG_INFINITY {
+            -1.0
+        } else {
+            tanh_at(z.lo, End::Lo)
+        },
+        hi: if z.hi == f64::INFINITY {
+            1.0
+        } else {
+            tanh_at(z.hi, End::Hi)
+        },
+    }
 }
 
 /// f over [a, b] for an increasing f from enclosures at points, with f's limits at ±∞.

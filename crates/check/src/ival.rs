@@ -370,7 +370,6 @@ const MAX_CHANNELS: usize = 6;
 /// the largest |end| of lane l's channel l / 2 over the inputs (NaN if an end is NaN),
 /// once per lane.
 struct Flat {
-    lanes: usize,
     /// `ends` is `buf[..half]`, `swapped` `buf[half..2·half]`.
     half: usize,
     buf: Vec<f64>,
@@ -403,7 +402,6 @@ impl Flat {
             }
         }
         Flat {
-            lanes,
             half,
             buf,
             mag: std::array::from_fn(|l| mag[l / 2]),
@@ -416,12 +414,13 @@ impl Flat {
     /// operation-by-operation sum, which takes 0·∞ as 0, runs) or is not laid out.
     #[inline]
     fn sums<const C: usize>(&self, w: &[f64], b: f64, out: &mut [Iv; C]) -> u64 {
-        match self.lanes {
-            2 => self.sums_of::<C, 2>(w, b, out),
-            4 => self.sums_of::<C, 4>(w, b, out),
-            6 => self.sums_of::<C, 6>(w, b, out),
-            8 => self.sums_of::<C, 8>(w, b, out),
-            10 => self.sums_of::<C, 10>(w, b, out),
+        // Two lanes a channel, as `Flat::new` laid them (known when this is compiled).
+        match C.min(MAX_CHANNELS) {
+            1 => self.sums_of::<C, 2>(w, b, out),
+            2 => self.sums_of::<C, 4>(w, b, out),
+            3 => self.sums_of::<C, 6>(w, b, out),
+            4 => self.sums_of::<C, 8>(w, b, out),
+            5 => self.sums_of::<C, 10>(w, b, out),
             _ => self.sums_of::<C, 12>(w, b, out),
         }
     }
