@@ -171,57 +171,146 @@ const DIRECTIONS: [[f64; 2]; 8] = {
     ]
 };
 
-/// Pattern search from `p0` (float), staying in the shape: each round tries the eight
-/// directions and the point moved onto the shape's circles ([`onto_circles`]), evaluated
-/// together and taken in that order, then, after a gain, the pattern move along it; stops
-/// when the step is below 1e-8 of the shape's size, after 60 rounds, or once the budget has
-/// run out.
-fn refine(
-    shape: &Shape,
-    ev: &mut Eval,
-    p0: [f64; 2],
-    v0: f64,
-    step0: f64,
-    budget: &Budget,
-) -> ([f64; 2], f64) {
-    let (mut best, mut val, mut step) = (p0, v0, step0);
-    let stop = 1e-8 * shape.root().width(0);
-    for _ in 0..60 {
-        if step <= stop || budget.expired().is_some() {
-            break;
-        }
-        let base = best;
-        let steps =
-            DIRECTIONS.map(|d| project(shape, [best[0] + step * d[0], best[1] + step * d[1]]));
-        let mut round = [[0.0; 2]; DIRECTIONS.len() + 2];
-        let mut n = 0;
-        for q in steps.into_iter().chain(onto_circles(shape, best)) {
-            (round[n], n) = (q, n + 1);
-        }
-        for (&q, &fq) in round[..n].iter().zip(ev.all(&round[..n])) {
-            if fq > val {
-                (best, val) = (q, fq);
-            }
-        }
-        if best == base {
-            step *= 0.5;
-            continue;
-        }
-        // Hooke and Jeeves's pattern move: on along the round's displacement, doubling it
-        // while that gains (the way along a ridge no pattern direction follows).
-        let mut d = [best[0] - base[0], best[1] - base[1]];
-        for _ in 0..30 {
-            let q = project(shape, [best[0] + d[0], best[1] + d[1]]);
-            let fq = ev.at(q);
-            if fq > val {
-                (best, val) = (q, fq);
-                d = [2.0 * d[0], 2.0 * d[1]];
-            } else {
-                break;
-            }
+/// One start's pattern search: its best point and value so far, its step, and the rounds
+/// it has had.
+struct Walk {
+    best: [f64; 2],
+    val: f64,
+    step: f64,
+    rounds: usize,
+}
+
+impl Walk {
+    fn new(best: [f64; 2], val: f64, step: f64) -> Walk {
+        Walk {
+            best,
+            val,
+            step,
+            rounds: 0,
         }
     }
-    (best, val)
+}
+
+/// Rounds of a pattern search.
+const ROUNDS: usize = 60;
+
+/// Pattern searches (float), staying in the shape, in lockstep. Each round of a walk tries
+/// the eight directions and the point moved onto the shape's circles ([`onto_circles`]),
+/// taken in that order, then, after a gain, the pattern moves along it
+/// ([`pattern_moves`]); a walk stops when its step is below 1e-8 of the shape's size, after
+/// 60 rounds, with [`Walks::Retiring`] once it has come near a walk as good
+/// ([`retire_duplicates`]), or once the
+/// budget has run out. Each round's points of all the walks still going are evaluated
+/// together, in whole blocks of the network's batch evaluation, and so are their pattern
+/// moves ([`Batch`] gives each point its own bits). On one thread: the conditions' searches
+/// run at once and keep the cores busy (in parallel by rounds it was 3 % slower).
+fn walk_all(shape: &Shape, ev: &mut Eval, walks: &mut [Walk], budget: &Budget, retire: Walks) {
+    let stop = 1e-8 * shape.root().width(0);
+    let (mut pts, mut ends) = (Vec::new(), Vec::new());
+    loop {
+        if retire == Walks::Retiring {
+            retire_duplicates(walks);
+        }
+        let live = |w: &&mut Walk| w.rounds < ROUNDS && w.step > stop;
+        let mut going: Vec<&mut Walk> = walks.iter_mut().filter(live).collect();
+        if going.is_empty() || budget.expired().is_some() {
+            return;
+        }
+        pts.clear();
+        ends.clear();
+        for w in &going {
+            let b = w.best;
+            let steps =
+                DIRECTIONS.map(|d| project(shape, [b[0] + w.step * d[0], b[1] + w.step * d[1]]));
+            pts.extend(steps.into_iter().chain(onto_circles(shape, b)));
+            ends.push(pts.len());
+        }
+        let vals = ev.all(&pts);
+        let mut moving = Vec::new();
+        for (k, w) in going.iter_mut().enumerate() {
+            let (base, from) = (w.best, if k == 0 { 0 } else { ends[k - 1] });
+            w.rounds += 1;
+            for (&q, &fq) in pts[from..ends[k]].iter().zip(&vals[from..ends[k]]) {
+                if fq > w.val {
+                    (w.best, w.val) = (q, fq);
+                }
+            }
+            if w.best == base {
+                w.step *= 0.5;
+            } else {
+                moving.push((k, [w.best[0] - base[0], w.best[1] - base[1]]));
+            }
+        }
+        pattern_moves(shape, ev, &mut going, moving);
+    }
+}
+
+/// Ends the walks that have come within a quarter of the smaller step of a better walk (or
+/// of an equal one earlier in order) whose value is within a relative 1e-6 of theirs: the
+/// two stand on one hill at one height and resolution, and would climb it alike. Most of
+/// the witness search's starts end on a few maxima, so most walks end so. Both tests are
+/// needed (measured on the shipped models, 2026-12-25): within a whole step, or at any
+/// value, walks on neighbouring ridges of D̃'s maximum over κ met too, and decrease
+/// witnesses came out up to 1.4 % short; with both, the margins' attained sides moved by at
+/// most a relative 6e-14.
+fn retire_duplicates(walks: &mut [Walk]) {
+    for k in 0..walks.len() {
+        let w = &walks[k];
+        let beats = |(j, o): (usize, &Walk)| {
+            let apart = float::hypot(o.best[0] - w.best[0], o.best[1] - w.best[1]);
+            j != k
+                && apart <= 0.25 * w.step.min(o.step)
+                && o.val - w.val <= 1e-6 * w.val.abs()
+                && (o.val > w.val || (o.val == w.val && j < k))
+        };
+        if w.rounds < ROUNDS && walks.iter().enumerate().any(beats) {
+            walks[k].rounds = ROUNDS;
+        }
+    }
+}
+
+/// Whether walks that meet a walk as good stop early ([`retire_duplicates`]): in the
+/// witness search, whose point is only reported. The searches whose point decides something
+/// (a counterexample to try, the ROA level's estimate, `analyze`'s figures, and through
+/// them a training run) take every walk to its end, so their points do not depend on it.
+#[derive(Clone, Copy, PartialEq, Eq, Debug)]
+enum Walks {
+    ToTheEnd,
+    Retiring,
+}
+
+/// Hooke and Jeeves's pattern moves of the walks that gained in a round, `(walk,
+/// displacement)`: on along the round's displacement, doubling it while that gains (the
+/// way along a ridge no pattern direction follows), at most 30 times; all the walks' moves
+/// evaluated together.
+fn pattern_moves(
+    shape: &Shape,
+    ev: &mut Eval,
+    walks: &mut [&mut Walk],
+    mut moving: Vec<(usize, [f64; 2])>,
+) {
+    let mut qs = Vec::with_capacity(moving.len());
+    for _ in 0..30 {
+        if moving.is_empty() {
+            return;
+        }
+        qs.clear();
+        qs.extend(moving.iter().map(|&(k, d)| {
+            let b = walks[k].best;
+            project(shape, [b[0] + d[0], b[1] + d[1]])
+        }));
+        let vals = ev.all(&qs);
+        let mut at = (qs.iter()).zip(vals);
+        moving.retain_mut(|(k, d)| {
+            let (&q, &fq) = at.next().expect("one point per moving walk");
+            let w = &mut walks[*k];
+            let gains = fq > w.val;
+            if gains {
+                (w.best, w.val, *d) = (q, fq, [2.0 * d[0], 2.0 * d[1]]);
+            }
+            gains
+        });
+    }
 }
 
 /// The point moved radially onto each circle bounding the shape (none for a circle, whose
@@ -257,14 +346,15 @@ pub fn maximize(
     budget: &Budget,
 ) -> ([f64; 2], f64) {
     let (grid, step) = grid(shape, n);
+    let pools = [(grid.len(), FULL_STARTS)];
     search(
         shape,
-        net,
-        f,
+        (net, f),
         &grid,
-        &[(grid.len(), FULL_STARTS)],
+        &pools,
         step,
         budget,
+        Walks::ToTheEnd,
     )
 }
 
@@ -302,7 +392,7 @@ pub fn maximize_near(
         (boxes.iter()).flat_map(|b| near_points(shape, b).into_iter().map(move |p| (p, size(b)))),
     );
     let pools = [(on_grid, FULL_STARTS), (pts.len(), NEAR_STARTS)];
-    search(shape, net, f, &pts, &pools, step, budget)
+    search(shape, (net, f), &pts, &pools, step, budget, Walks::Retiring)
 }
 
 /// Candidates evaluated between two looks at the budget.
@@ -311,21 +401,31 @@ const CHUNK: usize = 1024;
 /// Candidates per parallel task: whole blocks of the network's batch evaluation.
 const GRAIN: usize = 8 * BLOCK;
 
+/// The objective at each point, in order, in parallel by [`GRAIN`] points.
+fn values(net: &Network, f: &Objective, pts: &[[f64; 2]]) -> Vec<f64> {
+    use rayon::prelude::*;
+    if pts.len() <= GRAIN {
+        return Eval::new(net, *f).all(pts).to_vec();
+    }
+    let parts = pts.par_chunks(GRAIN);
+    let parts = parts.map_init(|| Eval::new(net, *f), |ev, part| ev.all(part).to_vec());
+    parts.flat_map_iter(|v| v).collect()
+}
+
 /// The float values of `f` at the candidates (`pts` is never empty); for each pool
 /// `(first, n)`, the best `n` of the first `first` candidates, apart as [`Candidate`] says,
-/// all refined by [`polish`] from the initial step `step`.
+/// all refined by [`polish`] from the initial step `step`, its walks as `walks` says.
 /// Once the budget has run out, `f` at the first candidate: the search only proposes, and a
 /// proof past its budget stops at once anyway.
 fn search(
     shape: &Shape,
-    net: &Network,
-    f: &Objective,
+    (net, f): (&Network, &Objective),
     pts: &[Candidate],
     pools: &[(usize, usize)],
     step: f64,
     budget: &Budget,
+    walks: Walks,
 ) -> ([f64; 2], f64) {
-    use rayon::prelude::*;
     if budget.expired().is_some() {
         return (pts[0].0, Eval::new(net, *f).at(pts[0].0));
     }
@@ -335,16 +435,12 @@ fn search(
         if budget.expired().is_some() {
             break;
         }
-        let part = chunk.par_chunks(GRAIN).enumerate().map_init(
-            || Eval::new(net, *f),
-            |ev, (i, batch)| {
-                let at: Vec<[f64; 2]> = batch.iter().map(|c| c.0).collect();
-                let first = k * CHUNK + i * GRAIN;
-                let vals = ev.all(&at).iter().enumerate();
-                vals.map(|(l, &v)| (first + l, v)).collect::<Vec<_>>()
-            },
+        let at: Vec<[f64; 2]> = chunk.iter().map(|c| c.0).collect();
+        let got = values(net, f, &at).into_iter().enumerate();
+        vals.extend(
+            got.map(|(l, v)| (k * CHUNK + l, v))
+                .filter(|(_, v)| !v.is_nan()),
         );
-        vals.par_extend(part.flat_map_iter(|v| v).filter(|(_, v)| !v.is_nan()));
     }
     if vals.is_empty() {
         return (pts[0].0, Eval::new(net, *f).at(pts[0].0));
@@ -359,7 +455,7 @@ fn search(
             }
         }
     }
-    polish(shape, net, f, &starts, step, budget)
+    polish(shape, net, f, &starts, step, budget, walks)
 }
 
 /// The best `n` candidates of `vals` (best first), apart as [`Candidate`] says.
@@ -416,32 +512,30 @@ fn near_points(shape: &Shape, b: &Box2) -> Vec<[f64; 2]> {
     std::iter::once(project(shape, c)).chain(on).collect()
 }
 
-/// Refines each start by a pattern search (initial step `step`) and returns the best point,
-/// [`settle`]d into the shape, with its float value.
-pub fn polish(
+/// Refines the starts by pattern searches ([`walk_all`], initial step `step`, retiring
+/// duplicates or not as `retire` says) and returns the first best point, [`settle`]d into
+/// the shape, with its float value.
+fn polish(
     shape: &Shape,
     net: &Network,
     f: &Objective,
     starts: &[[f64; 2]],
     step: f64,
     budget: &Budget,
+    retire: Walks,
 ) -> ([f64; 2], f64) {
-    use rayon::prelude::*;
-    let (best, _) = starts
-        .par_iter()
-        .map_init(
-            || Eval::new(net, *f),
-            |ev, &p| {
-                let p = project(shape, p);
-                let v = ev.at(p);
-                refine(shape, ev, p, v, step, budget)
-            },
-        )
-        .filter(|(_, v)| !v.is_nan())
-        .reduce(
-            || (starts[0], f64::NEG_INFINITY),
-            |a, b| if b.1 > a.1 { b } else { a },
-        );
+    let ps: Vec<[f64; 2]> = starts.iter().map(|&p| project(shape, p)).collect();
+    let mut ev = Eval::new(net, *f);
+    let vals = ev.all(&ps).to_vec();
+    let mut walks: Vec<Walk> = (ps.iter().zip(vals))
+        .map(|(&p, v)| Walk::new(p, v, step))
+        .collect();
+    walk_all(shape, &mut ev, &mut walks, budget, retire);
+    // The first best, in the starts' order.
+    let (best, _) =
+        (walks.iter().filter(|w| !w.val.is_nan())).fold((starts[0], f64::NEG_INFINITY), |a, w| {
+            if w.val > a.1 { (w.best, w.val) } else { a }
+        });
     let best = settle(shape, best);
     (best, Eval::new(net, *f).at(best))
 }
@@ -472,6 +566,21 @@ mod tests {
             activation: Activation::Identity,
         };
         Network::new(vec![layer]).unwrap()
+    }
+
+    /// One walk of the pattern search over [`ANNULUS`] from `p0`, initial step `step`.
+    fn refine(f: &Objective, p0: [f64; 2], step: f64) -> ([f64; 2], f64) {
+        let net = net();
+        let mut ev = Eval::new(&net, *f);
+        let mut walk = [Walk::new(p0, ev.at(p0), step)];
+        walk_all(
+            &ANNULUS,
+            &mut ev,
+            &mut walk,
+            &Budget::default(),
+            Walks::ToTheEnd,
+        );
+        (walk[0].best, walk[0].val)
     }
 
     /// The root square cut into n×n boxes (a stand-in for a proof's leaves).
@@ -516,12 +625,92 @@ mod tests {
         let ridge =
             |p: [f64; 2], _: &Jet<f64>| -1e3 * (p[1] - 0.1 * p[0]).abs() - float::hypot(p[0], p[1]);
         let (p0, step) = ([0.5, 0.05], 0.8 / 48.0);
-        let net = net();
-        let mut ev = Eval::new(&net, Objective::of_value(&ridge));
-        let v0 = ev.at(p0);
-        let (p, v) = refine(&ANNULUS, &mut ev, p0, v0, step, &Budget::default());
+        let (p, v) = refine(&Objective::of_value(&ridge), p0, step);
         let end = [0.2 / 0.1f64.hypot(1.0), 0.02 / 0.1f64.hypot(1.0)];
         assert!((p[0] - end[0]).hypot(p[1] - end[1]) < 1e-6, "{p:?}, {v}");
+    }
+
+    /// Three hills, at (0.5, 0), (−0.3, 0.45) and (0, −0.6), the last the highest.
+    fn hills(p: [f64; 2], _: &Jet<f64>) -> f64 {
+        let hill = |c: [f64; 2], h: f64| h - 10.0 * ((p[0] - c[0]).powi(2) + (p[1] - c[1]).powi(2));
+        [
+            hill([0.5, 0.0], 1.0),
+            hill([-0.3, 0.45], 1.1),
+            hill([0.0, -0.6], 1.2),
+        ]
+        .into_iter()
+        .fold(f64::NEG_INFINITY, f64::max)
+    }
+
+    /// Walks on different hills never meet: in lockstep each ends where it ends alone, to the
+    /// bit, and the polish returns the highest hill's top.
+    #[test]
+    fn walks_in_lockstep_end_where_each_ends_alone() {
+        let f = Objective::of_value(&hills);
+        let starts = [[0.45, 0.05], [-0.25, 0.4], [0.05, -0.55]];
+        let net = net();
+        let mut ev = Eval::new(&net, f);
+        let mut walks: Vec<Walk> = (starts.iter())
+            .map(|&p| Walk::new(p, ev.at(p), 0.01))
+            .collect();
+        walk_all(
+            &ANNULUS,
+            &mut ev,
+            &mut walks,
+            &Budget::default(),
+            Walks::ToTheEnd,
+        );
+        for (w, &p) in walks.iter().zip(&starts) {
+            assert_eq!((w.best, w.val), refine(&f, p, 0.01), "from {p:?}");
+        }
+        let (p, v) = polish(
+            &ANNULUS,
+            &net,
+            &f,
+            &starts,
+            0.01,
+            &Budget::default(),
+            Walks::Retiring,
+        );
+        assert!(
+            (p[0] - 0.0).hypot(p[1] + 0.6) < 1e-6 && (v - 1.2).abs() < 1e-10,
+            "{p:?} {v}"
+        );
+    }
+
+    /// Walks on one hill: those that meet a better one within a quarter of the smaller step
+    /// and a relative 1e-6 of its value stop (of equals, the later); the others go on, and
+    /// the polish still reaches the top.
+    #[test]
+    fn a_walk_near_a_better_one_stops_and_the_top_is_still_reached() {
+        let walk = |p: [f64; 2], val: f64, step: f64| Walk::new(p, val, step);
+        let just_below = 0.9 - 1e-8;
+        let mut walks = [
+            walk([0.5, 0.0], 0.9, 0.1),
+            walk([0.52, 0.0], just_below, 0.1), // 0.02 ≤ 0.025 from the first: stops
+            walk([0.51, 0.0], 0.8, 0.1),        // as near, but 11 % lower (another ridge?): goes on
+            walk([0.5, 0.03], just_below, 0.1), // 0.03 from the first, 0.036 from the second
+            walk([0.5, 0.001], 0.9, 0.1),       // as good as the first, later: stops
+            walk([0.501, 0.0], just_below, 0.002), // within 0.025 but not 0.0005 of the first
+        ];
+        retire_duplicates(&mut walks);
+        let stopped: Vec<bool> = walks.iter().map(|w| w.rounds == ROUNDS).collect();
+        assert_eq!(stopped, [false, true, false, false, true, false]);
+        let starts: Vec<[f64; 2]> = (0..8).map(|i| [0.4 + 0.02 * i as f64, 0.01]).collect();
+        let f = Objective::of_value(&hills);
+        let (p, v) = polish(
+            &ANNULUS,
+            &net(),
+            &f,
+            &starts,
+            0.05,
+            &Budget::default(),
+            Walks::Retiring,
+        );
+        assert!(
+            (p[0] - 0.5).hypot(p[1]) < 1e-6 && (v - 1.0).abs() < 1e-10,
+            "{p:?} {v}"
+        );
     }
 
     /// A ridge at 20° (between the pattern directions) falling off twice as fast across it as
@@ -538,10 +727,7 @@ mod tests {
             -2.0 * (q[1] * t[0] - q[0] * t[1]).abs() - (q[0] * t[0] + q[1] * t[1]).abs()
         };
         let p0 = [peak[0] - 0.5 * t[0], peak[1] - 0.5 * t[1]];
-        let net = net();
-        let mut ev = Eval::new(&net, Objective::of_value(&ridge));
-        let v0 = ev.at(p0);
-        let (p, v) = refine(&ANNULUS, &mut ev, p0, v0, 1e-3, &Budget::default());
+        let (p, v) = refine(&Objective::of_value(&ridge), p0, 1e-3);
         assert!((p[0] - peak[0]).hypot(p[1] - peak[1]) < 1e-6, "{p:?}, {v}");
     }
 
