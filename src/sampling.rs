@@ -445,17 +445,44 @@ fn search(
     if vals.is_empty() {
         return (pts[0].0, Eval::new(net, *f).at(pts[0].0));
     }
-    // Best first, ties in candidate order.
-    vals.sort_by(|a, b| b.1.total_cmp(&a.1).then(a.0.cmp(&b.0)));
+    let starts = starts_of(pts, vals, pools, SORTED);
+    polish(shape, net, f, &starts, step, budget, walks)
+}
+
+/// The candidates' values sorted before the starts are chosen: the best this many, or all
+/// of them when a pool runs out of these.
+const SORTED: usize = 1024;
+
+/// The starts of the pools (`(first, n)`: [`choose`]'s `n` from the candidates before
+/// `first`), without repeats, from the candidates' values best first (ties in candidate
+/// order). Only the best `sorted` values are put in order, all of them if a pool runs
+/// out of those before it has its `n`: the starts are those of a sort of all, at the
+/// cost of a selection where a sort of thousands was 1.5 % of a certify.
+fn starts_of(
+    pts: &[Candidate],
+    mut vals: Vec<(usize, f64)>,
+    pools: &[(usize, usize)],
+    sorted: usize,
+) -> Vec<[f64; 2]> {
+    let order = |a: &(usize, f64), b: &(usize, f64)| b.1.total_cmp(&a.1).then(a.0.cmp(&b.0));
+    let k = sorted.min(vals.len());
+    if k < vals.len() {
+        vals.select_nth_unstable_by(k, order); // the best k before k, in no order
+    }
+    vals[..k].sort_by(order);
     let mut starts: Vec<[f64; 2]> = Vec::new();
     for &(first, n) in pools {
-        for c in choose(pts, vals.iter().filter(|v| v.0 < first), n) {
+        let chosen = choose(pts, vals[..k].iter().filter(|v| v.0 < first), n);
+        if chosen.len() < n && k < vals.len() {
+            return starts_of(pts, vals, pools, usize::MAX);
+        }
+        for c in chosen {
             if !starts.contains(&c) {
                 starts.push(c);
             }
         }
     }
-    polish(shape, net, f, &starts, step, budget, walks)
+    starts
 }
 
 /// The best `n` candidates of `vals` (best first), apart as [`Candidate`] says.
@@ -711,6 +738,32 @@ mod tests {
             (p[0] - 0.5).hypot(p[1]) < 1e-6 && (v - 1.0).abs() < 1e-10,
             "{p:?} {v}"
         );
+    }
+
+    /// Choosing from the best few values sorted gives the starts of a sort of all: with a
+    /// prefix long enough, and with one so short that the pools run out of it.
+    #[test]
+    fn starts_from_the_best_values_are_those_of_a_full_sort() {
+        let mut s = 3_u64;
+        let mut r = move || {
+            s = s
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            (s >> 11) as f64 / (1u64 << 53) as f64
+        };
+        let pts: Vec<Candidate> = (0..2000).map(|_| ([r() - 0.5, r() - 0.5], 0.01)).collect();
+        // Coarse values, so that many tie and the candidate order decides.
+        let vals: Vec<(usize, f64)> = (0..pts.len()).map(|i| (i, (8.0 * r()).floor())).collect();
+        let pools = [(1500, 16), (2000, 4)];
+        let all = starts_of(&pts, vals.clone(), &pools, usize::MAX);
+        assert!(all.len() >= 16, "{}", all.len());
+        for sorted in [0, 1, 5, 40, 1024] {
+            assert_eq!(
+                starts_of(&pts, vals.clone(), &pools, sorted),
+                all,
+                "{sorted}"
+            );
+        }
     }
 
     /// A ridge at 20° (between the pattern directions) falling off twice as fast across it as
