@@ -233,19 +233,34 @@ fn reduce(x: f64) -> (u32, f64) {
     ((k as i64 & 3) as u32, r)
 }
 
+/// The coefficients ±1/n! of a sine or cosine series after its leading terms, for Horner's
+/// rule in z = r²: the highest first, n = top, top − 2, …, low, the sign of rⁿ's term
+/// (− where n ≡ minus (mod 4)). Computed at compile time, so that the kernels' loops run over
+/// constants and unroll.
+const fn series<const N: usize, const K: usize>(top: usize, minus: usize) -> [f64; K] {
+    let f: [f64; N] = inverse_factorials();
+    let mut c = [0.0; K];
+    let mut i = 0;
+    while i < K {
+        let n = top - 2 * i;
+        c[i] = if n % 4 == minus { -f[n] } else { f[n] };
+        i += 1;
+    }
+    c
+}
+
 /// sin r for |r| ≤ 0.8 by its Taylor polynomial of degree 21 (remainder < 1e-24).
 #[inline]
 fn sin_kernel(r: f64) -> f64 {
-    const F: [f64; 22] = inverse_factorials();
+    // 1/21!, −1/19!, …, −1/3!: p = −1/3! + z/5! − z²/7! + … + z⁹/21!
+    const C: [f64; 10] = series::<22, 10>(21, 3);
     if r == 0.0 {
         return r; // ±0 keeps its sign
     }
     let z = r * r;
-    // −1/3! + z/5! − z²/7! + … + z⁹/21!
-    let mut p = F[21];
-    for n in (3..=19).rev().step_by(2) {
-        let c = if n % 4 == 3 { -F[n] } else { F[n] };
-        p = p.mul_add(z, c);
+    let mut p = C[0];
+    for c in &C[1..] {
+        p = p.mul_add(z, *c);
     }
     (r * z).mul_add(p, r)
 }
@@ -253,13 +268,12 @@ fn sin_kernel(r: f64) -> f64 {
 /// cos r for |r| ≤ 0.8 by its Taylor polynomial of degree 22 (remainder < 1e-24).
 #[inline]
 fn cos_kernel(r: f64) -> f64 {
-    const F: [f64; 23] = inverse_factorials();
+    // −1/22!, 1/20!, …, 1/4!: p = 1/4! − z/6! + … − z⁹/22!
+    const C: [f64; 10] = series::<23, 10>(22, 2);
     let z = r * r;
-    // 1/4! − z/6! + … − z⁹/22!
-    let mut p = -F[22];
-    for n in (4..=20).rev().step_by(2) {
-        let c = if n % 4 == 0 { F[n] } else { -F[n] };
-        p = p.mul_add(z, c);
+    let mut p = C[0];
+    for c in &C[1..] {
+        p = p.mul_add(z, *c);
     }
     // 1 − (z/2 − z²·p).
     1.0 - (0.5 * z - (z * z) * p)

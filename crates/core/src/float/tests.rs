@@ -182,3 +182,54 @@ fn tanh_branchless_gives_the_bits_of_tanh() {
         ));
     }
 }
+
+/// Regression (the kernels' Horner loops ran over `step_by` with a sign test per term and
+/// did not unroll: 230 instructions a sine): the constant coefficient tables give the bits
+/// of the series as first written, term by term, on the kernels' whole range.
+#[test]
+fn the_unrolled_kernels_give_the_bits_of_the_series() {
+    fn sin_series(r: f64) -> f64 {
+        const F: [f64; 22] = inverse_factorials();
+        if r == 0.0 {
+            return r;
+        }
+        let z = r * r;
+        let mut p = F[21];
+        for n in (3..=19).rev().step_by(2) {
+            let c = if n % 4 == 3 { -F[n] } else { F[n] };
+            p = p.mul_add(z, c);
+        }
+        (r * z).mul_add(p, r)
+    }
+    fn cos_series(r: f64) -> f64 {
+        const F: [f64; 23] = inverse_factorials();
+        let z = r * r;
+        let mut p = -F[22];
+        for n in (4..=20).rev().step_by(2) {
+            let c = if n % 4 == 0 { F[n] } else { -F[n] };
+            p = p.mul_add(z, c);
+        }
+        1.0 - (0.5 * z - (z * z) * p)
+    }
+    let edges = [
+        0.0,
+        -0.0,
+        1e-300,
+        5e-324,
+        0.8,
+        -0.8,
+        std::f64::consts::FRAC_PI_4,
+    ];
+    for r in sweep(-0.8, 0.8, 400_000).chain(edges) {
+        assert_eq!(
+            sin_kernel(r).to_bits(),
+            sin_series(r).to_bits(),
+            "sin {r:e}"
+        );
+        assert_eq!(
+            cos_kernel(r).to_bits(),
+            cos_series(r).to_bits(),
+            "cos {r:e}"
+        );
+    }
+}
