@@ -37,7 +37,8 @@ use clfcert_core::activation::Order;
 use clfcert_core::arith::F64;
 use clfcert_core::dynamics::{Frenet, decrease_tilde, lie_tilde};
 use clfcert_core::float;
-use clfcert_core::network::{Evaluate, Jet};
+use clfcert_core::network::Jet;
+use clfcert_core::network::batch::Batch;
 use clfcert_core::region::{ShapeOps, circle_point};
 use rayon::prelude::*;
 use std::time::Instant;
@@ -555,23 +556,26 @@ fn roa(setup: &Setup, opts: &Options, progress: &dyn Progress) -> ConditionResul
     // Float estimates: the largest V on the disc, the smallest on the circle (by angle).
     let value = Objective::of_value(&|_, j| j.v);
     let (pin, vin) = sampling::maximize(&disc, opts.samples, net, &value, &opts.budget);
+    // V on the outer circle at angles, in blocks of points (each point's own bits).
+    let mut batch = Batch::new(net);
+    let on_circle = |phi: f64| [p.r_out * float::cos(phi), p.r_out * float::sin(phi)];
     let n_phi = 16 * opts.samples;
+    let phis: Vec<f64> = (0..n_phi)
+        .map(|i| {
+            -std::f64::consts::PI + 2.0 * std::f64::consts::PI * (i as f64 + 0.5) / n_phi as f64
+        })
+        .collect();
+    let pts: Vec<[f64; 2]> = phis.iter().map(|&phi| on_circle(phi)).collect();
     let (mut phi_best, mut vout) = (0.0, f64::INFINITY);
-    for i in 0..n_phi {
-        let phi =
-            -std::f64::consts::PI + 2.0 * std::f64::consts::PI * (i as f64 + 0.5) / n_phi as f64;
-        let v = net.value_f64([p.r_out * float::cos(phi), p.r_out * float::sin(phi)]);
-        if v < vout {
-            (phi_best, vout) = (phi, v);
+    for (&phi, j) in phis.iter().zip(batch.eval(net, &pts, false)) {
+        if j.v < vout {
+            (phi_best, vout) = (phi, j.v);
         }
     }
     let mut step = std::f64::consts::PI / n_phi as f64;
     for _ in 0..50 {
         for s in [-step, step] {
-            let v = net.value_f64([
-                p.r_out * float::cos(phi_best + s),
-                p.r_out * float::sin(phi_best + s),
-            ]);
+            let v = batch.eval(net, &[on_circle(phi_best + s)], false)[0].v;
             if v < vout {
                 (phi_best, vout) = (phi_best + s, v);
             }

@@ -469,7 +469,7 @@ fn starts_of(
     if k < vals.len() {
         vals.select_nth_unstable_by(k, order); // the best k before k, in no order
     }
-    vals[..k].sort_by(order);
+    vals[..k].sort_unstable_by(order); // a total order: as a stable sort would
     let mut starts: Vec<[f64; 2]> = Vec::new();
     for &(first, n) in pools {
         let chosen = choose(pts, vals[..k].iter().filter(|v| v.0 < first), n);
