@@ -117,21 +117,48 @@ pub fn tanh(z: f64) -> f64 {
 #[inline(always)]
 pub fn tanh_branchless(z: f64) -> f64 {
     let a = z.abs();
-    // Small: e^{2a} − 1 on the arguments (a < 0.55) where `tanh` uses it.
+    let t = if a < 0.55 {
+        tanh_small(a)
+    } else {
+        tanh_large(a)
+    };
+    // A select, so that NaN stays NaN (every comparison above is false for it).
+    let t = if a.is_nan() { a } else { t };
+    t.copysign(z)
+}
+
+/// [`tanh_branchless`] where |z| < 0.55 (its small form alone), bit for bit; for a run
+/// of arguments known to lie there.
+#[inline(always)]
+pub fn tanh_branchless_small(z: f64) -> f64 {
+    tanh_small(z.abs()).copysign(z)
+}
+
+/// [`tanh_branchless`] where |z| ≥ 0.55 (its large form alone), bit for bit.
+#[inline(always)]
+pub fn tanh_branchless_large(z: f64) -> f64 {
+    tanh_large(z.abs()).copysign(z)
+}
+
+/// tanh a for 0 ≤ a < 0.55 as [`tanh`] computes it: e/(e + 2), e = e^{2a} − 1; a itself
+/// below 3.7e-9. Branch-free (the argument is clamped, the cases selected).
+#[inline(always)]
+fn tanh_small(a: f64) -> f64 {
     let e = expm1_small(2.0 * a.min(0.55));
     let small = e / (e + 2.0);
-    // Large: `exp(2a)` on the arguments (0.55 ≤ a ≤ 19.1) where `tanh` uses it.
+    if a < 3.7e-9 { a } else { small }
+}
+
+/// tanh a for a ≥ 0.55 as [`tanh`] computes it: 1 − 2/(e^{2a} + 1) up to 19.1, 1 above.
+/// Branch-free, as [`tanh_small`].
+#[inline(always)]
+fn tanh_large(a: f64) -> f64 {
     let x = 2.0 * a.clamp(0.55, 19.1);
     let k = (x * std::f64::consts::LOG2_E).round();
     let r = (x - k * LN2_HI) - k * LN2_LO;
     let pow2 = f64::from_bits(((k as i64 + 1023) as u64) << 52);
     let large = 1.0 - 2.0 / (exp_poly(r) * pow2 + 1.0);
-    let t = if a < 0.55 { small } else { large };
-    let t = if a > 19.1 { 1.0 } else { t };
-    let t = if a < 3.7e-9 { a } else { t };
-    // A select, so that NaN stays NaN (every comparison above is false for it).
-    let t = if a.is_nan() { a } else { t };
-    t.copysign(z)
+    if a > 19.1 { 1.0 } else { large }
 }
 
 /// 2·atanh s = ln((1 + s)/(1 − s)) for |s| ≤ 0.25 by its series 2(s + s³/3 + s⁵/5 + …),

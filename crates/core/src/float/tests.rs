@@ -141,11 +141,24 @@ fn signed_zeros_huge_arguments_and_nan_are_kept_apart() {
 /// random bit patterns (NaNs, infinities, subnormals and signed zeros among them).
 #[test]
 fn tanh_branchless_gives_the_bits_of_tanh() {
+    // And each one-form function on its own side of 0.55 (batch.rs's runs of arguments).
     let same = |z: f64| {
         let (a, b) = (tanh_branchless(z), tanh(z));
         assert!(
             a.to_bits() == b.to_bits() || (a.is_nan() && b.is_nan()),
             "{z:e}: {a:e} against {b:e}"
+        );
+        let one = if z.abs() < 0.55 {
+            tanh_branchless_small(z)
+        } else if z.abs() >= 0.55 {
+            tanh_branchless_large(z)
+        } else {
+            return; // NaN: neither side
+        };
+        assert_eq!(
+            one.to_bits(),
+            b.to_bits(),
+            "{z:e}: one form {one:e} against {b:e}"
         );
     };
     for t in [

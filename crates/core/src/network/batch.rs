@@ -4,7 +4,8 @@
 //!
 //! The bits are those of [`Evaluate::eval`] in the [`F64`] algebra, point by point
 //! (tested): each sum is b + Σ wᵢ xᵢ by fused multiply-adds in the same order, tanh is
-//! [`float::tanh_branchless`] (the bits of [`float::tanh`]), and the other activations are
+//! [`float::tanh_branchless`] (the bits of [`float::tanh`]; a block of arguments all on one
+//! side of 0.55 takes that side's form alone, the same bits), and the other activations are
 //! [`activation::eval_f64`] itself. Only the layout differs: the points go
 //! through the network in blocks of [`BLOCK`], each neuron's values for a block's points
 //! side by side, so that each weight multiplies a row of points, the loops over points
@@ -150,8 +151,18 @@ fn activate<const G: bool>(act: Activation, ch: &mut Channels, rows: usize, firs
     match act {
         Activation::Identity if !first => {}
         Activation::Tanh => {
-            for z in v.iter_mut() {
-                *z = float::tanh_branchless(*z);
+            // A neuron's block of nearby points is usually all on one side of 0.55, where
+            // one of the two forms of tanh_branchless gives its bits.
+            for zs in v.chunks_exact_mut(BLOCK) {
+                if zs.iter().all(|z| z.abs() < 0.55) {
+                    zs.iter_mut()
+                        .for_each(|z| *z = float::tanh_branchless_small(*z));
+                } else if zs.iter().all(|z| z.abs() >= 0.55) {
+                    zs.iter_mut()
+                        .for_each(|z| *z = float::tanh_branchless_large(*z));
+                } else {
+                    zs.iter_mut().for_each(|z| *z = float::tanh_branchless(*z));
+                }
             }
             if G {
                 for ((t, a), b) in v.iter().zip(g0.iter_mut()).zip(g1.iter_mut()) {
