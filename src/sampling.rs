@@ -197,13 +197,13 @@ const ROUNDS: usize = 60;
 /// Pattern searches (float), staying in the shape, in lockstep. Each round of a walk tries
 /// the eight directions and the point moved onto the shape's circles ([`onto_circles`]),
 /// taken in that order, then, after a gain, the pattern moves along it
-/// ([`pattern_moves`]); a walk stops when its step is below 1e-8 of the shape's size, after
-/// 60 rounds, with [`Walks::Retiring`] once it has come near a walk as good
-/// ([`retire_duplicates`]), or once the
-/// budget has run out. Each round's points of all the walks still going are evaluated
-/// together, in whole blocks of the network's batch evaluation, and so are their pattern
-/// moves ([`Batch`] gives each point its own bits). On one thread: the conditions' searches
-/// run at once and keep the cores busy (in parallel by rounds it was 3 % slower).
+/// ([`pattern_moves`]). A walk stops when its step is below 1e-8 of the shape's size,
+/// after 60 rounds, once the budget has run out, or (with [`Walks::Retiring`]) once it has
+/// come near a walk as good ([`retire_duplicates`]). Each round's points of all the walks
+/// still going are evaluated together, in whole blocks of the network's batch evaluation,
+/// and so are their pattern moves ([`Batch`] gives each point its own bits). On one
+/// thread: the conditions' searches run at once and keep the cores busy (the rounds'
+/// batches in parallel gave no gain that could be measured, 2026-12-25).
 fn walk_all(shape: &Shape, ev: &mut Eval, walks: &mut [Walk], budget: &Budget, retire: Walks) {
     let stop = 1e-8 * shape.root().width(0);
     let (mut pts, mut ends) = (Vec::new(), Vec::new());
