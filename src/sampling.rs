@@ -564,7 +564,7 @@ fn polish(
             if w.val > a.1 { (w.best, w.val) } else { a }
         });
     let best = settle(shape, best);
-    (best, Eval::new(net, *f).at(best))
+    (best, ev.at(best))
 }
 
 #[cfg(test)]
