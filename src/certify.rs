@@ -30,7 +30,7 @@ use crate::interval::iv;
 use crate::residual::{
     CrossCheck, Residual, Z3Options, Z3Stats, cross_check, resolve_open, z3_engine,
 };
-use crate::sampling::{self, Objective};
+use crate::sampling::{self, Grid, Objective};
 use clfcert_cert::verdict::Verdict;
 use clfcert_cert::{Claim, ConditionKind, Counterexample, Shape, Shard};
 use clfcert_core::activation::Order;
@@ -283,15 +283,16 @@ fn intervals_first<J: bnb::Judge>(
     Ok((s, Some(p)))
 }
 
-/// The full float search over the region ([`sampling::maximize`]) and `refutes`'s rigorous
+/// The full float search over the region's grid ([`Grid::maximize`]) and `refutes`'s rigorous
 /// check of its point: a counterexample there, or the point.
 fn full_search(
     setup: &Setup,
     opts: &Options,
+    grid: &Grid,
     f: &sampling::Objective,
     refutes: impl Fn([f64; 2], &mut Ws) -> Option<Counterexample>,
 ) -> Result<[f64; 2], Counterexample> {
-    let (p, _) = sampling::maximize(&setup.region, opts.samples, &setup.net, f, &opts.budget);
+    let (p, _) = grid.maximize(f, &opts.budget);
     refutes(p, &mut Ws::new(&setup.net)).map_or(Ok(p), Err)
 }
 
@@ -301,19 +302,19 @@ const NEAR_LEAVES: usize = 1 << 15;
 
 /// The witness of a certified extreme (`max`: a maximum, else a minimum; `f` is maximized
 /// either way): the float search's point if it ran, else the best point near the proof's
-/// worst-bounded closed leaves ([`sampling::maximize_near`]); only a point proved to lie in
+/// worst-bounded closed leaves ([`Grid::maximize_near`]); only a point proved to lie in
 /// the region (the checker asks for that).
 fn witness(
     setup: &Setup,
     opts: &Options,
+    grid: &Grid,
     (search, max): (&Search, bool),
     point: Option<[f64; 2]>,
     f: &sampling::Objective,
 ) -> Option<[f64; 2]> {
     let near = || {
-        let (region, boxes) = (&setup.region, search.worst_closed(max, NEAR_LEAVES));
-        let net = &setup.net;
-        Some(sampling::maximize_near(region, opts.samples, net, f, &boxes, &opts.budget).0)
+        let boxes = search.worst_closed(max, NEAR_LEAVES);
+        Some(grid.maximize_near(f, &boxes, &opts.budget).0)
     };
     point
         .or_else(near)
@@ -349,8 +350,11 @@ pub fn certify(setup: &Setup, opts: &Options, progress: &dyn Progress) -> Outcom
         &mut ws,
     )
     .v;
-    // A quarter of the memory budget for the jets the conditions share.
-    let jets = JetCache::new(opts.budget.max_memory / 4);
+    let shared = Shared {
+        // A quarter of the memory budget for the jets the conditions share.
+        jets: JetCache::new(opts.budget.max_memory / 4),
+        grid: Grid::new(&setup.region, opts.samples, &setup.net),
+    };
     // The conditions are independent proofs, proved at once (each in parallel inside), so
     // that the cores stay busy while one search's levels are narrow; the results are the
     // same as one after the other (the shared jets are the ones each would compute).
@@ -364,7 +368,7 @@ pub fn certify(setup: &Setup, opts: &Options, progress: &dyn Progress) -> Outcom
                 to: progress,
             };
             let t = Instant::now();
-            let mut r = prove(setup, opts, progress, &jets, kind);
+            let mut r = prove(setup, opts, progress, &shared, kind);
             r.seconds = t.elapsed().as_secs_f64();
             r
         })
@@ -403,26 +407,34 @@ fn stopped(kind: ConditionKind, why: Stop) -> ConditionResult {
     }
 }
 
+/// What the conditions of one run share: the network's jets over boxes and at points (the
+/// covers of decrease and controller_decrease judge many of the same boxes), and the
+/// region's grid of float candidates with V's jets there (their float searches').
+struct Shared<'a> {
+    jets: JetCache,
+    grid: Grid<'a>,
+}
+
 /// One condition's proof, on this thread's arithmetic if it is IEEE 754's default.
 fn prove(
     setup: &Setup,
     opts: &Options,
     progress: &dyn Progress,
-    jets: &JetCache,
+    shared: &Shared,
     kind: ConditionKind,
 ) -> ConditionResult {
     if opts.budget.expired() == Some(Stop::Arithmetic) {
         return stopped(kind, Stop::Arithmetic);
     }
     match kind {
-        ConditionKind::Decrease => decrease(setup, opts, progress, jets),
-        ConditionKind::Positivity => positivity(setup, opts, progress),
+        ConditionKind::Decrease => decrease(setup, opts, progress, shared),
+        ConditionKind::Positivity => positivity(setup, opts, progress, &shared.grid),
         ConditionKind::Roa => roa(setup, opts, progress),
         ConditionKind::ControllerBound => controller_bound(setup),
         ConditionKind::ControllerDecrease => {
             // Proved again here (no boxes: one interval evaluation) rather than waited for.
             let bound_ok = controller_bound(setup).verdict;
-            controller_decrease(setup, opts, progress, bound_ok, jets)
+            controller_decrease(setup, opts, progress, bound_ok, shared)
         }
     }
 }
@@ -448,11 +460,11 @@ fn decrease(
     setup: &Setup,
     opts: &Options,
     progress: &dyn Progress,
-    jets: &JetCache,
+    shared: &Shared,
 ) -> ConditionResult {
     let mut r = ConditionResult::new(ConditionKind::Decrease);
     let judge = DecreaseJudge {
-        jets: Some(jets),
+        jets: Some(&shared.jets),
         ..DecreaseJudge::new(setup)
     };
     let mut ws = Ws::new(&setup.net);
@@ -472,14 +484,19 @@ fn decrease(
     }
     let f = decrease_f64(setup, &judge.kappas);
     let f = Objective::of_gradient(&f);
-    let attempt = || full_search(setup, opts, &f, |p, ws| judge.counterexample_at(p, ws));
+    let grid = &shared.grid;
+    let attempt = || {
+        full_search(setup, opts, grid, &f, |p, ws| {
+            judge.counterexample_at(p, ws)
+        })
+    };
     let root = setup.region.root();
     let (search, point) = match cover(&judge, root, opts, progress, &mut r, &attempt) {
         Ok(found) => found,
         Err(c) => return refuted(r.kind, c),
     };
     let certified = search.extreme_bound(true);
-    let p = witness(setup, opts, (&search, true), point, &f);
+    let p = witness(setup, opts, grid, (&search, true), point, &f);
     r = finish(r, search);
     if r.verdict == Verdict::Certified {
         if let (Some(hi), Some(p)) = (certified, p) {
@@ -508,7 +525,12 @@ fn refuted(kind: ConditionKind, why: Refutation) -> ConditionResult {
     r
 }
 
-fn positivity(setup: &Setup, opts: &Options, progress: &dyn Progress) -> ConditionResult {
+fn positivity(
+    setup: &Setup,
+    opts: &Options,
+    progress: &dyn Progress,
+    grid: &Grid,
+) -> ConditionResult {
     let mut r = ConditionResult::new(ConditionKind::Positivity);
     let judge = LevelJudge {
         setup,
@@ -519,7 +541,7 @@ fn positivity(setup: &Setup, opts: &Options, progress: &dyn Progress) -> Conditi
     };
     let f = Objective::of_value(&|_, j| -j.v);
     let attempt = || {
-        full_search(setup, opts, &f, |p, ws| {
+        full_search(setup, opts, grid, &f, |p, ws| {
             let vp = judge.value_at(p, ws);
             (setup.region.contains_point(p) && vp.sup() <= 0.0).then(|| Counterexample {
                 state: p,
@@ -535,7 +557,7 @@ fn positivity(setup: &Setup, opts: &Options, progress: &dyn Progress) -> Conditi
         Err(c) => return refuted(r.kind, c),
     };
     let certified = search.extreme_bound(false);
-    let p = witness(setup, opts, (&search, false), point, &f);
+    let p = witness(setup, opts, grid, (&search, false), point, &f);
     r = finish(r, search);
     if r.verdict == Verdict::Certified {
         if let (Some(lo), Some(p)) = (certified, p) {
@@ -684,7 +706,7 @@ fn controller_decrease(
     opts: &Options,
     progress: &dyn Progress,
     bound: Verdict,
-    jets: &JetCache,
+    shared: &Shared,
 ) -> ConditionResult {
     let mut r = ConditionResult::new(ConditionKind::ControllerDecrease);
     let Some(k) = setup.controller else {
@@ -702,7 +724,7 @@ fn controller_decrease(
         setup,
         k,
         shape: setup.region,
-        jets: Some(jets),
+        jets: Some(&shared.jets),
     };
     let mut ws = Ws::new(&setup.net);
     let kappas = setup.kappas.clone();
@@ -718,14 +740,19 @@ fn controller_decrease(
         worst
     };
     let f = Objective::of_gradient(&f);
-    let attempt = || full_search(setup, opts, &f, |p, ws| judge.counterexample_at(p, ws));
+    let grid = &shared.grid;
+    let attempt = || {
+        full_search(setup, opts, grid, &f, |p, ws| {
+            judge.counterexample_at(p, ws)
+        })
+    };
     let root = setup.region.root();
     let (search, point) = match intervals_first(&judge, root, opts, progress, &attempt) {
         Ok(found) => found,
         Err(c) => return refuted(r.kind, c),
     };
     let certified = search.extreme_bound(true);
-    let p = witness(setup, opts, (&search, true), point, &f);
+    let p = witness(setup, opts, grid, (&search, true), point, &f);
     r = finish(r, search);
     if r.verdict == Verdict::Certified {
         if let (Some(hi), Some(p)) = (certified, p) {

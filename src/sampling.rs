@@ -11,6 +11,8 @@ use clfcert_core::network::Jet;
 use clfcert_core::network::batch::{BLOCK, Batch};
 use clfcert_core::region::{BoxOps, ShapeOps};
 use clfcert_input::network::Network;
+use std::borrow::Cow;
+use std::sync::OnceLock;
 
 /// A float objective: `f` of a point and of V's jet there, V alone or, with `gradient`,
 /// V and ∇V. The searches evaluate the network at many points at once ([`Batch`]: the bits of
@@ -334,10 +336,98 @@ fn onto_circles(shape: &Shape, p: [f64; 2]) -> impl Iterator<Item = [f64; 2]> {
 /// are kept more than twice the larger of their two sizes apart.
 type Candidate = ([f64; 2], f64);
 
-/// The point maximizing `f` (float): the best `FULL_STARTS` candidates of an n×n grid and of
-/// the boundary circles, at least four grid steps apart, as starting points, each refined by a
-/// pattern search, the best kept; finally [`settle`]d into the shape. Returns the point and
-/// its float value.
+/// The candidates of an n×n grid over a shape and of its boundary circles ([`candidates`],
+/// each standing for two grid steps), with V's float jets there, computed on first use and
+/// kept: the searches over one grid evaluate the network at its points once. In a certify
+/// run the witness searches of decrease, positivity and controller_decrease (and their full
+/// searches, where a condition is not closed) share the region's grid. A kept jet is the
+/// one a search would compute itself (each point's own bits, [`Batch`]), so a search over a
+/// shared grid returns what it would over its own.
+pub struct Grid<'a> {
+    shape: Shape,
+    net: &'a Network,
+    pts: Vec<Candidate>,
+    step: f64,
+    /// Every candidate's jet, V alone and V with ∇V, once computed in full.
+    value: OnceLock<Vec<Jet<f64>>>,
+    gradient: OnceLock<Vec<Jet<f64>>>,
+}
+
+impl<'a> Grid<'a> {
+    pub fn new(shape: &Shape, n: usize, net: &'a Network) -> Grid<'a> {
+        let step = shape.root().width(0) / n as f64;
+        let pts = candidates(shape, n).into_iter().map(|p| (p, 2.0 * step));
+        Grid {
+            shape: *shape,
+            net,
+            pts: pts.collect(),
+            step,
+            value: OnceLock::new(),
+            gradient: OnceLock::new(),
+        }
+    }
+
+    /// The point maximizing `f` (float): the best `FULL_STARTS` candidates of the grid, at
+    /// least four grid steps apart, as starting points, each refined by a pattern search, the
+    /// best kept; finally [`settle`]d into the shape. Returns the point and its float value.
+    pub fn maximize(&self, f: &Objective, budget: &Budget) -> ([f64; 2], f64) {
+        let pools = [(self.pts.len(), FULL_STARTS)];
+        search(self, f, &[], &pools, budget, Walks::ToTheEnd)
+    }
+
+    /// [`Grid::maximize`] for the attained side of a margin a proof has already bounded: its
+    /// starts, and the best `NEAR_STARTS` of the grid's candidates and, from each given box
+    /// (the proof's closed leaves), its centre and the centre's radial projection onto each
+    /// boundary circle the box meets. The leaves are finest where the bound was hardest to
+    /// prove. With [`Grid::maximize`]'s starts among its own it never returns a worse point
+    /// (`tests/margins.rs`): four starts from the leaves alone missed narrow maxima by up to
+    /// 45 % on retrained models.
+    pub fn maximize_near(&self, f: &Objective, boxes: &[Box2], budget: &Budget) -> ([f64; 2], f64) {
+        let size = |b: &Box2| b.width(0).max(b.width(1));
+        let near = |b| {
+            near_points(&self.shape, b)
+                .into_iter()
+                .map(move |p| (p, size(b)))
+        };
+        let extra: Vec<Candidate> = boxes.iter().flat_map(near).collect();
+        let all = self.pts.len() + extra.len();
+        let pools = [(self.pts.len(), FULL_STARTS), (all, NEAR_STARTS)];
+        search(self, f, &extra, &pools, budget, Walks::Retiring)
+    }
+
+    /// The jets of the candidates for `f` (V alone, or with ∇V: a value objective also takes
+    /// the gradient's jets if they are kept, with their gradient entries zeroed as
+    /// [`Objective::of_value`] says; V has the same bits either way). Computed if not kept,
+    /// and kept if the budget let them all be: computed outside any lock, for a rayon worker
+    /// must never wait on another here (a worker waiting in a join may run the task of
+    /// another search over this grid). Two searches that start at once may both compute
+    /// them; the first is kept.
+    fn jets(&self, f: &Objective, budget: &Budget) -> Cow<'_, [Jet<f64>]> {
+        let lock = if f.gradient {
+            &self.gradient
+        } else {
+            &self.value
+        };
+        if let Some(j) = lock.get() {
+            return Cow::Borrowed(j);
+        }
+        if let (false, Some(j)) = (f.gradient, self.gradient.get()) {
+            let zero = |j: &Jet<f64>| Jet {
+                g: [0.0; 2],
+                ..j.clone()
+            };
+            return Cow::Owned(j.iter().map(zero).collect());
+        }
+        let at: Vec<[f64; 2]> = self.pts.iter().map(|c| c.0).collect();
+        let j = jets_of(self.net, f.gradient, &at, budget);
+        if j.len() < at.len() {
+            return Cow::Owned(j);
+        }
+        Cow::Borrowed(lock.get_or_init(|| j))
+    }
+}
+
+/// [`Grid::maximize`] over a grid of its own.
 pub fn maximize(
     shape: &Shape,
     n: usize,
@@ -345,55 +435,14 @@ pub fn maximize(
     f: &Objective,
     budget: &Budget,
 ) -> ([f64; 2], f64) {
-    let (grid, step) = grid(shape, n);
-    let pools = [(grid.len(), FULL_STARTS)];
-    search(
-        shape,
-        (net, f),
-        &grid,
-        &pools,
-        step,
-        budget,
-        Walks::ToTheEnd,
-    )
+    Grid::new(shape, n, net).maximize(f, budget)
 }
 
-/// The [`candidates`] of an n×n grid, each standing for two grid steps, and the step.
-fn grid(shape: &Shape, n: usize) -> (Vec<Candidate>, f64) {
-    let step = shape.root().width(0) / n as f64;
-    let pts = candidates(shape, n).into_iter().map(|p| (p, 2.0 * step));
-    (pts.collect(), step)
-}
-
-/// Starts of [`maximize`].
+/// Starts of [`Grid::maximize`].
 const FULL_STARTS: usize = 16;
 
-/// Starts of [`maximize_near`] beyond [`maximize`]'s.
+/// Starts of [`Grid::maximize_near`] beyond [`Grid::maximize`]'s.
 const NEAR_STARTS: usize = 4;
-
-/// [`maximize`] for the attained side of a margin a proof has already bounded: its starts,
-/// and the best `NEAR_STARTS` of the grid's candidates and, from each given box (the proof's
-/// closed leaves), its centre and the centre's radial projection onto each boundary circle
-/// the box meets. The leaves are finest where the bound was hardest to prove. With
-/// [`maximize`]'s starts among its own it never returns a worse point (`tests/margins.rs`):
-/// four starts from the leaves alone missed narrow maxima by up to 45 % on retrained models.
-pub fn maximize_near(
-    shape: &Shape,
-    n: usize,
-    net: &Network,
-    f: &Objective,
-    boxes: &[Box2],
-    budget: &Budget,
-) -> ([f64; 2], f64) {
-    let size = |b: &Box2| b.width(0).max(b.width(1));
-    let (mut pts, step) = grid(shape, n);
-    let on_grid = pts.len();
-    pts.extend(
-        (boxes.iter()).flat_map(|b| near_points(shape, b).into_iter().map(move |p| (p, size(b)))),
-    );
-    let pools = [(on_grid, FULL_STARTS), (pts.len(), NEAR_STARTS)];
-    search(shape, (net, f), &pts, &pools, step, budget, Walks::Retiring)
-}
 
 /// Candidates evaluated between two looks at the budget.
 const CHUNK: usize = 1024;
@@ -401,52 +450,66 @@ const CHUNK: usize = 1024;
 /// Candidates per parallel task: whole blocks of the network's batch evaluation.
 const GRAIN: usize = 8 * BLOCK;
 
-/// The objective at each point, in order, in parallel by [`GRAIN`] points.
-fn values(net: &Network, f: &Objective, pts: &[[f64; 2]]) -> Vec<f64> {
+/// V's float jets at the points, in order (V alone, or with ∇V), in chunks of [`CHUNK`],
+/// each in parallel by [`GRAIN`] points, the budget looked at before each chunk: once it
+/// has run out, those of the chunks before.
+fn jets_of(net: &Network, gradient: bool, pts: &[[f64; 2]], budget: &Budget) -> Vec<Jet<f64>> {
     use rayon::prelude::*;
-    if pts.len() <= GRAIN {
-        return Eval::new(net, *f).all(pts).to_vec();
-    }
-    let parts = pts.par_chunks(GRAIN);
-    let parts = parts.map_init(|| Eval::new(net, *f), |ev, part| ev.all(part).to_vec());
-    parts.flat_map_iter(|v| v).collect()
-}
-
-/// The float values of `f` at the candidates (`pts` is never empty); for each pool
-/// `(first, n)`, the best `n` of the first `first` candidates, apart as [`Candidate`] says,
-/// all refined by [`polish`] from the initial step `step`, its walks as `walks` says.
-/// Once the budget has run out, `f` at the first candidate: the search only proposes, and a
-/// proof past its budget stops at once anyway.
-fn search(
-    shape: &Shape,
-    (net, f): (&Network, &Objective),
-    pts: &[Candidate],
-    pools: &[(usize, usize)],
-    step: f64,
-    budget: &Budget,
-    walks: Walks,
-) -> ([f64; 2], f64) {
-    if budget.expired().is_some() {
-        return (pts[0].0, Eval::new(net, *f).at(pts[0].0));
-    }
-    // In chunks, each in parallel by batches, the budget looked at between them.
-    let mut vals: Vec<(usize, f64)> = Vec::new();
-    for (k, chunk) in pts.chunks(CHUNK).enumerate() {
+    let mut jets = Vec::with_capacity(pts.len());
+    for chunk in pts.chunks(CHUNK) {
         if budget.expired().is_some() {
             break;
         }
-        let at: Vec<[f64; 2]> = chunk.iter().map(|c| c.0).collect();
-        let got = values(net, f, &at).into_iter().enumerate();
-        vals.extend(
-            got.map(|(l, v)| (k * CHUNK + l, v))
-                .filter(|(_, v)| !v.is_nan()),
-        );
+        if chunk.len() <= GRAIN {
+            jets.extend_from_slice(Batch::new(net).eval(net, chunk, gradient));
+            continue;
+        }
+        let parts = chunk.par_chunks(GRAIN);
+        let parts = parts.map_init(|| Batch::new(net), |b, p| b.eval(net, p, gradient).to_vec());
+        jets.par_extend(parts.flat_map_iter(|v| v));
     }
+    jets
+}
+
+/// The float values of `f` at the grid's candidates, then at the `extra` ones; for each
+/// pool `(first, n)`, the best `n` of the first `first` candidates, apart as [`Candidate`]
+/// says, all refined by [`polish`] from the grid's step, its walks as `walks` says. Once the
+/// budget has run out, `f` at the first candidate: the search only proposes, and a proof
+/// past its budget stops at once anyway.
+fn search(
+    grid: &Grid,
+    f: &Objective,
+    extra: &[Candidate],
+    pools: &[(usize, usize)],
+    budget: &Budget,
+    walks: Walks,
+) -> ([f64; 2], f64) {
+    let (shape, net) = (&grid.shape, grid.net);
+    let first = || (grid.pts[0].0, Eval::new(net, *f).at(grid.pts[0].0));
+    if budget.expired().is_some() {
+        return first();
+    }
+    let pts: Cow<[Candidate]> = if extra.is_empty() {
+        Cow::Borrowed(&grid.pts)
+    } else {
+        Cow::Owned([&grid.pts[..], extra].concat())
+    };
+    let on_grid = grid.jets(f, budget);
+    let more = if on_grid.len() < grid.pts.len() {
+        Vec::new() // the budget has run out
+    } else {
+        let at: Vec<[f64; 2]> = extra.iter().map(|c| c.0).collect();
+        jets_of(net, f.gradient, &at, budget)
+    };
+    let vals = (pts.iter().zip(on_grid.iter().chain(&more)).enumerate())
+        .map(|(i, (c, j))| (i, (f.f)(c.0, j)))
+        .filter(|(_, v)| !v.is_nan());
+    let vals: Vec<(usize, f64)> = vals.collect();
     if vals.is_empty() {
-        return (pts[0].0, Eval::new(net, *f).at(pts[0].0));
+        return first();
     }
-    let starts = starts_of(pts, vals, pools, SORTED);
-    polish(shape, net, f, &starts, step, budget, walks)
+    let starts = starts_of(&pts, vals, pools, SORTED);
+    polish(shape, net, f, &starts, grid.step, budget, walks)
 }
 
 /// The candidates' values sorted before the starts are chosen: the best this many, or all
@@ -635,7 +698,9 @@ mod tests {
     fn the_search_near_the_leaves_finds_a_maximum_on_the_inner_circle() {
         let budget = Budget::default();
         let f = Objective::of_value(&inner_ridge);
-        let (p, v) = maximize_near(&ANNULUS, 48, &net(), &f, &boxes(16), &budget);
+        let network = net();
+        let grid = Grid::new(&ANNULUS, 48, &network);
+        let (p, v) = grid.maximize_near(&f, &boxes(16), &budget);
         assert!(ANNULUS.contains_point(p), "{p:?}");
         let best = [0.2 * 1f64.cos(), 0.2 * 1f64.sin()];
         assert!((p[0] - best[0]).hypot(p[1] - best[1]) < 1e-5, "{p:?}");
@@ -820,7 +885,9 @@ mod tests {
         };
         maximize(&ANNULUS, 48, &net(), &f, &budget);
         assert_eq!(calls.swap(0, Ordering::Relaxed), 1);
-        maximize_near(&ANNULUS, 48, &net(), &f, &boxes(8), &budget);
+        let network = net();
+        let grid = Grid::new(&ANNULUS, 48, &network);
+        grid.maximize_near(&f, &boxes(8), &budget);
         assert_eq!(calls.load(Ordering::Relaxed), 1);
     }
 
@@ -853,5 +920,48 @@ mod tests {
         );
         let full = run(usize::MAX);
         assert!(full > grid + 1000, "{full}");
+    }
+
+    /// A search over a grid another search has evaluated returns the bits it returns over a
+    /// grid of its own: a gradient objective after another, the search near leaves, and a
+    /// value objective on the gradient's jets (whose gradient it sees zeroed). Jets
+    /// computed past the budget are not kept.
+    #[test]
+    fn searches_over_a_shared_grid_return_what_they_return_over_their_own() {
+        let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("certificates");
+        let model = clfcert_input::model::load_model(&dir.join("paper_car_2x16x16.json"));
+        let net = model.expect("a shipped model").network;
+        let budget = Budget::default();
+        let steep = |p: [f64; 2], j: &Jet<f64>| j.g[0] * p[0] + j.g[1] * p[1] - j.v;
+        let flat = |_: [f64; 2], j: &Jet<f64>| j.g[0].abs() - j.g[1];
+        let low = |_: [f64; 2], j: &Jet<f64>| if j.g == [0.0; 2] { -j.v } else { f64::NAN };
+        let (steep, flat) = (
+            Objective::of_gradient(&steep),
+            Objective::of_gradient(&flat),
+        );
+        let low = Objective::of_value(&low);
+        let shared = Grid::new(&ANNULUS, 48, &net);
+        let own = || Grid::new(&ANNULUS, 48, &net);
+        let expired = Budget {
+            deadline: Some(Instant::now()),
+            ..Budget::default()
+        };
+        assert!(shared.jets(&steep, &expired).is_empty());
+        assert!(shared.gradient.get().is_none(), "kept past the budget");
+        let first = shared.maximize(&steep, &budget);
+        assert!(shared.gradient.get().is_some());
+        assert_eq!(first, own().maximize(&steep, &budget));
+        assert_eq!(
+            shared.maximize(&flat, &budget),
+            own().maximize(&flat, &budget)
+        );
+        let near = |g: &Grid| g.maximize_near(&flat, &boxes(8), &budget);
+        assert_eq!(near(&shared), near(&own()));
+        assert_eq!(
+            shared.maximize(&low, &budget),
+            own().maximize(&low, &budget)
+        );
+        assert!(shared.value.get().is_none(), "the gradient's jets serve V");
+        assert!(own().maximize(&low, &budget).1.is_finite());
     }
 }
