@@ -20,15 +20,59 @@ use std::sync::Mutex;
 /// The bits of an interval pair, the key of its jets.
 type Key = [u64; 4];
 
-/// What one entry may cost: its key and jet three times over (the map keeps an eighth of
-/// its slots free, and while it grows by doubling the old table and the new one coexist).
-const ENTRY_BYTES: usize = 3 * (std::mem::size_of::<Key>() + std::mem::size_of::<Jet<Interval>>());
+/// Jets per chunk of a [`Store`].
+const CHUNK: usize = 1024;
+
+/// What one entry may cost: its key and index three times over (the index keeps an eighth
+/// of its slots free, and while it grows by doubling the old table and the new one
+/// coexist), and its jet once (the chunks never move).
+const ENTRY_BYTES: usize =
+    3 * std::mem::size_of::<(Key, u32)>() + std::mem::size_of::<Jet<Interval>>();
+
+/// The jets of one map: an index from the bits of their intervals to their place, and the
+/// jets in chunks of [`CHUNK`] that are filled in turn and never moved. A map of jets that
+/// grows by doubling writes every jet again into fresh memory at each step; here the index,
+/// a fifth of the size, does, and each page of jets is written once. On this machine's
+/// virtual memory a first touch costs ≈ 2.7 µs, and the maps were half the page faults of a
+/// 2-16-16-1 certify (docs/benchmarks.md).
+#[derive(Default)]
+struct Store {
+    index: HashMap<Key, u32>,
+    chunks: Vec<Vec<Jet<Interval>>>,
+}
+
+impl Store {
+    fn get(&self, key: &Key) -> Option<Jet<Interval>> {
+        let &i = self.index.get(key)?;
+        let i = i as usize;
+        self.chunks.get(i / CHUNK)?.get(i % CHUNK).cloned()
+    }
+
+    /// Keeps `jet` under `key` unless the store holds `cap` jets (or more than `u32` can
+    /// number) or one under `key` already.
+    fn insert(&mut self, key: Key, jet: Jet<Interval>, cap: usize) {
+        let n = self.index.len();
+        let Ok(i) = u32::try_from(n) else { return };
+        if n >= cap || self.index.contains_key(&key) {
+            return;
+        }
+        if self.chunks.last().is_none_or(|c| c.len() == c.capacity()) {
+            self.chunks.push(Vec::with_capacity(CHUNK.min(cap - n)));
+        }
+        let chunk = self
+            .chunks
+            .last_mut()
+            .expect("a chunk with room was pushed");
+        chunk.push(jet);
+        self.index.insert(key, i);
+    }
+}
 
 /// The order-2 jets over boxes and the order-1 jets at points of one run, each map capped
 /// (beyond its cap a jet is computed and not kept).
 pub struct JetCache {
-    boxes: Mutex<HashMap<Key, Jet<Interval>>>,
-    points: Mutex<HashMap<Key, Jet<Interval>>>,
+    boxes: Mutex<Store>,
+    points: Mutex<Store>,
     cap: usize,
 }
 
@@ -36,8 +80,8 @@ impl JetCache {
     /// A cache whose two maps take at most `max_bytes` together.
     pub fn new(max_bytes: usize) -> JetCache {
         JetCache {
-            boxes: Mutex::new(HashMap::new()),
-            points: Mutex::new(HashMap::new()),
+            boxes: Mutex::new(Store::default()),
+            points: Mutex::new(Store::default()),
             cap: max_bytes / 2 / ENTRY_BYTES,
         }
     }
@@ -45,26 +89,24 @@ impl JetCache {
     /// How many jets are kept.
     #[cfg(test)]
     fn len(&self) -> usize {
-        let n = |m: &Mutex<HashMap<Key, Jet<Interval>>>| m.lock().map_or(0, |m| m.len());
+        let n = |m: &Mutex<Store>| m.lock().map_or(0, |m| m.index.len());
         n(&self.boxes) + n(&self.points)
     }
 
     fn get(
         &self,
-        map: &Mutex<HashMap<Key, Jet<Interval>>>,
+        map: &Mutex<Store>,
         x: [Interval; 2],
         compute: impl FnOnce() -> Jet<Interval>,
     ) -> Jet<Interval> {
         let key = [x[0].inf(), x[0].sup(), x[1].inf(), x[1].sup()].map(f64::to_bits);
         // A poisoned lock (a panicking worker) only costs the cache.
-        if let Some(j) = map.lock().ok().and_then(|m| m.get(&key).cloned()) {
+        if let Some(j) = map.lock().ok().and_then(|m| m.get(&key)) {
             return j;
         }
         let j = compute();
         if let Ok(mut m) = map.lock() {
-            if m.len() < self.cap {
-                m.insert(key, j.clone());
-            }
+            m.insert(key, j.clone(), self.cap);
         }
         j
     }
@@ -196,5 +238,42 @@ mod tests {
             );
         }
         assert_eq!(cache.len(), 2);
+    }
+
+    /// A store keeps each jet under its key across chunks, and no more than its cap; a key
+    /// kept once is not kept again.
+    #[test]
+    fn a_store_keeps_up_to_its_cap_across_chunks() {
+        let jet = |i: usize| {
+            let x = crate::interval::iv(i as f64, i as f64 + 0.5);
+            Jet {
+                v: x,
+                g: [x; 2],
+                h: [x; 3],
+            }
+        };
+        let key = |i: usize| [i as u64, 0, 0, 1];
+        let cap = CHUNK + 7;
+        let mut s = Store::default();
+        for i in 0..cap + 100 {
+            s.insert(key(i), jet(i), cap);
+            s.insert(key(i), jet(i + 1), cap);
+        }
+        assert_eq!(s.index.len(), cap);
+        assert_eq!(s.chunks.len(), 2);
+        for i in 0..cap {
+            assert_eq!(
+                format!("{:?}", s.get(&key(i))),
+                format!("{:?}", Some(jet(i)))
+            );
+        }
+        assert!(s.get(&key(cap)).is_none());
+        let mut small = Store::default();
+        small.insert(key(0), jet(0), 3);
+        assert_eq!(
+            small.chunks[0].capacity(),
+            3,
+            "a chunk no bigger than the cap"
+        );
     }
 }
