@@ -17,10 +17,11 @@ mod tables;
 mod train;
 mod view;
 
-use clap::{Parser, Subcommand};
+use clap::{FromArgMatches, Parser, Subcommand};
 use clfcert::error::Error;
 use clfcert_cert::verdict::exit;
 use clfcert_input::error::InputError;
+use std::ffi::OsString;
 
 /// Formal certification and audit of neural control Lyapunov functions for path following.
 ///
@@ -32,6 +33,13 @@ use clfcert_input::error::InputError;
 pub(crate) struct Cli {
     #[command(subcommand)]
     command: Command,
+    #[command(flatten)]
+    global: Global,
+}
+
+/// The options every subcommand takes.
+#[derive(clap::Args)]
+struct Global {
     /// Worker threads for proofs, audits and simulations [default: one per core]. (The
     /// monitor answers on one thread by design.)
     #[arg(long, global = true, value_name = "N")]
@@ -96,7 +104,7 @@ impl Command {
 
 /// Runs the command line; returns the exit code.
 pub fn main() -> i32 {
-    let cli = match Cli::try_parse() {
+    let cli = match parse(std::env::args_os().collect()) {
         Ok(c) => c,
         Err(e) => {
             let code = match e.kind() {
@@ -117,7 +125,7 @@ pub fn main() -> i32 {
         }
     };
     let view = cli.command.view();
-    if let Some(n) = cli.threads {
+    if let Some(n) = cli.global.threads {
         let pool = rayon::ThreadPoolBuilder::new()
             .num_threads(n)
             .build_global();
@@ -135,6 +143,49 @@ pub fn main() -> i32 {
         return code;
     }
     code.unwrap_or(exit::INTERNAL)
+}
+
+/// Parses the command line. clap builds every subcommand's arguments before it parses, ≈ 0.4
+/// ms (a twentieth of a small certify, docs/benchmarks.md); so a command line that names a
+/// subcommand first is parsed by a parser with only that subcommand built ([`alone`]), from
+/// the same derived definitions. What that parser does not accept as it stands (help,
+/// `--version`, any error) goes to the full parser, whose messages know every subcommand.
+/// Where both accept a command line they give the same matches (`tests`).
+fn parse(args: Vec<OsString>) -> Result<Cli, clap::Error> {
+    let name = args.get(1).and_then(|n| n.to_str());
+    if let Some(m) = name
+        .and_then(alone)
+        .and_then(|c| c.try_get_matches_from(&args).ok())
+    {
+        if let Ok(cli) = Cli::from_arg_matches(&m) {
+            return Ok(cli);
+        }
+    }
+    Cli::try_parse_from(args)
+}
+
+/// The command line's parser with only the subcommand `name` built, and the options every
+/// subcommand takes (none for a name that is not a subcommand's).
+fn alone(name: &str) -> Option<clap::Command> {
+    use clap::Args;
+    let sub = clap::Command::new(name.to_string());
+    let sub = match name {
+        "certify" => certify::Args::augment_args(sub),
+        "audit" => audit::Args::augment_args(sub),
+        "analyze" => analyze::Args::augment_args(sub),
+        "mission" => mission::Args::augment_args(sub),
+        "simulate" => simulate::Args::augment_args(sub),
+        "monitor" => monitor::Args::augment_args(sub),
+        "monitor-image" => monitor::ImageArgs::augment_args(sub),
+        "train" => train::Args::augment_args(sub),
+        "gate" => gate::Args::augment_args(sub),
+        "report" => report::Args::augment_args(sub),
+        "merge" => merge::Args::augment_args(sub),
+        "completions" => shell::CompletionArgs::augment_args(sub),
+        "man" => shell::ManArgs::augment_args(sub),
+        _ => return None,
+    };
+    Some(Global::augment_args(clap::Command::new("clfcert")).subcommand(sub))
 }
 
 /// Runs a parsed command: its exit code, or the error's kind, message and exit code.
@@ -173,5 +224,85 @@ fn run(command: Command) -> Result<i32, (&'static str, String, i32)> {
             "internal error (a bug: please report it with the command line)".into(),
             exit::INTERNAL,
         )),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use clap::CommandFactory;
+
+    fn argv(line: &str) -> Vec<OsString> {
+        line.split_whitespace().map(OsString::from).collect()
+    }
+
+    /// Every subcommand has a parser of its own, with the arguments of the full parser's.
+    #[test]
+    fn every_subcommand_is_built_alone_as_in_the_full_parser() {
+        let mut full = Cli::command();
+        full.build();
+        for sub in full.get_subcommands().filter(|s| s.get_name() != "help") {
+            let name = sub.get_name();
+            let mut one = alone(name).unwrap_or_else(|| panic!("no parser of {name} alone"));
+            one.build();
+            let one = one.find_subcommand(sub.get_name()).expect("built");
+            let ids = |c: &clap::Command| {
+                let mut v: Vec<String> = (c.get_arguments())
+                    .filter(|a| !matches!(a.get_id().as_str(), "help" | "version"))
+                    .map(|a| format!("{} {:?} {:?}", a.get_id(), a.get_long(), a.get_short()))
+                    .collect();
+                v.sort();
+                v
+            };
+            assert_eq!(ids(one), ids(sub), "{}", sub.get_name());
+        }
+        assert!(alone("help").is_none() && alone("--threads").is_none());
+    }
+
+    /// Where the parser of one subcommand accepts a command line, the full parser accepts
+    /// it with the same matches; help, version and errors are left to the full parser.
+    #[test]
+    fn a_subcommand_alone_parses_as_the_full_parser() {
+        let lines = [
+            "clfcert certify m.json --vehicle v.toml",
+            "clfcert certify m.json --vehicle v.toml -q --json --threads 1 --max-boxes 5",
+            "clfcert certify m.json --vehicle v.toml --conditions decrease,roa --shard 1/4",
+            "clfcert certify m.json --vehicle v.toml --claim invariance --speed 0.5,1",
+            "clfcert audit c.json --model m.json --vehicle v.toml --with-z3 --json",
+            "clfcert audit c.json --model m.json --vehicle v.toml --threads 2 --timeout 3",
+            "clfcert analyze m.json --vehicle v.toml --json",
+            "clfcert gate certificates/",
+            "clfcert merge a.json b.json -o c.json",
+            "clfcert completions bash",
+            "clfcert man",
+            "clfcert monitor-image c.json --model m.json --vehicle v.toml -o i.json",
+        ];
+        let mut accepted = 0;
+        for line in lines {
+            let args = argv(line);
+            let one = alone(args[1].to_str().unwrap()).unwrap();
+            let Ok(m) = one.try_get_matches_from(&args) else {
+                continue;
+            };
+            accepted += 1;
+            let full = Cli::command().try_get_matches_from(&args);
+            assert_eq!(full.as_ref().ok(), Some(&m), "{line}");
+            assert!(parse(args).is_ok(), "{line}");
+        }
+        assert!(accepted >= 8, "{accepted} accepted");
+        for line in [
+            "clfcert certify --help",
+            "clfcert certify --version",
+            "clfcert certify m.json",
+            "clfcert certify m.json --vehicle v.toml --bogus",
+            "clfcert audit",
+        ] {
+            let args = argv(line);
+            let one = alone(args[1].to_str().unwrap()).unwrap();
+            assert!(one.try_get_matches_from(&args).is_err(), "{line}");
+            let full = Cli::command().try_get_matches_from(&args).map(|_| ());
+            let kind = |r: Result<Cli, clap::Error>| r.map(|_| ()).map_err(|e| e.kind());
+            assert_eq!(kind(parse(args)), full.map_err(|e| e.kind()), "{line}");
+        }
     }
 }
