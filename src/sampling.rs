@@ -336,6 +336,23 @@ fn onto_circles(shape: &Shape, p: [f64; 2]) -> impl Iterator<Item = [f64; 2]> {
 /// are kept more than twice the larger of their two sizes apart.
 type Candidate = ([f64; 2], f64);
 
+/// The candidates of one search, numbered in order: the grid's points, each standing for a
+/// cell of size `cell`, then the `extra` ones.
+struct Pool<'a> {
+    grid: &'a [[f64; 2]],
+    cell: f64,
+    extra: &'a [Candidate],
+}
+
+impl Pool<'_> {
+    fn get(&self, i: usize) -> Candidate {
+        match self.grid.get(i) {
+            Some(&p) => (p, self.cell),
+            None => self.extra[i - self.grid.len()],
+        }
+    }
+}
+
 /// The candidates of an n×n grid over a shape and of its boundary circles ([`candidates`],
 /// each standing for two grid steps), with V's float jets there, computed on first use and
 /// kept: the searches over one grid evaluate the network at its points once. In a certify
@@ -346,7 +363,8 @@ type Candidate = ([f64; 2], f64);
 pub struct Grid<'a> {
     shape: Shape,
     net: &'a Network,
-    pts: Vec<Candidate>,
+    /// The candidates, each standing for two grid steps.
+    pts: Vec<[f64; 2]>,
     step: f64,
     /// Every candidate's jet, V alone and V with ∇V, once computed in full.
     value: OnceLock<Vec<Jet<f64>>>,
@@ -356,11 +374,10 @@ pub struct Grid<'a> {
 impl<'a> Grid<'a> {
     pub fn new(shape: &Shape, n: usize, net: &'a Network) -> Grid<'a> {
         let step = shape.root().width(0) / n as f64;
-        let pts = candidates(shape, n).into_iter().map(|p| (p, 2.0 * step));
         Grid {
             shape: *shape,
             net,
-            pts: pts.collect(),
+            pts: candidates(shape, n),
             step,
             value: OnceLock::new(),
             gradient: OnceLock::new(),
@@ -395,35 +412,30 @@ impl<'a> Grid<'a> {
         search(self, f, &extra, &pools, budget, Walks::Retiring)
     }
 
-    /// The jets of the candidates for `f` (V alone, or with ∇V: a value objective also takes
-    /// the gradient's jets if they are kept, with their gradient entries zeroed as
-    /// [`Objective::of_value`] says; V has the same bits either way). Computed if not kept,
-    /// and kept if the budget let them all be: computed outside any lock, for a rayon worker
-    /// must never wait on another here (a worker waiting in a join may run the task of
-    /// another search over this grid). Two searches that start at once may both compute
-    /// them; the first is kept.
-    fn jets(&self, f: &Objective, budget: &Budget) -> Cow<'_, [Jet<f64>]> {
+    /// The jets of the candidates for `f`, V alone or with ∇V; a value objective also takes
+    /// the gradient's jets if they are kept (V has the same bits either way), and then the
+    /// second result says so: [`Objective::of_value`] sees their gradient entries zeroed.
+    /// Computed if not kept, and kept if the budget let them all be: computed outside any
+    /// lock, for a rayon worker must never wait on another here (a worker waiting in a join
+    /// may run the task of another search over this grid). Two searches that start at once
+    /// may both compute them; the first is kept.
+    fn jets(&self, f: &Objective, budget: &Budget) -> (Cow<'_, [Jet<f64>]>, bool) {
         let lock = if f.gradient {
             &self.gradient
         } else {
             &self.value
         };
         if let Some(j) = lock.get() {
-            return Cow::Borrowed(j);
+            return (Cow::Borrowed(j), false);
         }
         if let (false, Some(j)) = (f.gradient, self.gradient.get()) {
-            let zero = |j: &Jet<f64>| Jet {
-                g: [0.0; 2],
-                ..j.clone()
-            };
-            return Cow::Owned(j.iter().map(zero).collect());
+            return (Cow::Borrowed(j), true);
         }
-        let at: Vec<[f64; 2]> = self.pts.iter().map(|c| c.0).collect();
-        let j = jets_of(self.net, f.gradient, &at, budget);
-        if j.len() < at.len() {
-            return Cow::Owned(j);
+        let j = jets_of(self.net, f.gradient, &self.pts, budget);
+        if j.len() < self.pts.len() {
+            return (Cow::Owned(j), false);
         }
-        Cow::Borrowed(lock.get_or_init(|| j))
+        (Cow::Borrowed(lock.get_or_init(|| j)), false)
     }
 }
 
@@ -451,22 +463,27 @@ const CHUNK: usize = 1024;
 const GRAIN: usize = 8 * BLOCK;
 
 /// V's float jets at the points, in order (V alone, or with ∇V), in chunks of [`CHUNK`],
-/// each in parallel by [`GRAIN`] points, the budget looked at before each chunk: once it
-/// has run out, those of the chunks before.
+/// each in parallel by [`GRAIN`] points written in place, the budget looked at before each
+/// chunk: once it has run out, those of the chunks before.
 fn jets_of(net: &Network, gradient: bool, pts: &[[f64; 2]], budget: &Budget) -> Vec<Jet<f64>> {
     use rayon::prelude::*;
-    let mut jets = Vec::with_capacity(pts.len());
-    for chunk in pts.chunks(CHUNK) {
+    let zero = Jet {
+        v: 0.0,
+        g: [0.0; 2],
+        h: [0.0; 3],
+    };
+    let mut jets = vec![zero; pts.len()];
+    for (k, chunk) in pts.chunks(CHUNK).enumerate() {
         if budget.expired().is_some() {
+            jets.truncate(k * CHUNK);
             break;
         }
-        if chunk.len() <= GRAIN {
-            jets.extend_from_slice(Batch::new(net).eval(net, chunk, gradient));
-            continue;
-        }
-        let parts = chunk.par_chunks(GRAIN);
-        let parts = parts.map_init(|| Batch::new(net), |b, p| b.eval(net, p, gradient).to_vec());
-        jets.par_extend(parts.flat_map_iter(|v| v));
+        let out = &mut jets[k * CHUNK..k * CHUNK + chunk.len()];
+        let parts = out.par_chunks_mut(GRAIN).zip(chunk.par_chunks(GRAIN));
+        parts.for_each_init(
+            || Batch::new(net),
+            |b, (out, p)| out.clone_from_slice(b.eval(net, p, gradient)),
+        );
     }
     jets
 }
@@ -485,30 +502,43 @@ fn search(
     walks: Walks,
 ) -> ([f64; 2], f64) {
     let (shape, net) = (&grid.shape, grid.net);
-    let first = || (grid.pts[0].0, Eval::new(net, *f).at(grid.pts[0].0));
+    let first = || (grid.pts[0], Eval::new(net, *f).at(grid.pts[0]));
     if budget.expired().is_some() {
         return first();
     }
-    let pts: Cow<[Candidate]> = if extra.is_empty() {
-        Cow::Borrowed(&grid.pts)
-    } else {
-        Cow::Owned([&grid.pts[..], extra].concat())
-    };
-    let on_grid = grid.jets(f, budget);
+    let (on_grid, zeroed) = grid.jets(f, budget);
     let more = if on_grid.len() < grid.pts.len() {
         Vec::new() // the budget has run out
     } else {
         let at: Vec<[f64; 2]> = extra.iter().map(|c| c.0).collect();
         jets_of(net, f.gradient, &at, budget)
     };
-    let vals = (pts.iter().zip(on_grid.iter().chain(&more)).enumerate())
-        .map(|(i, (c, j))| (i, (f.f)(c.0, j)))
-        .filter(|(_, v)| !v.is_nan());
-    let vals: Vec<(usize, f64)> = vals.collect();
+    let pts = (grid.pts.iter()).chain(extra.iter().map(|c| &c.0));
+    let zero = |j: &Jet<f64>| Jet {
+        g: [0.0; 2],
+        ..j.clone()
+    };
+    let value = |(i, (&p, j)): (usize, (&[f64; 2], &Jet<f64>))| {
+        (
+            i,
+            if zeroed {
+                (f.f)(p, &zero(j))
+            } else {
+                (f.f)(p, j)
+            },
+        )
+    };
+    let vals = (pts.zip(on_grid.iter().chain(&more)).enumerate()).map(value);
+    let vals: Vec<(usize, f64)> = vals.filter(|(_, v)| !v.is_nan()).collect();
     if vals.is_empty() {
         return first();
     }
-    let starts = starts_of(&pts, vals, pools, SORTED);
+    let pool = Pool {
+        grid: &grid.pts,
+        cell: 2.0 * grid.step,
+        extra,
+    };
+    let starts = starts_of(&pool, vals, pools, SORTED);
     polish(shape, net, f, &starts, grid.step, budget, walks)
 }
 
@@ -522,7 +552,7 @@ const SORTED: usize = 1024;
 /// out of those before it has its `n`: the starts are those of a sort of all, at the
 /// cost of a selection where a sort of thousands was 1.5 % of a certify.
 fn starts_of(
-    pts: &[Candidate],
+    pts: &Pool,
     mut vals: Vec<(usize, f64)>,
     pools: &[(usize, usize)],
     sorted: usize,
@@ -549,20 +579,16 @@ fn starts_of(
 }
 
 /// The best `n` candidates of `vals` (best first), apart as [`Candidate`] says.
-fn choose<'a>(
-    pts: &[Candidate],
-    vals: impl Iterator<Item = &'a (usize, f64)>,
-    n: usize,
-) -> Vec<[f64; 2]> {
+fn choose<'a>(pts: &Pool, vals: impl Iterator<Item = &'a (usize, f64)>, n: usize) -> Vec<[f64; 2]> {
     let mut chosen: Vec<Candidate> = Vec::new();
     for &(i, _) in vals {
         if chosen.len() == n {
             break;
         }
-        let (p, w) = pts[i];
+        let (p, w) = pts.get(i);
         let apart = |&(q, v): &Candidate| float::hypot(p[0] - q[0], p[1] - q[1]) > 2.0 * w.max(v);
         if chosen.iter().all(apart) {
-            chosen.push(pts[i]);
+            chosen.push((p, w));
         }
     }
     chosen.into_iter().map(|c| c.0).collect()
@@ -816,9 +842,16 @@ mod tests {
                 .wrapping_add(1442695040888963407);
             (s >> 11) as f64 / (1u64 << 53) as f64
         };
-        let pts: Vec<Candidate> = (0..2000).map(|_| ([r() - 0.5, r() - 0.5], 0.01)).collect();
+        // A grid part and an extra part of the candidates, as a search has them.
+        let grid: Vec<[f64; 2]> = (0..1200).map(|_| [r() - 0.5, r() - 0.5]).collect();
+        let extra: Vec<Candidate> = (0..800).map(|_| ([r() - 0.5, r() - 0.5], 0.02)).collect();
+        let pts = Pool {
+            grid: &grid,
+            cell: 0.01,
+            extra: &extra,
+        };
         // Coarse values, so that many tie and the candidate order decides.
-        let vals: Vec<(usize, f64)> = (0..pts.len()).map(|i| (i, (8.0 * r()).floor())).collect();
+        let vals: Vec<(usize, f64)> = (0..2000).map(|i| (i, (8.0 * r()).floor())).collect();
         let pools = [(1500, 16), (2000, 4)];
         let all = starts_of(&pts, vals.clone(), &pools, usize::MAX);
         assert!(all.len() >= 16, "{}", all.len());
@@ -946,7 +979,7 @@ mod tests {
             deadline: Some(Instant::now()),
             ..Budget::default()
         };
-        assert!(shared.jets(&steep, &expired).is_empty());
+        assert!(shared.jets(&steep, &expired).0.is_empty());
         assert!(shared.gradient.get().is_none(), "kept past the budget");
         let first = shared.maximize(&steep, &budget);
         assert!(shared.gradient.get().is_some());
