@@ -5,14 +5,15 @@
 //! the closed leaves. A float search proposes the point closest to failure, which interval
 //! arithmetic then evaluates:
 //! - when the intervals have closed every box, the search starts near the closed leaves
-//!   ([`sampling::maximize_near`]), and its point is the attained side of the margin;
-//! - otherwise the full search ([`sampling::maximize`]) runs, and a counterexample at its
-//!   point ends the condition as refuted, in place of what the intervals found; if there is
-//!   none, z3 takes the boxes left open. Without a deadline this gives the result of the
-//!   order before the intervals went first (a refuted condition's verdict and counterexample
-//!   are the same), so `train`, whose next round learns from them, trains the same networks.
-//!   With a deadline, intervals that use it up leave the search no time: the condition is
-//!   inconclusive where the old order might have refuted it first.
+//!   ([`sampling::Grid::maximize_near`]), and its point is the attained side of the margin;
+//! - otherwise the full search over the region's grid ([`sampling::Grid::maximize`]) runs,
+//!   and a counterexample at its point ends the condition as refuted, in place of what the
+//!   intervals found; if there is none, z3 takes the boxes left open. Without a deadline
+//!   this gives the result of the order before the intervals went first (a refuted
+//!   condition's verdict and counterexample are the same), so `train`, whose next round
+//!   learns from them, trains the same networks. With a deadline, intervals that use it up
+//!   leave the search no time: the condition is inconclusive where the old order might have
+//!   refuted it first.
 //!
 //! `roa` searches first: its float estimates choose the level the covers prove. So do a
 //! part of a sharded proof (over the whole set, so that every part refutes a condition that

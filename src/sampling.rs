@@ -359,7 +359,9 @@ impl Pool<'_> {
 /// run the witness searches of decrease, positivity and controller_decrease (and their full
 /// searches, where a condition is not closed) share the region's grid. A kept jet is the
 /// one a search would compute itself (each point's own bits, [`Batch`]), so a search over a
-/// shared grid returns what it would over its own.
+/// shared grid returns what it would over its own (unless its budget runs out: where it
+/// stops may then differ). The kept jets, 48 bytes a candidate (≈ 0.15 MB at n = 48), are
+/// outside the memory budget, as each search's own were.
 pub struct Grid<'a> {
     shape: Shape,
     net: &'a Network,
@@ -372,7 +374,10 @@ pub struct Grid<'a> {
 }
 
 impl<'a> Grid<'a> {
+    /// The candidates of an n×n grid (at least 1×1) and of the shape's circles, none
+    /// evaluated yet.
     pub fn new(shape: &Shape, n: usize, net: &'a Network) -> Grid<'a> {
+        let n = n.max(1);
         let step = shape.root().width(0) / n as f64;
         Grid {
             shape: *shape,
@@ -456,7 +461,7 @@ const FULL_STARTS: usize = 16;
 /// Starts of [`Grid::maximize_near`] beyond [`Grid::maximize`]'s.
 const NEAR_STARTS: usize = 4;
 
-/// Candidates evaluated between two looks at the budget.
+/// Candidates evaluated (their jets, then `f`) between two looks at the budget.
 const CHUNK: usize = 1024;
 
 /// Candidates per parallel task: whole blocks of the network's batch evaluation.
@@ -488,6 +493,46 @@ fn jets_of(net: &Network, gradient: bool, pts: &[[f64; 2]], budget: &Budget) -> 
     jets
 }
 
+/// `f` at the candidates that have jets (`jets`: the grid's, then the extra ones', each in
+/// order), as `(index, value)` in order, NaNs left out; with `zeroed`, `f` sees the jets'
+/// gradient entries zeroed ([`Grid::jets`]). In chunks of [`CHUNK`], each in parallel by
+/// [`GRAIN`], the budget looked at before each chunk.
+fn values(
+    pool: &Pool,
+    f: &Objective,
+    jets: (&[Jet<f64>], &[Jet<f64>]),
+    zeroed: bool,
+    budget: &Budget,
+) -> Vec<(usize, f64)> {
+    use rayon::prelude::*;
+    let (on_grid, n) = (jets.0.len(), jets.0.len() + jets.1.len());
+    let jet = |i: usize| (jets.0.get(i)).unwrap_or_else(|| &jets.1[i - on_grid]);
+    let zero = |j: &Jet<f64>| Jet {
+        g: [0.0; 2],
+        ..j.clone()
+    };
+    let value = |i: usize| {
+        let (p, j) = (pool.get(i).0, jet(i));
+        let v = if zeroed {
+            (f.f)(p, &zero(j))
+        } else {
+            (f.f)(p, j)
+        };
+        (i, v)
+    };
+    let mut vals = Vec::with_capacity(n);
+    for start in (0..n).step_by(CHUNK) {
+        if budget.expired().is_some() {
+            break;
+        }
+        let part = (start..n.min(start + CHUNK))
+            .into_par_iter()
+            .with_min_len(GRAIN);
+        vals.par_extend(part.map(value).filter(|(_, v)| !v.is_nan()));
+    }
+    vals
+}
+
 /// The float values of `f` at the grid's candidates, then at the `extra` ones; for each
 /// pool `(first, n)`, the best `n` of the first `first` candidates, apart as [`Candidate`]
 /// says, all refined by [`polish`] from the grid's step, its walks as `walks` says. Once the
@@ -513,31 +558,15 @@ fn search(
         let at: Vec<[f64; 2]> = extra.iter().map(|c| c.0).collect();
         jets_of(net, f.gradient, &at, budget)
     };
-    let pts = (grid.pts.iter()).chain(extra.iter().map(|c| &c.0));
-    let zero = |j: &Jet<f64>| Jet {
-        g: [0.0; 2],
-        ..j.clone()
-    };
-    let value = |(i, (&p, j)): (usize, (&[f64; 2], &Jet<f64>))| {
-        (
-            i,
-            if zeroed {
-                (f.f)(p, &zero(j))
-            } else {
-                (f.f)(p, j)
-            },
-        )
-    };
-    let vals = (pts.zip(on_grid.iter().chain(&more)).enumerate()).map(value);
-    let vals: Vec<(usize, f64)> = vals.filter(|(_, v)| !v.is_nan()).collect();
-    if vals.is_empty() {
-        return first();
-    }
     let pool = Pool {
         grid: &grid.pts,
         cell: 2.0 * grid.step,
         extra,
     };
+    let vals = values(&pool, f, (&on_grid, &more), zeroed, budget);
+    if vals.is_empty() {
+        return first();
+    }
     let starts = starts_of(&pool, vals, pools, SORTED);
     polish(shape, net, f, &starts, grid.step, budget, walks)
 }
@@ -594,7 +623,7 @@ fn choose<'a>(pts: &Pool, vals: impl Iterator<Item = &'a (usize, f64)>, n: usize
     chosen.into_iter().map(|c| c.0).collect()
 }
 
-/// The candidates of [`maximize_near`] in one box: its centre (projected into the shape),
+/// The candidates of [`Grid::maximize_near`] in one box: its centre (projected into the shape),
 /// and the centre's radial projection onto each of the shape's circles that passes through
 /// the box (float tests; candidates only).
 fn near_points(shape: &Shape, b: &Box2) -> Vec<[f64; 2]> {

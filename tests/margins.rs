@@ -1,8 +1,9 @@
 //! The attained side of a certified margin. Since the intervals go first, a certified
 //! condition's worst point is searched from the full search's sixteen starts and four more
-//! from the proof's closed leaves (`sampling::maximize_near`). Regression guard (four starts
-//! from the leaves alone missed narrow maxima of the retrained models by up to 45 %): on the
-//! shipped models that point is at least as bad for the condition as the full search's.
+//! from the proof's closed leaves (`sampling::Grid::maximize_near`). Regression guard (four
+//! starts from the leaves alone missed narrow maxima of the retrained models by up to 45 %):
+//! on the shipped models that point is at least as bad for the condition as the full
+//! search's.
 mod common;
 
 use clfcert::bnb::Budget;
