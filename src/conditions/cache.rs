@@ -23,16 +23,18 @@ type Key = [u64; 4];
 /// Jets per chunk of a [`Store`].
 const CHUNK: usize = 1024;
 
-/// What one entry may cost: its key and index three times over (the index keeps an eighth
-/// of its slots free, and while it grows by doubling the old table and the new one
-/// coexist), and its jet once (the chunks never move).
+/// What one entry may cost: its key and place, with the index's control byte, four times
+/// over (the index has up to 16/7 slots an entry, and while it grows by doubling the old
+/// table, half the size, and the new one coexist), and its jet once (the chunks never
+/// move, and none is bigger than the cap leaves room for).
 const ENTRY_BYTES: usize =
-    3 * std::mem::size_of::<(Key, u32)>() + std::mem::size_of::<Jet<Interval>>();
+    4 * (std::mem::size_of::<(Key, u32)>() + 1) + std::mem::size_of::<Jet<Interval>>();
 
 /// The jets of one map: an index from the bits of their intervals to their place, and the
-/// jets in chunks of [`CHUNK`] that are filled in turn and never moved. A map of jets that
-/// grows by doubling writes every jet again into fresh memory at each step; here the index,
-/// a fifth of the size, does, and each page of jets is written once. On this machine's
+/// jets in chunks of [`CHUNK`] that are filled in turn and never moved (jet i is the
+/// (i mod CHUNK)-th of chunk i / CHUNK: every chunk but the last holds exactly CHUNK). A
+/// map of jets that grows by doubling writes every jet again into fresh memory at each
+/// step; here the index, a third of the size, does, and each page of jets is written once. On this machine's
 /// virtual memory a first touch costs ≈ 2.7 µs, and the maps were half the page faults of a
 /// 2-16-16-1 certify (docs/benchmarks.md).
 #[derive(Default)]
@@ -56,7 +58,8 @@ impl Store {
         if n >= cap || self.index.contains_key(&key) {
             return;
         }
-        if self.chunks.last().is_none_or(|c| c.len() == c.capacity()) {
+        // By length, not capacity: an allocation may give a chunk more room than asked.
+        if self.chunks.last().is_none_or(|c| c.len() == CHUNK) {
             self.chunks.push(Vec::with_capacity(CHUNK.min(cap - n)));
         }
         let chunk = self
@@ -268,12 +271,15 @@ mod tests {
             );
         }
         assert!(s.get(&key(cap)).is_none());
+        assert!(s.chunks.iter().all(|c| c.len() <= CHUNK) && s.chunks[0].len() == CHUNK);
         let mut small = Store::default();
-        small.insert(key(0), jet(0), 3);
-        assert_eq!(
-            small.chunks[0].capacity(),
-            3,
-            "a chunk no bigger than the cap"
+        for i in 0..5 {
+            small.insert(key(i), jet(i), 3);
+        }
+        assert_eq!((small.index.len(), small.chunks.len()), (3, 1));
+        assert!(
+            small.chunks[0].capacity() < CHUNK,
+            "a chunk sized to the cap"
         );
     }
 }
