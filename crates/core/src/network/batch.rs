@@ -101,9 +101,10 @@ impl Batch {
             std::mem::swap(&mut self.cur, &mut self.next);
         }
         let [v, g0, g1] = &self.cur;
+        // Without the gradient its buffers hold an earlier evaluation's: zeros instead.
         self.jets.extend((0..pts.len()).map(|p| Jet {
             v: v[p],
-            g: [g0[p], g1[p]],
+            g: if G { [g0[p], g1[p]] } else { [0.0; 2] },
             h: [0.0; 3],
         }));
     }

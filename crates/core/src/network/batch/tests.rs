@@ -71,7 +71,9 @@ fn a_batch_gives_the_bits_of_the_generic_evaluation() {
     for net in &nets {
         let mut batch = Batch::new(net);
         let mut ws = Workspace::new(net, 0.0);
-        for (gradient, order) in [(false, Order::Value), (true, Order::Gradient)] {
+        // The gradient first: V alone afterwards, on the same batch, has zero gradients, not
+        // the buffers' last ones (regression: it had those).
+        for (gradient, order) in [(true, Order::Gradient), (false, Order::Value)] {
             // All at once (three passes, the last part-filled), then in odd-sized batches.
             let all = batch.eval(net, &pts, gradient).to_vec();
             assert_eq!(all.len(), pts.len());
