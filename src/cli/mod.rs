@@ -236,7 +236,26 @@ mod tests {
         line.split_whitespace().map(OsString::from).collect()
     }
 
-    /// Every subcommand has a parser of its own, with the arguments of the full parser's.
+    /// What a parse matched: each argument's id, where its value came from and its raw
+    /// values, then the subcommand's. (`ArgMatches` itself also compares, in a debug build,
+    /// the ids each parser knew of, which differ.)
+    fn matched(m: &clap::ArgMatches) -> Vec<String> {
+        let mut v: Vec<String> = (m.ids())
+            .map(|id| {
+                let raw: Vec<_> = m.get_raw(id.as_str()).into_iter().flatten().collect();
+                format!("{id} {:?} {raw:?}", m.value_source(id.as_str()))
+            })
+            .collect();
+        v.sort();
+        if let Some((name, sub)) = m.subcommand() {
+            v.push(format!("> {name}"));
+            v.extend(matched(sub));
+        }
+        v
+    }
+
+    /// Every subcommand has a parser of its own, with the arguments of the full parser's
+    /// (names, actions, counts, defaults, and whether required, global or delimited).
     #[test]
     fn every_subcommand_is_built_alone_as_in_the_full_parser() {
         let mut full = Cli::command();
@@ -249,7 +268,16 @@ mod tests {
             let ids = |c: &clap::Command| {
                 let mut v: Vec<String> = (c.get_arguments())
                     .filter(|a| !matches!(a.get_id().as_str(), "help" | "version"))
-                    .map(|a| format!("{} {:?} {:?}", a.get_id(), a.get_long(), a.get_short()))
+                    .map(|a| {
+                        let (id, long, short) = (a.get_id(), a.get_long(), a.get_short());
+                        let how = (a.get_action(), a.get_num_args(), a.get_default_values());
+                        let set = (
+                            a.is_required_set(),
+                            a.is_global_set(),
+                            a.get_value_delimiter(),
+                        );
+                        format!("{id} {long:?} {short:?} {how:?} {set:?}")
+                    })
                     .collect();
                 v.sort();
                 v
@@ -277,19 +305,17 @@ mod tests {
             "clfcert man",
             "clfcert monitor-image c.json --model m.json --vehicle v.toml -o i.json",
         ];
-        let mut accepted = 0;
         for line in lines {
             let args = argv(line);
             let one = alone(args[1].to_str().unwrap()).unwrap();
-            let Ok(m) = one.try_get_matches_from(&args) else {
-                continue;
-            };
-            accepted += 1;
-            let full = Cli::command().try_get_matches_from(&args);
-            assert_eq!(full.as_ref().ok(), Some(&m), "{line}");
+            let m = one.try_get_matches_from(&args);
+            let m = m.unwrap_or_else(|e| panic!("{line}: {e}"));
+            let full = Cli::command().try_get_matches_from(&args).expect(line);
+            assert_eq!(matched(&full), matched(&m), "{line}");
+            assert!(matched(&m).len() > 2, "{line}: {:?}", matched(&m));
             assert!(parse(args).is_ok(), "{line}");
         }
-        assert!(accepted >= 8, "{accepted} accepted");
+        // Guards `parse`: these the lone parser refuses, and the full parser's answer stands.
         for line in [
             "clfcert certify --help",
             "clfcert certify --version",
