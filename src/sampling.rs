@@ -1025,5 +1025,20 @@ mod tests {
         );
         assert!(shared.value.get().is_none(), "the gradient's jets serve V");
         assert!(own().maximize(&low, &budget).1.is_finite());
+        // Searches that start at once on a fresh grid (each may compute the jets, one set
+        // is kept) return the same bits.
+        let fresh = Grid::new(&ANNULUS, 48, &net);
+        let (fresh, own, budget) = (&fresh, &own, &budget);
+        let at_once: Vec<_> = std::thread::scope(|s| {
+            let runs = [&steep, &flat, &steep, &flat]
+                .map(|f| s.spawn(move || (fresh.maximize(f, budget), own().maximize(f, budget))));
+            runs.into_iter()
+                .map(|h| h.join().expect("no panic"))
+                .collect()
+        });
+        for (shared, alone) in at_once {
+            assert_eq!(shared, alone);
+        }
+        assert!(fresh.gradient.get().is_some());
     }
 }

@@ -34,9 +34,9 @@ const ENTRY_BYTES: usize =
 /// jets in chunks of [`CHUNK`] that are filled in turn and never moved (jet i is the
 /// (i mod CHUNK)-th of chunk i / CHUNK: every chunk but the last holds exactly CHUNK). A
 /// map of jets that grows by doubling writes every jet again into fresh memory at each
-/// step; here the index, a third of the size, does, and each page of jets is written once. On this machine's
-/// virtual memory a first touch costs ≈ 2.7 µs, and the maps were half the page faults of a
-/// 2-16-16-1 certify (docs/benchmarks.md).
+/// step; here the index, a third of the size, does, and each page of jets is written once.
+/// On this machine's virtual memory a first touch costs ≈ 2.7 µs, and the maps were half
+/// the page faults of a 2-16-16-1 certify (docs/benchmarks.md).
 #[derive(Default)]
 struct Store {
     index: HashMap<Key, u32>,
