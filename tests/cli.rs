@@ -289,6 +289,27 @@ fn bad_input_exits_65_naming_file_and_field_and_writes_nothing() {
     assert_eq!(stderr(&o).lines().count(), 1, "{}", stderr(&o));
 }
 
+/// The audit reads its certificate beside the model and vehicle files (on two threads); the
+/// error it reports is still the first in that order: certificate, model, vehicle.
+#[test]
+fn an_audit_reports_the_first_unreadable_input() {
+    let cert = "certificates/paper_car_2x6.cert.json";
+    let cases = [
+        (
+            ["no/cert.json", "no/model.json", "no/car.toml"],
+            "no/cert.json",
+        ),
+        ([cert, "no/model.json", "no/car.toml"], "no/model.json"),
+        ([cert, M6, "no/car.toml"], "no/car.toml"),
+    ];
+    for ([c, m, v], named) in cases {
+        let o = clfcert(&["audit", c, "--model", m, "--vehicle", v]);
+        assert_eq!(code(&o), 65, "{named}");
+        let e = stderr(&o);
+        assert!(e.contains(named) && e.lines().count() == 1, "{named}: {e}");
+    }
+}
+
 /// Regression (issue 15): an unwritable --certificate, --plot or --report is exit 73 with one
 /// message naming the path, in every command that writes one.
 #[test]

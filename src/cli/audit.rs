@@ -42,9 +42,14 @@ pub struct Args {
 
 pub fn run(a: Args) -> anyhow::Result<i32> {
     let deadline = inputs::deadline(a.timeout)?;
-    let cert = clfcert_input::certificate::load_certificate(&a.certificate)?;
-    let model = inputs::model(&a.model)?;
-    let params = inputs::params(&a.inputs)?;
+    // The certificate's parse, the audit's longest step before the checks, beside the
+    // model's and the vehicle's, on the pool the checks start next; its errors come first.
+    let (cert, files) = rayon::join(
+        || clfcert_input::certificate::load_certificate(&a.certificate),
+        || Ok::<_, anyhow::Error>((inputs::model(&a.model)?, inputs::params(&a.inputs)?)),
+    );
+    let cert = cert?;
+    let (model, params) = files?;
     let controller = inputs::controller(&model, &a.inputs.overrides)?;
     let z3 = a.with_z3.then(|| Z3Replay {
         setup: Setup::new(model.network.clone(), params.clone(), controller),
