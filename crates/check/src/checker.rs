@@ -1,7 +1,8 @@
 //! The checker's statement of each condition on a box, from docs/math.md, and the check of
 //! one cover: every leaf closed, dropped or (for a partial certificate) left to another part.
 
-use crate::eval::{ONE, Points, Taylor, ZERO, pt, span, taylor, taylor_point};
+use crate::eval::{Arith, Points, ZERO, pt, span, taylor, taylor_point};
+use crate::ival::Iv;
 use crate::memo::Memo;
 use crate::problem::{Fault, LeafFault, Place, Problem};
 use crate::sets::{Set, covers_square, meets, rebuild};
@@ -14,12 +15,22 @@ use rayon::prelude::*;
 use std::sync::atomic::{AtomicUsize, Ordering};
 use std::time::Instant;
 
+/// The arithmetic a condition is stated in: inari's intervals at points (exact wherever the
+/// operations are), the checker's fast intervals on the leaves (`ival.rs`: no change of the
+/// rounding mode, which inari makes twice per operation).
+pub(crate) trait Field:
+    Arith + std::ops::Div<Output = Self> + std::ops::Neg<Output = Self>
+{
+}
+
+impl<A: Arith + std::ops::Div<Output = A> + std::ops::Neg<Output = A>> Field for A {}
+
 /// sin θ and cos θ over a θ range (the checker's own enclosures, `trig.rs`): once per
 /// box, for every curvature.
 #[derive(Clone, Copy)]
-pub(crate) struct SinCos {
-    pub sin: Interval,
-    pub cos: Interval,
+pub(crate) struct SinCos<A = Interval> {
+    pub sin: A,
+    pub cos: A,
 }
 
 impl SinCos {
@@ -29,15 +40,23 @@ impl SinCos {
             cos: cos(t),
         }
     }
+
+    /// The same enclosures in the fast intervals.
+    fn fast(self) -> SinCos<Iv> {
+        SinCos {
+            sin: Iv::of(self.sin),
+            cos: Iv::of(self.cos),
+        }
+    }
 }
 
 /// κ cos θ / (1 − dκ) and its partials ∂/∂d, ∂/∂θ, with `t` θ's sine and cosine.
-pub(crate) fn curvature(d: Interval, t: SinCos, kappa: f64) -> [Interval; 3] {
+pub(crate) fn curvature<A: Field>(d: A, t: SinCos<A>, kappa: f64) -> [A; 3] {
     if kappa == 0.0 {
-        return [ZERO; 3];
+        return [A::num(0.0); 3];
     }
-    let k = pt(kappa);
-    let den = ONE - d * k;
+    let k = A::num(kappa);
+    let den = A::num(1.0) - d * k;
     [
         k * t.cos / den,
         k * k * t.cos / den.sqr(),
@@ -67,10 +86,10 @@ pub(crate) fn weights(w: Option<Disturbance>, v_lo: f64) -> Option<[Interval; 2]
 }
 
 /// sup over the box of w_d |V_d| + w_θ |V_θ| (natural form), 0 without a disturbance.
-fn dist_sup(dist: Option<[Interval; 2]>, g: [Interval; 2]) -> Interval {
+fn dist_sup<A: Field>(dist: Option<[Interval; 2]>, g: [A; 2]) -> A {
     match dist {
-        Some(w) => w[0] * g[0].abs() + w[1] * g[1].abs(),
-        None => ZERO,
+        Some(w) => A::of(w[0]) * g[0].abs() + A::of(w[1]) * g[1].abs(),
+        None => A::num(0.0),
     }
 }
 
@@ -87,15 +106,25 @@ pub(crate) enum Goal<'d> {
     Below(f64),
 }
 
-/// V's Taylor data over a box (to second order for the mean-value form) and θ's sine and
-/// cosine there; for the mean-value form, the same at the box's centre (to first order).
+/// V's gradient and Hessian over a box (the Hessian for the mean-value form) and θ's sine
+/// and cosine there; for the mean-value form, the same at the box's centre (the gradient).
 /// None of it depends on the curvature, so it is computed once per leaf, and none of it on
-/// the condition, so once per box of the audit ([`crate::memo`]).
+/// the condition, so once per box of the audit ([`crate::memo`]). In the fast intervals,
+/// as the leaf's statements use them.
 #[derive(Clone)]
 pub(crate) struct Evals {
-    tb: Taylor,
-    sc: SinCos,
-    centre: Option<([Interval; 2], Taylor, SinCos)>,
+    g: [Iv; 2],
+    h: [Iv; 3],
+    sc: SinCos<Iv>,
+    centre: Option<Centre>,
+}
+
+/// A box's centre (a point), V's gradient and θ's sine and cosine there.
+#[derive(Clone, Copy)]
+pub(crate) struct Centre {
+    pub x: [Interval; 2],
+    g: [Iv; 2],
+    sc: SinCos<Iv>,
 }
 
 impl Evals {
@@ -103,11 +132,16 @@ impl Evals {
         let tb = taylor(net, x, if mvf { 2 } else { 1 });
         let centre = mvf.then(|| {
             let cp = [pt(x[0].mid()), pt(x[1].mid())];
-            (cp, taylor(net, cp, 1), SinCos::of(cp[1]))
+            Centre {
+                x: cp,
+                g: taylor(net, cp, 1).g.map(Iv::of),
+                sc: SinCos::of(cp[1]).fast(),
+            }
         });
         Evals {
-            tb,
-            sc: SinCos::of(x[1]),
+            g: tb.g.map(Iv::of),
+            h: tb.h.map(Iv::of),
+            sc: SinCos::of(x[1]).fast(),
             centre,
         }
     }
@@ -194,58 +228,65 @@ impl<'a> Checker<'a> {
     }
 
     /// sup D̃ (robust: + w_d |V_d| + w_θ |V_θ|) over the box x for curvature κ: the natural
-    /// form, and the mean-value form when `mvf`; the smaller is returned.
+    /// form, and the mean-value form when `mvf`; the smaller is returned. In the fast
+    /// intervals: every step encloses its exact result (docs/soundness.md §10).
     fn decrease_sup(&self, x: [Interval; 2], ev: &Evals, kappa: f64, dec: &Dec) -> f64 {
-        let tb = ev.tb;
+        let (g, x) = (ev.g, x.map(Iv::of));
         let [phi, phi_d, phi_t] = curvature(x[0], ev.sc, kappa);
         let (s, co) = (ev.sc.sin, ev.sc.cos);
         // The steering and the yaw-rate disturbance both act through |V_θ|: (T/L − w_θ)|V_θ|.
-        let a = dec.dist.map_or(dec.authority, |w| dec.authority - w[1]);
-        let w_d = dec.dist.map(|w| w[0]);
-        let slip = w_d.map_or(ZERO, |w| w * tb.g[0].abs());
-        let natural = (tb.g[0] * s - tb.g[1] * phi - a * tb.g[1].abs() + slip).sup();
-        let Some((cp, tc, tcs)) = ev.centre else {
+        let authority = Iv::of(dec.authority);
+        let a = dec.dist.map_or(authority, |w| authority - Iv::of(w[1]));
+        let w_d = dec.dist.map(|w| Iv::of(w[0]));
+        let slip = w_d.map_or(Iv::pt(0.0), |w| w * g[0].abs());
+        let natural = (g[0] * s - g[1] * phi - a * g[1].abs() + slip).hi;
+        let Some(c) = ev.centre else {
             return natural;
         };
-        let [phic, _, _] = curvature(cp[0], tcs, kappa);
-        let (sc, dx) = (tcs.sin, [x[0] - cp[0], x[1] - cp[1]]);
-        let [hdd, hdt, htt] = tb.h;
+        let cp = c.x.map(Iv::of);
+        let [phic, _, _] = curvature(cp[0], c.sc, kappa);
+        let (sc, dx) = (c.sc.sin, [x[0] - cp[0], x[1] - cp[1]]);
+        let [hdd, hdt, htt] = ev.h;
         // g = V_d sin θ − V_θ φ (+ w_d |V_d| where V_d keeps its sign) and its gradient.
-        let mut gd = hdd * s - hdt * phi - tb.g[1] * phi_d;
-        let mut gt = hdt * s + tb.g[0] * co - htt * phi - tb.g[1] * phi_t;
-        let mut gc = tc.g[0] * sc - tc.g[1] * phic;
+        let mut gd = hdd * s - hdt * phi - g[1] * phi_d;
+        let mut gt = hdt * s + g[0] * co - htt * phi - g[1] * phi_t;
+        let mut gc = c.g[0] * sc - c.g[1] * phic;
         // The part of w_d |V_d| not in g: its sup over the box.
-        let mut rest = ZERO;
+        let mut rest = Iv::pt(0.0);
         if let Some(w) = w_d {
-            let vd = tb.g[0];
-            if vd.inf() > 0.0 || vd.sup() < 0.0 {
-                let sw = pt(if vd.inf() > 0.0 { 1.0 } else { -1.0 }) * w;
-                gc += sw * tc.g[0];
+            let vd = g[0];
+            if vd.lo > 0.0 || vd.hi < 0.0 {
+                let sw = if vd.lo > 0.0 { w } else { -w };
+                gc += sw * c.g[0];
                 gd += sw * hdd;
                 gt += sw * hdt;
             } else {
                 let change = (hdd * dx[0] + hdt * dx[1]).mag();
-                rest = w * (pt(tc.g[0].mag()) + pt(change));
+                rest = w * (Iv::pt(c.g[0].mag()) + Iv::pt(change));
             }
         }
-        let vt = tb.g[1];
-        let bound = if vt.inf() > 0.0 || vt.sup() < 0.0 {
-            let sa = pt(if vt.inf() > 0.0 { 1.0 } else { -1.0 }) * a;
-            (gc - sa * tc.g[1] + (gd - sa * hdt) * dx[0] + (gt - sa * htt) * dx[1]).sup()
+        let vt = g[1];
+        let bound = if vt.lo > 0.0 || vt.hi < 0.0 {
+            let sa = if vt.lo > 0.0 { a } else { -a };
+            (gc - sa * c.g[1] + (gd - sa * hdt) * dx[0] + (gt - sa * htt) * dx[1]).hi
         } else {
-            let g_sup = (gc + gd * dx[0] + gt * dx[1]).sup();
+            let g_sup = (gc + gd * dx[0] + gt * dx[1]).hi;
             let change = (hdt * dx[0] + htt * dx[1]).mag();
-            let abs_lo = (pt(tc.g[1].mig()) - pt(change)).inf().max(0.0);
-            if a.inf() >= 0.0 {
-                (pt(g_sup) - a * pt(abs_lo)).sup()
+            let abs_lo = (Iv::pt(c.g[1].mig()) - Iv::pt(change)).lo.max(0.0);
+            if a.lo >= 0.0 {
+                (Iv::pt(g_sup) - a * Iv::pt(abs_lo)).hi
             } else {
                 // The disturbance outweighs the steering: −a|V_θ| grows with |V_θ|.
-                let abs_hi = (pt(tc.g[1].mag()) + pt(change)).sup();
-                (pt(g_sup) - a * span(abs_lo, abs_hi)).sup()
+                let abs_hi = (Iv::pt(c.g[1].mag()) + Iv::pt(change)).hi;
+                let abs = Iv {
+                    lo: abs_lo,
+                    hi: abs_hi,
+                };
+                (Iv::pt(g_sup) - a * abs).hi
             }
         };
         let bound = if dec.dist.is_some() {
-            (pt(bound) + rest).sup()
+            (Iv::pt(bound) + rest).hi
         } else {
             bound
         };
@@ -253,20 +294,20 @@ impl<'a> Checker<'a> {
     }
 
     /// k·x over the box, clipped to the steering limits.
-    fn steer(&self, k: &LinearController, x: [Interval; 2]) -> Interval {
-        let u = pt(k.k[0]) * x[0] + pt(k.k[1]) * x[1];
+    fn steer<A: Field>(&self, k: &LinearController, x: [A; 2]) -> Interval {
+        let u = (x[0].scale(k.k[0]) + x[1].scale(k.k[1])).inari();
         let m = self.p.max_steer;
         let u = u.intersection(span(-m, m));
         if u.is_empty() { span(-m, m) } else { u }
     }
 
-    /// tan(k·x) over the box, k·x clipped to the steering limits.
+    /// tan(k·x) over the box, k·x (in the fast intervals) clipped to the steering limits.
     fn tan_law(&self, k: &LinearController, x: [Interval; 2]) -> Interval {
-        tan(self.steer(k, x))
+        tan(self.steer(k, x.map(Iv::of)))
     }
 
     /// sup of (∇V·f)/v over the box for the linear law (natural, then mean-value), with
-    /// `tau` tan(k·x) over the box and at its centre (`taus`).
+    /// `tau` tan(k·x) over the box and at its centre (`taus`). In the fast intervals.
     fn closed_sup(
         &self,
         k: &LinearController,
@@ -275,43 +316,45 @@ impl<'a> Checker<'a> {
         taus: [Interval; 2],
         kappa: f64,
     ) -> f64 {
-        let lie = |tb: &Taylor, sin_t: Interval, tan_u: Interval, phi: Interval| {
-            tb.g[0] * sin_t + tb.g[1] * (tan_u * self.inv_l - phi)
-        };
-        let tb = ev.tb;
-        let (sin_t, tau) = (ev.sc.sin, taus[0]);
+        let m = Iv::of(self.inv_l);
+        let lie =
+            |g: [Iv; 2], sin_t: Iv, tan_u: Iv, phi: Iv| g[0] * sin_t + g[1] * (tan_u * m - phi);
+        let (g, x) = (ev.g, x.map(Iv::of));
+        let (sin_t, tau) = (ev.sc.sin, Iv::of(taus[0]));
         let [phi, phi_d, phi_t] = curvature(x[0], ev.sc, kappa);
         // The disturbance's share, natural over the box (0 without one).
-        let dist = dist_sup(self.dec.dist, tb.g);
-        let natural = (lie(&tb, sin_t, tau, phi) + dist).sup();
-        let Some((cp, tc, tcs)) = ev.centre else {
+        let dist = dist_sup(self.dec.dist, g);
+        let natural = (lie(g, sin_t, tau, phi) + dist).hi;
+        let Some(c) = ev.centre else {
             return natural;
         };
-        let [phic, _, _] = curvature(cp[0], tcs, kappa);
-        let sec2 = ONE + tau.sqr();
-        let m = self.inv_l;
+        let cp = c.x.map(Iv::of);
+        let [phic, _, _] = curvature(cp[0], c.sc, kappa);
+        let sec2 = Iv::pt(1.0) + tau.sqr();
         let rate = tau * m - phi;
-        let [hdd, hdt, htt] = tb.h;
-        let hd = hdd * sin_t + hdt * rate + tb.g[1] * (sec2 * pt(k.k[0]) * m - phi_d);
+        let [hdd, hdt, htt] = ev.h;
+        let hd = hdd * sin_t + hdt * rate + g[1] * (sec2 * Iv::pt(k.k[0]) * m - phi_d);
         let ht = hdt * sin_t
-            + tb.g[0] * ev.sc.cos
+            + g[0] * ev.sc.cos
             + htt * rate
-            + tb.g[1] * (sec2 * pt(k.k[1]) * m - phi_t);
-        let at_centre = lie(&tc, tcs.sin, taus[1], phic);
-        let bound = (at_centre + hd * (x[0] - cp[0]) + ht * (x[1] - cp[1]) + dist).sup();
+            + g[1] * (sec2 * Iv::pt(k.k[1]) * m - phi_t);
+        let at_centre = lie(c.g, c.sc.sin, Iv::of(taus[1]), phic);
+        let bound = (at_centre + hd * (x[0] - cp[0]) + ht * (x[1] - cp[1]) + dist).hi;
         natural.min(bound)
     }
 
-    /// The enclosure of V over the box: natural, tightened by the mean-value form.
+    /// The enclosure of V over the box: natural, tightened by the mean-value form (in the
+    /// fast intervals).
     pub(crate) fn value(&self, x: [Interval; 2], mvf: bool) -> Interval {
         let tb = taylor(self.net, x, if mvf { 1 } else { 0 });
         if !mvf {
             return tb.v;
         }
         let cp = [pt(x[0].mid()), pt(x[1].mid())];
-        let vc = taylor(self.net, cp, 0).v;
-        let m = vc + tb.g[0] * (x[0] - cp[0]) + tb.g[1] * (x[1] - cp[1]);
-        m.intersection(tb.v)
+        let vc = Iv::of(taylor(self.net, cp, 0).v);
+        let ([g0, g1], [x0, x1], [c0, c1]) = (tb.g.map(Iv::of), x.map(Iv::of), cp.map(Iv::of));
+        let m = vc + g0 * (x0 - c0) + g1 * (x1 - c1);
+        m.to_inari().intersection(tb.v)
     }
 
     /// True when V > cap (or V < floor) is proved on the box: it lies outside the statement's
@@ -356,7 +399,7 @@ impl<'a> Checker<'a> {
                 let ev = self.memo.evals(self.net, x, mvf);
                 let taus = match goal {
                     Goal::Closed(k) => {
-                        let centre = ev.centre.map_or(ZERO, |(cp, _, _)| self.tan_law(&k, cp));
+                        let centre = ev.centre.map_or(ZERO, |c| self.tan_law(&k, c.x));
                         [self.tan_law(&k, x), centre]
                     }
                     _ => [ZERO; 2],
@@ -609,14 +652,30 @@ impl<'a> Checker<'a> {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::eval::{ONE, Taylor};
     use clfcert_cert::Disturbance;
     use std::path::Path;
 
-    /// The sups as first written, with θ's sine and cosine and the law's tangent computed
-    /// for every curvature: the reference the per-leaf evaluation is tested against.
+    /// The network over the box (to second order for the mean-value form) and, for it, at
+    /// the box's centre, in inari's intervals: as `Evals` were before the leaves' statements
+    /// moved to the fast intervals.
+    fn evals_ref(net: &Network, x: [Interval; 2], mvf: bool) -> (Taylor, Option<CentreRef>) {
+        let tb = taylor(net, x, if mvf { 2 } else { 1 });
+        let centre = mvf.then(|| {
+            let cp = [pt(x[0].mid()), pt(x[1].mid())];
+            (cp, taylor(net, cp, 1))
+        });
+        (tb, centre)
+    }
+
+    type CentreRef = ([Interval; 2], Taylor);
+
+    /// The sups as first written, in inari's intervals, with θ's sine and cosine and the
+    /// law's tangent computed for every curvature: the reference the per-leaf evaluation is
+    /// tested against.
     impl Checker<'_> {
-        fn decrease_sup_ref(&self, x: [Interval; 2], ev: &Evals, kappa: f64, dec: &Dec) -> f64 {
-            let tb = ev.tb;
+        fn decrease_sup_ref(&self, x: [Interval; 2], mvf: bool, kappa: f64, dec: &Dec) -> f64 {
+            let (tb, centre) = evals_ref(self.net, x, mvf);
             let [phi, phi_d, phi_t] = curvature(x[0], SinCos::of(x[1]), kappa);
             let (s, co) = (sin(x[1]), cos(x[1]));
             // The steering and the yaw-rate disturbance both act through |V_θ|: (T/L − w_θ)|V_θ|.
@@ -624,7 +683,7 @@ mod tests {
             let w_d = dec.dist.map(|w| w[0]);
             let slip = w_d.map_or(ZERO, |w| w * tb.g[0].abs());
             let natural = (tb.g[0] * s - tb.g[1] * phi - a * tb.g[1].abs() + slip).sup();
-            let Some((cp, tc, _)) = ev.centre else {
+            let Some((cp, tc)) = centre else {
                 return natural;
             };
             let [phic, _, _] = curvature(cp[0], SinCos::of(cp[1]), kappa);
@@ -677,19 +736,20 @@ mod tests {
             &self,
             k: &LinearController,
             x: [Interval; 2],
-            ev: &Evals,
+            mvf: bool,
             kappa: f64,
         ) -> f64 {
             let lie = |tb: &Taylor, sin_t: Interval, tan_u: Interval, phi: Interval| {
                 tb.g[0] * sin_t + tb.g[1] * (tan_u * self.inv_l - phi)
             };
-            let tb = ev.tb;
-            let (sin_t, tau) = (sin(x[1]), self.tan_law(k, x));
+            let tan_law = |x: [Interval; 2]| tan(self.steer(k, x));
+            let (tb, centre) = evals_ref(self.net, x, mvf);
+            let (sin_t, tau) = (sin(x[1]), tan_law(x));
             let [phi, phi_d, phi_t] = curvature(x[0], SinCos::of(x[1]), kappa);
             // The disturbance's share, natural over the box (0 without one).
             let dist = dist_sup(self.dec.dist, tb.g);
             let natural = (lie(&tb, sin_t, tau, phi) + dist).sup();
-            let Some((cp, tc, _)) = ev.centre else {
+            let Some((cp, tc)) = centre else {
                 return natural;
             };
             let [phic, _, _] = curvature(cp[0], SinCos::of(cp[1]), kappa);
@@ -702,7 +762,7 @@ mod tests {
                 + tb.g[0] * cos(x[1])
                 + htt * rate
                 + tb.g[1] * (sec2 * pt(k.k[1]) * m - phi_t);
-            let at_centre = lie(&tc, sin(cp[1]), self.tan_law(k, cp), phic);
+            let at_centre = lie(&tc, sin(cp[1]), tan_law(cp), phic);
             let bound = (at_centre + hd * (x[0] - cp[0]) + ht * (x[1] - cp[1]) + dist).sup();
             natural.min(bound)
         }
@@ -716,10 +776,13 @@ mod tests {
     }
 
     /// The leaf's sups (decrease, closed loop; natural and mean-value; with and without a
-    /// disturbance; κ = 0, the vehicle's endpoints and others) are the first version's bit
-    /// for bit on boxes of every width, from a point to the whole annulus.
+    /// disturbance; κ = 0, the vehicle's endpoints and others) are at least the first
+    /// version's in inari's intervals, and hardly more, on boxes of every width, from a
+    /// point to the whole annulus. (Each fast operation contains inari's result, so the
+    /// fast sup is never the smaller while both take the same branches, which depend only
+    /// on the network's enclosures, the same in both.)
     #[test]
-    fn sups_per_leaf_are_the_per_curvature_ones_bit_for_bit() {
+    fn sups_per_leaf_contain_the_inari_per_curvature_ones() {
         let (net, mut p) = fixture("paper_car_2x6.json");
         let k = LinearController { k: [-1.2, -2.5] };
         let mut s = 19_u64;
@@ -742,18 +805,49 @@ mod tests {
                 ];
                 for mvf in [false, true] {
                     let ev = Evals::new(&net, x, mvf);
-                    let centre = ev.centre.map_or(ZERO, |(cp, _, _)| ch.tan_law(&k, cp));
+                    let centre = ev.centre.map_or(ZERO, |c| ch.tan_law(&k, c.x));
                     let taus = [ch.tan_law(&k, x), centre];
                     for kappa in [0.0, 0.25, -0.25, 1.3, -0.7] {
+                        let close = |new: f64, old: f64, what: &str| {
+                            let slack = 1e-12 * (1.0 + old.abs());
+                            assert!(
+                                old <= new && new <= old + slack,
+                                "{what} {x:?} {kappa} {mvf}: {new} against {old}"
+                            );
+                        };
                         let new = ch.decrease_sup(x, &ev, kappa, &ch.dec);
-                        let old = ch.decrease_sup_ref(x, &ev, kappa, &ch.dec);
-                        assert_eq!(new.to_bits(), old.to_bits(), "decrease {x:?} {kappa} {mvf}");
+                        close(new, ch.decrease_sup_ref(x, mvf, kappa, &ch.dec), "decrease");
                         let new = ch.closed_sup(&k, x, &ev, taus, kappa);
-                        let old = ch.closed_sup_ref(&k, x, &ev, kappa);
-                        assert_eq!(new.to_bits(), old.to_bits(), "closed {x:?} {kappa} {mvf}");
+                        close(new, ch.closed_sup_ref(&k, x, mvf, kappa), "closed");
                     }
                 }
             }
+        }
+    }
+
+    /// V's mean-value enclosure over a box contains the one first written in inari's
+    /// intervals, and is hardly wider, from a point to the whole annulus.
+    #[test]
+    fn values_contain_the_inari_ones() {
+        let (net, p) = fixture("paper_car_2x16x16.json");
+        let ch = Checker::new(&net, &p, None, None);
+        let mut s = 29_u64;
+        let mut unit = || (crate::ival::lcg(&mut s) >> 11) as f64 / (1u64 << 53) as f64;
+        for trial in 0..600 {
+            let w = [0.0, 1e-9, 1e-4, 0.05, 0.4, 1.6][trial % 6];
+            let c = [unit() * 1.6 - 0.8, unit() * 1.6 - 0.8];
+            let x = c.map(|c| span(c - w / 2.0, c + w / 2.0));
+            let (tb, centre) = evals_ref(&net, x, true);
+            let (cp, _) = centre.expect("mean-value data");
+            let vc = taylor(&net, cp, 0).v;
+            let old = (vc + tb.g[0] * (x[0] - cp[0]) + tb.g[1] * (x[1] - cp[1])).intersection(tb.v);
+            let new = ch.value(x, true);
+            assert!(old.subset(new), "{x:?}: {new:?} does not contain {old:?}");
+            let slack = 1e-12 * (1.0 + old.mag());
+            assert!(
+                new.wid() <= old.wid() + slack,
+                "{x:?}: {new:?} against {old:?}"
+            );
         }
     }
 
@@ -767,7 +861,7 @@ mod tests {
         let mut s = 23_u64;
         let mut unit = || (crate::ival::lcg(&mut s) >> 11) as f64 / (1u64 << 53) as f64;
         let sups = |ev: &Evals, x: [Interval; 2]| {
-            let centre = ev.centre.map_or(ZERO, |(cp, _, _)| ch.tan_law(&k, cp));
+            let centre = ev.centre.map_or(ZERO, |c| ch.tan_law(&k, c.x));
             let taus = [ch.tan_law(&k, x), centre];
             let d = ch.decrease_sup(x, ev, 0.25, &ch.dec);
             [d, ch.closed_sup(&k, x, ev, taus, -0.25)].map(f64::to_bits)

@@ -69,6 +69,7 @@ pub(crate) trait Arith:
             .collect()
     }
     fn sqr(self) -> Self;
+    fn abs(self) -> Self;
     fn tanh(self) -> Self;
     /// [`activate`] on each neuron of a layer, in place.
     fn activate_layer<const C: usize>(a: Activation, z: &mut [[Self; C]]) {
@@ -96,6 +97,9 @@ impl Arith for Iv {
     }
     fn sqr(self) -> Iv {
         Iv::sqr(self)
+    }
+    fn abs(self) -> Iv {
+        Iv::abs(self)
     }
     fn tanh(self) -> Iv {
         crate::tanh::tanh(self)
@@ -132,6 +136,9 @@ impl Arith for Interval {
     }
     fn sqr(self) -> Interval {
         Interval::sqr(self)
+    }
+    fn abs(self) -> Interval {
+        Interval::abs(self)
     }
     fn tanh(self) -> Interval {
         Interval::tanh(self)

@@ -1,6 +1,7 @@
-//! The checker's fast intervals for network evaluation: each endpoint is computed rounded to
-//! nearest and then moved one binary64 number outward (`next_down` / `next_up`), with no
-//! change of the rounding mode. inari switches MXCSR twice per operation, which costs more
+//! The checker's fast intervals, for the network evaluation and the leaves' statements
+//! (`checker.rs`, `sets.rs`): each endpoint is computed rounded to nearest and then moved
+//! one binary64 number outward (`next_down` / `next_up`), with no change of the rounding
+//! mode. inari switches MXCSR twice per operation, which costs more
 //! than the arithmetic; the audit evaluates thousands of operations per leaf.
 //!
 //! Why it encloses (docs/soundness.md §10, "The checker's fast intervals"): IEEE 754 `+ − ×
@@ -168,6 +169,39 @@ impl Iv {
         } else {
             ENTIRE
         }
+    }
+
+    /// The least |x| over the interval (its mignitude): 0 when it contains 0.
+    #[inline(always)]
+    pub(crate) fn mig(self) -> f64 {
+        if self.lo > 0.0 {
+            self.lo
+        } else if self.hi < 0.0 {
+            -self.hi
+        } else {
+            0.0
+        }
+    }
+
+    /// {|x|}: exact.
+    #[inline(always)]
+    pub(crate) fn abs(self) -> Iv {
+        if self.lo >= 0.0 {
+            self
+        } else if self.hi <= 0.0 {
+            -self
+        } else {
+            Iv {
+                lo: 0.0,
+                hi: self.mag(),
+            }
+        }
+    }
+
+    /// The greatest |x| over the interval (its magnitude).
+    #[inline(always)]
+    pub(crate) fn mag(self) -> f64 {
+        self.lo.abs().max(self.hi.abs())
     }
 
     /// x ∩ y, or x when they are disjoint (never for two enclosures of one number).

@@ -2,6 +2,7 @@
 //! disjointness proved with inari, and the split of a cover rebuilt from its string.
 
 use crate::eval::{pt, span};
+use crate::ival::{Iv, down, up};
 use clfcert_cert::{Box2, Cover, Shape};
 use inari::Interval;
 
@@ -48,36 +49,42 @@ pub(crate) fn boxi(b: &Box2) -> [Interval; 2] {
 }
 
 /// A box containing b ∩ set, or `None` when b misses the set (proved).
+///
+/// In the checker's fast intervals (`ival.rs`, docs/soundness.md §10), not inari's: it runs
+/// on every leaf, and each of inari's operations switches the rounding mode twice, which
+/// cost more than the rest of this function. Each step encloses what it states (the
+/// squares, the differences and, through `up` / `down` of the correctly rounded square
+/// root, the caps), so the box returned contains b ∩ set, and `None` follows from a proved
+/// ‖x‖² > outer² or ‖x‖² < inner² on the box, or from an empty cap.
 pub(crate) fn meets(set: Set, b: &Box2) -> Option<[Interval; 2]> {
     let (inner, outer) = set.radii();
-    let [mut d, mut t] = boxi(b);
+    let (in2, out2) = (Iv::pt(inner).sqr(), Iv::pt(outer).sqr());
+    let [mut d, mut t] = boxi(b).map(Iv::of);
     let n2 = d.sqr() + t.sqr();
-    if n2.inf() > sq(outer).sup() || n2.sup() < sq(inner).inf() {
+    if n2.lo > out2.hi || n2.hi < in2.lo {
         return None;
     }
     // On the set, x² ≤ outer² − y² ≤ outer² − mig(y)².
-    let cap = |x: Interval, y: Interval| -> Option<Interval> {
-        let room = (sq(outer) - pt(y.mig()).sqr()).sup();
+    let cap = |x: Iv, y: Iv| -> Option<Iv> {
+        let room = (out2 - Iv::pt(y.mig()).sqr()).hi;
         if room < 0.0 {
             return None;
         }
-        let m = pt(room).sqrt().sup();
-        let r = x.intersection(span(-m, m));
-        (!r.is_empty()).then_some(r)
+        let m = up(room.sqrt());
+        clip(x, -m, m)
     };
     // On the set, x² ≥ inner² − y² ≥ inner² − mag(y)²; usable when x has one sign.
-    let floor = |x: Interval, y: Interval| -> Option<Interval> {
-        let need = (sq(inner) - pt(y.mag()).sqr()).inf();
-        if need <= 0.0 || (x.inf() < 0.0 && x.sup() > 0.0) {
+    let floor = |x: Iv, y: Iv| -> Option<Iv> {
+        let need = (in2 - Iv::pt(y.mag()).sqr()).lo;
+        if need <= 0.0 || (x.lo < 0.0 && x.hi > 0.0) {
             return Some(x);
         }
-        let m = pt(need).sqrt().inf();
-        let r = if x.inf() >= 0.0 {
-            x.intersection(span(m, f64::INFINITY))
+        let m = down(need.sqrt());
+        if x.lo >= 0.0 {
+            clip(x, m, f64::INFINITY)
         } else {
-            x.intersection(span(f64::NEG_INFINITY, -m))
-        };
-        (!r.is_empty()).then_some(r)
+            clip(x, f64::NEG_INFINITY, -m)
+        }
     };
     for _ in 0..2 {
         d = cap(d, t)?;
@@ -88,7 +95,13 @@ pub(crate) fn meets(set: Set, b: &Box2) -> Option<[Interval; 2]> {
         t = floor(t, d)?;
         d = floor(d, t)?;
     }
-    Some([d, t])
+    Some([d.to_inari(), t.to_inari()])
+}
+
+/// x ∩ [lo, hi], or `None` when it is empty.
+fn clip(x: Iv, lo: f64, hi: f64) -> Option<Iv> {
+    let (lo, hi) = (x.lo.max(lo), x.hi.min(hi));
+    (lo <= hi).then_some(Iv { lo, hi })
 }
 
 /// Proves the point lies in the set (never for a circle).
@@ -190,4 +203,101 @@ pub(crate) fn rebuild(
         ));
     }
     Ok(owners)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::ival::lcg;
+    use clfcert_cert::Range;
+
+    /// The same in inari's intervals, as `meets` was: the reference it must contain.
+    fn meets_inari(set: Set, b: &Box2) -> Option<[Interval; 2]> {
+        let (inner, outer) = set.radii();
+        let [mut d, mut t] = boxi(b);
+        let n2 = d.sqr() + t.sqr();
+        if n2.inf() > sq(outer).sup() || n2.sup() < sq(inner).inf() {
+            return None;
+        }
+        let cap = |x: Interval, y: Interval| -> Option<Interval> {
+            let room = (sq(outer) - pt(y.mig()).sqr()).sup();
+            if room < 0.0 {
+                return None;
+            }
+            let m = pt(room).sqrt().sup();
+            let r = x.intersection(span(-m, m));
+            (!r.is_empty()).then_some(r)
+        };
+        let floor = |x: Interval, y: Interval| -> Option<Interval> {
+            let need = (sq(inner) - pt(y.mag()).sqr()).inf();
+            if need <= 0.0 || (x.inf() < 0.0 && x.sup() > 0.0) {
+                return Some(x);
+            }
+            let m = pt(need).sqrt().inf();
+            let r = if x.inf() >= 0.0 {
+                x.intersection(span(m, f64::INFINITY))
+            } else {
+                x.intersection(span(f64::NEG_INFINITY, -m))
+            };
+            (!r.is_empty()).then_some(r)
+        };
+        for _ in 0..2 {
+            d = cap(d, t)?;
+            t = cap(t, d)?;
+        }
+        if inner > 0.0 {
+            d = floor(d, t)?;
+            t = floor(t, d)?;
+            d = floor(d, t)?;
+        }
+        Some([d, t])
+    }
+
+    /// On boxes of every size around the sets' circles (and far from them), `meets`
+    /// contains the inari reference's box, and misses the set only where the reference
+    /// does; it is hardly wider, and misses the set almost as often.
+    #[test]
+    fn fast_meets_contains_the_inari_one() {
+        let mut s = 3_u64;
+        let mut r = || (lcg(&mut s) >> 11) as f64 / (1u64 << 53) as f64;
+        let sets = [
+            Set::Annulus(0.1, 0.8),
+            Set::Annulus(0.05, 1.0),
+            Set::Disc(0.8),
+            Set::Circle(0.8),
+            Set::Circle(0.3),
+        ];
+        let (mut both_none, mut differ) = (0, 0);
+        for k in 0..60_000 {
+            let set = sets[k % sets.len()];
+            let (_, outer) = set.radii();
+            let w = [1e-300, 1e-15, 1e-9, 1e-4, 0.01, 0.2, 1.0][k % 7];
+            let v: [f64; 6] = std::array::from_fn(|_| r());
+            let c = [(2.4 * v[0] - 1.2) * outer, (2.4 * v[1] - 1.2) * outer];
+            let range = |c: f64, a: f64, b: f64| Range {
+                lo: c - w * a,
+                hi: c + w * b,
+            };
+            let b = Box2 {
+                d: range(c[0], v[2], v[3]),
+                t: range(c[1], v[4], v[5]),
+            };
+            match (meets(set, &b), meets_inari(set, &b)) {
+                (None, None) => both_none += 1,
+                (None, Some(m)) => panic!("{set:?} {b:?}: the fast one misses, inari gives {m:?}"),
+                (Some(_), None) => differ += 1,
+                (Some(f), Some(m)) => {
+                    for (f, m) in f.iter().zip(&m) {
+                        assert!(m.subset(*f), "{set:?} {b:?}: {m:?} ⊄ {f:?}");
+                        // A few ulps of room under a cap's square root: at most their
+                        // square root (≈ 3e-8) where a cap is near 0, ulps elsewhere.
+                        let slack = 1e-7;
+                        assert!(f.wid() <= m.wid() + slack, "{set:?} {b:?}: {f:?} vs {m:?}");
+                    }
+                }
+            }
+        }
+        assert!(both_none > 10_000, "{both_none} boxes missed");
+        assert!(differ < 60, "{differ} boxes only inari proves disjoint");
+    }
 }
