@@ -42,19 +42,21 @@ pub struct ControllerJudge<'a> {
 }
 
 impl ControllerJudge<'_> {
-    /// u = k·x over the box, clipped to [−u_max, u_max] (sound given the bound condition).
-    fn tan_u(&self, x: &[Interval; 2]) -> (Interval, Interval) {
+    /// u = k·x over the box, clipped to [−u_max, u_max] (sound given the bound condition),
+    /// its tangent, and whether the clip cut k·x's range: the law may saturate in the box.
+    fn tan_u(&self, x: &[Interval; 2]) -> (Interval, Interval, bool) {
         let u = iv(self.k.k[0], self.k.k[0]) * x[0] + iv(self.k.k[1], self.k.k[1]) * x[1];
         let m = self.setup.params.max_steer;
+        let saturates = !(u.inf() >= -m && u.sup() <= m);
         let u = u.intersection(iv(-m, m));
         let u = if u.is_empty() { iv(-m, m) } else { u };
         let (lo, hi) = tan_interval(u.inf(), u.sup());
-        (u, iv(lo, hi))
+        (u, iv(lo, hi), saturates)
     }
 
     fn lie(&self, x: [Interval; 2], g: &[Interval; 2], kappa: f64) -> Interval {
         let (sin_t, cos_t) = sin_cos(x[1]);
-        let (_, t) = self.tan_u(&x);
+        let (_, t, _) = self.tan_u(&x);
         lie_tilde(
             &mut Inari,
             g,
@@ -78,7 +80,7 @@ impl ControllerJudge<'_> {
             sin_t,
             cos_t,
         };
-        let (_, t) = self.tan_u(&x);
+        let (_, t, _) = self.tan_u(&x);
         let mut out = Vec::new();
         for &k in &self.setup.kappas {
             for l in self.setup.params.wheelbase.endpoints() {
@@ -164,13 +166,17 @@ impl Judge for ControllerJudge<'_> {
                 bound: pad(worst, true, 0.0),
             };
         }
-        // Mean-value form (docs/soundness.md): ∂h/∂x from the Hessian of V and sec² u.
+        // Mean-value form (docs/soundness.md §6): ∂h/∂x from the Hessian of V and
+        // sec²(sat(u))·sat′(u) with sat′ ∈ [0, 1]: the box reaches past A, where the law is
+        // not proved unsaturated, so where the clip cut u's range sat′ may be 0 (or, at the
+        // limit, anything in [0, 1]), and sec² is widened to [0, sec²].
         let cp = e.center();
         let c = [iv(cp[0], cp[0]), iv(cp[1], cp[1])];
         let jc = cache::gradient(self.jets, &s.net, c, ws);
         let (st, ct) = sin_cos(x[1]);
-        let (_, tau) = self.tan_u(&x);
+        let (_, tau, saturates) = self.tan_u(&x);
         let sec2 = iv(1.0, 1.0) + tau.sqr();
+        let sec2 = if saturates { iv(0.0, sec2.sup()) } else { sec2 };
         let m = s.inv_l;
         let [vd, vt] = j2.g;
         let [hdd, hdt, htt] = j2.h;
@@ -216,5 +222,75 @@ impl Judge for ControllerJudge<'_> {
             e.widest()
         };
         Judgement::Split { dim }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use clfcert_cert::Range;
+    use std::path::Path;
+
+    /// The prover's side of the checker's
+    /// `regression_the_closed_loop_mean_value_form_holds_where_the_law_saturates` (a review,
+    /// 2026-12-25: the mean-value form took the law's derivative as sec²(k·x)·k over the
+    /// whole box, though it is 0 where the law saturates, and a box reaches past A). No
+    /// point of A in a leaf closed by either form has a value (a lower bound of it) above
+    /// the leaf's bound, on grids of boxes, with the paper's steering limit and with 0.5
+    /// rad. This test did not fail on the old form, because the natural form, which the
+    /// judge also takes, kept these leaves' bounds true; the checker's test, of the
+    /// mean-value form alone, did.
+    #[test]
+    fn leaf_bounds_hold_where_the_law_saturates() {
+        let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("certificates");
+        let m = clfcert_input::model::load_model(&dir.join("paper_car_2x6.json")).unwrap();
+        let mut p = clfcert_input::vehicle::load_vehicle(&dir.join("paper_car.toml")).unwrap();
+        let (mut mean_value, mut points) = (0, 0);
+        for max_steer in [p.max_steer, 0.5] {
+            p.max_steer = max_steer;
+            let s = Setup::new(m.network.clone(), p.clone(), m.controller);
+            let judge = ControllerJudge {
+                setup: &s,
+                k: m.controller.expect("a learned law"),
+                shape: s.region,
+                jets: None,
+            };
+            let mut ws = Ws::new(&s.net);
+            for w in [0.025, 0.05, 0.1] {
+                let n = (1.6 / w) as usize;
+                let range = |i: usize| Range {
+                    lo: -0.8 + w * i as f64,
+                    hi: -0.8 + w * (i + 1) as f64,
+                };
+                for j in 0..n * n {
+                    let b = Box2 {
+                        d: range(j / n),
+                        t: range(j % n),
+                    };
+                    let Judgement::Closed { by, bound } = judge.judge(&b, &mut ws) else {
+                        continue;
+                    };
+                    mean_value += usize::from(by == Method::MeanValue);
+                    let k = 8;
+                    for (u, v) in (0..(k + 1) * (k + 1)).map(|i| (i / (k + 1), i % (k + 1))) {
+                        let along = |r: Range, i: usize| r.lo + (r.hi - r.lo) * i as f64 / k as f64;
+                        let q = [along(b.d, u), along(b.t, v)];
+                        if s.region.contains_point(q) {
+                            let value = judge.at_point(q, &mut ws);
+                            assert!(
+                                value <= bound,
+                                "{b:?} ({by:?}) at {q:?}: {value} above {bound}"
+                            );
+                            points += 1;
+                        }
+                    }
+                }
+            }
+        }
+        assert!(
+            mean_value > 100,
+            "{mean_value} leaves closed by the mean-value form"
+        );
+        assert!(points > 10_000, "{points} points");
     }
 }

@@ -119,6 +119,13 @@ pub(crate) struct Evals {
     centre: Option<Centre>,
 }
 
+/// The linear law's tangent over a leaf (`Checker::law`).
+pub(crate) struct Law {
+    tan: Interval,
+    tan_centre: Interval,
+    saturates: bool,
+}
+
 /// A box's centre (a point), V's gradient and θ's sine and cosine there.
 #[derive(Clone, Copy)]
 pub(crate) struct Centre {
@@ -227,10 +234,23 @@ impl<'a> Checker<'a> {
         self.out_of_time.load(Ordering::Relaxed)
     }
 
-    /// sup D̃ (robust: + w_d |V_d| + w_θ |V_θ|) over the box x for curvature κ: the natural
-    /// form, and the mean-value form when `mvf`; the smaller is returned. In the fast
-    /// intervals: every step encloses its exact result (docs/soundness.md §10).
+    /// sup D̃ (robust: + w_d |V_d| + w_θ |V_θ|) over the box x for curvature κ: the smaller
+    /// of [`Self::decrease_sups`]' two.
     fn decrease_sup(&self, x: [Interval; 2], ev: &Evals, kappa: f64, dec: &Dec) -> f64 {
+        let (natural, mean_value) = self.decrease_sups(x, ev, kappa, dec);
+        mean_value.map_or(natural, |b| natural.min(b))
+    }
+
+    /// sup D̃ (robust) over the box x for curvature κ in its natural form and (with the
+    /// centre's data) its mean-value form. In the fast intervals: every step encloses its
+    /// exact result (docs/soundness.md §10).
+    fn decrease_sups(
+        &self,
+        x: [Interval; 2],
+        ev: &Evals,
+        kappa: f64,
+        dec: &Dec,
+    ) -> (f64, Option<f64>) {
         let (g, x) = (ev.g, x.map(Iv::of));
         let [phi, phi_d, phi_t] = curvature(x[0], ev.sc, kappa);
         let (s, co) = (ev.sc.sin, ev.sc.cos);
@@ -241,7 +261,7 @@ impl<'a> Checker<'a> {
         let slip = w_d.map_or(Iv::pt(0.0), |w| w * g[0].abs());
         let natural = (g[0] * s - g[1] * phi - a * g[1].abs() + slip).hi;
         let Some(c) = ev.centre else {
-            return natural;
+            return (natural, None);
         };
         let cp = c.x.map(Iv::of);
         let [phic, _, _] = curvature(cp[0], c.sc, kappa);
@@ -262,7 +282,7 @@ impl<'a> Checker<'a> {
                 gt += sw * hdt;
             } else {
                 let change = (hdd * dx[0] + hdt * dx[1]).mag();
-                rest = w * (Iv::pt(c.g[0].mag()) + Iv::pt(change));
+                rest = w * (Iv::at(c.g[0].mag()) + Iv::at(change));
             }
         }
         let vt = g[1];
@@ -272,65 +292,105 @@ impl<'a> Checker<'a> {
         } else {
             let g_sup = (gc + gd * dx[0] + gt * dx[1]).hi;
             let change = (hdt * dx[0] + htt * dx[1]).mag();
-            let abs_lo = (Iv::pt(c.g[1].mig()) - Iv::pt(change)).lo.max(0.0);
+            let abs_lo = (Iv::at(c.g[1].mig()) - Iv::at(change)).lo.max(0.0);
             if a.lo >= 0.0 {
-                (Iv::pt(g_sup) - a * Iv::pt(abs_lo)).hi
+                (Iv::at(g_sup) - a * Iv::at(abs_lo)).hi
             } else {
                 // The disturbance outweighs the steering: −a|V_θ| grows with |V_θ|.
-                let abs_hi = (Iv::pt(c.g[1].mag()) + Iv::pt(change)).hi;
+                let abs_hi = (Iv::at(c.g[1].mag()) + Iv::at(change)).hi;
                 let abs = Iv {
                     lo: abs_lo,
                     hi: abs_hi,
                 };
-                (Iv::pt(g_sup) - a * abs).hi
+                (Iv::at(g_sup) - a * abs).hi
             }
         };
         let bound = if dec.dist.is_some() {
-            (Iv::pt(bound) + rest).hi
+            (Iv::at(bound) + rest).hi
         } else {
             bound
         };
-        natural.min(bound)
+        (natural, Some(bound))
     }
 
-    /// k·x over the box, clipped to the steering limits.
-    fn steer<A: Field>(&self, k: &LinearController, x: [A; 2]) -> Interval {
+    /// k·x over the box, clipped to the steering limits, and whether the clip cut it: the
+    /// law may saturate somewhere in the box.
+    fn steer<A: Field>(&self, k: &LinearController, x: [A; 2]) -> (Interval, bool) {
         let u = (x[0].scale(k.k[0]) + x[1].scale(k.k[1])).inari();
         let m = self.p.max_steer;
+        let saturates = !(u.inf() >= -m && u.sup() <= m);
         let u = u.intersection(span(-m, m));
-        if u.is_empty() { span(-m, m) } else { u }
+        (if u.is_empty() { span(-m, m) } else { u }, saturates)
     }
 
-    /// tan(k·x) over the box, k·x (in the fast intervals) clipped to the steering limits.
-    fn tan_law(&self, k: &LinearController, x: [Interval; 2]) -> Interval {
-        tan(self.steer(k, x.map(Iv::of)))
+    /// The law's tangent on a leaf: tan(k·x) over the box and at its centre (k·x in the
+    /// fast intervals, clipped to the steering limits), and whether it may saturate in the
+    /// box.
+    fn law(&self, k: &LinearController, x: [Interval; 2], ev: &Evals) -> Law {
+        let (u, saturates) = self.steer(k, x.map(Iv::of));
+        let centre = ev
+            .centre
+            .map_or(ZERO, |c| tan(self.steer(k, c.x.map(Iv::of)).0));
+        Law {
+            tan: tan(u),
+            tan_centre: centre,
+            saturates,
+        }
     }
 
-    /// sup of (∇V·f)/v over the box for the linear law (natural, then mean-value), with
-    /// `tau` tan(k·x) over the box and at its centre (`taus`). In the fast intervals.
+    /// sup of (∇V·f)/v over the box for the linear law: the smaller of
+    /// [`Self::closed_sups`]' two.
     fn closed_sup(
         &self,
         k: &LinearController,
         x: [Interval; 2],
         ev: &Evals,
-        taus: [Interval; 2],
+        law: &Law,
         kappa: f64,
     ) -> f64 {
+        let (natural, mean_value) = self.closed_sups(k, x, ev, law, kappa);
+        mean_value.map_or(natural, |b| natural.min(b))
+    }
+
+    /// sup of (∇V·f)/v over the box for the law u = sat(k·x), in its natural form and (with
+    /// the centre's data) its mean-value form. In the fast intervals.
+    ///
+    /// The mean-value form follows h(x) − h(c) ∈ ∂h(ξ)·(x − c) for some ξ between c and x
+    /// (Lebourg's theorem: h is Lipschitz, ∂h its generalized gradient). ξ ranges over the
+    /// box, which reaches past A, so past where the law is proved unsaturated: there
+    /// ∂ tan(sat(k·x)) = sec²(sat(k·x))·s·k with s ∈ [0, 1] (0 where it saturates, [0, 1] at
+    /// the limit), so where the clip cut k·x's range on the box sec² is widened to [0, sec²].
+    fn closed_sups(
+        &self,
+        k: &LinearController,
+        x: [Interval; 2],
+        ev: &Evals,
+        law: &Law,
+        kappa: f64,
+    ) -> (f64, Option<f64>) {
         let m = Iv::of(self.inv_l);
         let lie =
             |g: [Iv; 2], sin_t: Iv, tan_u: Iv, phi: Iv| g[0] * sin_t + g[1] * (tan_u * m - phi);
         let (g, x) = (ev.g, x.map(Iv::of));
-        let (sin_t, tau) = (ev.sc.sin, Iv::of(taus[0]));
+        let (sin_t, tau) = (ev.sc.sin, Iv::of(law.tan));
         let [phi, phi_d, phi_t] = curvature(x[0], ev.sc, kappa);
         // The disturbance's share, natural over the box (0 without one).
         let dist = dist_sup(self.dec.dist, g);
         let natural = (lie(g, sin_t, tau, phi) + dist).hi;
         let Some(c) = ev.centre else {
-            return natural;
+            return (natural, None);
         };
         let cp = c.x.map(Iv::of);
         let [phic, _, _] = curvature(cp[0], c.sc, kappa);
         let sec2 = Iv::pt(1.0) + tau.sqr();
+        let sec2 = if law.saturates {
+            Iv {
+                lo: 0.0,
+                hi: sec2.hi,
+            }
+        } else {
+            sec2
+        };
         let rate = tau * m - phi;
         let [hdd, hdt, htt] = ev.h;
         let hd = hdd * sin_t + hdt * rate + g[1] * (sec2 * Iv::pt(k.k[0]) * m - phi_d);
@@ -338,9 +398,9 @@ impl<'a> Checker<'a> {
             + g[0] * ev.sc.cos
             + htt * rate
             + g[1] * (sec2 * Iv::pt(k.k[1]) * m - phi_t);
-        let at_centre = lie(c.g, c.sc.sin, Iv::of(taus[1]), phic);
+        let at_centre = lie(c.g, c.sc.sin, Iv::of(law.tan_centre), phic);
         let bound = (at_centre + hd * (x[0] - cp[0]) + ht * (x[1] - cp[1]) + dist).hi;
-        natural.min(bound)
+        (natural, Some(bound))
     }
 
     /// The enclosure of V over the box: natural, tightened by the mean-value form (in the
@@ -354,7 +414,10 @@ impl<'a> Checker<'a> {
         let vc = Iv::of(taylor(self.net, cp, 0).v);
         let ([g0, g1], [x0, x1], [c0, c1]) = (tb.g.map(Iv::of), x.map(Iv::of), cp.map(Iv::of));
         let m = vc + g0 * (x0 - c0) + g1 * (x1 - c1);
-        m.to_inari().intersection(tb.v)
+        // Two enclosures of V over the box meet; were they ever disjoint, the whole line
+        // (inari's empty set would pass every bound check).
+        let v = m.to_inari().intersection(tb.v);
+        if v.is_empty() { Interval::ENTIRE } else { v }
     }
 
     /// True when V > cap (or V < floor) is proved on the box: it lies outside the statement's
@@ -397,18 +460,15 @@ impl<'a> Checker<'a> {
                 // The network over the box (and at its centre) once for every κ, and the
                 // law's tangent there.
                 let ev = self.memo.evals(self.net, x, mvf);
-                let taus = match goal {
-                    Goal::Closed(k) => {
-                        let centre = ev.centre.map_or(ZERO, |c| self.tan_law(&k, c.x));
-                        [self.tan_law(&k, x), centre]
-                    }
-                    _ => [ZERO; 2],
+                let law = match goal {
+                    Goal::Closed(k) => Some(self.law(&k, x, &ev)),
+                    _ => None,
                 };
                 for &kappa in kappas {
-                    let s = match goal {
-                        Goal::Closed(k) => self.closed_sup(&k, x, &ev, taus, kappa),
-                        Goal::Decrease(dec) => self.decrease_sup(x, &ev, kappa, dec),
-                        _ => unreachable!("decrease goals only"),
+                    let s = match (goal, &law) {
+                        (Goal::Closed(k), Some(law)) => self.closed_sup(&k, x, &ev, law, kappa),
+                        (Goal::Decrease(dec), _) => self.decrease_sup(x, &ev, kappa, dec),
+                        _ => unreachable!("decrease goals only, a law for the closed loop"),
                     };
                     if !(s <= bound) {
                         return Some(LeafFault::NotConfirmed {
@@ -619,7 +679,7 @@ impl<'a> Checker<'a> {
     pub(crate) fn closed_at(&self, k: &LinearController, p: [f64; 2], pts: Points) -> f64 {
         let x = [pt(p[0]), pt(p[1])];
         let tb = taylor_point(self.net, x, 1, pts);
-        let tan = self.steer(k, x).tan();
+        let tan = self.steer(k, x).0.tan();
         let dist = dist_sup(self.dec.dist, tb.g);
         let mut best = f64::NEG_INFINITY;
         for &kappa in &self.dec.kappas {
@@ -653,7 +713,9 @@ impl<'a> Checker<'a> {
 mod tests {
     use super::*;
     use crate::eval::{ONE, Taylor};
+    use clfcert_cert::Box2;
     use clfcert_cert::Disturbance;
+    use clfcert_input::activation::Activation;
     use std::path::Path;
 
     /// The network over the box (to second order for the mean-value form) and, for it, at
@@ -674,7 +736,13 @@ mod tests {
     /// law's tangent computed for every curvature: the reference the per-leaf evaluation is
     /// tested against.
     impl Checker<'_> {
-        fn decrease_sup_ref(&self, x: [Interval; 2], mvf: bool, kappa: f64, dec: &Dec) -> f64 {
+        fn decrease_sup_ref(
+            &self,
+            x: [Interval; 2],
+            mvf: bool,
+            kappa: f64,
+            dec: &Dec,
+        ) -> (f64, Option<f64>) {
             let (tb, centre) = evals_ref(self.net, x, mvf);
             let [phi, phi_d, phi_t] = curvature(x[0], SinCos::of(x[1]), kappa);
             let (s, co) = (sin(x[1]), cos(x[1]));
@@ -684,7 +752,7 @@ mod tests {
             let slip = w_d.map_or(ZERO, |w| w * tb.g[0].abs());
             let natural = (tb.g[0] * s - tb.g[1] * phi - a * tb.g[1].abs() + slip).sup();
             let Some((cp, tc)) = centre else {
-                return natural;
+                return (natural, None);
             };
             let [phic, _, _] = curvature(cp[0], SinCos::of(cp[1]), kappa);
             let (sc, dx) = (sin(cp[1]), [x[0] - cp[0], x[1] - cp[1]]);
@@ -728,7 +796,7 @@ mod tests {
             } else {
                 bound
             };
-            natural.min(bound)
+            (natural, Some(bound))
         }
 
         /// sup of (∇V·f)/v over the box for the linear law (natural, then mean-value).
@@ -738,11 +806,11 @@ mod tests {
             x: [Interval; 2],
             mvf: bool,
             kappa: f64,
-        ) -> f64 {
+        ) -> (f64, Option<f64>) {
             let lie = |tb: &Taylor, sin_t: Interval, tan_u: Interval, phi: Interval| {
                 tb.g[0] * sin_t + tb.g[1] * (tan_u * self.inv_l - phi)
             };
-            let tan_law = |x: [Interval; 2]| tan(self.steer(k, x));
+            let tan_law = |x: [Interval; 2]| tan(self.steer(k, x).0);
             let (tb, centre) = evals_ref(self.net, x, mvf);
             let (sin_t, tau) = (sin(x[1]), tan_law(x));
             let [phi, phi_d, phi_t] = curvature(x[0], SinCos::of(x[1]), kappa);
@@ -750,10 +818,16 @@ mod tests {
             let dist = dist_sup(self.dec.dist, tb.g);
             let natural = (lie(&tb, sin_t, tau, phi) + dist).sup();
             let Some((cp, tc)) = centre else {
-                return natural;
+                return (natural, None);
             };
             let [phic, _, _] = curvature(cp[0], SinCos::of(cp[1]), kappa);
             let sec2 = ONE + tau.sqr();
+            // The law may saturate in the box: sat′ ∈ [0, 1] (`closed_sups`).
+            let sec2 = if self.steer(k, x).1 {
+                span(0.0, sec2.sup())
+            } else {
+                sec2
+            };
             let m = self.inv_l;
             let rate = tau * m - phi;
             let [hdd, hdt, htt] = tb.h;
@@ -764,7 +838,7 @@ mod tests {
                 + tb.g[1] * (sec2 * pt(k.k[1]) * m - phi_t);
             let at_centre = lie(&tc, sin(cp[1]), tan_law(cp), phic);
             let bound = (at_centre + hd * (x[0] - cp[0]) + ht * (x[1] - cp[1]) + dist).sup();
-            natural.min(bound)
+            (natural, Some(bound))
         }
     }
 
@@ -775,51 +849,116 @@ mod tests {
         (model.network, p)
     }
 
-    /// The leaf's sups (decrease, closed loop; natural and mean-value; with and without a
-    /// disturbance; κ = 0, the vehicle's endpoints and others) are at least the first
-    /// version's in inari's intervals, and hardly more, on boxes of every width, from a
-    /// point to the whole annulus. (Each fast operation contains inari's result, so the
-    /// fast sup is never the smaller while both take the same branches, which depend only
-    /// on the network's enclosures, the same in both.)
+    /// The leaf's sups (decrease, closed loop; the natural and the mean-value form each; with
+    /// and without a disturbance, one of them outweighing the steering; κ = 0, the
+    /// vehicle's endpoints and others; tanh and ReLU) are at least the first version's in
+    /// inari's intervals, and hardly more, on boxes of every width, from a point to the
+    /// whole annulus, and on boxes around the origin, where V_d and V_θ change sign. (Each
+    /// fast operation contains inari's result, so the fast sup is never the smaller while
+    /// both take the same branches, which here depend only on the network's enclosures,
+    /// the same in both.)
     #[test]
     fn sups_per_leaf_contain_the_inari_per_curvature_ones() {
-        let (net, mut p) = fixture("paper_car_2x6.json");
+        let (tanh, mut p) = fixture("paper_car_2x6.json");
+        let relu = Network::new(
+            (tanh.layers().iter())
+                .map(|l| clfcert_input::network::Layer {
+                    activation: match l.activation {
+                        Activation::Tanh => Activation::Relu,
+                        a => a,
+                    },
+                    ..l.clone()
+                })
+                .collect(),
+        )
+        .expect("the ReLU network");
         let k = LinearController { k: [-1.2, -2.5] };
         let mut s = 19_u64;
         let mut unit = || (crate::ival::lcg(&mut s) >> 11) as f64 / (1u64 << 53) as f64;
-        for dist in [
-            None,
-            Some(Disturbance {
-                d: 0.01,
-                theta: 0.02,
-            }),
+        let dist = |d: f64, theta: f64| Some(Disturbance { d, theta });
+        let mut compared = [0usize; 2];
+        for (net, dist) in [
+            (&tanh, None),
+            (&tanh, dist(0.01, 0.02)),
+            (&tanh, dist(0.01, 2.0)),
+            (&relu, None),
         ] {
             p.disturbance = dist;
-            let ch = Checker::new(&net, &p, None, None);
-            for trial in 0..400 {
+            let ch = Checker::new(net, &p, None, None);
+            for trial in 0..480 {
                 let w = [0.0, 1e-9, 1e-4, 0.05, 0.4, 1.6][trial % 6];
-                let c = [unit() * 1.6 - 0.8, unit() * 1.6 - 0.8];
-                let x = [
-                    span(c[0] - w / 2.0, c[0] + w / 2.0),
-                    span(c[1] - w / 2.0, c[1] + w / 2.0),
-                ];
+                let c = if trial % 8 == 7 {
+                    [0.0, 0.0]
+                } else {
+                    [unit() * 1.6 - 0.8, unit() * 1.6 - 0.8]
+                };
+                let x = c.map(|c| span(c - w / 2.0, c + w / 2.0));
                 for mvf in [false, true] {
-                    let ev = Evals::new(&net, x, mvf);
-                    let centre = ev.centre.map_or(ZERO, |c| ch.tan_law(&k, c.x));
-                    let taus = [ch.tan_law(&k, x), centre];
+                    let ev = Evals::new(net, x, mvf);
+                    let law = ch.law(&k, x, &ev);
                     for kappa in [0.0, 0.25, -0.25, 1.3, -0.7] {
-                        let close = |new: f64, old: f64, what: &str| {
-                            let slack = 1e-12 * (1.0 + old.abs());
-                            assert!(
-                                old <= new && new <= old + slack,
-                                "{what} {x:?} {kappa} {mvf}: {new} against {old}"
-                            );
+                        let mut close = |new: (f64, Option<f64>), old: (f64, Option<f64>)| {
+                            let parts = [(new.0, Some(old.0)), (new.1.unwrap_or(0.0), old.1)];
+                            assert_eq!(new.1.is_some(), old.1.is_some());
+                            for (new, old) in parts {
+                                let Some(old) = old else { continue };
+                                let slack = 1e-12 * (1.0 + old.abs());
+                                assert!(
+                                    old <= new && new <= old + slack,
+                                    "{x:?} {kappa} {mvf}: {new} against {old}"
+                                );
+                                compared[usize::from(old.is_finite())] += 1;
+                            }
                         };
-                        let new = ch.decrease_sup(x, &ev, kappa, &ch.dec);
-                        close(new, ch.decrease_sup_ref(x, mvf, kappa, &ch.dec), "decrease");
-                        let new = ch.closed_sup(&k, x, &ev, taus, kappa);
-                        close(new, ch.closed_sup_ref(&k, x, mvf, kappa), "closed");
+                        let dec = ch.decrease_sups(x, &ev, kappa, &ch.dec);
+                        close(dec, ch.decrease_sup_ref(x, mvf, kappa, &ch.dec));
+                        let closed = ch.closed_sups(&k, x, &ev, &law, kappa);
+                        close(closed, ch.closed_sup_ref(&k, x, mvf, kappa));
                     }
+                }
+            }
+        }
+        assert!(compared[1] > 30_000, "{compared:?} (infinite, finite) sups");
+    }
+
+    /// The curvature term and the steering law are their formulas, which the comparisons
+    /// with inari's forms above cannot show (both call them): at points, the enclosures of
+    /// κ cos θ/(1 − dκ), κ² cos θ/(1 − dκ)², −κ sin θ/(1 − dκ) and clip(k·x) hold the
+    /// values written out in binary64 (to within their roundings), and at a limit the law
+    /// is flagged as saturating.
+    #[test]
+    fn the_curvature_term_and_the_law_are_their_formulas() {
+        let (net, p) = fixture("paper_car_2x6.json");
+        let ch = Checker::new(&net, &p, None, None);
+        let near = |got: Interval, want: f64, what: &str| {
+            let slack = 1e-14 * (1.0 + want.abs());
+            let ok = got.inf() - slack <= want && want <= got.sup() + slack;
+            assert!(ok && got.wid() <= slack, "{what}: {got:?} against {want}");
+        };
+        let k = LinearController { k: [-1.2, -2.5] };
+        for d in [-0.7, -0.2, 0.0, 0.15, 0.6] {
+            for t in [-1.2, -0.3, 0.0, 0.4, 1.1] {
+                let x = [pt(d), pt(t)];
+                for kappa in [-1.1, -0.25, 0.0, 0.5, 1.2] {
+                    let [v, vd, vt] = curvature(x[0], SinCos::of(x[1]), kappa);
+                    let den = 1.0 - d * kappa;
+                    near(v, kappa * t.cos() / den, "phi");
+                    near(vd, kappa * kappa * t.cos() / (den * den), "phi_d");
+                    near(vt, -kappa * t.sin() / den, "phi_theta");
+                    let fast = curvature(Iv::of(x[0]), SinCos::of(x[1]).fast(), kappa);
+                    for (f, i) in fast.iter().zip([v, vd, vt]) {
+                        assert!(i.subset(f.to_inari()), "{f:?} ⊉ {i:?}");
+                    }
+                }
+                let (u, saturates) = ch.steer(&k, x);
+                let raw = k.k[0] * d + k.k[1] * t;
+                let m = p.max_steer;
+                assert_eq!(saturates, raw.abs() > m, "{raw}");
+                if saturates {
+                    // Past the limit at a point: the whole range, which holds the limit.
+                    assert!(u.contains(raw.clamp(-m, m)), "{u:?} against {raw}");
+                } else {
+                    near(u, raw, "k.x");
                 }
             }
         }
@@ -851,6 +990,69 @@ mod tests {
         }
     }
 
+    /// Regression (a review, 2026-12-25): the closed loop's mean-value form took the law's
+    /// derivative as sec²(k·x)·k over the whole box, though where the law saturates it is
+    /// 0. A leaf's box reaches past A, so this mattered even where the law is proved
+    /// unsaturated on A (the paper's 2-6-1 comes within 7.9e-4 rad of the limit there, and
+    /// its certificate's controller_decrease leaves relied on it). With a steering limit of
+    /// 0.5 rad the old form gave a bound of −0.45210 on the box [0.575, 0.6] × [0.25,
+    /// 0.275], where a point has −0.45205 (a lower bound). Now no sampled point of a leaf
+    /// box in A, on a grid of boxes where the law saturates, has a value above the
+    /// mean-value bound.
+    #[test]
+    fn regression_the_closed_loop_mean_value_form_holds_where_the_law_saturates() {
+        let (net, mut p) = fixture("paper_car_2x6.json");
+        let k = LinearController {
+            k: [-0.46342550808366456, -0.8643718296949797],
+        };
+        let (mut saturating, mut points) = (0, 0);
+        for max_steer in [p.max_steer, 0.5] {
+            p.max_steer = max_steer;
+            let ch = Checker::new(&net, &p, None, None);
+            let set = Set::Annulus(p.r_in, p.r_out);
+            for w in [0.025, 0.05, 0.1] {
+                let n = (1.6 / w) as usize;
+                let at = |i: usize| -0.8 + w * i as f64;
+                let range = |i: usize| clfcert_cert::Range {
+                    lo: at(i),
+                    hi: at(i + 1),
+                };
+                for (a, b) in (0..n * n).map(|j| (j / n, j % n)) {
+                    let b = Box2 {
+                        d: range(a),
+                        t: range(b),
+                    };
+                    let Some(x) = meets(set, &b) else { continue };
+                    let ev = Evals::new(&net, x, true);
+                    let law = ch.law(&k, x, &ev);
+                    if !law.saturates {
+                        continue;
+                    }
+                    saturating += 1;
+                    let (_, bound) = ch.closed_sups(&k, x, &ev, &law, 0.0);
+                    let bound = bound.expect("the mean-value form");
+                    let m = 8;
+                    for (u, v) in (0..(m + 1) * (m + 1)).map(|j| (j / (m + 1), j % (m + 1))) {
+                        let along = |x: Interval, i: usize| {
+                            x.inf() + (x.sup() - x.inf()) * i as f64 / m as f64
+                        };
+                        let q = [along(x[0], u), along(x[1], v)];
+                        if crate::sets::holds_point(set, q) {
+                            let value = ch.closed_at(&k, q, Points::Fast);
+                            assert!(value <= bound, "{x:?} at {q:?}: {value} above {bound}");
+                            points += 1;
+                        }
+                    }
+                }
+            }
+        }
+        assert!(
+            saturating > 200,
+            "{saturating} boxes where the law may saturate"
+        );
+        assert!(points > 10_000, "{points} points");
+    }
+
     /// Evaluations from the memo (on a miss and on a hit) give every leaf sup bit for bit as
     /// a fresh evaluation does, on boxes of every width and for both forms.
     #[test]
@@ -861,10 +1063,9 @@ mod tests {
         let mut s = 23_u64;
         let mut unit = || (crate::ival::lcg(&mut s) >> 11) as f64 / (1u64 << 53) as f64;
         let sups = |ev: &Evals, x: [Interval; 2]| {
-            let centre = ev.centre.map_or(ZERO, |c| ch.tan_law(&k, c.x));
-            let taus = [ch.tan_law(&k, x), centre];
+            let law = ch.law(&k, x, ev);
             let d = ch.decrease_sup(x, ev, 0.25, &ch.dec);
-            [d, ch.closed_sup(&k, x, ev, taus, -0.25)].map(f64::to_bits)
+            [d, ch.closed_sup(&k, x, ev, &law, -0.25)].map(f64::to_bits)
         };
         // Random boxes, and the boxes of 4×4, 8×8 and 16×16 grids, which share ends.
         let mut boxes = Vec::new();

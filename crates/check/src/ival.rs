@@ -18,6 +18,10 @@
 //! round to nearest and no flush-to-zero, which Rust guarantees on the supported targets
 //! (no fast-math, no contraction into fused operations).
 //!
+//! No end is NaN: `of` and `out` never make one, `neg`, `abs`, `mig`, `mag` and `meet`
+//! keep that, and the numbers made intervals (`pt`: weights, κ, k, radii) are validated
+//! finite when they are read; computed bounds that may be infinite enter through `at`.
+//!
 //! Written for the checker from this statement, not shared with the prover (whose portable
 //! intervals live in the core crate the checker must not depend on).
 
@@ -95,6 +99,14 @@ impl Iv {
     #[inline(always)]
     pub(crate) const fn pt(x: f64) -> Iv {
         Iv { lo: x, hi: x }
+    }
+
+    /// The number x as an interval for a computed bound that may be +∞ (a magnitude of an
+    /// unbounded enclosure, say): the point, or the whole line when x is not finite, as
+    /// inari's point of it. (`pt(∞)` would be [∞, ∞], which holds no real number.)
+    #[inline(always)]
+    pub(crate) fn at(x: f64) -> Iv {
+        if x.is_finite() { Iv::pt(x) } else { ENTIRE }
     }
 
     /// [−e, e] (an error bound ±e, or a range).
@@ -678,6 +690,10 @@ pub(crate) mod tests {
             let xi = x.to_inari();
             contains(x.sqr(), xi.sqr());
             contains(-x, -xi);
+            contains(x.abs(), xi.abs());
+            // mig and mag are exact: inari's, bit for bit.
+            assert_eq!(x.mig().to_bits(), xi.mig().to_bits(), "mig {x:?}");
+            assert_eq!(x.mag().to_bits(), xi.mag().to_bits(), "mag {x:?}");
             if !xi.contains(0.0) {
                 contains(x.recip(), xi.recip());
             }

@@ -1,5 +1,6 @@
-//! The sets of the plane and the boxes of a cover, as the checker sees them: membership and
-//! disjointness proved with inari, and the split of a cover rebuilt from its string.
+//! The sets of the plane and the boxes of a cover, as the checker sees them: a leaf's
+//! disjointness from a set and its contraction to it in the checker's fast intervals, a
+//! point's membership with inari, and the split of a cover rebuilt from its string.
 
 use crate::eval::{pt, span};
 use crate::ival::{Iv, down, up};
@@ -66,7 +67,7 @@ pub(crate) fn meets(set: Set, b: &Box2) -> Option<[Interval; 2]> {
     }
     // On the set, x² ≤ outer² − y² ≤ outer² − mig(y)².
     let cap = |x: Iv, y: Iv| -> Option<Iv> {
-        let room = (out2 - Iv::pt(y.mig()).sqr()).hi;
+        let room = (out2 - Iv::at(y.mig()).sqr()).hi;
         if room < 0.0 {
             return None;
         }
@@ -75,7 +76,7 @@ pub(crate) fn meets(set: Set, b: &Box2) -> Option<[Interval; 2]> {
     };
     // On the set, x² ≥ inner² − y² ≥ inner² − mag(y)²; usable when x has one sign.
     let floor = |x: Iv, y: Iv| -> Option<Iv> {
-        let need = (in2 - Iv::pt(y.mag()).sqr()).lo;
+        let need = (in2 - Iv::at(y.mag()).sqr()).lo;
         if need <= 0.0 || (x.lo < 0.0 && x.hi > 0.0) {
             return Some(x);
         }
