@@ -119,6 +119,11 @@ pub(crate) struct Evals {
     centre: Option<Centre>,
 }
 
+/// The smaller of a natural bound and, where there is one, a mean-value bound.
+fn least((natural, mean_value): (f64, Option<f64>)) -> f64 {
+    mean_value.map_or(natural, |b| natural.min(b))
+}
+
 /// The linear law's tangent over a leaf (`Checker::law`).
 pub(crate) struct Law {
     tan: Interval,
@@ -237,8 +242,7 @@ impl<'a> Checker<'a> {
     /// sup D̃ (robust: + w_d |V_d| + w_θ |V_θ|) over the box x for curvature κ: the smaller
     /// of [`Self::decrease_sups`]' two.
     fn decrease_sup(&self, x: [Interval; 2], ev: &Evals, kappa: f64, dec: &Dec) -> f64 {
-        let (natural, mean_value) = self.decrease_sups(x, ev, kappa, dec);
-        mean_value.map_or(natural, |b| natural.min(b))
+        least(self.decrease_sups(x, ev, kappa, dec))
     }
 
     /// sup D̃ (robust) over the box x for curvature κ in its natural form and (with the
@@ -348,8 +352,7 @@ impl<'a> Checker<'a> {
         law: &Law,
         kappa: f64,
     ) -> f64 {
-        let (natural, mean_value) = self.closed_sups(k, x, ev, law, kappa);
-        mean_value.map_or(natural, |b| natural.min(b))
+        least(self.closed_sups(k, x, ev, law, kappa))
     }
 
     /// sup of (∇V·f)/v over the box for the law u = sat(k·x), in its natural form and (with
