@@ -26,6 +26,15 @@ fn from_ivl(x: Ivl) -> Interval {
     iv(x.lo, x.hi)
 }
 
+/// a / b, or the whole line where inari's quotient is empty (b = {0}): IEEE 1788 divides by
+/// {0} to the empty set, whose sup is −∞ and which would pass every upper bound. Regression
+/// (a review, 2026-12-25): a mean-value form's centre on the curvature term's pole
+/// d·κ = 1 made its bound −∞.
+pub fn quotient(a: Interval, b: Interval) -> Interval {
+    let q = a / b;
+    if q.is_empty() { Interval::ENTIRE } else { q }
+}
+
 /// inari's intervals (outward rounding by the processor's directed rounding modes): the
 /// prover's arithmetic. Elementary functions come from `clfcert_core::elementary` (the tables).
 #[derive(Clone, Copy, Debug, Default)]
@@ -55,7 +64,7 @@ impl Algebra for Inari {
     }
     #[inline(always)]
     fn div(&mut self, a: &Interval, b: &Interval) -> Interval {
-        *a / *b
+        quotient(*a, *b)
     }
     #[inline(always)]
     fn neg(&mut self, a: &Interval) -> Interval {

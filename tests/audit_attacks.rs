@@ -4,7 +4,9 @@
 mod common;
 
 use clfcert::mission::{self, Options};
-use clfcert_cert::{Certificate, Claim, ConditionKind, Cover, Leaf, Method, Proof, Shard, Verdict};
+use clfcert_cert::{
+    Certificate, Claim, ConditionKind, Cover, FigureClaim, Leaf, Method, Proof, Shard, Verdict,
+};
 use clfcert_check::{AuditReport, Inputs, audit};
 use clfcert_input::path::files::{load, parse_toml};
 use std::path::Path;
@@ -282,4 +284,38 @@ fn regression_large_radius_arc_positions_are_within_their_bound() {
         .err()
         .expect("refused");
     assert!(e.to_string().contains("a larger radius is a line"), "{e}");
+}
+
+/// Regression (a review, 2026-12-25): a figure that takes its d-range from a set's extents
+/// (`curvature.direct.roa`, and Prop. 1's `curvature.{paper,exact}.roa` through
+/// `u_req.tan.roa`) had its proof's cap checked only to lie below β*, not to be the level
+/// the extents are proved at. Capped 0.01 lower, the proof covers a smaller set than the
+/// one the figure is named for, and the certificate audited valid.
+#[test]
+fn regression_a_figure_capped_at_another_level_than_its_sets_extents_is_invalid() {
+    let root = common::root().join("certificates");
+    let m = clfcert_input::model::load_model(&root.join("trained_2x6.json")).unwrap();
+    let p = clfcert_input::vehicle::load_vehicle(&root.join("trained_2x6.toml")).unwrap();
+    let cert =
+        clfcert_input::certificate::load_certificate(&root.join("trained_2x6.cert.json")).unwrap();
+    let inputs = Inputs::new(&m, &p, m.controller);
+    assert!(audit(&cert, &inputs).valid);
+    for (name, fails) in [
+        ("curvature.direct.roa", "curvature.direct.roa"),
+        ("u_req.tan.roa", "curvature.exact.roa"),
+    ] {
+        let mut c = cert.clone();
+        let f = c.figures.iter_mut().find(|f| f.name == name).unwrap();
+        let FigureClaim::Decrease { cap: Some(cap), .. } = &mut f.proofs[0].claim else {
+            panic!("{name}: not a capped decrease proof")
+        };
+        *cap -= 0.01;
+        let r = audit(&c, &inputs);
+        assert!(!r.valid, "{name} capped at another level audited valid");
+        assert!(
+            mentions(&r, fails) && mentions(&r, "at the level of"),
+            "{name}: {:?}",
+            r.all_problems().map(|p| p.to_string()).collect::<Vec<_>>()
+        );
+    }
 }

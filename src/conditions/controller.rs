@@ -11,7 +11,7 @@
 use super::cache::{self, JetCache};
 use super::{Setup, Ws, dist_term, ivx, jet, jet_portable, pad, sin_cos};
 use crate::bnb::{Judge, Judgement};
-use crate::interval::{Inari, iv};
+use crate::interval::{Inari, iv, quotient};
 use clfcert_cert::{Box2, Counterexample, LinearController, Method, Shape};
 use clfcert_core::activation::Order;
 use clfcert_core::dynamics::{Frenet, curvature_term, lie_tilde};
@@ -193,7 +193,10 @@ impl Judge for ControllerJudge<'_> {
             let (phi_d, phi_t) = if kappa == 0.0 {
                 (iv(0.0, 0.0), iv(0.0, 0.0))
             } else {
-                (kk.sqr() * ct / den.sqr(), -(kk * st) / den)
+                (
+                    quotient(kk.sqr() * ct, den.sqr()),
+                    quotient(-(kk * st), den),
+                )
             };
             let rate = tau * m - phi;
             let hd = hdd * st + hdt * rate + vt * (sec2 * k1 * m - phi_d);

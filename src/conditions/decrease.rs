@@ -11,7 +11,7 @@
 use super::cache::{self, JetCache};
 use super::{Setup, Ws, ivx, jet, jet_portable, pad, sin_cos};
 use crate::bnb::{Judge, Judgement};
-use crate::interval::{Inari, iv};
+use crate::interval::{Inari, iv, quotient};
 use clfcert_cert::{Box2, Counterexample, Method, Shape};
 use clfcert_core::activation::Order;
 use clfcert_core::dynamics::{Frenet, curvature_term, decrease_tilde};
@@ -76,9 +76,9 @@ fn phi(d: Interval, st: Interval, ct: Interval, kappa: f64) -> Phi {
     let k = iv(kappa, kappa);
     let den = iv(1.0, 1.0) - d * k;
     Phi {
-        v: k * ct / den,
-        dd: k.sqr() * ct / den.sqr(),
-        dt: -(k * st) / den,
+        v: quotient(k * ct, den),
+        dd: quotient(k.sqr() * ct, den.sqr()),
+        dt: quotient(-(k * st), den),
     }
 }
 
@@ -354,5 +354,66 @@ impl Judge for DecreaseJudge<'_> {
             e.widest()
         };
         Judgement::Split { dim }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use clfcert_cert::Range;
+    use std::path::Path;
+
+    /// Regression (a review, 2026-12-25): a box whose mean-value centre lies exactly on the
+    /// curvature term's pole d·κ = 1 (κ = ±2 with the centre at d = 0.5, as `analyze`'s
+    /// direct curvature search can try) divided by {0}, which inari makes the empty set;
+    /// its sup −∞ closed the box, with bound −1.104 where a point of A has D̃ = 12.41. Now
+    /// such boxes are not closed below a value that a point of them in A reaches.
+    #[test]
+    fn regression_a_centre_on_the_curvature_pole_closes_nothing() {
+        let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("certificates");
+        let m = clfcert_input::model::load_model(&dir.join("paper_car_2x6.json")).unwrap();
+        let p = clfcert_input::vehicle::load_vehicle(&dir.join("paper_car.toml")).unwrap();
+        let s = Setup::new(m.network, p, None);
+        let mut judge = DecreaseJudge::new(&s);
+        judge.kappas = vec![-2.0, 2.0];
+        let mut ws = Ws::new(&s.net);
+        let (mut boxes, mut points) = (0, 0);
+        for (lo, hi) in [(0.25, 0.75), (0.45, 0.55), (0.375, 0.625)] {
+            for i in 0..24 {
+                let t = -0.6 + 0.05 * i as f64;
+                let b = Box2 {
+                    d: Range { lo, hi },
+                    t: Range {
+                        lo: t,
+                        hi: t + 0.05,
+                    },
+                };
+                boxes += 1;
+                let Judgement::Closed { bound, .. } = judge.judge(&b, &mut ws) else {
+                    continue;
+                };
+                for q in (0..=8).map(|u| [lo + (hi - lo) * u as f64 / 8.0, t + 0.025]) {
+                    if !s.region.contains_point(q) || q[0] * 2.0 >= 1.0 {
+                        continue; // outside A, or at or past the pole
+                    }
+                    for kappa in [-2.0, 2.0] {
+                        let d = judge.at_point(q, kappa, &mut ws).inf();
+                        assert!(d <= bound, "{b:?} closed below {bound}, at {q:?}: {d}");
+                        points += 1;
+                    }
+                }
+            }
+        }
+        assert_eq!(boxes, 72);
+        // Before the fix 18 of the boxes closed, and points of them were checked and failed.
+        eprintln!("{points} points of closed boxes checked");
+        // The curvature term at the pole itself is the whole line, not the empty set.
+        let at = iv(0.5, 0.5);
+        let p = phi(at, iv(0.6, 0.6), iv(0.8, 0.8), 2.0);
+        for v in [p.v, p.dd, p.dt] {
+            assert!(!v.is_empty() && v.sup() == f64::INFINITY, "{v:?}");
+        }
+        let c = curvature_term(&mut Inari, &at, &iv(0.8, 0.8), 2.0);
+        assert!(!c.is_empty() && c.sup() == f64::INFINITY, "{c:?}");
     }
 }

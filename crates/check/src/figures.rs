@@ -6,8 +6,8 @@
 //! | `beta_in` | V < b on the inner disc | `value[1]` ≥ b |
 //! | `beta_star` | V > b on the outer circle | `value[0]` ≤ b |
 //! | `u_req.tan`, `u_req.tan.roa` | D̃ < 0 with authority t/L_max, κ = 0 (on S_c ∩ A, c < β*) | `value[1]` ≥ t |
-//! | `curvature.direct.A`, `.roa`, `.mission`, `.level` | D̃ < 0 for κ = ±k (on S_c ∩ A), k·d_max < 1 with d_max from the set's extents | `value[0]` ≤ k |
-//! | `curvature.paper.*`, `.exact.*` | none: Prop. 1 recomputed from the u_req figure | `value[0]` ≤ formula |
+//! | `curvature.direct.A`, `.roa`, `.mission`, `.level` | D̃ < 0 for κ = ±k (on S_c ∩ A), k·d_max < 1 with d_max from the set's extents, proved at the level c itself | `value[0]` ≤ k |
+//! | `curvature.paper.*`, `.exact.*` | none: Prop. 1 recomputed from the u_req figure (on the ROA with its d-extents at that figure's cap) | `value[0]` ≤ formula |
 //! | `{roa,start,steady,steady_sampled,mission,level}.{d,theta}.{max,min}` | V > c on D_out ∩ {x ≥ b} (resp. ≤), c < β* | `value[1]` ≥ b (resp. `value[0]` ≤ b) |
 //! | `on_path.theta.max`, `.min` | V < β* on the segment {0} × [0, θ] (resp. [θ, 0]) | `value[0]` ≤ θ (resp. `value[1]` ≥ θ) |
 //! | `disturbance.{A,roa}.{d,theta}` | D̃ + w_d·|V_d| + w_θ·|V_θ| < 0 for the curvature endpoints with the stated disturbance (on S_c ∩ A, c < β*) | `value[0]` ≤ that disturbance's d (resp. theta) |
@@ -236,14 +236,21 @@ pub(crate) fn check(ch: &Checker, cert: &Certificate) -> Vec<Problem> {
                 let sym = kappas == &[0.0] || (kappas.len() == 2 && kappas[0] == -kappas[1]);
                 let set = f.name.rsplit('.').next().unwrap_or("");
                 let on_set = set != "A";
-                let d_max = if on_set { dmax(figs, set) } else { Some(r_out) };
+                // The d-range of the set the proof covers: its extents at the proof's cap.
+                let d_max = if on_set {
+                    cap.and_then(|c| dmax_at(figs, set, c))
+                } else {
+                    Some(r_out)
+                };
                 let cap_ok = if on_set {
                     cap.is_some_and(below_star)
                 } else {
                     cap.is_none()
                 };
                 let valid = d_max.is_some_and(|dm| (pt(k) * pt(dm)).sup() < 1.0);
-                if !sym
+                if d_max.is_none() {
+                    bad("the set's d-extents at the level of the proof's cap are missing")
+                } else if !sym
                     || *below != 0.0
                     || !cap_ok
                     || !valid
@@ -344,7 +351,12 @@ pub(crate) fn check(ch: &Checker, cert: &Certificate) -> Vec<Problem> {
             {
                 let roa = name.ends_with(".roa");
                 let u = fig(figs, if roa { "u_req.tan.roa" } else { "u_req.tan" });
-                let d_max = if roa { dmax(figs, "roa") } else { Some(r_out) };
+                // The ROA's d-range at the level the u_req figure's proof is capped at.
+                let d_max = match (roa, u) {
+                    (true, Some(u)) => decrease_cap(u).and_then(|c| dmax_at(figs, "roa", c)),
+                    (true, None) => None,
+                    (false, _) => Some(r_out),
+                };
                 match (u, d_max) {
                     (Some(u), Some(dm)) => {
                         let gap = prop1::gap(pt(ch.p.max_steer).tan().inf(), u.value[1]);
@@ -363,7 +375,9 @@ pub(crate) fn check(ch: &Checker, cert: &Certificate) -> Vec<Problem> {
                             ))
                         }
                     }
-                    _ => bad("the u_req figure or the ROA extent it needs is missing"),
+                    _ => bad(
+                        "the u_req figure, or the ROA's d-extents at the level of its proof's cap, are missing",
+                    ),
                 }
             }
             (
@@ -477,6 +491,32 @@ pub(crate) fn check(ch: &Checker, cert: &Certificate) -> Vec<Problem> {
 }
 
 /// d_max of a set (`roa`, `mission`): the larger |d| of its certified extents.
+/// The cap of a figure's decrease proof (the level of S_cap ∩ A it covers), if it has one.
+pub(crate) fn decrease_cap(f: &FigureCert) -> Option<f64> {
+    match f.proofs.first().map(|p| &p.claim) {
+        Some(FigureClaim::Decrease { cap, .. }) => *cap,
+        _ => None,
+    }
+}
+
+/// [`dmax`] when both extents are proved at exactly `level`: the d-range of S_level. A proof
+/// capped at another level would make the range that of another set (regression, a review
+/// of 2026-12-25: the cap of `curvature.direct.*` and of `u_req.tan.roa` was only checked
+/// to lie below β*, not to be the extents' level).
+pub(crate) fn dmax_at(figs: &[FigureCert], set: &str, level: f64) -> Option<f64> {
+    let at = |name: String| {
+        fig(figs, &name).filter(|f| {
+            matches!(f.proofs.as_slice(), [ClaimProof {
+                claim: FigureClaim::Above { level: l, .. },
+                ..
+            }] if *l == level)
+        })
+    };
+    let lo = at(format!("{set}.d.min"))?.value[0];
+    let hi = at(format!("{set}.d.max"))?.value[1];
+    Some(lo.abs().max(hi.abs()))
+}
+
 pub(crate) fn dmax(figs: &[FigureCert], set: &str) -> Option<f64> {
     let lo = fig(figs, &format!("{set}.d.min"))?.value[0];
     let hi = fig(figs, &format!("{set}.d.max"))?.value[1];

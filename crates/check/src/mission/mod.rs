@@ -24,7 +24,7 @@ mod truth;
 
 use crate::checker::Checker;
 use crate::eval::{pt, span, taylor};
-use crate::figures::{dmax, prop1};
+use crate::figures::{decrease_cap, dmax, prop1};
 use crate::problem::{Fault, Place, Problem};
 use crate::sets::boxi;
 use clfcert_cert::{Certificate, Claim, FigureCert, FigureClaim, MissionCert, Verdict};
@@ -46,14 +46,6 @@ fn above_level(f: &FigureCert) -> Option<f64> {
         .collect::<Option<Vec<f64>>>()?
         .into_iter()
         .reduce(f64::min)
-}
-
-/// The cap of a figure's decrease claim.
-fn decrease_cap(f: &FigureCert) -> Option<f64> {
-    match f.proofs.first().map(|p| &p.claim) {
-        Some(FigureClaim::Decrease { cap, .. }) => *cap,
-        _ => None,
-    }
 }
 
 /// ε: an upper bound of V's rise over one period `dt` started in the inner disc, under any
