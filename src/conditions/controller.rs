@@ -42,21 +42,21 @@ pub struct ControllerJudge<'a> {
 }
 
 impl ControllerJudge<'_> {
-    /// u = k·x over the box, clipped to [−u_max, u_max] (sound given the bound condition),
-    /// its tangent, and whether the clip cut k·x's range: the law may saturate in the box.
-    fn tan_u(&self, x: &[Interval; 2]) -> (Interval, Interval, bool) {
+    /// tan u for u = k·x over the box clipped to [−u_max, u_max] (sound given the bound
+    /// condition), and whether the clip cut k·x's range: the law may saturate in the box.
+    fn tan_u(&self, x: &[Interval; 2]) -> (Interval, bool) {
         let u = iv(self.k.k[0], self.k.k[0]) * x[0] + iv(self.k.k[1], self.k.k[1]) * x[1];
         let m = self.setup.params.max_steer;
         let saturates = !(u.inf() >= -m && u.sup() <= m);
         let u = u.intersection(iv(-m, m));
         let u = if u.is_empty() { iv(-m, m) } else { u };
         let (lo, hi) = tan_interval(u.inf(), u.sup());
-        (u, iv(lo, hi), saturates)
+        (iv(lo, hi), saturates)
     }
 
     fn lie(&self, x: [Interval; 2], g: &[Interval; 2], kappa: f64) -> Interval {
         let (sin_t, cos_t) = sin_cos(x[1]);
-        let (_, t, _) = self.tan_u(&x);
+        let (t, _) = self.tan_u(&x);
         lie_tilde(
             &mut Inari,
             g,
@@ -80,7 +80,7 @@ impl ControllerJudge<'_> {
             sin_t,
             cos_t,
         };
-        let (_, t, _) = self.tan_u(&x);
+        let (t, _) = self.tan_u(&x);
         let mut out = Vec::new();
         for &k in &self.setup.kappas {
             for l in self.setup.params.wheelbase.endpoints() {
@@ -174,7 +174,7 @@ impl Judge for ControllerJudge<'_> {
         let c = [iv(cp[0], cp[0]), iv(cp[1], cp[1])];
         let jc = cache::gradient(self.jets, &s.net, c, ws);
         let (st, ct) = sin_cos(x[1]);
-        let (_, tau, saturates) = self.tan_u(&x);
+        let (tau, saturates) = self.tan_u(&x);
         let sec2 = iv(1.0, 1.0) + tau.sqr();
         let sec2 = if saturates { iv(0.0, sec2.sup()) } else { sec2 };
         let m = s.inv_l;

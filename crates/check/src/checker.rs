@@ -134,7 +134,7 @@ pub(crate) struct Law {
 /// A box's centre (a point), V's gradient and θ's sine and cosine there.
 #[derive(Clone, Copy)]
 pub(crate) struct Centre {
-    pub x: [Interval; 2],
+    x: [Iv; 2],
     g: [Iv; 2],
     sc: SinCos<Iv>,
 }
@@ -145,7 +145,7 @@ impl Evals {
         let centre = mvf.then(|| {
             let cp = [pt(x[0].mid()), pt(x[1].mid())];
             Centre {
-                x: cp,
+                x: cp.map(Iv::of),
                 g: taylor(net, cp, 1).g.map(Iv::of),
                 sc: SinCos::of(cp[1]).fast(),
             }
@@ -267,7 +267,7 @@ impl<'a> Checker<'a> {
         let Some(c) = ev.centre else {
             return (natural, None);
         };
-        let cp = c.x.map(Iv::of);
+        let cp = c.x;
         let [phic, _, _] = curvature(cp[0], c.sc, kappa);
         let (sc, dx) = (c.sc.sin, [x[0] - cp[0], x[1] - cp[1]]);
         let [hdd, hdt, htt] = ev.h;
@@ -332,9 +332,7 @@ impl<'a> Checker<'a> {
     /// box.
     fn law(&self, k: &LinearController, x: [Interval; 2], ev: &Evals) -> Law {
         let (u, saturates) = self.steer(k, x.map(Iv::of));
-        let centre = ev
-            .centre
-            .map_or(ZERO, |c| tan(self.steer(k, c.x.map(Iv::of)).0));
+        let centre = ev.centre.map_or(ZERO, |c| tan(self.steer(k, c.x).0));
         Law {
             tan: tan(u),
             tan_centre: centre,
@@ -383,7 +381,7 @@ impl<'a> Checker<'a> {
         let Some(c) = ev.centre else {
             return (natural, None);
         };
-        let cp = c.x.map(Iv::of);
+        let cp = c.x;
         let [phic, _, _] = curvature(cp[0], c.sc, kappa);
         let sec2 = Iv::pt(1.0) + tau.sqr();
         let sec2 = if law.saturates {

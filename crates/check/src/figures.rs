@@ -504,21 +504,20 @@ pub(crate) fn decrease_cap(f: &FigureCert) -> Option<f64> {
 /// of 2026-12-25: the cap of `curvature.direct.*` and of `u_req.tan.roa` was only checked
 /// to lie below β*, not to be the extents' level).
 pub(crate) fn dmax_at(figs: &[FigureCert], set: &str, level: f64) -> Option<f64> {
-    let at = |name: String| {
-        fig(figs, &name).filter(|f| {
-            matches!(f.proofs.as_slice(), [ClaimProof {
-                claim: FigureClaim::Above { level: l, .. },
-                ..
-            }] if *l == level)
-        })
-    };
-    let lo = at(format!("{set}.d.min"))?.value[0];
-    let hi = at(format!("{set}.d.max"))?.value[1];
-    Some(lo.abs().max(hi.abs()))
+    d_range(figs, set, |f| {
+        matches!(f.proofs.as_slice(), [ClaimProof {
+            claim: FigureClaim::Above { level: l, .. },
+            ..
+        }] if *l == level)
+    })
 }
 
 pub(crate) fn dmax(figs: &[FigureCert], set: &str) -> Option<f64> {
-    let lo = fig(figs, &format!("{set}.d.min"))?.value[0];
-    let hi = fig(figs, &format!("{set}.d.max"))?.value[1];
-    Some(lo.abs().max(hi.abs()))
+    d_range(figs, set, |_| true)
+}
+
+/// max |d| over a set from its `{set}.d.min` and `{set}.d.max` figures, both as `keep` accepts.
+fn d_range(figs: &[FigureCert], set: &str, keep: impl Fn(&FigureCert) -> bool) -> Option<f64> {
+    let at = |end: &str| fig(figs, &format!("{set}.d.{end}")).filter(|f| keep(f));
+    Some(at("min")?.value[0].abs().max(at("max")?.value[1].abs()))
 }
