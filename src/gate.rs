@@ -185,6 +185,12 @@ fn check(dir: &Path, e: &Entry, required: &Claim, deadline: Option<Instant>) -> 
             if !r.valid && problems.is_empty() {
                 problems.push(format!("{}: does not re-verify", e.certificate));
             }
+            if r.partial {
+                problems.push(format!(
+                    "{}: one shard of a split proof (merge the parts, then gate the whole)",
+                    e.certificate
+                ));
+            }
             if r.verdict != Verdict::Certified {
                 problems.push(format!(
                     "{}: verdict {} (the gate needs certified)",

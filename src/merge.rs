@@ -301,6 +301,9 @@ pub fn merge(parts: &[(PathBuf, Certificate)]) -> Result<Certificate, InputError
                 "not a partial certificate (made without --shard)".into(),
             ));
         };
+        if let Some(why) = sh.invalid() {
+            return Err(err(k, format!("is not a part of a split: {why}")));
+        }
         if sh.count != sh0.count || sh.depth != sh0.depth {
             return Err(err(
                 k,

@@ -183,6 +183,50 @@ fn regression_an_honest_shard_audits_and_a_moved_shard_leaf_does_not() {
     assert!(!audit(&bad, &inputs).valid);
 }
 
+/// Regression (a review, 2026-12-25): a shard's numbers were not checked. With `count` 0
+/// the audit divided by zero and panicked; with `depth` 0 one `shard` leaf, the whole
+/// domain, was "left to another part". Each is now a problem of the claim, and such a
+/// shard excuses no leaf.
+#[test]
+fn regression_a_shard_that_no_split_makes_is_a_problem_not_a_panic() {
+    let m = common::shipped("paper_car_2x6.json");
+    let f = fixture(CAR);
+    let opts = clfcert::certify::Options {
+        shard: Some(Shard::new(2, 3)),
+        ..clfcert::certify::Options::new(Claim::Invariance)
+    };
+    let o = clfcert::certify::certify(&f.setup, &opts, &clfcert::bnb::Silent);
+    let cert = clfcert::certificate::build(&m, &f.setup, &o);
+    let inputs = Inputs::new(&m, &f.setup.params, None);
+    assert!(audit(&cert, &inputs).valid);
+    type Edit = (&'static str, fn(&mut Shard));
+    let edits: [Edit; 4] = [
+        ("no parts", |s| s.count = 0),
+        ("part 0", |s| s.index = 0),
+        ("part 4 of 3", |s| s.index = 4),
+        ("depth 0", |s| s.depth = 0),
+    ];
+    for (what, edit) in edits {
+        let mut c = cert.clone();
+        edit(c.shard.as_mut().unwrap());
+        let r = audit(&c, &inputs);
+        assert!(
+            !r.valid && mentions(&r, "shard: "),
+            "{what}: {:?}",
+            r.problems
+        );
+    }
+    // Depth 0: the whole domain one shard leaf, which part 2 does not own.
+    let mut c = cert.clone();
+    c.shard.as_mut().unwrap().depth = 0;
+    for k in c.conditions.iter_mut() {
+        if let Proof::Cover { cover } = &mut k.proof {
+            *cover = one_shard_leaf(cover.root);
+        }
+    }
+    assert!(!audit(&c, &inputs).valid);
+}
+
 /// Far from the origin the path's evaluation error exceeds the fixed 1e-7 widening of the
 /// start box; the checker counted it twice and rejected certificates the prover made. Both
 /// now account it, so the prover's certificate audits valid.

@@ -174,3 +174,44 @@ fn tampered_unlisted_and_unreadable_fail_naming_the_file() {
     assert_eq!(out.status.code(), Some(65));
     assert!(String::from_utf8_lossy(&out.stderr).contains("manifest.toml"));
 }
+
+/// Regression (a review, 2026-12-25): the gate passed a partial certificate (one shard of a
+/// split proof), whose verdicts are about its own boxes only; green must mean the claim.
+#[test]
+fn regression_a_shard_does_not_pass_the_gate() {
+    let dir = tempfile::tempdir().unwrap();
+    for f in ["paper_car_2x6.json", "paper_car.toml"] {
+        std::fs::copy(
+            common::path(&format!("certificates/{f}")),
+            dir.path().join(f),
+        )
+        .unwrap();
+    }
+    let part = dir.path().join("part.cert.json");
+    let o = common::clfcert(&[
+        "certify",
+        "certificates/paper_car_2x6.json",
+        "--vehicle",
+        "certificates/paper_car.toml",
+        "--claim",
+        "invariance",
+        "--shard",
+        "1/2",
+        "-q",
+        "--certificate",
+        part.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    std::fs::write(
+        dir.path().join("manifest.toml"),
+        "[[model]]\nmodel = \"paper_car_2x6.json\"\nvehicle = \"paper_car.toml\"\n\
+         certificate = \"part.cert.json\"\nrequire = \"invariance\"\n",
+    )
+    .unwrap();
+    let r = gate(dir.path(), None).unwrap();
+    assert!(!r.ok, "{r:#?}");
+    assert!(
+        r.models[0].problems.iter().any(|p| p.contains("one shard")),
+        "{r:#?}"
+    );
+}

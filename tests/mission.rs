@@ -508,6 +508,56 @@ fn edited_mission_certificates_are_caught() {
     assert!(!r.valid && r.problems.iter().any(|p| p.to_string().contains("SHA-256")));
 }
 
+/// The `exact` limit (Prop. 1 from u_req on the funnel), which `mission` falls back to when
+/// no direct limit is proved: the mission's own u_req figure, `u_req.tan.mission` capped at
+/// c_m, carries it, and audits; under the name of the region of attraction's u_req, whose
+/// cap is the level just below β* (2026-12-25), it does not.
+#[test]
+fn a_mission_on_the_exact_limit_rests_on_the_funnels_u_req() {
+    let f = fixture(CAR);
+    let m = common::shipped("paper_car_2x6.json");
+    let l = load(&common::path("paths/avoidance.toml")).unwrap();
+    let c = mission::check(&f.setup, &f.base, &l.path, l.car, &Options::default());
+    let mut cert = c
+        .certificate(&m, &f.setup, &f.base)
+        .expect("certified mission");
+    let inputs = Inputs::new(&m, &f.setup.params, None).with_path(&l.path);
+    assert!(audit_cert(&cert, &inputs).valid);
+    let c_m = cert.mission.as_ref().unwrap().c_m;
+    let opts = clfcert::analyze::Options::default();
+    let mut a = clfcert::analyze::Analyzer::new(&f.setup, &opts);
+    let u = a
+        .u_req(Some(("mission", c_m)))
+        .expect("u_req on the funnel");
+    let d_max = cert
+        .figures
+        .iter()
+        .filter(|g| g.name == "mission.d.min" || g.name == "mission.d.max")
+        .map(|g| g.value[0].abs().max(g.value[1].abs()))
+        .fold(0.0f64, f64::max);
+    let gap = clfcert::analyze::limits::gap(f.setup.tan_max.inf(), u.tan.value[1]);
+    let exact = clfcert::analyze::limits::exact(gap, f.setup.params.wheelbase.hi, d_max);
+    let mc = cert.mission.as_mut().unwrap();
+    assert!(
+        exact > mc.curvature[0].abs().max(mc.curvature[1].abs()),
+        "{exact}"
+    );
+    mc.limit.kind = "exact".into();
+    mc.limit.value = exact;
+    cert.figures.extend(a.records);
+    let r = audit_cert(&cert, &inputs);
+    assert!(
+        r.valid,
+        "{:?}",
+        r.all_problems().map(|p| p.to_string()).collect::<Vec<_>>()
+    );
+    let mut renamed = cert.clone();
+    let g = renamed.figures.last_mut().unwrap();
+    assert_eq!(g.name, "u_req.tan.mission");
+    g.name = "u_req.tan.roa".into();
+    assert!(!audit_cert(&renamed, &inputs).valid);
+}
+
 // ---- Tracks: every offence, small plots, input limits.
 
 #[test]

@@ -369,7 +369,7 @@ pub fn analyze(setup: &Setup, opts: &Options) -> Analyzed {
         let roa = a.region(c, c);
         let d_max = roa.d.outer[0].abs().max(roa.d.outer[1].abs());
         out.curvature_limit.d_max.roa = Some(d_max);
-        out.u_req.sign_aware_roa = a.u_req(Some(c));
+        out.u_req.sign_aware_roa = a.u_req(Some(("roa", c)));
         if let Some(u) = &out.u_req.sign_aware_roa {
             fill_limits(
                 &mut a,

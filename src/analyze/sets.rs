@@ -301,8 +301,10 @@ impl<'a> Analyzer<'a> {
         })
     }
 
-    /// The sign-aware u_req on A, or on S_c ∩ A with `cap = Some(c)`.
-    pub fn u_req(&mut self, cap: Option<f64>) -> Option<UReq> {
+    /// The sign-aware u_req on A, or with `on = Some((set, c))` on S_c ∩ A, recorded as
+    /// `u_req.tan.{set}` (`roa`, or a mission's funnel `mission`).
+    pub fn u_req(&mut self, on: Option<(&str, f64)>) -> Option<UReq> {
+        let cap = on.map(|(_, c)| c);
         let s = self.setup;
         let l = s.params.wheelbase.hi;
         let region = s.region;
@@ -342,10 +344,9 @@ impl<'a> Analyzer<'a> {
             self.decrease_proof(Some(t), vec![0.0], 0.0, cap, None)
         });
         let (t_hi, search) = br.proved?;
-        let name = if cap.is_some() {
-            "u_req.tan.roa"
-        } else {
-            "u_req.tan"
+        let name = match on {
+            Some((set, _)) => format!("u_req.tan.{set}"),
+            None => "u_req.tan".to_string(),
         };
         let claim = FigureClaim::Decrease {
             tan_steer: Some(t_hi),
@@ -357,7 +358,7 @@ impl<'a> Analyzer<'a> {
             floor: None,
         };
         self.record(
-            name,
+            &name,
             [t_lo.min(t_hi), t_hi],
             Sound::Upper,
             vec![proof(claim, &search)],

@@ -830,7 +830,7 @@ pub fn check(
     } else if let Some([k, _]) = a.direct_limit("mission", Some(c_m), d_max) {
         Some(Limit { kind: "direct".into(), value: k, controller: "any input achieving D < 0 for the path's curvature (e.g. the pointwise minimiser); no feedforward needed".into() })
     } else {
-        a.u_req(Some(c_m)).map(|u| {
+        a.u_req(Some(("mission", c_m))).map(|u| {
             let gap = crate::analyze::limits::gap(setup.tan_max.inf(), u.tan.value[1]);
             Limit {
                 kind: "exact".into(),

@@ -71,7 +71,7 @@ pub struct Shard {
 impl Shard {
     /// Part `index` of `count`, with an initial cover of at least 4·count boxes (and 16).
     pub fn new(index: u32, count: u32) -> Shard {
-        let depth = (32 - (4 * count.max(1) - 1).leading_zeros()).max(4);
+        let depth = (32 - (count.max(1).saturating_mul(4) - 1).leading_zeros()).max(4);
         Shard {
             index,
             count,
@@ -79,9 +79,30 @@ impl Shard {
         }
     }
 
-    /// True when initial box `initial_box` (pre-order) belongs to this part.
+    /// True when initial box `initial_box` (pre-order) belongs to this part (never for a
+    /// shard that is [`Shard::invalid`]).
     pub fn owns(&self, initial_box: usize) -> bool {
-        initial_box as u32 % self.count + 1 == self.index
+        self.count != 0 && initial_box as u32 % self.count + 1 == self.index
+    }
+
+    /// Why this is not a part that [`Shard::new`] makes (1 ≤ index ≤ count, and the initial
+    /// depth of `count` parts), if it is not. A smaller depth would let one `shard` leaf
+    /// stand for a larger box than a part leaves to the others (a review, 2026-12-25: depth
+    /// 0 made the whole domain one leaf "left to another part").
+    pub fn invalid(&self) -> Option<String> {
+        if !(1..=self.count).contains(&self.index) {
+            return Some(format!(
+                "part {} of {} is not one of 1..={}",
+                self.index, self.count, self.count
+            ));
+        }
+        let depth = Shard::new(self.index, self.count).depth;
+        (self.depth != depth).then(|| {
+            format!(
+                "the initial depth {} is not that of a split into {} parts ({depth})",
+                self.depth, self.count
+            )
+        })
     }
 }
 

@@ -210,10 +210,30 @@ fn claim(cert: &Certificate) -> Vec<Problem> {
             out.push(Problem::new(at(), Fault::Unclaimed { condition: *k }));
         }
     }
-    for k in needed {
-        if !listed.contains(&k) {
-            out.push(Problem::new(at(), Fault::Missing { condition: k }));
+    for k in &needed {
+        if !listed.contains(k) {
+            out.push(Problem::new(at(), Fault::Missing { condition: *k }));
         }
+    }
+    let level_sets = [ConditionKind::Decrease, ConditionKind::Roa];
+    if !cert.figures.is_empty() && !level_sets.iter().all(|k| needed.contains(k)) {
+        out.push(Problem::new(
+            at(),
+            Fault::Proof {
+                why: format!(
+                    "the figures rest on the decrease and roa conditions, which the claim {} does not include",
+                    cert.claim
+                ),
+            },
+        ));
+    }
+    if let Some(why) = cert.shard.and_then(|s| s.invalid()) {
+        out.push(Problem::new(
+            at(),
+            Fault::Proof {
+                why: format!("shard: {why}"),
+            },
+        ));
     }
     out
 }
@@ -241,7 +261,9 @@ pub fn audit(cert: &Certificate, inputs: &Inputs) -> AuditReport {
     let mut conditions = Vec::new();
     let (mut leaves_out_of_time, mut mission_out_of_time) = (0, false);
     if bound {
-        let mut ch = Checker::new(&inputs.model.network, inputs.params, inputs.smt, cert.shard);
+        // An invalid shard (a problem above) excuses no leaf.
+        let shard = cert.shard.filter(|s| s.invalid().is_none());
+        let mut ch = Checker::new(&inputs.model.network, inputs.params, inputs.smt, shard);
         ch.deadline = inputs.deadline;
         let v0_in = |pts| {
             let v0 = ch.value_near([ZERO, ZERO], pts);

@@ -135,7 +135,7 @@ pub fn meaning(name: &str) -> (String, &'static str) {
         ["beta_star"] => ("β*: proved lower bound of min V on the outer circle ‖x‖ = r_out".into(), LEVELS),
         ["beta_in"] => ("β_in: proved upper bound of max V on the inner disc ‖x‖ ≤ r_in".into(), LEVELS),
         ["u_req", "tan"] => ("tan u_req: the least steering authority with which V still decreases on all of A (κ = 0)".into(), UREQ),
-        ["u_req", "tan", "roa"] => ("tan u_req on the region of attraction S_c ∩ A".into(), UREQ),
+        ["u_req", "tan", set] => (format!("tan u_req {}", on(set)), UREQ),
         ["curvature", "direct", set] => (format!("largest |κ| for which decrease is proved directly, {}", on(set)), CURV),
         ["curvature", "paper", set] => (format!("the paper's curvature bound (Prop. 1) from u_req, {}", on(set)), CURV),
         ["curvature", "exact", set] => (format!("the exact form of Prop. 1 from u_req, {}", on(set)), CURV),

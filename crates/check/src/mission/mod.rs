@@ -9,7 +9,7 @@
 //! | ε bounds V's rise over one period from the inner disc | recomputed here (below), in MPFR |
 //! | c_m ≥ max(c0, β_in) + ε, c_m < β* | the checked `beta_in`, `beta_star` figures |
 //! | the funnel's d- and θ-ranges | the checked `mission.*` figures, at a level ≥ c_m |
-//! | the curvature limit | `vehicle`: the vehicle file's range covers the path; `direct`: the checked `curvature.direct.mission` figure on S_cap ⊇ S_{c_m}; `exact`: Prop. 1 recomputed from the checked `u_req.tan.roa` figure and the funnel's d-range |
+//! | the curvature limit | `vehicle`: the vehicle file's range covers the path; `direct`: the checked `curvature.direct.mission` figure on S_cap ⊇ S_{c_m}; `exact`: Prop. 1 recomputed from the checked `u_req.tan.mission` figure and the funnel's d-range |
 //! | the path's curvature | the checker's own enclosure of each piece ([`geometry`]) |
 //! | the half-widths | the d-range plus the body's reach over the θ-range, recomputed here |
 //! | reach, obstacles, corridor | the checker's own geometry ([`geometry`]) on the stated half-widths |
@@ -308,7 +308,7 @@ pub(crate) fn check(
         "direct" => fig(figs, "curvature.direct.mission").is_some_and(|f| {
             decrease_cap(f).is_some_and(|c| c >= m.c_m) && f.value[0] >= lim.value
         }),
-        "exact" => fig(figs, "u_req.tan.roa").is_some_and(|u| {
+        "exact" => fig(figs, "u_req.tan.mission").is_some_and(|u| {
             let gap = prop1::gap(pt(ch.p.max_steer).tan().inf(), u.value[1]);
             decrease_cap(u).is_some_and(|c| c >= m.c_m)
                 && gap > 0.0

@@ -1,0 +1,210 @@
+//! What each figure's certified end follows from: one function per kind of figure (the
+//! table in the parent module's docs). Each returns why the figure does not follow from its
+//! proofs, or `Ok`.
+//!
+//! The figures of one set (`roa`, `steady`, …) describe one set S_c: all its extents are
+//! proved at one level c, and the region of attraction's c is the binary64 number just below
+//! β*'s certified end, as are the caps of the proofs on it (`u_req.tan.roa`,
+//! `disturbance.roa.*`, `convergence_time_s`; `curvature.*.roa` through their d-range). An
+//! extent proved at a lower level bounds a smaller set (regression, 2026-12-25: `roa.d.max`
+//! with the proof of `steady.d.max` audited valid).
+
+use super::fig;
+use crate::checker::Checker;
+use crate::sets::covers_square;
+use clfcert_cert::{Box2, FigureCert, FigureClaim, Shape, Sound};
+
+/// Why a figure does not follow from its proofs.
+type Judged = Result<(), String>;
+
+/// The sets whose extents are figures `{set}.{d,theta}.{min,max}`.
+const SETS: [&str; 7] = [
+    "roa",
+    "start",
+    "steady",
+    "steady_sampled",
+    "mission",
+    "level",
+    "ultimate",
+];
+
+/// The sets whose level must reach β_in's certified end (they contain the inner disc's set).
+const ABOVE_BETA_IN: [&str; 5] = ["steady", "steady_sampled", "start", "mission", "level"];
+
+fn fail(why: &str) -> Judged {
+    Err(why.to_string())
+}
+
+/// `Ok` when `ok`, else `why`.
+fn need(ok: bool, why: &str) -> Judged {
+    if ok { Ok(()) } else { fail(why) }
+}
+
+fn sound(f: &FigureCert, s: Sound) -> Judged {
+    need(f.sound == s, "the certified end is the wrong one")
+}
+
+fn unfit() -> Judged {
+    fail("unknown figure, or proofs that do not fit it")
+}
+
+/// The claim of a figure with exactly one proof, and that proof's root box.
+fn one(f: &FigureCert) -> Option<(&FigureClaim, Box2)> {
+    match f.proofs.as_slice() {
+        [p] => Some((&p.claim, p.cover.root)),
+        _ => None,
+    }
+}
+
+/// The level of an extent figure's one `V > c` proof.
+fn extent_level(f: &FigureCert) -> Option<f64> {
+    match one(f) {
+        Some((FigureClaim::Above { level, .. }, _)) => Some(*level),
+        _ => None,
+    }
+}
+
+/// The figures' shared facts: β*'s and β_in's certified ends, and the levels each set's
+/// extents are proved at.
+pub(super) struct Judge<'a> {
+    ch: &'a Checker<'a>,
+    figs: &'a [FigureCert],
+    r_out: f64,
+    beta_star: Option<f64>,
+    beta_in: Option<f64>,
+    /// Per set of [`SETS`], the lowest and highest level its extents are proved at.
+    levels: [Option<(f64, f64)>; SETS.len()],
+}
+
+impl<'a> Judge<'a> {
+    pub(super) fn new(ch: &'a Checker<'a>, figs: &'a [FigureCert]) -> Judge<'a> {
+        let r_out = ch.p.r_out;
+        let beta_star = fig(figs, "beta_star").and_then(|f| match one(f) {
+            Some((
+                FigureClaim::Above {
+                    set: Shape::Circle { r },
+                    level,
+                },
+                _,
+            )) if *r == r_out && f.value[0] <= *level => Some(f.value[0]),
+            _ => None,
+        });
+        let mut levels = [None; SETS.len()];
+        for f in figs {
+            let set = SETS.iter().position(|s| is_extent(&f.name, s));
+            if let (Some(i), Some(c)) = (set, extent_level(f)) {
+                let (lo, hi) = levels[i].unwrap_or((c, c));
+                levels[i] = Some((lo.min(c), hi.max(c)));
+            }
+        }
+        Judge {
+            ch,
+            figs,
+            r_out,
+            beta_star,
+            beta_in: fig(figs, "beta_in").map(|f| f.value[1]),
+            levels,
+        }
+    }
+
+    fn below_star(&self, c: f64) -> bool {
+        self.beta_star.is_some_and(|b| c < b)
+    }
+
+    /// The region of attraction's level: the binary64 number just below β*'s certified end.
+    fn roa_level(&self) -> Option<f64> {
+        self.beta_star.map(f64::next_down)
+    }
+
+    /// Whether a proof capped at `cap` covers the set its figure names: none on A, the
+    /// region of attraction's level on `roa`, a level below β* on a mission's funnel (the
+    /// mission's check requires it to reach c_m).
+    fn cap_fits(&self, set: &str, cap: Option<f64>) -> bool {
+        match (set, cap) {
+            ("A", None) => true,
+            ("roa", Some(c)) => self.roa_level() == Some(c),
+            ("mission", Some(c)) => self.below_star(c),
+            _ => false,
+        }
+    }
+
+    fn covers(&self, root: Box2) -> bool {
+        covers_square(&root, self.r_out)
+    }
+
+    /// Why `f` does not follow from its proofs, if it does not.
+    pub(super) fn figure(&self, f: &FigureCert) -> Judged {
+        let name = f.name.as_str();
+        match name {
+            "beta_in" => self.beta_in(f),
+            "beta_star" => self.beta_star(f),
+            "u_req.tan" | "u_req.tan.roa" | "u_req.tan.mission" => self.u_req(f),
+            "curvature.direct.A"
+            | "curvature.direct.roa"
+            | "curvature.direct.mission"
+            | "curvature.direct.level" => self.direct(f),
+            "ultimate.level" => self.ultimate_level(f),
+            "on_path.theta.max" | "on_path.theta.min" => self.on_path(f),
+            "convergence_time_s" => self.convergence_time(f),
+            _ if name.starts_with("curvature.paper.") || name.starts_with("curvature.exact.") => {
+                self.prop1(f)
+            }
+            _ if name.starts_with("disturbance.") && f.proofs.is_empty() => {
+                self.disturbance_theta(f)
+            }
+            _ if name.starts_with("disturbance.") => self.disturbance(f),
+            _ => match SETS.iter().position(|s| is_extent(name, s)) {
+                Some(i) => self.extent(f, i),
+                None => unfit(),
+            },
+        }
+    }
+
+    fn beta_in(&self, f: &FigureCert) -> Judged {
+        let Some((
+            FigureClaim::Below {
+                set: Shape::Disc { r },
+                level,
+            },
+            root,
+        )) = one(f)
+        else {
+            return unfit();
+        };
+        need(
+            *r == self.ch.p.r_in && covers_square(&root, *r) && f.value[1] >= *level,
+            "the proof does not cover the inner disc at the stated level",
+        )?;
+        sound(f, Sound::Upper)
+    }
+
+    fn beta_star(&self, f: &FigureCert) -> Judged {
+        let Some((
+            FigureClaim::Above {
+                set: Shape::Circle { r },
+                level,
+            },
+            root,
+        )) = one(f)
+        else {
+            return unfit();
+        };
+        need(
+            *r == self.r_out && self.covers(root) && f.value[0] <= *level,
+            "the proof does not cover the outer circle at the stated level",
+        )?;
+        sound(f, Sound::Lower)
+    }
+}
+
+/// Whether `name` is an extent figure `{set}.{d,theta}.{min,max}` of `set`.
+fn is_extent(name: &str, set: &str) -> bool {
+    let mut parts = name.split('.');
+    parts.next() == Some(set)
+        && matches!(parts.next(), Some("d" | "theta"))
+        && matches!(parts.next(), Some("min" | "max"))
+        && parts.next().is_none()
+}
+
+mod decrease;
+mod sets;

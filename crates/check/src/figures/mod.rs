@@ -1,0 +1,181 @@
+//! Checks the figures of `analyze --certificate`: each proof's cover is re-verified like a
+//! condition's, and the figure's certified end must follow from what the proofs state.
+//!
+//! | figure | its proofs | certified end implied |
+//! |---|---|---|
+//! | `beta_in` | V < b on the inner disc | `value[1]` ≥ b |
+//! | `beta_star` | V > b on the outer circle | `value[0]` ≤ b |
+//! | `u_req.tan`, `u_req.tan.roa`, `u_req.tan.mission` | D̃ < 0 with authority t/L_max, κ = 0 (on the ROA S_c ∩ A; on S_cap ∩ A, cap < β*, for a mission, whose check needs cap ≥ c_m) | `value[1]` ≥ t |
+//! | `curvature.direct.A`, `.roa`, `.mission`, `.level` | D̃ < 0 for κ = ±k (on S_c ∩ A), k·d_max < 1 with d_max from the set's extents, proved at the level c itself | `value[0]` ≤ k |
+//! | `curvature.paper.*`, `.exact.*` | none: Prop. 1 recomputed from the u_req figure (on the ROA with its d-extents at that figure's cap) | `value[0]` ≤ formula |
+//! | `{roa,start,steady,steady_sampled,mission,level}.{d,theta}.{max,min}` | V > c on D_out ∩ {x ≥ b} (resp. ≤), c the set's level (below) | `value[1]` ≥ b (resp. `value[0]` ≤ b) |
+//! | `on_path.theta.max`, `.min` | V < β* on the segment {0} × [0, θ] (resp. [θ, 0]) | `value[0]` ≤ θ (resp. `value[1]` ≥ θ) |
+//! | `disturbance.{A,roa}.{d,theta}` | D̃ + w_d·|V_d| + w_θ·|V_θ| < 0 for the curvature endpoints with the stated disturbance (on the ROA S_c ∩ A) | `value[0]` ≤ that disturbance's d (resp. theta) |
+//! | `ultimate.level` | D̃ + w_d·|V_d| + w_θ·|V_θ| < 0 with the vehicle's disturbance on the inner disc ∩ {V ≥ c}, c < β* | `value[1]` ≥ c |
+//! | `ultimate.{d,theta}.{max,min}` | as `roa.*`, at a level c ≥ `ultimate.level`'s certified end | as `roa.*` |
+//! | `convergence_time_s` | V > m on A; D̃ < −δ on the ROA S_c ∩ A | `value[1]` ≥ (c − m)/(v_lo δ) |
+//!
+//! The extents of one set are all proved at one level c, the set's; the region of
+//! attraction's c is the binary64 number just below β*'s certified end (the caps of the proofs
+//! "on the ROA" above are that c), and `steady`, `steady_sampled`, `start`, `mission` and
+//! `level` have β_in's certified end ≤ c < β*.
+//!
+//! Not re-derived: the attained ends (informational), the ε of the sampled steady state
+//! (its set's level is only checked to lie below β*), and the start state's V (the level is
+//! checked against β_in and β*).
+
+mod judge;
+
+use crate::checker::{Checker, Dec, Goal, weights};
+use crate::eval::pt;
+use crate::problem::{Fault, Place, Problem};
+use crate::sets::Set;
+use clfcert_cert::{Certificate, ClaimProof, FigureCert, FigureClaim};
+
+/// Prop. 1 of the paper, restated from docs/math.md ("Curvature limit"): with
+/// gap = tan u_max − tan u_req and d_max bounding |d| where decrease is needed, the curvature
+/// limits (strict: |κ| < limit), each a certified lower bound (rounded down).
+pub(crate) mod prop1 {
+    use crate::eval::pt;
+
+    /// tan u_max − tan u_req, rounded down (`tan_max` a lower bound of tan u_max,
+    /// `tan_req` an upper bound of tan u_req).
+    pub(crate) fn gap(tan_max: f64, tan_req: f64) -> f64 {
+        (pt(tan_max) - pt(tan_req)).inf()
+    }
+
+    /// The paper's form gap / (L + d_max) (0 when gap ≤ 0).
+    pub(crate) fn paper(gap: f64, l: f64, d_max: f64) -> f64 {
+        if !(gap > 0.0) {
+            return 0.0;
+        }
+        (pt(gap) / (pt(l) + pt(d_max))).inf()
+    }
+
+    /// The exact consequence of the same argument: gap / (L + gap·d_max).
+    pub(crate) fn exact(gap: f64, l: f64, d_max: f64) -> f64 {
+        if !(gap > 0.0) {
+            return 0.0;
+        }
+        (pt(gap) / (pt(l) + pt(gap) * pt(d_max))).inf()
+    }
+}
+
+/// Re-verifies one proof's cover against its claim.
+fn check_proof(ch: &Checker, what: &str, p: &ClaimProof) -> Vec<Problem> {
+    let (set, dec);
+    let at = Place::Figure {
+        name: what.to_string(),
+    };
+    let fig = |why: &str| vec![Problem::new(at.clone(), Fault::Figure { why: why.into() })];
+    let claim = match &p.claim {
+        FigureClaim::Decrease {
+            tan_steer,
+            kappas,
+            below,
+            cap,
+            disturbance,
+            set: on,
+            floor,
+        } => {
+            let l = pt(ch.p.wheelbase.hi);
+            let authority = match tan_steer {
+                Some(t) => pt(*t) / l,
+                None => pt(ch.p.max_steer).tan() / l,
+            };
+            dec = Dec {
+                authority,
+                kappas: kappas.clone(),
+                below: *below,
+                cap: *cap,
+                floor: *floor,
+                dist: weights(disturbance.or(ch.p.disturbance), ch.p.speed.lo),
+            };
+            set = on
+                .as_ref()
+                .map_or(Set::Annulus(ch.p.r_in, ch.p.r_out), Set::of);
+            if kappas.iter().any(|k| !k.is_finite()) {
+                return fig("non-finite curvature");
+            }
+            // A negative bound would turn the disturbance into help (a review, 2026-12-25:
+            // w_d = −10 m/s proved a yaw-rate margin of 1.5 rad/s where 0.98 fails).
+            if disturbance.is_some_and(|w| {
+                !(w.d >= 0.0 && w.theta >= 0.0 && w.d.is_finite() && w.theta.is_finite())
+            }) {
+                return fig("a disturbance bound that is negative or not finite");
+            }
+            Goal::Decrease(&dec)
+        }
+        FigureClaim::Above { set: s, level } => {
+            set = Set::of(s);
+            Goal::Above(*level)
+        }
+        FigureClaim::Below { set: s, level } => {
+            set = Set::of(s);
+            Goal::Below(*level)
+        }
+    };
+    let c = ch.cover(&format!("figure {what}"), set, &p.cover, claim, false);
+    let mut problems = c.problems;
+    if c.open > 0 {
+        problems.extend(fig(&format!("{} open leaves in a figure's proof", c.open)));
+    }
+    if !c.unchecked.is_empty() {
+        problems.extend(fig("z3 leaves in a figure's proof"));
+    }
+    problems
+}
+
+fn fig<'a>(figs: &'a [FigureCert], name: &str) -> Option<&'a FigureCert> {
+    figs.iter().find(|f| f.name == name)
+}
+
+/// Checks every figure; returns the problems.
+pub(crate) fn check(ch: &Checker, cert: &Certificate) -> Vec<Problem> {
+    let judge = judge::Judge::new(ch, &cert.figures);
+    let mut problems = Vec::new();
+    for f in &cert.figures {
+        for p in &f.proofs {
+            problems.extend(check_proof(ch, &f.name, p));
+        }
+        if let Err(why) = judge.figure(f) {
+            let at = Place::Figure {
+                name: f.name.clone(),
+            };
+            problems.push(Problem::new(at, Fault::Figure { why }));
+        }
+    }
+    problems
+}
+
+/// The cap of a figure's decrease proof (the level of S_cap ∩ A it covers), if it has one.
+pub(crate) fn decrease_cap(f: &FigureCert) -> Option<f64> {
+    match f.proofs.first().map(|p| &p.claim) {
+        Some(FigureClaim::Decrease { cap, .. }) => *cap,
+        _ => None,
+    }
+}
+
+/// [`dmax`] when both extents are proved at exactly `level`: the d-range of S_level. A proof
+/// capped at another level would make the range that of another set (regression, a review
+/// of 2026-12-25: the cap of `curvature.direct.*` and of `u_req.tan.roa` was only checked
+/// to lie below β*, not to be the extents' level).
+pub(crate) fn dmax_at(figs: &[FigureCert], set: &str, level: f64) -> Option<f64> {
+    d_range(figs, set, |f| {
+        matches!(f.proofs.as_slice(), [ClaimProof {
+            claim: FigureClaim::Above { level: l, .. },
+            ..
+        }] if *l == level)
+    })
+}
+
+/// d_max of a set (`roa`, `mission`): the larger |d| of its certified extents.
+pub(crate) fn dmax(figs: &[FigureCert], set: &str) -> Option<f64> {
+    d_range(figs, set, |_| true)
+}
+
+/// max |d| over a set from its `{set}.d.min` and `{set}.d.max` figures, both as `keep` accepts.
+fn d_range(figs: &[FigureCert], set: &str, keep: impl Fn(&FigureCert) -> bool) -> Option<f64> {
+    let at = |end: &str| fig(figs, &format!("{set}.d.{end}")).filter(|f| keep(f));
+    Some(at("min")?.value[0].abs().max(at("max")?.value[1].abs()))
+}

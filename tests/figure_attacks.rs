@@ -1,0 +1,351 @@
+//! Tampered analysis certificates: every figure must follow from its own proofs, at the
+//! level of the set it names, on a claim that proves the level sets. The `regression_`
+//! tests are a review's (2026-12-25) attacks, each of which audited valid before.
+mod common;
+
+use clfcert_cert::{
+    Box2, Certificate, ClaimProof, ConditionKind, Cover, Disturbance, FigureCert, FigureClaim,
+    Leaf, Method, Range, Shape, Sound,
+};
+use clfcert_check::{AuditReport, Inputs, audit};
+
+fn mentions(r: &AuditReport, what: &str) -> bool {
+    r.all_problems().any(|p| p.to_string().contains(what))
+}
+
+/// The shipped analysis of the trained 2-6-1 (29 figures) and its inputs.
+fn trained_analysis() -> (
+    Certificate,
+    clfcert_input::model::Model,
+    clfcert_cert::Params,
+) {
+    let root = common::root().join("certificates");
+    let m = clfcert_input::model::load_model(&root.join("trained_2x6.json")).unwrap();
+    let p = clfcert_input::vehicle::load_vehicle(&root.join("trained_2x6.toml")).unwrap();
+    let cert =
+        clfcert_input::certificate::load_certificate(&root.join("trained_2x6.cert.json")).unwrap();
+    (cert, m, p)
+}
+
+/// Every figure is checked against its proofs, not only the ones a test names: for each of
+/// the 29 figures of a shipped analysis, its certified end moved past any proof, its sound
+/// end swapped, its proofs dropped, and its proofs swapped for those of every other figure
+/// that differ, must each make the audit invalid and name the figure.
+///
+/// Regression (2026-12-25): `roa.d.max` with the proof of `steady.d.max` (V > β_in beside
+/// the bound, a smaller set than the region of attraction) audited valid, as did each of
+/// the ROA's extents with the steady sets' proofs and the sampled steady set's with the
+/// continuous one's: a set's extents were not tied to one level, nor the ROA's to β*.
+#[test]
+fn every_figure_of_an_analysis_is_checked_against_its_proofs() {
+    let (cert, m, p) = trained_analysis();
+    let inputs = Inputs::new(&m, &p, m.controller);
+    assert!(audit(&cert, &inputs).valid);
+    let n = cert.figures.len();
+    assert!(n >= 29, "{n} figures");
+    let (mut tried, mut missed) = (0, Vec::new());
+    for i in 0..n {
+        let name = cert.figures[i].name.clone();
+        let mut tampered: Vec<(String, Certificate)> = Vec::new();
+        let mut with = |what: String, edit: &dyn Fn(&mut clfcert_cert::FigureCert)| {
+            let mut c = cert.clone();
+            edit(&mut c.figures[i]);
+            tampered.push((what, c));
+        };
+        with("its certified end past any proof".into(), &|f| {
+            f.value = match f.sound {
+                Sound::Lower => [1e6, 1e6],
+                Sound::Upper => [-1e6, -1e6],
+            }
+        });
+        with("its sound end swapped".into(), &|f| {
+            f.sound = match f.sound {
+                Sound::Lower => Sound::Upper,
+                Sound::Upper => Sound::Lower,
+            }
+        });
+        if !cert.figures[i].proofs.is_empty() {
+            with("its proofs dropped".into(), &|f| f.proofs.clear());
+        }
+        for j in (0..n).filter(|&j| cert.figures[j].proofs != cert.figures[i].proofs) {
+            let other = &cert.figures[j];
+            let proofs = other.proofs.clone();
+            with(format!("the proofs of {}", other.name), &|f| {
+                f.proofs = proofs.clone()
+            });
+        }
+        for (what, c) in tampered {
+            let r = audit(&c, &inputs);
+            if r.valid || !mentions(&r, &name) {
+                missed.push(format!("{name} with {what}"));
+            }
+            tried += 1;
+        }
+    }
+    assert!(missed.is_empty(), "not caught: {missed:#?}");
+    assert!(tried > 29 * 20, "{tried} tampered certificates");
+}
+
+fn bx(a: f64, b: f64, c: f64, d: f64) -> Box2 {
+    Box2 {
+        d: Range { lo: a, hi: b },
+        t: Range { lo: c, hi: d },
+    }
+}
+fn one(b: Box2, by: Method, bound: Option<f64>) -> Cover {
+    Cover {
+        root: b,
+        splits: ".".into(),
+        leaves: vec![Leaf {
+            b,
+            by,
+            bound,
+            smt: vec![],
+        }],
+    }
+}
+const SQ: (f64, f64, f64, f64) = (-0.8, 0.8, -0.8, 0.8);
+fn sq() -> Box2 {
+    bx(SQ.0, SQ.1, SQ.2, SQ.3)
+}
+fn put(cert: &mut Certificate, name: &str, value: f64, sound: Sound, proofs: Vec<ClaimProof>) {
+    let f = FigureCert {
+        name: name.into(),
+        value: [value, value],
+        sound,
+        proofs,
+    };
+    match cert.figures.iter_mut().find(|g| g.name == name) {
+        Some(g) => *g = f,
+        None => cert.figures.push(f),
+    }
+}
+
+/// F1/F2: every `roa` figure (and `ultimate.*`) at the level c = −1000, below min V: S_c is
+/// empty, each proof is vacuous, yet the audit is valid and the claim holds, with a
+/// curvature limit of 1000 1/m "on the region of attraction", a 100 m/s disturbance margin,
+/// a region of attraction d, θ ∈ [0, 0] and a convergence time of 0 s.
+#[test]
+fn regression_the_roa_figures_at_a_vacuous_level_are_invalid() {
+    let (mut cert, m, p) = trained_analysis();
+    let c = -1000.0;
+    let above = |b: Box2| {
+        vec![ClaimProof {
+            claim: FigureClaim::Above {
+                set: Shape::Disc { r: 0.8 },
+                level: c,
+            },
+            cover: one(b, Method::Interval, Some(-999.0)),
+        }]
+    };
+    let dec = |kappas: Vec<f64>, below: f64, tan: Option<f64>, w: Option<Disturbance>| ClaimProof {
+        claim: FigureClaim::Decrease {
+            tan_steer: tan,
+            kappas,
+            below,
+            cap: Some(c),
+            disturbance: w,
+            set: None,
+            floor: None,
+        },
+        cover: one(sq(), Method::Outside, None),
+    };
+    for g in ["roa", "ultimate"] {
+        put(
+            &mut cert,
+            &format!("{g}.d.min"),
+            0.0,
+            Sound::Lower,
+            above(bx(-0.8, 0.0, -0.8, 0.8)),
+        );
+        put(
+            &mut cert,
+            &format!("{g}.d.max"),
+            0.0,
+            Sound::Upper,
+            above(bx(0.0, 0.8, -0.8, 0.8)),
+        );
+    }
+    put(
+        &mut cert,
+        "roa.theta.min",
+        0.0,
+        Sound::Lower,
+        above(bx(-0.8, 0.8, -0.8, 0.0)),
+    );
+    put(
+        &mut cert,
+        "roa.theta.max",
+        0.0,
+        Sound::Upper,
+        above(bx(-0.8, 0.8, 0.0, 0.8)),
+    );
+    put(
+        &mut cert,
+        "u_req.tan.roa",
+        0.0,
+        Sound::Upper,
+        vec![dec(vec![0.0], 0.0, Some(0.0), None)],
+    );
+    put(
+        &mut cert,
+        "curvature.direct.roa",
+        1000.0,
+        Sound::Lower,
+        vec![dec(vec![-1000.0, 1000.0], 0.0, None, None)],
+    );
+    let w = Disturbance {
+        d: 100.0,
+        theta: 100.0,
+    };
+    put(
+        &mut cert,
+        "disturbance.roa.d",
+        100.0,
+        Sound::Lower,
+        vec![dec(vec![0.0], 0.0, None, Some(w))],
+    );
+    put(
+        &mut cert,
+        "disturbance.roa.theta",
+        100.0,
+        Sound::Lower,
+        vec![],
+    );
+    put(&mut cert, "curvature.paper.roa", 3.3, Sound::Lower, vec![]);
+    put(&mut cert, "curvature.exact.roa", 3.3, Sound::Lower, vec![]);
+    let m_above = ClaimProof {
+        claim: FigureClaim::Above {
+            set: Shape::Annulus {
+                r_in: 0.2,
+                r_out: 0.8,
+            },
+            level: -999.0,
+        },
+        cover: one(sq(), Method::Interval, Some(-998.0)),
+    };
+    put(
+        &mut cert,
+        "convergence_time_s",
+        0.0,
+        Sound::Upper,
+        vec![m_above, dec(vec![0.0], -1000.0, None, None)],
+    );
+    let r = audit(&cert, &Inputs::new(&m, &p, m.controller));
+    assert!(
+        !r.valid,
+        "accepted: the roa figures at a level below beta_in"
+    );
+    for name in [
+        "roa.d.min",
+        "ultimate.d.max",
+        "u_req.tan.roa",
+        "disturbance.roa.d",
+        "convergence_time_s",
+    ] {
+        assert!(
+            mentions(&r, &format!("figure {name}")),
+            "{name}: {:?}",
+            r.all_problems().map(|p| p.to_string()).collect::<Vec<_>>()
+        );
+    }
+}
+
+/// F3: a figure's disturbance is never checked to be >= 0. With w = (−10 m/s, 1.5 rad/s) a
+/// 16×16 grid proves the "robust decrease" and `disturbance.A.theta` = 1.5 rad/s audits
+/// valid, while with w = (0, 1.5) the robust decrease fails at (0.34, 0.724) (the true
+/// pure yaw-rate margin is about 0.98 rad/s).
+#[test]
+fn regression_a_negative_figure_disturbance_is_invalid() {
+    let (mut cert, m, p) = trained_analysis();
+    let mut leaves = Vec::new();
+    let mut splits = String::new();
+    fn grid(b: Box2, depth: u32, s: &mut String, l: &mut Vec<Leaf>) {
+        if depth == 8 {
+            s.push('.');
+            l.push(Leaf {
+                b,
+                by: Method::MeanValue,
+                bound: Some(-1e-300),
+                smt: vec![],
+            });
+            return;
+        }
+        let mid = |lo: f64, hi: f64| (0.5 * lo + 0.5 * hi).max(lo).min(hi);
+        let (mut lo, mut hi) = (b, b);
+        if depth % 2 == 0 {
+            s.push('d');
+            let x = mid(b.d.lo, b.d.hi);
+            (lo.d.hi, hi.d.lo) = (x, x);
+        } else {
+            s.push('t');
+            let x = mid(b.t.lo, b.t.hi);
+            (lo.t.hi, hi.t.lo) = (x, x);
+        }
+        grid(lo, depth + 1, s, l);
+        grid(hi, depth + 1, s, l);
+    }
+    grid(sq(), 0, &mut splits, &mut leaves);
+    let cover = Cover {
+        root: sq(),
+        splits,
+        leaves,
+    };
+    let w = Disturbance {
+        d: -10.0,
+        theta: 1.5,
+    };
+    let f = cert
+        .figures
+        .iter_mut()
+        .find(|f| f.name == "disturbance.A.d")
+        .unwrap();
+    f.value = [w.d, w.d];
+    f.proofs[0].cover = cover;
+    if let FigureClaim::Decrease { disturbance, .. } = &mut f.proofs[0].claim {
+        *disturbance = Some(w);
+    }
+    let t = cert
+        .figures
+        .iter_mut()
+        .find(|f| f.name == "disturbance.A.theta")
+        .unwrap();
+    t.value = [w.theta, w.theta];
+    let r = audit(&cert, &Inputs::new(&m, &p, m.controller));
+    assert!(
+        !r.valid,
+        "accepted: disturbance.A.theta = 1.5 rad/s from a proof with w_d = -10"
+    );
+    assert!(mentions(&r, "negative or not finite"));
+}
+
+/// F5: the level-set figures (region of attraction, steady state, start states on the
+/// path) are accepted with a claim of positivity alone, for a car whose steering limit
+/// (0.05 rad) refutes the decrease condition (`certify` finds D > 2 at (0.347, 0.721)).
+#[test]
+fn regression_level_set_figures_need_the_decrease_and_roa_conditions() {
+    let (mut cert, m, mut p) = trained_analysis();
+    p.max_steer = 0.05;
+    cert.parameters = p.clone();
+    cert.parameters_sha256 = p.sha256();
+    cert.claim = clfcert_cert::Claim::Conditions(vec![ConditionKind::Positivity]);
+    cert.conditions
+        .retain(|c| c.name == ConditionKind::Positivity);
+    let keep = [
+        "beta_in",
+        "beta_star",
+        "roa.",
+        "steady.",
+        "steady_sampled.",
+        "on_path.",
+    ];
+    cert.figures
+        .retain(|f| keep.iter().any(|k| f.name.starts_with(k)));
+    assert!(cert.figures.len() >= 16);
+    let r = audit(&cert, &Inputs::new(&m, &p, m.controller));
+    assert!(
+        !r.valid,
+        "accepted: a region of attraction without a decrease proof"
+    );
+    assert!(mentions(&r, "rest on the decrease and roa conditions"));
+}
