@@ -99,12 +99,14 @@ typedef struct ClfcertMeasurement {
    */
   double err_speed;
   /**
-   * The measured steering angle (rad), NaN without a steering sensor, and its error bound.
+   * The measured steering angle (rad) at time `t`, NaN without a steering sensor, and its
+   * error bound.
    */
   double steer;
   double err_steer;
   /**
-   * The `command` number of the last decision the drive controller applied (0: no echo).
+   * The `command` number of the last decision the drive controller had applied by time
+   * `t`, not later (0: no echo): the monitor takes it to be the one in force at `t`.
    */
   uint64_t applied;
 } ClfcertMeasurement;
@@ -159,7 +161,9 @@ ClfcertStatus clfcert_monitor_path_curvature(const struct ClfcertMonitor *monito
 
 /**
  * Gates the proposed steering `proposed` (rad) for `measurement`; the decision is written
- * to `*out`. Allocation-free.
+ * to `*out` only when the status is `CLFCERT_STATUS_OK`. On any other status `*out` is left
+ * as it was and nothing gates the steering: act as on an Emergency, and never apply an
+ * earlier decision again. Allocation-free.
  *
  * # Safety
  * `monitor` is NULL or a live handle from [`clfcert_monitor_new`], not used concurrently

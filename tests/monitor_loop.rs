@@ -455,7 +455,7 @@ fn start_margin_is_close_to_the_unavoidable_one() {
                 let x = at(r);
                 let mut m = mon.clone();
                 m.reset();
-                let kappa = m.plant.kappa.lo;
+                let kappa = m.plant().kappa.lo;
                 let meas = Measurement::new(x[0], x[1], f.params.speed.lo, kappa, 0.0);
                 m.check(&meas, 0.0).verdict != Verdict::Emergency
             };
@@ -543,7 +543,7 @@ fn every_shipped_certified_missions_start_passes_the_first_check() {
                         x0[0] + 0.999 * ed * sd,
                         x0[1] + 0.999 * et * st,
                         b.setup.params.speed.lo,
-                        kappa.clamp(m.plant.kappa.lo, m.plant.kappa.hi),
+                        kappa.clamp(m.plant().kappa.lo, m.plant().kappa.hi),
                         0.0,
                     );
                     let d = m.check(&meas, u);

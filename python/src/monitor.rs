@@ -143,7 +143,7 @@ impl Monitor {
     /// The guarded level c_m.
     #[getter]
     fn level(&self) -> f64 {
-        self.inner.level
+        self.inner.level()
     }
 
     /// What the monitor guards and assumes (the log's start entry), as a dict.

@@ -777,7 +777,8 @@ pub fn check(
             p.max_steer,
             p.r_out,
         )
-        .with_disturbance(w);
+        .with_disturbance(w)
+        .with_kappa_tolerance(config.kappa_tolerance);
         clfcert_monitor::start_step(&setup.net, &plant, config, [sbox.d.into(), sbox.t.into()])
             .map(|s| s.level)
     });

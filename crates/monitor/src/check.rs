@@ -116,8 +116,8 @@ impl Monitor {
         if !(self.plant.speed.lo <= v.lo && v.hi <= self.plant.speed.hi) {
             return Some(Reason::SpeedOutOfRange);
         }
-        let tol = self.config.kappa_tolerance;
-        if !(self.plant.kappa.lo - tol <= m.kappa && m.kappa <= self.plant.kappa.hi + tol) {
+        // The plant's range is the certified one widened by `kappa_tolerance` already.
+        if !(self.plant.kappa.lo <= m.kappa && m.kappa <= self.plant.kappa.hi) {
             return Some(Reason::CurvatureOutOfRange);
         }
         None

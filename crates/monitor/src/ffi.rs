@@ -62,10 +62,12 @@ pub struct ClfcertMeasurement {
     pub err_theta: f64,
     /// Bound on the speed's error (m/s).
     pub err_speed: f64,
-    /// The measured steering angle (rad), NaN without a steering sensor, and its error bound.
+    /// The measured steering angle (rad) at time `t`, NaN without a steering sensor, and its
+    /// error bound.
     pub steer: f64,
     pub err_steer: f64,
-    /// The `command` number of the last decision the drive controller applied (0: no echo).
+    /// The `command` number of the last decision the drive controller had applied by time
+    /// `t`, not later (0: no echo): the monitor takes it to be the one in force at `t`.
     pub applied: u64,
 }
 
@@ -238,12 +240,8 @@ pub unsafe extern "C" fn clfcert_monitor_new(
             Ok(a) => a,
             Err(s) => return s,
         };
-        let parsed = match p.map(clfcert_input::path::files::load).transpose() {
-            Ok(x) => x.map(|l| l.path),
-            Err(e) => return fail(ClfcertStatus::BadInput, e.to_string()),
-        };
-        match Monitor::load_image(i, c, m, p, cfg, k) {
-            Ok(inner) => {
+        match Monitor::load_image_with_path(i, c, m, p, cfg, k) {
+            Ok((inner, parsed)) => {
                 let h = Box::new(ClfcertMonitor {
                     inner,
                     path: parsed,
@@ -322,7 +320,9 @@ pub unsafe extern "C" fn clfcert_monitor_path_curvature(
 }
 
 /// Gates the proposed steering `proposed` (rad) for `measurement`; the decision is written
-/// to `*out`. Allocation-free.
+/// to `*out` only when the status is `CLFCERT_STATUS_OK`. On any other status `*out` is left
+/// as it was and nothing gates the steering: act as on an Emergency, and never apply an
+/// earlier decision again. Allocation-free.
 ///
 /// # Safety
 /// `monitor` is NULL or a live handle from [`clfcert_monitor_new`], not used concurrently

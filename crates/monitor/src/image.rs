@@ -223,6 +223,19 @@ impl Monitor {
         config: Option<&Path>,
         key: Option<&Path>,
     ) -> Result<Monitor, MonitorError> {
+        Monitor::load_image_with_path(image, certificate, model, path, config, key).map(|(m, _)| m)
+    }
+
+    /// [`Monitor::load_image`], and the path parsed from the same bytes the image's hash
+    /// was checked on (a second read could find another file: a review, 2026-12-25).
+    pub fn load_image_with_path(
+        image: &Path,
+        certificate: &Path,
+        model: &Path,
+        path: Option<&Path>,
+        config: Option<&Path>,
+        key: Option<&Path>,
+    ) -> Result<(Monitor, Option<clfcert_input::path::Path>), MonitorError> {
         let read = |p: &Path| {
             std::fs::read(p)
                 .map_err(|e| MonitorError::Input(format!("{}: cannot read: {e}", p.display())))
@@ -251,6 +264,17 @@ impl Monitor {
             path: p.as_deref(),
             config: g.as_deref(),
         };
-        Monitor::from_image(&img, &files, key.as_ref())
+        let monitor = Monitor::from_image(&img, &files, key.as_ref())?;
+        let parsed = match (path, &p) {
+            (Some(file), Some(bytes)) => {
+                let text = std::str::from_utf8(bytes)
+                    .map_err(|_| MonitorError::Input(format!("{}: not UTF-8", file.display())))?;
+                let loaded = clfcert_input::path::files::parse(file, text)
+                    .map_err(|e| MonitorError::Input(e.to_string()))?;
+                Some(loaded.path)
+            }
+            _ => None,
+        };
+        Ok((monitor, parsed))
     }
 }

@@ -96,11 +96,12 @@ pub struct Measurement {
     pub err_theta: f64,
     /// Bound on |v̂ − v| (m/s); the larger of this and the configured `speed_error` is used.
     pub err_speed: f64,
-    /// The measured steering angle (rad), NaN when there is no steering sensor.
+    /// The measured steering angle (rad) at time `t`, NaN when there is no steering sensor.
     pub steer: f64,
     /// Bound on the steering sensor's error (rad); the larger of this and `steer_error`.
     pub err_steer: f64,
-    /// The sequence number of the last command applied (0: no echo).
+    /// The sequence number of the last command applied by time `t`, not later (0: no echo):
+    /// the monitor takes that command to be the one in force at `t`.
     pub applied: u64,
 }
 
@@ -274,15 +275,15 @@ pub struct Monitor {
     net: Network,
     ws: Workspace<Ivl>,
     /// The guarded level c_m.
-    pub level: f64,
+    level: f64,
     level_from: &'static str,
     /// The certified ranges the proofs are over.
-    pub plant: Plant,
+    plant: Plant,
     /// The mission's start step, when it is proved at this level.
     start: Option<StartStep>,
     /// The mission's start step, whatever its level (for the log).
     start_step: Option<StartStep>,
-    pub config: Config,
+    config: Config,
     grid: [f64; CANDIDATES],
     /// tan of the grid's angles (the portable enclosures' midpoints: the same everywhere).
     tans: [f64; CANDIDATES],
@@ -344,6 +345,23 @@ pub fn disturbance(config: &Config, cert: [f64; 2]) -> Result<[f64; 2], MonitorE
 }
 
 impl Monitor {
+    /// The guarded level c_m. (Read-only, as the plant and the configuration: what the
+    /// monitor proves is fixed when it is built from an audited certificate.)
+    pub fn level(&self) -> f64 {
+        self.level
+    }
+
+    /// The ranges the step proofs are over: the certified ones, κ widened by the
+    /// configuration's `kappa_tolerance`.
+    pub fn plant(&self) -> &Plant {
+        &self.plant
+    }
+
+    /// The configuration (checked) the monitor runs under.
+    pub fn config(&self) -> &Config {
+        &self.config
+    }
+
     /// Builds a monitor for `network` guarding what `guard` states (taken from a certificate
     /// a full audit found valid), under the assumptions `config`.
     pub fn new(network: Network, guard: Guard, config: Config) -> Result<Monitor, MonitorError> {
@@ -353,7 +371,9 @@ impl Monitor {
         config.validate().map_err(MonitorError::Config)?;
         let grid = proof::grid(guard.max_steer);
         let ws = Workspace::new(&network, Ivl::ZERO);
-        let plant = Plant::of(&guard).with_disturbance(disturbance(&config, guard.disturbance)?);
+        let plant = Plant::of(&guard)
+            .with_disturbance(disturbance(&config, guard.disturbance)?)
+            .with_kappa_tolerance(config.kappa_tolerance);
         let start = guard
             .start
             .and_then(|b| proof::start_step(&network, &plant, &config, b));

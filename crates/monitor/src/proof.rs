@@ -42,6 +42,25 @@ impl Plant {
         }
     }
 
+    /// The same plant for every curvature a measurement may state: the range widened outward
+    /// by the configuration's `kappa_tolerance`, which the plausibility check admits
+    /// (regression, a review of 2026-12-25: with a tolerance of 0.5 a measured and true
+    /// κ = 0.74 passed, while every step proof used the certified [0.25, 0.25]).
+    pub fn with_kappa_tolerance(self, tol: f64) -> Plant {
+        if tol == 0.0 {
+            return self;
+        }
+        let kappa = Ivl::new(
+            (self.kappa.lo - tol).next_down(),
+            (self.kappa.hi + tol).next_up(),
+        );
+        Plant {
+            kappa,
+            kappa_mag: kappa.mag(),
+            ..self
+        }
+    }
+
     /// The same plant with the disturbance |w_d| ≤ a, |w_θ| ≤ b added to the field ([0, 0]:
     /// none, the field computed exactly as without).
     pub fn with_disturbance(self, [a, b]: [f64; 2]) -> Plant {
@@ -147,7 +166,18 @@ fn quarters_upper(net: &Network, ws: &mut Workspace<Ivl>, r: [Ivl; 2]) -> f64 {
     split4(r)
         .iter()
         .map(|&q| mean_value(net, ws, q).0.hi)
-        .fold(f64::NEG_INFINITY, f64::max)
+        .fold(f64::NEG_INFINITY, upper_max)
+}
+
+/// The larger of two upper bounds, NaN (no bound) when either is: `f64::max` would drop a
+/// NaN and keep the other, so four NaN quarters would have bounded V by −∞ (a review,
+/// 2026-12-25; unreachable with an audited network, whose enclosures on D_out are finite).
+fn upper_max(a: f64, b: f64) -> f64 {
+    if a.is_nan() || b.is_nan() {
+        f64::NAN
+    } else {
+        a.max(b)
+    }
 }
 
 /// An upper bound of V on box `r`: the smallest of the natural extension, the mean-value
@@ -266,7 +296,7 @@ fn start_cell(
     } else {
         (natural.min(mvf.hi), Proof::Level)
     };
-    let level = first.max(second);
+    let level = upper_max(first, second);
     level.is_finite().then_some(StartCell {
         u,
         reach,
@@ -371,6 +401,17 @@ impl Monitor {
 
 #[cfg(test)]
 mod tests {
+    /// An upper bound that is NaN stays no bound: the larger of it and any other is NaN,
+    /// and so is a fold of NaN quarters, which `<= level` rejects.
+    #[test]
+    fn upper_max_keeps_nan() {
+        assert!(upper_max(f64::NEG_INFINITY, f64::NAN).is_nan());
+        assert!(upper_max(f64::NAN, 1.0).is_nan());
+        assert_eq!(upper_max(-1.0, 2.0), 2.0);
+        let q = [f64::NAN; 4].into_iter().fold(f64::NEG_INFINITY, upper_max);
+        assert!(q.is_nan());
+    }
+
     use super::*;
 
     /// A seeded uniform generator in [0, 1) (the monitor crate has no rand dependency).

@@ -126,9 +126,9 @@ struct Stats {
 fn run(sc: &Scenario, seed: u64, st: &mut Stats, mk: &dyn Fn() -> Monitor) {
     let mut rng = Rng::new(seed);
     let mut m = mk();
-    let c = m.level;
-    let lim = m.plant.max_steer;
-    let r_out = m.plant.r_out;
+    let c = m.level();
+    let lim = m.plant().max_steer;
+    let r_out = m.plant().r_out;
     let cfg = sc.config;
     let lat = cfg.latency_max;
     let dt = cfg.dt_max;

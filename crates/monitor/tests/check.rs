@@ -3,7 +3,7 @@
 //! The circle mission (c_m = β_in: the car starts near the path), built from its image.
 mod common;
 
-use clfcert_monitor::{Config, Monitor, Proof, Reason, Verdict};
+use clfcert_monitor::{Config, Measurement, Monitor, Proof, Reason, Verdict};
 use common::{fx, meas, v};
 
 fn monitor() -> Monitor {
@@ -47,7 +47,7 @@ fn on_the_boundary_nothing_is_accepted_without_induction() {
     };
     let mk = || common::with(config);
     let mut m = mk();
-    let c = m.level;
+    let c = m.level();
     let b = crossing(c);
     assert!(v(b, 0.0) < c && v(b + 1e-12, 0.0) >= c);
     let d = m.check(&meas(b, 0.0, 0.0), -0.1);
@@ -82,7 +82,7 @@ fn regression_a_command_beyond_the_limit_is_vetoed_to_the_clamped_one() {
 #[test]
 fn outside_the_set_nothing_is_accepted() {
     let mut m = monitor();
-    let c = m.level;
+    let c = m.level();
     let d_out = crossing(c) + 0.02;
     assert!(v(d_out, 0.0) > c);
     let d = m.check(&meas(d_out, 0.0, 0.0), 0.0);
@@ -103,7 +103,7 @@ fn outside_the_set_nothing_is_accepted() {
 #[test]
 fn a_command_that_would_cross_within_the_step_is_vetoed() {
     let mut m = monitor();
-    let c = m.level;
+    let c = m.level();
     let (vel, l, kap) = (0.5, 0.3, 0.25);
     let mut x = [0.0f64, 0.1f64];
     let mut vetoes = 0;
@@ -201,7 +201,7 @@ fn non_finite_stale_and_jumping_measurements() {
 #[test]
 fn regression_a_period_of_exactly_dt_max_keeps_the_induction() {
     let mut m = monitor();
-    let dt = m.config.dt_max;
+    let dt = m.config().dt_max;
     let mut t = 3.0;
     for k in 0..600 {
         let d = m.check(&meas(0.0, 0.0, t), 0.0747);
@@ -336,4 +336,63 @@ fn regression_unreadable_lines_get_their_own_messages() {
     assert!(err(1).contains("64 KiB"), "{}", err(1));
     assert!(!err(2).is_empty());
     assert!(answers.iter().all(|a| a["verdict"] == "emergency"));
+}
+
+/// The Frenet error dynamics at curvature k, steering u, RK4 over `dt` in `n` steps.
+fn integrate(mut x: [f64; 2], u: f64, k: f64, dt: f64, n: usize) -> [f64; 2] {
+    let (v, l) = (0.5, 0.3);
+    let f = |x: [f64; 2]| {
+        [
+            v * x[1].sin(),
+            v * (u.tan() / l - k * x[1].cos() / (1.0 - x[0] * k)),
+        ]
+    };
+    let h = dt / n as f64;
+    for _ in 0..n {
+        let k1 = f(x);
+        let k2 = f([x[0] + 0.5 * h * k1[0], x[1] + 0.5 * h * k1[1]]);
+        let k3 = f([x[0] + 0.5 * h * k2[0], x[1] + 0.5 * h * k2[1]]);
+        let k4 = f([x[0] + h * k3[0], x[1] + h * k3[1]]);
+        for i in 0..2 {
+            x[i] += h / 6.0
+                * ([k1, k2, k3, k4]
+                    .iter()
+                    .enumerate()
+                    .map(|(j, kk)| [1.0, 2.0, 2.0, 1.0][j] * kk[i])
+                    .sum::<f64>());
+        }
+    }
+    x
+}
+
+/// Regression (a review, 2026-12-25): the plausibility check admits a measured curvature
+/// up to `kappa_tolerance` outside the certified range, and every step proof used the
+/// certified range only. With a tolerance of 0.5 and a car truly on κ = 0.74 (the range is
+/// [0.25, 0.25]), an exact measurement missed the reach box of the step accepted before it.
+#[test]
+fn regression_a_curvature_within_the_tolerance_is_in_the_proof() {
+    let config = Config {
+        state_error: [1e-4, 1e-4],
+        kappa_tolerance: 0.5,
+        ..Config::default()
+    };
+    let mut m: Monitor = common::with(config);
+    let k_true = common::fx().guard.kappa.hi + 0.49; // passes `curvature_out_of_range`
+    let mut x = [0.0, 0.0];
+    let mut log = Vec::new();
+    for k in 0..20 {
+        let t = k as f64 * 0.012;
+        // Truthful measurement: the exact state, the exact curvature.
+        let d = m.check(&Measurement::new(x[0], x[1], 0.5, k_true, t), 0.0);
+        log.push((k, d.verdict, d.reason, x));
+        if d.verdict == Verdict::Emergency {
+            break;
+        }
+        // The command acts at once (latency 0 <= latency_max) for the period.
+        x = integrate(x, d.steer, k_true, 0.012, 1200);
+    }
+    assert!(
+        !log.iter().any(|l| l.2 == Reason::MeasurementJump),
+        "a truthful measurement missed the previous accepted step's reach box: {log:?}"
+    );
 }

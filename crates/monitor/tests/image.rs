@@ -59,7 +59,7 @@ fn the_image_builds_the_monitor_of_its_certificate() {
     let b = bytes();
     let m = build(&image("circle.image.json"), &b, None, None).unwrap();
     let f = common::fx();
-    assert_eq!(m.level, f.cert.mission.as_ref().unwrap().c_m);
+    assert_eq!(m.level(), f.cert.mission.as_ref().unwrap().c_m);
     let t = build(
         &image("circle.signed.image.json"),
         &b,
@@ -67,7 +67,7 @@ fn the_image_builds_the_monitor_of_its_certificate() {
         Some(&public()),
     )
     .unwrap();
-    assert_eq!(t.level, m.level);
+    assert_eq!(t.level(), m.level());
     assert_eq!(secret().verifying_key(), public());
 }
 

@@ -505,18 +505,23 @@ fn too_long(file: &FsPath, path: &Path) -> Result<(), InputError> {
 
 /// Reads a path file (TOML, or CSV by extension).
 pub fn load(file: &FsPath) -> Result<Loaded, InputError> {
-    let text = crate::source::read_text(file)?;
+    parse(file, &crate::source::read_text(file)?)
+}
+
+/// A path file's text, read from `file` already (the format by its extension, else by
+/// content, as [`load`]).
+pub fn parse(file: &FsPath, text: &str) -> Result<Loaded, InputError> {
     match file
         .extension()
         .and_then(|e| e.to_str())
         .map(str::to_ascii_lowercase)
         .as_deref()
     {
-        Some("csv") => parse_csv(file, &text),
-        Some(_) => parse_toml(file, &text),
+        Some("csv") => parse_csv(file, text),
+        Some(_) => parse_toml(file, text),
         // Standard input, or a file without an extension: by content.
-        None if looks_like_csv(&text) => parse_csv(file, &text),
-        None => parse_toml(file, &text),
+        None if looks_like_csv(text) => parse_csv(file, text),
+        None => parse_toml(file, text),
     }
 }
 
