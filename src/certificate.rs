@@ -87,6 +87,7 @@ pub fn build(model: &Model, setup: &Setup, outcome: &Outcome) -> Certificate {
         conditions,
         shard: outcome.shard,
         figures: vec![],
+        sampling: None,
         mission: None,
     }
 }

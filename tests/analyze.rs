@@ -304,7 +304,7 @@ fn shipped_figures_contain_dense_samples() {
     assert!(sm.epsilon > 0.0 && sm.deviation.outer[1] >= st.continuous.outer[1]);
     // The figures' certificate audits.
     let mut cert = clfcert::certificate::build(&m, &setup, &done.base);
-    cert.figures = done.figures.clone();
+    done.attach(&mut cert);
     let r = audit(&cert, &Inputs::new(&m, &setup.params, None));
     assert!(r.valid && r.figures_checked > 20, "{:?}", r.problems);
     // A figure claimed beyond its proof is caught.
@@ -398,4 +398,42 @@ fn cli_json_plots_and_certificate() {
         String::from_utf8_lossy(&au.stdout)
     );
     assert!(String::from_utf8_lossy(&au.stdout).contains("figures of the analysis checked"));
+    // The start state's level is re-derived (regression, a review of 2026-12-25: it was
+    // only checked against beta_in and beta*, so the start set could be any set above
+    // beta_in): its figure dropped, its level below V(x0), its state outside D_out.
+    let c = clfcert_input::certificate::load_certificate(&cert).unwrap();
+    let m =
+        clfcert_input::model::load_model(&root().join("certificates/paper_car_2x6.json")).unwrap();
+    let p =
+        clfcert_input::vehicle::load_vehicle(&root().join("certificates/paper_car.toml")).unwrap();
+    let inputs = clfcert_check::Inputs::new(&m, &p, m.controller);
+    assert!(clfcert_check::audit(&c, &inputs).valid);
+    let at = |c: &clfcert_cert::Certificate| {
+        c.figures
+            .iter()
+            .position(|f| f.name == "start.level")
+            .unwrap()
+    };
+    let mut no_level = c.clone();
+    no_level.figures.remove(at(&c));
+    let mut low = c.clone();
+    let i = at(&low);
+    let v0 = low.figures[i].value[0];
+    low.figures[i].value = [v0 * 0.5, v0 * 0.5];
+    if let clfcert_cert::FigureClaim::Below { level, .. } = &mut low.figures[i].proofs[0].claim {
+        *level = v0 * 0.5;
+    }
+    let mut outside = c.clone();
+    let i = at(&outside);
+    let cover = &mut outside.figures[i].proofs[0].cover;
+    cover.root.d = clfcert_cert::Range { lo: 0.9, hi: 0.9 };
+    cover.leaves[0].b = cover.root;
+    for (what, bad) in [
+        ("no start.level", no_level),
+        ("a level below V(x0)", low),
+        ("x0 outside", outside),
+    ] {
+        let r = clfcert_check::audit(&bad, &inputs);
+        assert!(!r.valid, "{what} audited valid");
+    }
 }

@@ -349,3 +349,54 @@ fn regression_level_set_figures_need_the_decrease_and_roa_conditions() {
     );
     assert!(mentions(&r, "rest on the decrease and roa conditions"));
 }
+
+/// The sampled steady set S_{β_in + ε}: its level must reach β_in + ε of the certificate's
+/// sampling, whose ε the audit bounds itself. Regression (a review, 2026-12-25): ε was not
+/// re-derived, so the four `steady_sampled.*` figures with the continuous steady set's
+/// proofs (at β_in, one consistent level) audited valid.
+#[test]
+fn regression_the_sampled_steady_set_is_at_beta_in_plus_the_recomputed_epsilon() {
+    let (cert, m, p) = trained_analysis();
+    let inputs = Inputs::new(&m, &p, m.controller);
+    assert!(audit(&cert, &inputs).valid);
+    let s = cert
+        .sampling
+        .expect("the shipped analysis records its sampling");
+    assert!(s.dt > 0.0 && s.epsilon > 0.0);
+    let mut edits: Vec<(&str, Certificate)> = Vec::new();
+    let mut c = cert.clone();
+    c.sampling = None;
+    edits.push(("no sampling", c));
+    let mut c = cert.clone();
+    c.sampling.as_mut().unwrap().epsilon *= 0.5;
+    edits.push(("half the epsilon", c));
+    let mut c = cert.clone();
+    c.sampling.as_mut().unwrap().dt *= 10.0;
+    edits.push(("ten times the period", c));
+    let mut c = cert.clone();
+    for end in ["d.min", "d.max", "theta.min", "theta.max"] {
+        let steady = c
+            .figures
+            .iter()
+            .find(|f| f.name == format!("steady.{end}"))
+            .unwrap()
+            .clone();
+        let f = c
+            .figures
+            .iter_mut()
+            .find(|f| f.name == format!("steady_sampled.{end}"))
+            .unwrap();
+        f.proofs = steady.proofs;
+        f.value = steady.value;
+    }
+    edits.push(("the continuous set's proofs", c));
+    for (what, c) in edits {
+        let r = audit(&c, &inputs);
+        assert!(!r.valid, "{what} audited valid");
+        assert!(
+            mentions(&r, "figure steady_sampled.d.max"),
+            "{what}: {:?}",
+            r.problems
+        );
+    }
+}

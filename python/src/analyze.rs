@@ -158,7 +158,7 @@ pub fn analyze(
         run_analysis(&setup, &opts)
     })?;
     let mut cert = clfcert::certificate::build(&model.inner, &setup, &done.base);
-    cert.figures = done.figures.clone();
+    done.attach(&mut cert);
     let figures = done
         .figures
         .iter()

@@ -266,6 +266,23 @@ pub struct Analyzed {
     pub figures: Vec<clfcert_cert::FigureCert>,
 }
 
+impl Analyzed {
+    /// Puts the figures into `cert` (a certificate of `base`), with the sampling period and
+    /// ε that the `steady_sampled.*` figures are at.
+    pub fn attach(&self, cert: &mut clfcert_cert::Certificate) {
+        cert.figures = self.figures.clone();
+        cert.sampling = self
+            .analysis
+            .steady_state_deviation
+            .as_ref()
+            .and_then(|s| s.sampled.as_ref())
+            .map(|s| clfcert_cert::Sampling {
+                dt: s.dt,
+                epsilon: s.epsilon,
+            });
+    }
+}
+
 /// Runs the analysis.
 pub fn analyze(setup: &Setup, opts: &Options) -> Analyzed {
     let start = Instant::now();

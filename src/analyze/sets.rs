@@ -834,7 +834,8 @@ impl<'a> Analyzer<'a> {
     pub fn from_start(&mut self, x0: [f64; 2], bi: &Figure, bs: &Figure) -> FromStart {
         let c0 = self.value_at(x0);
         let inside = self.disc().contains_point(x0) && c0[1] < bs.value[0];
-        let level = [c0[0].max(bi.value[0]), c0[1].max(bi.value[1])];
+        let c = self.start_level(x0, c0);
+        let level = [c0[0].max(bi.value[0]), c.max(bi.value[1])];
         let (deviation, theta) = if level[1] < bs.value[0] {
             let (d, t) = self.extents("start", level[1], level[0]);
             (Some(d), Some(t))
@@ -853,5 +854,33 @@ impl<'a> Analyzer<'a> {
             deviation,
             theta,
         }
+    }
+
+    /// A level c > V(x0), proved on the point box {x0} and recorded as `start.level`, so
+    /// that the audit re-derives the start set's level; +∞ when x0 is outside D_out or the
+    /// proof fails. c is V's upper enclosure at x0 with 10⁻¹²(1 + |·|) of room, which the
+    /// audit's own enclosure may need.
+    fn start_level(&mut self, x0: [f64; 2], c0: [f64; 2]) -> f64 {
+        let disc = self.disc();
+        if !disc.contains_point(x0) {
+            return f64::INFINITY;
+        }
+        let c =
+            (iv(c0[1], c0[1]) + iv(1e-12, 1e-12) * (iv(1.0, 1.0) + iv(c0[1], c0[1]).abs())).sup();
+        let root = Box2::new(x0[0], x0[0], x0[1], x0[1]);
+        let Some(search) = self.level_proof(disc, root, Side::Below, c) else {
+            return f64::INFINITY;
+        };
+        let claim = FigureClaim::Below {
+            set: disc,
+            level: c,
+        };
+        self.record(
+            "start.level",
+            [c0[0], c],
+            Sound::Upper,
+            vec![proof(claim, &search)],
+        );
+        c
     }
 }

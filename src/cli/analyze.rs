@@ -312,7 +312,7 @@ pub fn run(a: Args) -> anyhow::Result<i32> {
     let done = analyze(&setup, &opts);
     if let Some(path) = &a.certificate {
         let mut cert = clfcert::certificate::build(&model, &setup, &done.base);
-        cert.figures = done.figures.clone();
+        done.attach(&mut cert);
         clfcert::certificate::write_atomic(path, cert.to_json().as_bytes())?;
     }
     let out = done.analysis;

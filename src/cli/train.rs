@@ -233,7 +233,7 @@ pub fn run(a: Args) -> anyhow::Result<i32> {
     aopts.budget.deadline = Some(left);
     let done = analyze(&setup, &aopts);
     let mut cert = clfcert::certificate::build(&model, &setup, &outcome);
-    cert.figures = done.figures.clone();
+    done.attach(&mut cert);
     let verdict = Verdict::worst(cert.conditions.iter().map(|c| c.verdict));
     let law = match &trained.controller {
         Some(c) => format!("trained law u = {:.6} d + {:.6} theta", c.k[0], c.k[1]),

@@ -241,6 +241,11 @@ pub struct Certificate {
     /// The certified figures of `clfcert analyze --certificate`, each with its proofs.
     #[serde(default, skip_serializing_if = "Vec::is_empty")]
     pub figures: Vec<FigureCert>,
+    /// The sampling period of `analyze --dt` and the rise ε of V over one period from the
+    /// inner disc: the `steady_sampled.*` figures are the extents of S_{β_in + ε}, and the
+    /// audit recomputes its own bound on ε.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub sampling: Option<Sampling>,
     /// Present in a mission certificate (`clfcert mission --certificate`): the path, start
     /// and funnel the figures were computed for; `audit --path` re-checks it.
     #[serde(default, skip_serializing_if = "Option::is_none")]
@@ -430,6 +435,7 @@ impl Certificate {
             conditions: vec![],
             shard: self.shard,
             figures: vec![],
+            sampling: self.sampling,
             mission: self.mission.clone(),
         }
     }

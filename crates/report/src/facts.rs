@@ -27,15 +27,17 @@ fn value(cert: &Certificate, name: &str) -> Option<[f64; 2]> {
 
 /// The level c of the set whose extents a figure group (`roa`, `start`, …) states: the
 /// level in the proofs' `V > c` claims.
+/// (The audit requires one level for all of a set's extents.)
 fn set_level(cert: &Certificate, group: &str) -> Option<f64> {
-    let f = cert
-        .figures
+    let prefix = format!("{group}.");
+    cert.figures
         .iter()
-        .find(|f| f.name.starts_with(&format!("{group}.")))?;
-    f.proofs.iter().find_map(|p| match p.claim {
-        FigureClaim::Above { level, .. } => Some(level),
-        _ => None,
-    })
+        .filter(|f| f.name.starts_with(&prefix))
+        .flat_map(|f| &f.proofs)
+        .find_map(|p| match p.claim {
+            FigureClaim::Above { level, .. } => Some(level),
+            _ => None,
+        })
 }
 
 impl Levels {
@@ -147,6 +149,7 @@ pub fn meaning(name: &str) -> (String, &'static str) {
         }
         ["disturbance", set, "d"] => (format!("largest lateral slip |w_d| (m/s) withstood along the margin's direction, {}", on(set)), DIST),
         ["disturbance", set, "theta"] => (format!("largest yaw-rate error |w_θ| (rad/s) withstood along the margin's direction, {}", on(set)), DIST),
+        ["start", "level"] => ("V at the start state: the level of the set it starts in".into(), LEVELS),
         ["ultimate", "level"] => ("ultimate bound: the level of the set S_c the state converges into under the vehicle's disturbance".into(), DIST),
         ["convergence_time_s"] => ("time within which the state enters the inner disc from the ROA under the minimiser (s)".into(), LEVELS),
         _ => ("(no description)".into(), LEVELS),

@@ -9,10 +9,11 @@
 //! extent proved at a lower level bounds a smaller set (regression, 2026-12-25: `roa.d.max`
 //! with the proof of `steady.d.max` audited valid).
 
-use super::fig;
+use super::{fig, rise};
 use crate::checker::Checker;
+use crate::eval::pt;
 use crate::sets::covers_square;
-use clfcert_cert::{Box2, FigureCert, FigureClaim, Shape, Sound};
+use clfcert_cert::{Box2, Certificate, FigureCert, FigureClaim, Sampling, Shape, Sound};
 
 /// Why a figure does not follow from its proofs.
 type Judged = Result<(), String>;
@@ -74,10 +75,14 @@ pub(super) struct Judge<'a> {
     beta_in: Option<f64>,
     /// Per set of [`SETS`], the lowest and highest level its extents are proved at.
     levels: [Option<(f64, f64)>; SETS.len()],
+    /// The least level of the sampled steady set, β_in + ε (rounded up), or why there is
+    /// none.
+    sampled: Result<f64, String>,
 }
 
 impl<'a> Judge<'a> {
-    pub(super) fn new(ch: &'a Checker<'a>, figs: &'a [FigureCert]) -> Judge<'a> {
+    pub(super) fn new(ch: &'a Checker<'a>, cert: &'a Certificate) -> Judge<'a> {
+        let figs = &cert.figures;
         let r_out = ch.p.r_out;
         let beta_star = fig(figs, "beta_star").and_then(|f| match one(f) {
             Some((
@@ -97,13 +102,15 @@ impl<'a> Judge<'a> {
                 levels[i] = Some((lo.min(c), hi.max(c)));
             }
         }
+        let beta_in = fig(figs, "beta_in").map(|f| f.value[1]);
         Judge {
             ch,
             figs,
             r_out,
             beta_star,
-            beta_in: fig(figs, "beta_in").map(|f| f.value[1]),
+            beta_in,
             levels,
+            sampled: sampled_level(ch, cert.sampling, beta_in),
         }
     }
 
@@ -144,6 +151,7 @@ impl<'a> Judge<'a> {
             | "curvature.direct.mission"
             | "curvature.direct.level" => self.direct(f),
             "ultimate.level" => self.ultimate_level(f),
+            "start.level" => self.start_level(f),
             "on_path.theta.max" | "on_path.theta.min" => self.on_path(f),
             "convergence_time_s" => self.convergence_time(f),
             _ if name.starts_with("curvature.paper.") || name.starts_with("curvature.exact.") => {
@@ -194,6 +202,31 @@ impl<'a> Judge<'a> {
             "the proof does not cover the outer circle at the stated level",
         )?;
         sound(f, Sound::Lower)
+    }
+}
+
+/// The least level of S_{β_in + ε} for the certificate's sampling: β_in's certified end
+/// plus ε, rounded up, where ε must be at least the checker's own bound ([`rise`]) for the
+/// period and the vehicle's curvature range.
+fn sampled_level(ch: &Checker, s: Option<Sampling>, beta_in: Option<f64>) -> Result<f64, String> {
+    let Some(s) = s else {
+        return Err("the certificate records no sampling period (dt, epsilon)".into());
+    };
+    if !(s.dt > 0.0 && s.dt.is_finite() && s.epsilon >= 0.0 && s.epsilon.is_finite()) {
+        return Err(format!(
+            "the sampling period {} s must be positive and finite and epsilon {} >= 0",
+            s.dt, s.epsilon
+        ));
+    }
+    match rise(ch, s.dt, ch.p.curvature.mag()) {
+        Some(e) if e <= s.epsilon => beta_in
+            .map(|b| (pt(b) + pt(s.epsilon)).sup())
+            .ok_or_else(|| "the beta_in figure is missing".into()),
+        Some(e) => Err(format!(
+            "epsilon {} for dt = {} s is below the recomputed bound {e}",
+            s.epsilon, s.dt
+        )),
+        None => Err("epsilon cannot be bounded for this dt".into()),
     }
 }
 

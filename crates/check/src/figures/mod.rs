@@ -11,6 +11,7 @@
 //! | `{roa,start,steady,steady_sampled,mission,level}.{d,theta}.{max,min}` | V > c on D_out ∩ {x ≥ b} (resp. ≤), c the set's level (below) | `value[1]` ≥ b (resp. `value[0]` ≤ b) |
 //! | `on_path.theta.max`, `.min` | V < β* on the segment {0} × [0, θ] (resp. [θ, 0]) | `value[0]` ≤ θ (resp. `value[1]` ≥ θ) |
 //! | `disturbance.{A,roa}.{d,theta}` | D̃ + w_d·|V_d| + w_θ·|V_θ| < 0 for the curvature endpoints with the stated disturbance (on the ROA S_c ∩ A) | `value[0]` ≤ that disturbance's d (resp. theta) |
+//! | `start.level` | V < c on the point box {x0} ⊂ D_out | `value[1]` ≥ c |
 //! | `ultimate.level` | D̃ + w_d·|V_d| + w_θ·|V_θ| < 0 with the vehicle's disturbance on the inner disc ∩ {V ≥ c}, c < β* | `value[1]` ≥ c |
 //! | `ultimate.{d,theta}.{max,min}` | as `roa.*`, at a level c ≥ `ultimate.level`'s certified end | as `roa.*` |
 //! | `convergence_time_s` | V > m on A; D̃ < −δ on the ROA S_c ∩ A | `value[1]` ≥ (c − m)/(v_lo δ) |
@@ -20,14 +21,18 @@
 //! "on the ROA" above are that c), and `steady`, `steady_sampled`, `start`, `mission` and
 //! `level` have β_in's certified end ≤ c < β*.
 //!
-//! Not re-derived: the attained ends (informational), the ε of the sampled steady state
-//! (its set's level is only checked to lie below β*), and the start state's V (the level is
-//! checked against β_in and β*).
+//! `steady_sampled.*` is the set S_{β_in + ε} of the certificate's `sampling` (dt, ε): its
+//! level must reach β_in's certified end + ε, and ε [`rise`]'s own bound for dt.
+//!
+//! `start.{d,theta}.*` are at a level at least `start.level`'s, V < c proved on the point
+//! box of the start state x0 (a point of D_out).
+//!
+//! Not re-derived: the attained ends (informational).
 
 mod judge;
 
 use crate::checker::{Checker, Dec, Goal, weights};
-use crate::eval::pt;
+use crate::eval::{pt, span, taylor};
 use crate::problem::{Fault, Place, Problem};
 use crate::sets::Set;
 use clfcert_cert::{Certificate, ClaimProof, FigureCert, FigureClaim};
@@ -130,9 +135,46 @@ fn fig<'a>(figs: &'a [FigureCert], name: &str) -> Option<&'a FigureCert> {
     figs.iter().find(|f| f.name == name)
 }
 
+/// ε: an upper bound of V's rise over one period `dt` started in the inner disc, under any
+/// steering, at speeds up to v_max and path curvatures up to `kmax`: the state moves at most
+/// dt·v in d and dt·ω in θ (ω = v (tan u_max / L_min + κ/(1 − κ r))), so ε = dt · sup over
+/// that grown box of |V_d| v + |V_θ| ω. `None` when the grown box reaches |d|κ ≥ 1.
+pub(crate) fn rise(ch: &Checker, dt: f64, kmax: f64) -> Option<f64> {
+    let p = ch.p;
+    let v = pt(p.speed.hi);
+    let rr = (pt(p.r_in) + pt(dt) * v).sup();
+    let k = pt(kmax);
+    if !((k * pt(rr)).sup() < 1.0) {
+        return None;
+    }
+    let omega = v * (pt(p.max_steer).tan() / pt(p.wheelbase.lo) + k / (pt(1.0) - k * pt(rr)));
+    let rt = (pt(p.r_in) + pt(dt) * omega).sup();
+    // 16 × 16 boxes; the cut points are shared by neighbours, so they cover the box exactly.
+    let n = 16;
+    let cut = |r: f64, i: usize| {
+        if i == n {
+            r
+        } else {
+            -r + 2.0 * r * i as f64 / n as f64
+        }
+    };
+    let mut sup = 0.0f64;
+    for i in 0..n {
+        for j in 0..n {
+            let x = [
+                span(cut(rr, i), cut(rr, i + 1)),
+                span(cut(rt, j), cut(rt, j + 1)),
+            ];
+            let t = taylor(ch.net, x, 1);
+            sup = sup.max((t.g[0].abs() * v + t.g[1].abs() * omega).sup());
+        }
+    }
+    Some((pt(dt) * pt(sup)).sup())
+}
+
 /// Checks every figure; returns the problems.
 pub(crate) fn check(ch: &Checker, cert: &Certificate) -> Vec<Problem> {
-    let judge = judge::Judge::new(ch, &cert.figures);
+    let judge = judge::Judge::new(ch, cert);
     let mut problems = Vec::new();
     for f in &cert.figures {
         for p in &f.proofs {

@@ -24,7 +24,7 @@ mod truth;
 
 use crate::checker::Checker;
 use crate::eval::{pt, span, taylor};
-use crate::figures::{decrease_cap, dmax, prop1};
+use crate::figures::{decrease_cap, dmax, prop1, rise};
 use crate::problem::{Fault, Place, Problem};
 use crate::sets::boxi;
 use clfcert_cert::{Certificate, Claim, FigureCert, FigureClaim, MissionCert, Verdict};
@@ -46,43 +46,6 @@ fn above_level(f: &FigureCert) -> Option<f64> {
         .collect::<Option<Vec<f64>>>()?
         .into_iter()
         .reduce(f64::min)
-}
-
-/// ε: an upper bound of V's rise over one period `dt` started in the inner disc, under any
-/// steering, at speeds up to v_max and path curvatures up to `kmax`: the state moves at most
-/// dt·v in d and dt·ω in θ (ω = v (tan u_max / L_min + κ/(1 − κ r))), so ε = dt · sup over
-/// that grown box of |V_d| v + |V_θ| ω. `None` when the grown box reaches |d|κ ≥ 1.
-fn epsilon(ch: &Checker, dt: f64, kmax: f64) -> Option<f64> {
-    let p = ch.p;
-    let v = pt(p.speed.hi);
-    let rr = (pt(p.r_in) + pt(dt) * v).sup();
-    let k = pt(kmax);
-    if !((k * pt(rr)).sup() < 1.0) {
-        return None;
-    }
-    let omega = v * (pt(p.max_steer).tan() / pt(p.wheelbase.lo) + k / (pt(1.0) - k * pt(rr)));
-    let rt = (pt(p.r_in) + pt(dt) * omega).sup();
-    // 16 × 16 boxes; the cut points are shared by neighbours, so they cover the box exactly.
-    let n = 16;
-    let cut = |r: f64, i: usize| {
-        if i == n {
-            r
-        } else {
-            -r + 2.0 * r * i as f64 / n as f64
-        }
-    };
-    let mut sup = 0.0f64;
-    for i in 0..n {
-        for j in 0..n {
-            let x = [
-                span(cut(rr, i), cut(rr, i + 1)),
-                span(cut(rt, j), cut(rt, j + 1)),
-            ];
-            let t = taylor(ch.net, x, 1);
-            sup = sup.max((t.g[0].abs() * v + t.g[1].abs() * omega).sup());
-        }
-    }
-    Some((pt(dt) * pt(sup)).sup())
 }
 
 /// The body's lateral reach beyond the rear axle (left, right), re-derived from the
@@ -258,7 +221,7 @@ pub(crate) fn check(
         }
         Some(s) => {
             let kmax = kmag.max(ch.p.curvature.mag());
-            match epsilon(ch, s.dt, kmax) {
+            match rise(ch, s.dt, kmax) {
                 Some(e) if e <= s.epsilon => s.epsilon,
                 Some(e) => {
                     bad(format!(

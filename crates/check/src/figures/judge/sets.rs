@@ -1,6 +1,7 @@
 //! The figures that bound a set: the extents of S_c, and the heading reached on the path.
 
-use super::{ABOVE_BETA_IN, Judge, Judged, SETS, fail, need, one, unfit};
+use super::{ABOVE_BETA_IN, Judge, Judged, SETS, fail, need, one, sound, unfit};
+use crate::eval::pt;
 use crate::figures::fig;
 use clfcert_cert::{FigureCert, FigureClaim, Shape, Sound};
 
@@ -59,6 +60,20 @@ impl Judge<'_> {
                 self.roa_level() == Some(level),
                 "the region of attraction's level is not the number just below beta*",
             ),
+            "steady_sampled" => match &self.sampled {
+                Ok(floor) => need(
+                    level >= *floor,
+                    "the set is below beta_in + epsilon of the certificate's sampling",
+                ),
+                Err(why) => Err(why.clone()),
+            },
+            "start" => match fig(self.figs, "start.level") {
+                Some(s) => need(
+                    level >= s.value[1],
+                    "the set is below the start state's proved level",
+                ),
+                None => fail("the figure start.level that states V at the start state is missing"),
+            },
             "ultimate" => match fig(self.figs, "ultimate.level") {
                 Some(u) => need(
                     level >= u.value[1],
@@ -68,6 +83,32 @@ impl Judge<'_> {
             },
             _ => Ok(()),
         }
+    }
+
+    /// `start.level`: V < c on the point box {x0}, a point of D_out, so the start state's
+    /// set is S_c (or S_{β_in} when larger).
+    pub(super) fn start_level(&self, f: &FigureCert) -> Judged {
+        let Some((
+            FigureClaim::Below {
+                set: Shape::Disc { r },
+                level,
+            },
+            b,
+        )) = one(f)
+        else {
+            return unfit();
+        };
+        let sq = |x: f64| pt(x) * pt(x);
+        let in_disc = (sq(b.d.lo) + sq(b.t.lo)).sup() <= sq(self.r_out).inf();
+        need(
+            *r == self.r_out
+                && b.d.lo == b.d.hi
+                && b.t.lo == b.t.hi
+                && in_disc
+                && f.value[1] >= *level,
+            "the proof is not V < c at a start state of the region",
+        )?;
+        sound(f, Sound::Upper)
     }
 
     /// `on_path.theta.{max,min}`: V < β* on the segment {0} × [0, θ] (resp. [θ, 0]).
