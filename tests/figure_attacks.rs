@@ -5,7 +5,7 @@ mod common;
 
 use clfcert_cert::{
     Box2, Certificate, ClaimProof, ConditionKind, Cover, Disturbance, FigureCert, FigureClaim,
-    Leaf, Method, Range, Shape, Sound,
+    Leaf, Method, Proof, Range, Shape, Sound, Verdict,
 };
 use clfcert_check::{AuditReport, Inputs, audit};
 
@@ -347,7 +347,8 @@ fn regression_level_set_figures_need_the_decrease_and_roa_conditions() {
         !r.valid,
         "accepted: a region of attraction without a decrease proof"
     );
-    assert!(mentions(&r, "rest on the decrease and roa conditions"));
+    assert!(mentions(&r, "rests on the decrease and roa conditions"));
+    assert!(mentions(&r, "figure roa.d.max") && !mentions(&r, "figure beta_star"));
 }
 
 /// The sampled steady set S_{β_in + ε}: its level must reach β_in + ε of the certificate's
@@ -399,4 +400,242 @@ fn regression_the_sampled_steady_set_is_at_beta_in_plus_the_recomputed_epsilon()
             r.problems
         );
     }
+}
+
+fn dec(
+    c: f64,
+    kappas: Vec<f64>,
+    below: f64,
+    tan: Option<f64>,
+    w: Option<Disturbance>,
+) -> ClaimProof {
+    ClaimProof {
+        claim: FigureClaim::Decrease {
+            tan_steer: tan,
+            kappas,
+            below,
+            cap: Some(c),
+            disturbance: w,
+            set: None,
+            floor: None,
+        },
+        cover: one(sq(), Method::Outside, None),
+    }
+}
+
+/// Regression (a second review, 2026-12-25): the vacuous region of attraction again, with
+/// β*'s certified end lowered to just above −1000 (still a true lower bound), so that the
+/// ROA's level, pinned just below it, is −1000 and S_c empty.
+#[test]
+fn regression_a_vacuous_roa_through_an_understated_beta_star_is_invalid() {
+    let (mut cert, m, p) = trained_analysis();
+    let c = -1000.0f64;
+    cert.figures.retain(|f| {
+        !["steady", "ultimate", "on_path", "start"]
+            .iter()
+            .any(|k| f.name.starts_with(k))
+    });
+    let bs = cert
+        .figures
+        .iter_mut()
+        .find(|f| f.name == "beta_star")
+        .unwrap();
+    bs.value = [c.next_up(), c.next_up()];
+    let above = |b: Box2| {
+        vec![ClaimProof {
+            claim: FigureClaim::Above {
+                set: Shape::Disc { r: 0.8 },
+                level: c,
+            },
+            cover: one(b, Method::Interval, Some(-999.0)),
+        }]
+    };
+    put(
+        &mut cert,
+        "roa.d.min",
+        0.0,
+        Sound::Lower,
+        above(bx(-0.8, 0.0, -0.8, 0.8)),
+    );
+    put(
+        &mut cert,
+        "roa.d.max",
+        0.0,
+        Sound::Upper,
+        above(bx(0.0, 0.8, -0.8, 0.8)),
+    );
+    put(
+        &mut cert,
+        "roa.theta.min",
+        0.0,
+        Sound::Lower,
+        above(bx(-0.8, 0.8, -0.8, 0.0)),
+    );
+    put(
+        &mut cert,
+        "roa.theta.max",
+        0.0,
+        Sound::Upper,
+        above(bx(-0.8, 0.8, 0.0, 0.8)),
+    );
+    put(
+        &mut cert,
+        "u_req.tan.roa",
+        0.0,
+        Sound::Upper,
+        vec![dec(c, vec![0.0], 0.0, Some(0.0), None)],
+    );
+    put(
+        &mut cert,
+        "curvature.direct.roa",
+        1000.0,
+        Sound::Lower,
+        vec![dec(c, vec![-1000.0, 1000.0], 0.0, None, None)],
+    );
+    let w = Disturbance {
+        d: 100.0,
+        theta: 100.0,
+    };
+    put(
+        &mut cert,
+        "disturbance.roa.d",
+        100.0,
+        Sound::Lower,
+        vec![dec(c, vec![0.0], 0.0, None, Some(w))],
+    );
+    put(
+        &mut cert,
+        "disturbance.roa.theta",
+        100.0,
+        Sound::Lower,
+        vec![],
+    );
+    let m_above = ClaimProof {
+        claim: FigureClaim::Above {
+            set: Shape::Annulus {
+                r_in: 0.2,
+                r_out: 0.8,
+            },
+            level: -999.0,
+        },
+        cover: one(sq(), Method::Interval, Some(-998.0)),
+    };
+    put(
+        &mut cert,
+        "convergence_time_s",
+        0.0,
+        Sound::Upper,
+        vec![m_above, dec(c, vec![0.0], -1000.0, None, None)],
+    );
+    // keep curvature.paper/exact.roa consistent with u_req = 0, d_max = 0
+    cert.figures.retain(|f| {
+        !f.name.starts_with("curvature.paper") && !f.name.starts_with("curvature.exact")
+    });
+    let r = audit(&cert, &Inputs::new(&m, &p, m.controller));
+    assert!(
+        !r.valid,
+        "accepted: every ROA figure vacuous at beta* = next_up(-1000)"
+    );
+    assert!(mentions(
+        &r,
+        "figure roa.d.max: the set's level is not between beta_in and beta*"
+    ));
+}
+
+/// Regression (a second review, 2026-12-25): `u_req.tan.mission` and
+/// `disturbance.mission.{d,theta}` capped at −1000 (vacuous), in a certificate without a
+/// mission, audited valid: a funnel's cap was only checked to lie below β*.
+#[test]
+fn regression_mission_figures_at_a_vacuous_cap_are_invalid() {
+    let (mut cert, m, p) = trained_analysis();
+    assert!(cert.mission.is_none());
+    let c = -1000.0;
+    put(
+        &mut cert,
+        "u_req.tan.mission",
+        0.0,
+        Sound::Upper,
+        vec![dec(c, vec![0.0], 0.0, Some(0.0), None)],
+    );
+    let w = Disturbance {
+        d: 100.0,
+        theta: 100.0,
+    };
+    let kap = match &cert
+        .figures
+        .iter()
+        .find(|f| f.name == "disturbance.roa.d")
+        .unwrap()
+        .proofs[0]
+        .claim
+    {
+        FigureClaim::Decrease { kappas, .. } => kappas.clone(),
+        _ => unreachable!(),
+    };
+    put(
+        &mut cert,
+        "disturbance.mission.d",
+        100.0,
+        Sound::Lower,
+        vec![dec(c, kap, 0.0, None, Some(w))],
+    );
+    put(
+        &mut cert,
+        "disturbance.mission.theta",
+        100.0,
+        Sound::Lower,
+        vec![],
+    );
+    let r = audit(&cert, &Inputs::new(&m, &p, m.controller));
+    assert!(
+        !r.valid,
+        "accepted: tan u_req = 0 and a 100 m/s margin on a mission's funnel (no mission)"
+    );
+    assert!(
+        mentions(&r, "figure u_req.tan.mission") && mentions(&r, "figure disturbance.mission.d")
+    );
+}
+
+/// Regression (a second review, 2026-12-25): the level-set figures beside the invariance
+/// claim with its decrease condition left inconclusive (no proof), for a car whose
+/// decrease is refuted, audited valid (the claim itself inconclusive).
+#[test]
+fn regression_level_set_figures_with_an_unproved_decrease_are_invalid() {
+    let (mut cert, m, mut p) = trained_analysis();
+    p.max_steer = 0.05;
+    cert.parameters = p.clone();
+    cert.parameters_sha256 = p.sha256();
+    cert.controller = None;
+    cert.claim = clfcert_cert::Claim::Invariance;
+    let need = cert.claim.required();
+    cert.conditions.retain(|c| need.contains(&c.name));
+    for c in &mut cert.conditions {
+        if c.name == ConditionKind::Decrease {
+            c.verdict = Verdict::Inconclusive;
+            c.proof = Proof::None;
+            c.margin = None;
+            c.witness = None;
+            c.counterexample = None;
+        }
+    }
+    cert.verdict = Verdict::Inconclusive;
+    let keep = [
+        "beta_in",
+        "beta_star",
+        "roa.",
+        "steady.",
+        "steady_sampled.",
+        "on_path.",
+    ];
+    cert.figures
+        .retain(|f| keep.iter().any(|k| f.name.starts_with(k)));
+    let r = audit(&cert, &Inputs::new(&m, &p, None));
+    assert!(
+        !r.valid,
+        "accepted: region-of-attraction figures without a decrease proof"
+    );
+    assert!(mentions(
+        &r,
+        "figure roa.d.max: the figure rests on the decrease and roa"
+    ));
 }

@@ -210,22 +210,10 @@ fn claim(cert: &Certificate) -> Vec<Problem> {
             out.push(Problem::new(at(), Fault::Unclaimed { condition: *k }));
         }
     }
-    for k in &needed {
-        if !listed.contains(k) {
-            out.push(Problem::new(at(), Fault::Missing { condition: *k }));
+    for k in needed {
+        if !listed.contains(&k) {
+            out.push(Problem::new(at(), Fault::Missing { condition: k }));
         }
-    }
-    let level_sets = [ConditionKind::Decrease, ConditionKind::Roa];
-    if !cert.figures.is_empty() && !level_sets.iter().all(|k| needed.contains(k)) {
-        out.push(Problem::new(
-            at(),
-            Fault::Proof {
-                why: format!(
-                    "the figures rest on the decrease and roa conditions, which the claim {} does not include",
-                    cert.claim
-                ),
-            },
-        ));
     }
     if let Some(why) = cert.shard.and_then(|s| s.invalid()) {
         out.push(Problem::new(

@@ -308,6 +308,8 @@ pub struct Summary {
     pub level_from: String,
     pub speed: [f64; 2],
     pub wheelbase: [f64; 2],
+    /// The curvature range the step proofs cover: the certified one widened outward by
+    /// `kappa_tolerance`.
     pub curvature: [f64; 2],
     pub max_steer: f64,
     pub r_out: f64,

@@ -395,4 +395,9 @@ fn regression_a_curvature_within_the_tolerance_is_in_the_proof() {
         !log.iter().any(|l| l.2 == Reason::MeasurementJump),
         "a truthful measurement missed the previous accepted step's reach box: {log:?}"
     );
+    // Not vacuous: the car drove the 20 steps, on accepted commands.
+    assert!(
+        log.len() == 20 && log.iter().all(|l| l.1 == Verdict::Accept),
+        "{log:?}"
+    );
 }

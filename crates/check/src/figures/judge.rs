@@ -13,7 +13,9 @@ use super::{fig, rise};
 use crate::checker::Checker;
 use crate::eval::pt;
 use crate::sets::covers_square;
-use clfcert_cert::{Box2, Certificate, FigureCert, FigureClaim, Sampling, Shape, Sound};
+use clfcert_cert::{
+    Box2, Certificate, ConditionKind, FigureCert, FigureClaim, Sampling, Shape, Sound, Verdict,
+};
 
 /// Why a figure does not follow from its proofs.
 type Judged = Result<(), String>;
@@ -29,8 +31,32 @@ const SETS: [&str; 7] = [
     "ultimate",
 ];
 
-/// The sets whose level must reach β_in's certified end (they contain the inner disc's set).
-const ABOVE_BETA_IN: [&str; 5] = ["steady", "steady_sampled", "start", "mission", "level"];
+/// The sets whose level must reach β_in's certified end (they contain the inner disc's set,
+/// so none is empty: with β* lowered to −1000, a region of attraction pinned below it made
+/// every proof capped on it vacuous; a review, 2026-12-25).
+const ABOVE_BETA_IN: [&str; 6] = [
+    "roa",
+    "steady",
+    "steady_sampled",
+    "start",
+    "mission",
+    "level",
+];
+
+/// The figures about V and D̃ on A itself, which need no invariant set; every other figure
+/// is about a level set of V and needs decrease and roa certified (regression, a review of
+/// 2026-12-25: the region of attraction was accepted beside a claim of positivity alone,
+/// and beside an inconclusive decrease).
+const ON_A: [&str; 8] = [
+    "beta_in",
+    "beta_star",
+    "u_req.tan",
+    "curvature.direct.A",
+    "curvature.paper.A",
+    "curvature.exact.A",
+    "disturbance.A.d",
+    "disturbance.A.theta",
+];
 
 fn fail(why: &str) -> Judged {
     Err(why.to_string())
@@ -78,6 +104,9 @@ pub(super) struct Judge<'a> {
     /// The least level of the sampled steady set, β_in + ε (rounded up), or why there is
     /// none.
     sampled: Result<f64, String>,
+    /// The claim includes decrease and roa and the certificate certifies both: the level
+    /// sets of V below β* are invariant.
+    invariance: bool,
 }
 
 impl<'a> Judge<'a> {
@@ -103,6 +132,15 @@ impl<'a> Judge<'a> {
             }
         }
         let beta_in = fig(figs, "beta_in").map(|f| f.value[1]);
+        let needed = cert.claim.required();
+        let invariance = [ConditionKind::Decrease, ConditionKind::Roa]
+            .iter()
+            .all(|k| {
+                needed.contains(k)
+                    && cert
+                        .condition(*k)
+                        .is_some_and(|c| c.verdict == Verdict::Certified)
+            });
         Judge {
             ch,
             figs,
@@ -111,6 +149,7 @@ impl<'a> Judge<'a> {
             beta_in,
             levels,
             sampled: sampled_level(ch, cert.sampling, beta_in),
+            invariance,
         }
     }
 
@@ -124,15 +163,23 @@ impl<'a> Judge<'a> {
     }
 
     /// Whether a proof capped at `cap` covers the set its figure names: none on A, the
-    /// region of attraction's level on `roa`, a level below β* on a mission's funnel (the
-    /// mission's check requires it to reach c_m).
+    /// region of attraction's level on `roa`, the level of the funnel's extents on
+    /// `mission` (which its own check requires to reach c_m; a cap only below β* let a
+    /// u_req at the cap −1000 hold vacuously: a review, 2026-12-25).
     fn cap_fits(&self, set: &str, cap: Option<f64>) -> bool {
         match (set, cap) {
             ("A", None) => true,
             ("roa", Some(c)) => self.roa_level() == Some(c),
-            ("mission", Some(c)) => self.below_star(c),
+            ("mission", Some(c)) => self.set_range("mission") == Some((c, c)),
             _ => false,
         }
+    }
+
+    /// The lowest and highest level of `set`'s extents (`set` one of [`SETS`]).
+    fn set_range(&self, set: &str) -> Option<(f64, f64)> {
+        SETS.iter()
+            .position(|s| *s == set)
+            .and_then(|i| self.levels[i])
     }
 
     fn covers(&self, root: Box2) -> bool {
@@ -142,6 +189,10 @@ impl<'a> Judge<'a> {
     /// Why `f` does not follow from its proofs, if it does not.
     pub(super) fn figure(&self, f: &FigureCert) -> Judged {
         let name = f.name.as_str();
+        need(
+            self.invariance || ON_A.contains(&name),
+            "the figure rests on the decrease and roa conditions, which the certificate does not claim or does not certify",
+        )?;
         match name {
             "beta_in" => self.beta_in(f),
             "beta_star" => self.beta_star(f),

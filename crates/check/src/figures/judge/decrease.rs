@@ -101,7 +101,8 @@ impl Judge<'_> {
         let set = parts.next().unwrap_or("");
         let lateral = parts.next() == Some("d") && parts.next().is_none();
         need(
-            lateral
+            matches!(set, "A" | "roa")
+                && lateral
                 && kappas == &self.ch.dec.kappas
                 && *below == 0.0
                 && self.cap_fits(set, *cap)
