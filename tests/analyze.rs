@@ -428,7 +428,57 @@ fn cli_json_plots_and_certificate() {
     let cover = &mut outside.figures[i].proofs[0].cover;
     cover.root.d = clfcert_cert::Range { lo: 0.9, hi: 0.9 };
     cover.leaves[0].b = cover.root;
+    // The reviewer's report names the start state the figures are about.
+    let html = dir.path().join("a.html");
+    let o = Command::new(env!("CARGO_BIN_EXE_clfcert"))
+        .args([
+            "report",
+            cert.to_str().unwrap(),
+            "--model",
+            "certificates/paper_car_2x6.json",
+        ])
+        .args([
+            "--vehicle",
+            "certificates/paper_car.toml",
+            "-o",
+            html.to_str().unwrap(),
+        ])
+        .current_dir(root())
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stdout));
+    let page = std::fs::read_to_string(&html).unwrap();
+    assert!(
+        page.contains("(the set from the start state (0, -0.4))"),
+        "no start state in the report"
+    );
+    // A true start.level above the level the start set's extents are proved at.
+    let mut above = c.clone();
+    let set_level = above
+        .figures
+        .iter()
+        .find(|f| f.name == "start.d.max")
+        .and_then(|f| match f.proofs[0].claim {
+            clfcert_cert::FigureClaim::Above { level, .. } => Some(level),
+            _ => None,
+        })
+        .unwrap();
+    let i = at(&above);
+    let high = set_level + 0.01;
+    above.figures[i].value[1] = high;
+    if let clfcert_cert::FigureClaim::Below { level, .. } = &mut above.figures[i].proofs[0].claim {
+        *level = high;
+    }
+    let mut alone = above.clone();
+    alone
+        .figures
+        .retain(|f| !f.name.starts_with("start.") || f.name == "start.level");
+    assert!(
+        clfcert_check::audit(&alone, &inputs).valid,
+        "a true start.level alone"
+    );
     for (what, bad) in [
+        ("start.level above the start set", above),
         ("no start.level", no_level),
         ("a level below V(x0)", low),
         ("x0 outside", outside),

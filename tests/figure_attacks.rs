@@ -121,116 +121,77 @@ fn put(cert: &mut Certificate, name: &str, value: f64, sound: Sound, proofs: Vec
     }
 }
 
-/// F1/F2: every `roa` figure (and `ultimate.*`) at the level c = −1000, below min V: S_c is
-/// empty, each proof is vacuous, yet the audit is valid and the claim holds, with a
-/// curvature limit of 1000 1/m "on the region of attraction", a 100 m/s disturbance margin,
-/// a region of attraction d, θ ∈ [0, 0] and a convergence time of 0 s.
-#[test]
-fn regression_the_roa_figures_at_a_vacuous_level_are_invalid() {
-    let (mut cert, m, p) = trained_analysis();
-    let c = -1000.0;
-    let above = |b: Box2| {
+/// Every ROA figure at the level (and cap) `c`, with the extents [0, 0], a curvature limit of
+/// 1000 1/m, a 100 m/s disturbance margin and a convergence time of 0 s; with c below min V,
+/// S_c is empty and every proof capped on it vacuous. The extents are one-leaf `interval`
+/// proofs of V > c, the decrease proofs one `outside` leaf. Returns the extents' proof.
+fn vacuous_roa(cert: &mut Certificate, c: f64) -> impl Fn(Box2) -> Vec<ClaimProof> + use<> {
+    let above = move |b: Box2| {
         vec![ClaimProof {
             claim: FigureClaim::Above {
                 set: Shape::Disc { r: 0.8 },
                 level: c,
             },
-            cover: one(b, Method::Interval, Some(-999.0)),
+            cover: one(b, Method::Interval, Some(c + 1.0)),
         }]
     };
-    let dec = |kappas: Vec<f64>, below: f64, tan: Option<f64>, w: Option<Disturbance>| ClaimProof {
-        claim: FigureClaim::Decrease {
-            tan_steer: tan,
-            kappas,
-            below,
-            cap: Some(c),
-            disturbance: w,
-            set: None,
-            floor: None,
-        },
-        cover: one(sq(), Method::Outside, None),
-    };
-    for g in ["roa", "ultimate"] {
-        put(
-            &mut cert,
-            &format!("{g}.d.min"),
-            0.0,
-            Sound::Lower,
-            above(bx(-0.8, 0.0, -0.8, 0.8)),
-        );
-        put(
-            &mut cert,
-            &format!("{g}.d.max"),
-            0.0,
-            Sound::Upper,
-            above(bx(0.0, 0.8, -0.8, 0.8)),
-        );
+    let extents = [
+        ("roa.d.min", Sound::Lower, bx(-0.8, 0.0, -0.8, 0.8)),
+        ("roa.d.max", Sound::Upper, bx(0.0, 0.8, -0.8, 0.8)),
+        ("roa.theta.min", Sound::Lower, bx(-0.8, 0.8, -0.8, 0.0)),
+        ("roa.theta.max", Sound::Upper, bx(-0.8, 0.8, 0.0, 0.8)),
+    ];
+    for (name, sound, b) in extents {
+        put(cert, name, 0.0, sound, above(b));
     }
-    put(
-        &mut cert,
-        "roa.theta.min",
-        0.0,
-        Sound::Lower,
-        above(bx(-0.8, 0.8, -0.8, 0.0)),
-    );
-    put(
-        &mut cert,
-        "roa.theta.max",
-        0.0,
-        Sound::Upper,
-        above(bx(-0.8, 0.8, 0.0, 0.8)),
-    );
-    put(
-        &mut cert,
-        "u_req.tan.roa",
-        0.0,
-        Sound::Upper,
-        vec![dec(vec![0.0], 0.0, Some(0.0), None)],
-    );
-    put(
-        &mut cert,
-        "curvature.direct.roa",
-        1000.0,
-        Sound::Lower,
-        vec![dec(vec![-1000.0, 1000.0], 0.0, None, None)],
-    );
-    let w = Disturbance {
+    let u = vec![dec(c, vec![0.0], 0.0, Some(0.0), None)];
+    put(cert, "u_req.tan.roa", 0.0, Sound::Upper, u);
+    let k = vec![dec(c, vec![-1000.0, 1000.0], 0.0, None, None)];
+    put(cert, "curvature.direct.roa", 1000.0, Sound::Lower, k);
+    let w = Some(Disturbance {
         d: 100.0,
         theta: 100.0,
-    };
-    put(
-        &mut cert,
-        "disturbance.roa.d",
-        100.0,
-        Sound::Lower,
-        vec![dec(vec![0.0], 0.0, None, Some(w))],
-    );
-    put(
-        &mut cert,
-        "disturbance.roa.theta",
-        100.0,
-        Sound::Lower,
-        vec![],
-    );
-    put(&mut cert, "curvature.paper.roa", 3.3, Sound::Lower, vec![]);
-    put(&mut cert, "curvature.exact.roa", 3.3, Sound::Lower, vec![]);
+    });
+    let d = vec![dec(c, vec![0.0], 0.0, None, w)];
+    put(cert, "disturbance.roa.d", 100.0, Sound::Lower, d);
+    put(cert, "disturbance.roa.theta", 100.0, Sound::Lower, vec![]);
     let m_above = ClaimProof {
         claim: FigureClaim::Above {
             set: Shape::Annulus {
                 r_in: 0.2,
                 r_out: 0.8,
             },
-            level: -999.0,
+            level: c + 1.0,
         },
-        cover: one(sq(), Method::Interval, Some(-998.0)),
+        cover: one(sq(), Method::Interval, Some(c + 2.0)),
     };
+    let t = vec![m_above, dec(c, vec![0.0], c, None, None)];
+    put(cert, "convergence_time_s", 0.0, Sound::Upper, t);
+    above
+}
+
+/// F1/F2: every `roa` figure (and `ultimate.*`) at the level c = −1000, below min V: S_c is
+/// empty, each proof is vacuous, yet the audit was valid and the claim held.
+#[test]
+fn regression_the_roa_figures_at_a_vacuous_level_are_invalid() {
+    let (mut cert, m, p) = trained_analysis();
+    let above = vacuous_roa(&mut cert, -1000.0);
     put(
         &mut cert,
-        "convergence_time_s",
+        "ultimate.d.min",
+        0.0,
+        Sound::Lower,
+        above(bx(-0.8, 0.0, -0.8, 0.8)),
+    );
+    put(
+        &mut cert,
+        "ultimate.d.max",
         0.0,
         Sound::Upper,
-        vec![m_above, dec(vec![0.0], -1000.0, None, None)],
+        above(bx(0.0, 0.8, -0.8, 0.8)),
     );
+    put(&mut cert, "curvature.paper.roa", 3.3, Sound::Lower, vec![]);
+    put(&mut cert, "curvature.exact.roa", 3.3, Sound::Lower, vec![]);
     let r = audit(&cert, &Inputs::new(&m, &p, m.controller));
     assert!(
         !r.valid,
@@ -430,107 +391,24 @@ fn dec(
 fn regression_a_vacuous_roa_through_an_understated_beta_star_is_invalid() {
     let (mut cert, m, p) = trained_analysis();
     let c = -1000.0f64;
-    cert.figures.retain(|f| {
-        !["steady", "ultimate", "on_path", "start"]
-            .iter()
-            .any(|k| f.name.starts_with(k))
-    });
+    // Only the figures that the forged ROA does not contradict.
+    let gone = [
+        "steady",
+        "ultimate",
+        "on_path",
+        "start",
+        "curvature.paper",
+        "curvature.exact",
+    ];
+    cert.figures
+        .retain(|f| !gone.iter().any(|k| f.name.starts_with(k)));
     let bs = cert
         .figures
         .iter_mut()
         .find(|f| f.name == "beta_star")
         .unwrap();
     bs.value = [c.next_up(), c.next_up()];
-    let above = |b: Box2| {
-        vec![ClaimProof {
-            claim: FigureClaim::Above {
-                set: Shape::Disc { r: 0.8 },
-                level: c,
-            },
-            cover: one(b, Method::Interval, Some(-999.0)),
-        }]
-    };
-    put(
-        &mut cert,
-        "roa.d.min",
-        0.0,
-        Sound::Lower,
-        above(bx(-0.8, 0.0, -0.8, 0.8)),
-    );
-    put(
-        &mut cert,
-        "roa.d.max",
-        0.0,
-        Sound::Upper,
-        above(bx(0.0, 0.8, -0.8, 0.8)),
-    );
-    put(
-        &mut cert,
-        "roa.theta.min",
-        0.0,
-        Sound::Lower,
-        above(bx(-0.8, 0.8, -0.8, 0.0)),
-    );
-    put(
-        &mut cert,
-        "roa.theta.max",
-        0.0,
-        Sound::Upper,
-        above(bx(-0.8, 0.8, 0.0, 0.8)),
-    );
-    put(
-        &mut cert,
-        "u_req.tan.roa",
-        0.0,
-        Sound::Upper,
-        vec![dec(c, vec![0.0], 0.0, Some(0.0), None)],
-    );
-    put(
-        &mut cert,
-        "curvature.direct.roa",
-        1000.0,
-        Sound::Lower,
-        vec![dec(c, vec![-1000.0, 1000.0], 0.0, None, None)],
-    );
-    let w = Disturbance {
-        d: 100.0,
-        theta: 100.0,
-    };
-    put(
-        &mut cert,
-        "disturbance.roa.d",
-        100.0,
-        Sound::Lower,
-        vec![dec(c, vec![0.0], 0.0, None, Some(w))],
-    );
-    put(
-        &mut cert,
-        "disturbance.roa.theta",
-        100.0,
-        Sound::Lower,
-        vec![],
-    );
-    let m_above = ClaimProof {
-        claim: FigureClaim::Above {
-            set: Shape::Annulus {
-                r_in: 0.2,
-                r_out: 0.8,
-            },
-            level: -999.0,
-        },
-        cover: one(sq(), Method::Interval, Some(-998.0)),
-    };
-    put(
-        &mut cert,
-        "convergence_time_s",
-        0.0,
-        Sound::Upper,
-        vec![m_above, dec(c, vec![0.0], -1000.0, None, None)],
-    );
-    // keep curvature.paper/exact.roa consistent with u_req = 0, d_max = 0
-    cert.figures.retain(|f| {
-        !f.name.starts_with("curvature.paper") && !f.name.starts_with("curvature.exact")
-    });
+    let _extent_proof = vacuous_roa(&mut cert, c);
     let r = audit(&cert, &Inputs::new(&m, &p, m.controller));
     assert!(
         !r.valid,
@@ -540,6 +418,15 @@ fn regression_a_vacuous_roa_through_an_understated_beta_star_is_invalid() {
         &r,
         "figure roa.d.max: the set's level is not between beta_in and beta*"
     ));
+    // Without the extents (nor the limit that needs their d-range), the proofs capped at
+    // the ROA's level alone (a third review): no ROA is below beta_in.
+    cert.figures
+        .retain(|f| !f.name.starts_with("roa.") && f.name != "curvature.direct.roa");
+    let r = audit(&cert, &Inputs::new(&m, &p, m.controller));
+    assert!(!r.valid, "accepted: the ROA's capped figures at -1000");
+    for name in ["u_req.tan.roa", "disturbance.roa.d", "convergence_time_s"] {
+        assert!(mentions(&r, &format!("figure {name}")), "{name}");
+    }
 }
 
 /// Regression (a second review, 2026-12-25): `u_req.tan.mission` and

@@ -305,8 +305,9 @@ pub fn analyze(setup: &Setup, opts: &Options) -> Analyzed {
         .map_or(Verdict::Inconclusive, |c| c.verdict);
     let beta_in = a.beta_in();
     let beta_star = a.beta_star();
-    let roa_certified =
-        matches!((&beta_in, &beta_star), (Some(bi), Some(bs)) if bi.value[1] < bs.value[0]);
+    // The audit takes the level-set figures only beside a certified roa condition.
+    let roa_certified = roa_condition == Verdict::Certified
+        && matches!((&beta_in, &beta_star), (Some(bi), Some(bs)) if bi.value[1] < bs.value[0]);
     let mut out = Analysis {
         tool: format!("clfcert {}", env!("CARGO_PKG_VERSION")),
         network: setup.net.describe(),

@@ -784,7 +784,8 @@ impl<'a> Analyzer<'a> {
     }
 
     /// ε: V rises by at most ε in one sampling period `dt` from inside the inner disc, under
-    /// any admissible steering: ε = dt · sup(∇V·f) over the disc grown by dt·|f|.
+    /// any admissible steering and the vehicle's disturbance: ε = dt · sup(∇V·f) over the
+    /// disc grown by dt·|f|, padded by 10⁻¹² (1 + ε) for the audit's own bound.
     pub fn epsilon(&mut self, dt: f64) -> Option<f64> {
         self.epsilon_for(dt, self.setup.params.curvature.mag())
     }
@@ -793,15 +794,19 @@ impl<'a> Analyzer<'a> {
     /// file's range when a curvature limit covers it).
     pub fn epsilon_for(&mut self, dt: f64, kmax: f64) -> Option<f64> {
         let p = &self.setup.params;
-        let v = p.speed.hi;
+        let (a, b) = p.disturbance.map_or((0.0, 0.0), |w| (w.d, w.theta));
+        let v_max = p.speed.hi;
+        // |ḋ| ≤ v_max + a.
+        let v = (iv(v_max, v_max) + iv(a, a)).sup();
         let grow = (iv(dt, dt) * iv(v, v)).sup();
         let rr = (iv(p.r_in, p.r_in) + iv(grow, grow)).sup();
         if kmax * rr >= 1.0 {
             return None;
         }
-        let omega = (iv(v, v)
+        let omega = (iv(v_max, v_max)
             * (self.setup.tan_max / iv(p.wheelbase.lo, p.wheelbase.lo)
-                + iv(kmax, kmax) / (iv(1.0, 1.0) - iv(kmax, kmax) * iv(rr, rr))))
+                + iv(kmax, kmax) / (iv(1.0, 1.0) - iv(kmax, kmax) * iv(rr, rr)))
+            + iv(b, b))
         .sup();
         let reach_t = (iv(p.r_in, p.r_in) + iv(dt, dt) * iv(omega, omega)).sup();
         let net = &self.setup.net;
@@ -828,7 +833,8 @@ impl<'a> Analyzer<'a> {
                 sup = sup.max(rate.sup());
             }
         }
-        Some((iv(dt, dt) * iv(sup, sup)).sup())
+        let eps = (iv(dt, dt) * iv(sup, sup)).sup();
+        Some(crate::conditions::pad(eps, true, f64::INFINITY))
     }
 
     pub fn from_start(&mut self, x0: [f64; 2], bi: &Figure, bs: &Figure) -> FromStart {

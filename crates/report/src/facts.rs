@@ -25,6 +25,13 @@ fn value(cert: &Certificate, name: &str) -> Option<[f64; 2]> {
         .map(|f| f.value)
 }
 
+/// The start state of `analyze --start`: the point box of `start.level`'s proof (the state
+/// the `start.*` figures are about; the audit checks it is a point of D_out).
+fn start_point(cert: &Certificate) -> Option<clfcert_cert::Box2> {
+    let f = cert.figures.iter().find(|f| f.name == "start.level")?;
+    f.proofs.first().map(|p| p.cover.root)
+}
+
 /// The level c of the set whose extents a figure group (`roa`, `start`, …) states: the
 /// level in the proofs' `V > c` claims.
 /// (The audit requires one level for all of a set's extents.)
@@ -65,10 +72,13 @@ impl Levels {
                 format!("V = c_m = {} (the mission's funnel)", num(m.c_m)),
             ));
         } else if let Some(c) = set_level(cert, "start") {
+            let at = start_point(cert).map_or(String::new(), |x| {
+                format!(" ({}, {})", num(x.d.lo), num(x.t.lo))
+            });
             levels.push((
                 "c-cm",
                 c,
-                format!("V = {} (the set from the start state)", num(c)),
+                format!("V = {} (the set from the start state{at})", num(c)),
             ));
         }
         let roa_box = match (
@@ -80,14 +90,12 @@ impl Levels {
             (Some(a), Some(b), Some(c), Some(d)) => Some([a[0], b[1], c[0], d[1]]),
             _ => None,
         };
-        let start = cert.mission.as_ref().map(|m| {
-            [
-                m.start_state.d.lo,
-                m.start_state.d.hi,
-                m.start_state.t.lo,
-                m.start_state.t.hi,
-            ]
-        });
+        let start = cert
+            .mission
+            .as_ref()
+            .map(|m| m.start_state)
+            .or_else(|| start_point(cert))
+            .map(|b| [b.d.lo, b.d.hi, b.t.lo, b.t.hi]);
         let counterexamples = cert
             .conditions
             .iter()
@@ -184,6 +192,8 @@ mod tests {
             "disturbance.roa.theta",
             "ultimate.level",
             "ultimate.d.max",
+            "start.level",
+            "u_req.tan.mission",
         ] {
             assert_ne!(meaning(name).0, "(no description)", "{name}");
         }

@@ -271,6 +271,13 @@ pub fn figures(s: &Subject) -> String {
                     crate::html::rounded(f.value[1].atan(), Some(true))
                 );
             }
+            if let (true, Some(sm)) = (f.name.starts_with("steady_sampled."), &s.cert.sampling) {
+                extra = format!(
+                    " (period {} s, proved rise ε = {})",
+                    num(sm.dt),
+                    num(sm.epsilon)
+                );
+            }
             vec![
                 format!("<code>{}</code>", esc(&f.name)),
                 ival(f.value),

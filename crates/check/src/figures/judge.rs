@@ -157,9 +157,12 @@ impl<'a> Judge<'a> {
         self.beta_star.is_some_and(|b| c < b)
     }
 
-    /// The region of attraction's level: the binary64 number just below β*'s certified end.
+    /// The region of attraction's level: the binary64 number just below β*'s certified end,
+    /// when it reaches β_in's certified end (else no ROA: with β* understated to −1000 the
+    /// set would be empty and every proof capped on it vacuous; a review, 2026-12-25).
     fn roa_level(&self) -> Option<f64> {
-        self.beta_star.map(f64::next_down)
+        let c = self.beta_star?.next_down();
+        self.beta_in.is_some_and(|b| c >= b).then_some(c)
     }
 
     /// Whether a proof capped at `cap` covers the set its figure names: none on A, the

@@ -136,18 +136,24 @@ fn fig<'a>(figs: &'a [FigureCert], name: &str) -> Option<&'a FigureCert> {
 }
 
 /// ε: an upper bound of V's rise over one period `dt` started in the inner disc, under any
-/// steering, at speeds up to v_max and path curvatures up to `kmax`: the state moves at most
-/// dt·v in d and dt·ω in θ (ω = v (tan u_max / L_min + κ/(1 − κ r))), so ε = dt · sup over
-/// that grown box of |V_d| v + |V_θ| ω. `None` when the grown box reaches |d|κ ≥ 1.
+/// steering, at speeds up to v_max, path curvatures up to `kmax` and the vehicle's
+/// disturbance |w_d| ≤ a, |w_θ| ≤ b: the state moves at most dt·(v + a) in d and dt·ω in θ
+/// (ω = v (tan u_max / L_min + κ/(1 − κ r)) + b), so ε = dt · sup over that grown box of
+/// |V_d| (v + a) + |V_θ| ω. `None` when the grown box reaches |d|κ ≥ 1. (The disturbance
+/// was left out before a review of 2026-12-25: 3.7 % too small for w = (0.015, 0.05) at
+/// dt = 0.05 s on the trained 2-6-1.)
 pub(crate) fn rise(ch: &Checker, dt: f64, kmax: f64) -> Option<f64> {
     let p = ch.p;
-    let v = pt(p.speed.hi);
+    let (a, b) = p.disturbance.map_or((0.0, 0.0), |w| (w.d, w.theta));
+    let v_max = pt(p.speed.hi);
+    let v = v_max + pt(a);
     let rr = (pt(p.r_in) + pt(dt) * v).sup();
     let k = pt(kmax);
     if !((k * pt(rr)).sup() < 1.0) {
         return None;
     }
-    let omega = v * (pt(p.max_steer).tan() / pt(p.wheelbase.lo) + k / (pt(1.0) - k * pt(rr)));
+    let omega =
+        v_max * (pt(p.max_steer).tan() / pt(p.wheelbase.lo) + k / (pt(1.0) - k * pt(rr))) + pt(b);
     let rt = (pt(p.r_in) + pt(dt) * omega).sup();
     // 16 × 16 boxes; the cut points are shared by neighbours, so they cover the box exactly.
     let n = 16;
@@ -220,4 +226,51 @@ pub(crate) fn dmax(figs: &[FigureCert], set: &str) -> Option<f64> {
 fn d_range(figs: &[FigureCert], set: &str, keep: impl Fn(&FigureCert) -> bool) -> Option<f64> {
     let at = |end: &str| fig(figs, &format!("{set}.d.{end}")).filter(|f| keep(f));
     Some(at("min")?.value[0].abs().max(at("max")?.value[1].abs()))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use clfcert_cert::Disturbance;
+    use std::path::Path;
+
+    /// Regression (a review, 2026-12-25): the rise over one period left out the vehicle's
+    /// disturbance, under which the steady sets hold (docs/math.md, "Disturbance"). With
+    /// |w_d| ≤ a, |w_θ| ≤ b the state moves up to dt·(v + a) in d and dt·(ω + b) in θ, and V
+    /// rises at up to |V_d|(v + a) + |V_θ|(ω + b); here restated on the same grid.
+    #[test]
+    fn regression_the_rise_covers_the_vehicles_disturbance() {
+        let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../certificates");
+        let model = clfcert_input::model::load_model(&root.join("trained_2x6.json")).unwrap();
+        let mut p = clfcert_input::vehicle::load_vehicle(&root.join("trained_2x6.toml")).unwrap();
+        let dt = 0.05;
+        let plain = rise(&Checker::new(&model.network, &p, None, None), dt, 0.0).unwrap();
+        let (a, b) = (0.015, 0.05);
+        p.disturbance = Some(Disturbance { d: a, theta: b });
+        let ch = Checker::new(&model.network, &p, None, None);
+        let with = rise(&ch, dt, 0.0).unwrap();
+        let v = pt(p.speed.hi);
+        let om = v * (pt(p.max_steer).tan() / pt(p.wheelbase.lo));
+        let rr = (pt(p.r_in) + pt(dt) * (v + pt(a))).sup();
+        let rt = (pt(p.r_in) + pt(dt) * (om + pt(b))).sup();
+        let n = 16;
+        let cut = |r: f64, i: usize| -r + 2.0 * r * i as f64 / n as f64;
+        let mut sup = 0.0f64;
+        for i in 0..n {
+            for j in 0..n {
+                let x = [
+                    span(cut(rr, i), cut(rr, i + 1)),
+                    span(cut(rt, j), cut(rt, j + 1)),
+                ];
+                let t = taylor(ch.net, x, 1);
+                sup = sup.max((t.g[0].abs() * (v + pt(a)) + t.g[1].abs() * (om + pt(b))).sup());
+            }
+        }
+        let needed = (pt(dt) * pt(sup)).sup();
+        assert!(
+            with > plain * 1.01,
+            "the rise ignores the disturbance: {with} vs {plain}"
+        );
+        assert!(with >= needed * (1.0 - 1e-12), "{with} < {needed}");
+    }
 }

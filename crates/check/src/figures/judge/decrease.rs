@@ -4,15 +4,22 @@
 use super::{Judge, Judged, fail, need, one, sound, unfit};
 use crate::eval::pt;
 use crate::figures::{decrease_cap, dmax_at, fig, prop1};
-use clfcert_cert::{ClaimProof, FigureCert, FigureClaim, Shape, Sound};
+use clfcert_cert::{Box2, ClaimProof, FigureCert, FigureClaim, Shape, Sound};
 
-impl Judge<'_> {
-    /// `u_req.tan{,.roa,.mission}`: D̃ < 0 at κ = 0 with the authority t / L_max, so
-    /// tan u_req ≤ t (on A, the region of attraction, a mission's funnel).
-    pub(super) fn u_req(&self, f: &FigureCert) -> Judged {
-        let Some((
+/// A figure's one decrease proof without a disturbance, set or floor of its own.
+struct Plain<'a> {
+    tan: Option<f64>,
+    kappas: &'a [f64],
+    below: f64,
+    cap: Option<f64>,
+    root: Box2,
+}
+
+fn plain(f: &FigureCert) -> Option<Plain<'_>> {
+    match one(f)? {
+        (
             FigureClaim::Decrease {
-                tan_steer: Some(t),
+                tan_steer,
                 kappas,
                 below,
                 cap,
@@ -21,17 +28,38 @@ impl Judge<'_> {
                 floor: None,
             },
             root,
-        )) = one(f)
+        ) => Some(Plain {
+            tan: *tan_steer,
+            kappas,
+            below: *below,
+            cap: *cap,
+            root,
+        }),
+        _ => None,
+    }
+}
+
+impl Judge<'_> {
+    /// `u_req.tan{,.roa,.mission}`: D̃ < 0 at κ = 0 with the authority t / L_max, so
+    /// tan u_req ≤ t (on A, the region of attraction, a mission's funnel).
+    pub(super) fn u_req(&self, f: &FigureCert) -> Judged {
+        let Some(Plain {
+            tan: Some(t),
+            kappas,
+            below,
+            cap,
+            root,
+        }) = plain(f)
         else {
             return unfit();
         };
         let set = f.name.strip_prefix("u_req.tan.").unwrap_or("A");
         need(
-            kappas == &[0.0]
-                && *below == 0.0
-                && self.cap_fits(set, *cap)
+            kappas == [0.0]
+                && below == 0.0
+                && self.cap_fits(set, cap)
                 && self.covers(root)
-                && f.value[1] >= *t,
+                && f.value[1] >= t,
             "the proof is not D < 0 at kappa = 0 with the stated steering on the region",
         )?;
         sound(f, Sound::Upper)
@@ -40,23 +68,18 @@ impl Judge<'_> {
     /// `curvature.direct.{A,roa,mission,level}`: D̃ < 0 for κ = ±k on the set, where
     /// k·d_max < 1 with d_max from the set's extents at the proof's cap.
     pub(super) fn direct(&self, f: &FigureCert) -> Judged {
-        let Some((
-            FigureClaim::Decrease {
-                tan_steer: None,
-                kappas,
-                below,
-                cap,
-                disturbance: None,
-                set: None,
-                floor: None,
-            },
+        let Some(Plain {
+            tan: None,
+            kappas,
+            below,
+            cap,
             root,
-        )) = one(f)
+        }) = plain(f)
         else {
             return unfit();
         };
         let k = kappas.iter().fold(0.0f64, |m, x| m.max(x.abs()));
-        let sym = kappas == &[0.0] || (kappas.len() == 2 && kappas[0] == -kappas[1]);
+        let sym = kappas == [0.0] || (kappas.len() == 2 && kappas[0] == -kappas[1]);
         let set = f.name.rsplit('.').next().unwrap_or("");
         let (d_max, cap_ok) = if set == "A" {
             (Some(self.r_out), cap.is_none())
@@ -69,7 +92,7 @@ impl Judge<'_> {
             return fail("the set's d-extents at the level of the proof's cap are missing");
         };
         need(
-            sym && *below == 0.0
+            sym && below == 0.0
                 && cap_ok
                 && (pt(k) * pt(d_max)).sup() < 1.0
                 && self.covers(root)
