@@ -526,3 +526,58 @@ fn regression_level_set_figures_with_an_unproved_decrease_are_invalid() {
         "figure roa.d.max: the figure rests on the decrease and roa"
     ));
 }
+
+/// Regression (a fifth review, 2026-12-25): figures that are true but named for what they
+/// are not were accepted: a second `beta_star` (which one the sets rest on is then
+/// unclear), the ROA's extents under the name of a mission's funnel in a certificate
+/// without a mission, and Prop. 1's limit on A named for `analyze --level`'s set.
+#[test]
+fn regression_figures_named_for_what_they_are_not_are_invalid() {
+    let (cert, m, p) = trained_analysis();
+    let inputs = Inputs::new(&m, &p, m.controller);
+    let named = |from: &str, to: &str| {
+        let mut f = cert
+            .figures
+            .iter()
+            .find(|f| f.name == from)
+            .unwrap()
+            .clone();
+        f.name = to.into();
+        f
+    };
+    let mut twice = cert.clone();
+    twice.figures.push(named("beta_star", "beta_star"));
+    let mut funnel = cert.clone();
+    for end in ["d.min", "d.max", "theta.min", "theta.max"] {
+        funnel
+            .figures
+            .push(named(&format!("roa.{end}"), &format!("mission.{end}")));
+    }
+    let mut level = cert.clone();
+    level
+        .figures
+        .push(named("curvature.paper.A", "curvature.paper.level"));
+    for (what, c, name, why) in [
+        ("two beta_star", twice, "beta_star", "listed more than once"),
+        (
+            "mission extents",
+            funnel,
+            "mission.d.max",
+            "without a mission",
+        ),
+        (
+            "paper.level",
+            level,
+            "curvature.paper.level",
+            "unknown figure",
+        ),
+    ] {
+        let r = audit(&c, &inputs);
+        assert!(!r.valid, "{what} audited valid");
+        assert!(
+            mentions(&r, &format!("figure {name}: ")) && mentions(&r, why),
+            "{what}: {:?}",
+            r.problems
+        );
+    }
+}

@@ -107,6 +107,8 @@ pub(super) struct Judge<'a> {
     /// The claim includes decrease and roa and the certificate certifies both: the level
     /// sets of V below β* are invariant.
     invariance: bool,
+    /// The certificate has a mission section (its funnel's figures need one).
+    mission: bool,
 }
 
 impl<'a> Judge<'a> {
@@ -150,6 +152,7 @@ impl<'a> Judge<'a> {
             levels,
             sampled: sampled_level(ch, cert.sampling, beta_in),
             invariance,
+            mission: cert.mission.is_some(),
         }
     }
 
@@ -196,6 +199,10 @@ impl<'a> Judge<'a> {
             self.invariance || ON_A.contains(&name),
             "the figure rests on the decrease and roa conditions, which the certificate does not claim or does not certify",
         )?;
+        need(
+            self.mission || !(name.starts_with("mission.") || name.ends_with(".mission")),
+            "a mission's funnel figure in a certificate without a mission",
+        )?;
         match name {
             "beta_in" => self.beta_in(f),
             "beta_star" => self.beta_star(f),
@@ -208,9 +215,10 @@ impl<'a> Judge<'a> {
             "start.level" => self.start_level(f),
             "on_path.theta.max" | "on_path.theta.min" => self.on_path(f),
             "convergence_time_s" => self.convergence_time(f),
-            _ if name.starts_with("curvature.paper.") || name.starts_with("curvature.exact.") => {
-                self.prop1(f)
-            }
+            "curvature.paper.A"
+            | "curvature.paper.roa"
+            | "curvature.exact.A"
+            | "curvature.exact.roa" => self.prop1(f),
             _ if name.starts_with("disturbance.") && f.proofs.is_empty() => {
                 self.disturbance_theta(f)
             }

@@ -16,6 +16,9 @@
 //! | `ultimate.{d,theta}.{max,min}` | as `roa.*`, at a level c ≥ `ultimate.level`'s certified end | as `roa.*` |
 //! | `convergence_time_s` | V > m on A; D̃ < −δ on the ROA S_c ∩ A | `value[1]` ≥ (c − m)/(v_lo δ) |
 //!
+//! Each figure is listed once; `mission.*` and `*.mission` only in a mission certificate; and
+//! every figure but those about A itself needs decrease and roa certified (`judge`).
+//!
 //! The extents of one set are all proved at one level c, the set's; the region of
 //! attraction's c is the binary64 number just below β*'s certified end (the caps of the proofs
 //! "on the ROA" above are that c), and `steady`, `steady_sampled`, `start`, `mission` and
@@ -186,7 +189,13 @@ pub(crate) fn check(ch: &Checker, cert: &Certificate) -> Vec<Problem> {
         for p in &f.proofs {
             problems.extend(check_proof(ch, &f.name, p));
         }
-        if let Err(why) = judge.figure(f) {
+        let twice = cert.figures.iter().filter(|g| g.name == f.name).count() > 1;
+        let judged = if twice {
+            Err("the figure is listed more than once".to_string())
+        } else {
+            judge.figure(f)
+        };
+        if let Err(why) = judged {
             let at = Place::Figure {
                 name: f.name.clone(),
             };

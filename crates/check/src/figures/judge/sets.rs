@@ -123,7 +123,10 @@ impl Judge<'_> {
         else {
             return unfit();
         };
-        let seg = b.d.lo == 0.0 && b.d.hi == 0.0;
+        // On the path and inside D_out, so that the figure's end is a state of D_out. (A
+        // segment reaching past r_out cannot be proved anyway: it holds the circle's point
+        // (0, ±r_out), where V > β*; a review of 2026-12-25 asked for the bound stated.)
+        let seg = b.d.lo == 0.0 && b.d.hi == 0.0 && -self.r_out <= b.t.lo && b.t.hi <= self.r_out;
         let ok = if f.name.ends_with("max") {
             b.t.lo <= 0.0 && f.value[0] <= b.t.hi && f.sound == Sound::Lower
         } else {
