@@ -154,10 +154,8 @@ fn regression_shard_leaves_must_be_initial_boxes_of_other_parts() {
     assert!(mentions(&r, "carries no mission"));
 }
 
-/// An honest partial certificate still audits valid; its shard leaves moved to a box the
-/// part owns do not.
-#[test]
-fn regression_an_honest_shard_audits_and_a_moved_shard_leaf_does_not() {
+/// Part 2 of 3 of the paper's 2-6-1 invariance proof, and the model.
+fn honest_shard() -> (Certificate, clfcert_input::model::Model) {
     let m = common::shipped("paper_car_2x6.json");
     let f = fixture(CAR);
     let opts = clfcert::certify::Options {
@@ -165,8 +163,15 @@ fn regression_an_honest_shard_audits_and_a_moved_shard_leaf_does_not() {
         ..clfcert::certify::Options::new(Claim::Invariance)
     };
     let o = clfcert::certify::certify(&f.setup, &opts, &clfcert::bnb::Silent);
-    let cert = clfcert::certificate::build(&m, &f.setup, &o);
-    let inputs = Inputs::new(&m, &f.setup.params, None);
+    (clfcert::certificate::build(&m, &f.setup, &o), m)
+}
+
+/// An honest partial certificate still audits valid; its shard leaves moved to a box the
+/// part owns do not.
+#[test]
+fn regression_an_honest_shard_audits_and_a_moved_shard_leaf_does_not() {
+    let (cert, m) = honest_shard();
+    let inputs = Inputs::new(&m, &fixture(CAR).setup.params, None);
     let r = audit(&cert, &inputs);
     assert!(r.valid && r.partial && !r.claim_holds, "{:?}", r.problems);
     // Close a shard leaf's neighbour owned by this part as if it were another part's.
@@ -189,15 +194,8 @@ fn regression_an_honest_shard_audits_and_a_moved_shard_leaf_does_not() {
 /// shard excuses no leaf.
 #[test]
 fn regression_a_shard_that_no_split_makes_is_a_problem_not_a_panic() {
-    let m = common::shipped("paper_car_2x6.json");
-    let f = fixture(CAR);
-    let opts = clfcert::certify::Options {
-        shard: Some(Shard::new(2, 3)),
-        ..clfcert::certify::Options::new(Claim::Invariance)
-    };
-    let o = clfcert::certify::certify(&f.setup, &opts, &clfcert::bnb::Silent);
-    let cert = clfcert::certificate::build(&m, &f.setup, &o);
-    let inputs = Inputs::new(&m, &f.setup.params, None);
+    let (cert, m) = honest_shard();
+    let inputs = Inputs::new(&m, &fixture(CAR).setup.params, None);
     assert!(audit(&cert, &inputs).valid);
     type Edit = (&'static str, fn(&mut Shard));
     let edits: [Edit; 4] = [

@@ -280,18 +280,18 @@ fn regression_a_negative_figure_disturbance_is_invalid() {
     assert!(mentions(&r, "negative or not finite"));
 }
 
-/// F5: the level-set figures (region of attraction, steady state, start states on the
-/// path) are accepted with a claim of positivity alone, for a car whose steering limit
-/// (0.05 rad) refutes the decrease condition (`certify` finds D > 2 at (0.347, 0.721)).
-#[test]
-fn regression_level_set_figures_need_the_decrease_and_roa_conditions() {
+/// The shipped analysis for its car with a steering limit of 0.05 rad, which refutes the
+/// decrease condition (`certify` finds D > 2 at (0.347, 0.721)), keeping only the level-set
+/// figures (β_in, β*, the ROA, the steady sets, the headings on the path).
+fn a_car_that_cannot_steer() -> (
+    Certificate,
+    clfcert_input::model::Model,
+    clfcert_cert::Params,
+) {
     let (mut cert, m, mut p) = trained_analysis();
     p.max_steer = 0.05;
     cert.parameters = p.clone();
     cert.parameters_sha256 = p.sha256();
-    cert.claim = clfcert_cert::Claim::Conditions(vec![ConditionKind::Positivity]);
-    cert.conditions
-        .retain(|c| c.name == ConditionKind::Positivity);
     let keep = [
         "beta_in",
         "beta_star",
@@ -302,6 +302,18 @@ fn regression_level_set_figures_need_the_decrease_and_roa_conditions() {
     ];
     cert.figures
         .retain(|f| keep.iter().any(|k| f.name.starts_with(k)));
+    (cert, m, p)
+}
+
+/// F5: the level-set figures (region of attraction, steady state, start states on the
+/// path) are accepted with a claim of positivity alone, for a car whose steering limit
+/// (0.05 rad) refutes the decrease condition (`certify` finds D > 2 at (0.347, 0.721)).
+#[test]
+fn regression_level_set_figures_need_the_decrease_and_roa_conditions() {
+    let (mut cert, m, p) = a_car_that_cannot_steer();
+    cert.claim = clfcert_cert::Claim::Conditions(vec![ConditionKind::Positivity]);
+    cert.conditions
+        .retain(|c| c.name == ConditionKind::Positivity);
     assert!(cert.figures.len() >= 16);
     let r = audit(&cert, &Inputs::new(&m, &p, m.controller));
     assert!(
@@ -488,10 +500,7 @@ fn regression_mission_figures_at_a_vacuous_cap_are_invalid() {
 /// decrease is refuted, audited valid (the claim itself inconclusive).
 #[test]
 fn regression_level_set_figures_with_an_unproved_decrease_are_invalid() {
-    let (mut cert, m, mut p) = trained_analysis();
-    p.max_steer = 0.05;
-    cert.parameters = p.clone();
-    cert.parameters_sha256 = p.sha256();
+    let (mut cert, m, p) = a_car_that_cannot_steer();
     cert.controller = None;
     cert.claim = clfcert_cert::Claim::Invariance;
     let need = cert.claim.required();
@@ -506,16 +515,6 @@ fn regression_level_set_figures_with_an_unproved_decrease_are_invalid() {
         }
     }
     cert.verdict = Verdict::Inconclusive;
-    let keep = [
-        "beta_in",
-        "beta_star",
-        "roa.",
-        "steady.",
-        "steady_sampled.",
-        "on_path.",
-    ];
-    cert.figures
-        .retain(|f| keep.iter().any(|k| f.name.starts_with(k)));
     let r = audit(&cert, &Inputs::new(&m, &p, None));
     assert!(
         !r.valid,

@@ -9,7 +9,7 @@
 //! extent proved at a lower level bounds a smaller set (regression, 2026-12-25: `roa.d.max`
 //! with the proof of `steady.d.max` audited valid).
 
-use super::{fig, rise};
+use super::{fig, sampling_fault};
 use crate::checker::Checker;
 use crate::eval::pt;
 use crate::sets::covers_square;
@@ -223,8 +223,8 @@ impl<'a> Judge<'a> {
                 self.disturbance_theta(f)
             }
             _ if name.starts_with("disturbance.") => self.disturbance(f),
-            _ => match SETS.iter().position(|s| is_extent(name, s)) {
-                Some(i) => self.extent(f, i),
+            _ => match SETS.iter().find(|s| is_extent(name, s)) {
+                Some(set) => self.extent(f, set),
                 None => unfit(),
             },
         }
@@ -268,28 +268,18 @@ impl<'a> Judge<'a> {
 }
 
 /// The least level of S_{β_in + ε} for the certificate's sampling: β_in's certified end
-/// plus ε, rounded up, where ε must be at least the checker's own bound ([`rise`]) for the
+/// plus ε, rounded up, where ε must be at least the checker's own bound ([`rise`](super::rise)) for the
 /// period and the vehicle's curvature range.
 fn sampled_level(ch: &Checker, s: Option<Sampling>, beta_in: Option<f64>) -> Result<f64, String> {
     let Some(s) = s else {
         return Err("the certificate records no sampling period (dt, epsilon)".into());
     };
-    if !(s.dt > 0.0 && s.dt.is_finite() && s.epsilon >= 0.0 && s.epsilon.is_finite()) {
-        return Err(format!(
-            "the sampling period {} s must be positive and finite and epsilon {} >= 0",
-            s.dt, s.epsilon
-        ));
+    if let Some(why) = sampling_fault(ch, s, ch.p.curvature.mag()) {
+        return Err(why);
     }
-    match rise(ch, s.dt, ch.p.curvature.mag()) {
-        Some(e) if e <= s.epsilon => beta_in
-            .map(|b| (pt(b) + pt(s.epsilon)).sup())
-            .ok_or_else(|| "the beta_in figure is missing".into()),
-        Some(e) => Err(format!(
-            "epsilon {} for dt = {} s is below the recomputed bound {e}",
-            s.epsilon, s.dt
-        )),
-        None => Err("epsilon cannot be bounded for this dt".into()),
-    }
+    beta_in
+        .map(|b| (pt(b) + pt(s.epsilon)).sup())
+        .ok_or_else(|| "the beta_in figure is missing".into())
 }
 
 /// Whether `name` is an extent figure `{set}.{d,theta}.{min,max}` of `set`.

@@ -38,7 +38,7 @@ use crate::checker::{Checker, Dec, Goal, weights};
 use crate::eval::{pt, span, taylor};
 use crate::problem::{Fault, Place, Problem};
 use crate::sets::Set;
-use clfcert_cert::{Certificate, ClaimProof, FigureCert, FigureClaim};
+use clfcert_cert::{Certificate, ClaimProof, FigureCert, FigureClaim, Sampling};
 
 /// Prop. 1 of the paper, restated from docs/math.md ("Curvature limit"): with
 /// gap = tan u_max − tan u_req and d_max bounding |d| where decrease is needed, the curvature
@@ -179,6 +179,25 @@ pub(crate) fn rise(ch: &Checker, dt: f64, kmax: f64) -> Option<f64> {
         }
     }
     Some((pt(dt) * pt(sup)).sup())
+}
+
+/// Why `s` is not a sampling period with a proved rise, if it is not: dt > 0 and ε ≥ 0,
+/// both finite, and ε at least [`rise`]'s own bound for curvatures up to `kmax`.
+pub(crate) fn sampling_fault(ch: &Checker, s: Sampling, kmax: f64) -> Option<String> {
+    if !(s.dt > 0.0 && s.dt.is_finite() && s.epsilon >= 0.0 && s.epsilon.is_finite()) {
+        return Some(format!(
+            "the sampling period {} s must be positive and finite and epsilon {} >= 0",
+            s.dt, s.epsilon
+        ));
+    }
+    match rise(ch, s.dt, kmax) {
+        Some(e) if e <= s.epsilon => None,
+        Some(e) => Some(format!(
+            "epsilon {} for dt = {} s is below the recomputed bound {e}",
+            s.epsilon, s.dt
+        )),
+        None => Some("epsilon cannot be bounded for this dt and curvature".into()),
+    }
 }
 
 /// Checks every figure; returns the problems.

@@ -24,7 +24,7 @@ mod truth;
 
 use crate::checker::Checker;
 use crate::eval::{pt, span, taylor};
-use crate::figures::{decrease_cap, dmax, prop1, rise};
+use crate::figures::{decrease_cap, dmax, prop1, sampling_fault};
 use crate::problem::{Fault, Place, Problem};
 use crate::sets::boxi;
 use clfcert_cert::{Certificate, Claim, FigureCert, FigureClaim, MissionCert, Verdict};
@@ -212,29 +212,11 @@ pub(crate) fn check(
     };
     let eps = match m.sampling {
         None => 0.0,
-        Some(s) if !(s.dt > 0.0 && s.dt.is_finite() && s.epsilon >= 0.0) => {
-            bad(format!(
-                "level: the sampling period {} s must be positive and finite and epsilon {} >= 0",
-                s.dt, s.epsilon
-            ));
-            return problems;
-        }
         Some(s) => {
-            let kmax = kmag.max(ch.p.curvature.mag());
-            match rise(ch, s.dt, kmax) {
-                Some(e) if e <= s.epsilon => s.epsilon,
-                Some(e) => {
-                    bad(format!(
-                        "level: epsilon {} for dt = {} s is below the recomputed bound {e}",
-                        s.epsilon, s.dt
-                    ));
-                    s.epsilon
-                }
-                None => {
-                    bad("level: epsilon cannot be bounded for this dt and curvature".into());
-                    s.epsilon
-                }
+            if let Some(why) = sampling_fault(ch, s, kmag.max(ch.p.curvature.mag())) {
+                bad(format!("level: {why}"));
             }
+            s.epsilon
         }
     };
     let need = (pt(m.c0[1].max(bi)) + pt(eps)).sup();

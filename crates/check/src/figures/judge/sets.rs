@@ -1,14 +1,14 @@
 //! The figures that bound a set: the extents of S_c, and the heading reached on the path.
 
-use super::{ABOVE_BETA_IN, Judge, Judged, SETS, fail, need, one, sound, unfit};
+use super::{ABOVE_BETA_IN, Judge, Judged, fail, need, one, sound, unfit};
 use crate::eval::pt;
 use crate::figures::fig;
 use clfcert_cert::{FigureCert, FigureClaim, Shape, Sound};
 
 impl Judge<'_> {
     /// `{set}.{d,theta}.{max,min}`: V > c on D_out ∩ {x ≥ b} (resp. ≤ −b side), so S_c has
-    /// x < b: `value[1]` ≥ b (resp. `value[0]` ≤ b). `set` indexes [`SETS`].
-    pub(super) fn extent(&self, f: &FigureCert, set: usize) -> Judged {
+    /// x < b: `value[1]` ≥ b (resp. `value[0]` ≤ b). `set` is one of [`SETS`](super::SETS).
+    pub(super) fn extent(&self, f: &FigureCert, set: &str) -> Judged {
         let Some((
             FigureClaim::Above {
                 set: Shape::Disc { r },
@@ -40,12 +40,12 @@ impl Judge<'_> {
             others && bounds,
             "the proof's region does not bound the stated extent",
         )?;
-        self.set_level(SETS[set], self.levels[set], *level)
+        self.set_level(set, *level)
     }
 
-    /// Whether `level`, one extent's, is the level of the set `name` (whose extents are
-    /// proved at levels `range`).
-    fn set_level(&self, name: &str, range: Option<(f64, f64)>, level: f64) -> Judged {
+    /// Whether `level`, one extent's, is the level of the set `name`.
+    fn set_level(&self, name: &str, level: f64) -> Judged {
+        let range = self.set_range(name);
         need(
             self.below_star(level)
                 && (!ABOVE_BETA_IN.contains(&name) || self.beta_in.is_some_and(|b| level >= b)),
